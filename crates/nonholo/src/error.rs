@@ -1,0 +1,69 @@
+//! The one error type of the core.
+//!
+//! Bad input is [`Error::InvalidInput`]: the message names the parameter, its value and what
+//! is allowed (`v_max=-1.0 must be > 0 [m/s]`). A well-posed problem without an answer is
+//! [`Error::Infeasible`], with the reason.
+
+/// Every fallible call of the core returns this error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A parameter is outside what the call allows.
+    #[error("{name}={value} must be {allowed}")]
+    InvalidInput {
+        /// Parameter name, as the user spells it (`start.v`, `t[3]`).
+        name: String,
+        /// The offending value, formatted.
+        value: String,
+        /// What is allowed, with the unit (`> 0 [m/s]`).
+        allowed: String,
+    },
+    /// The input is valid but the problem has no answer (a bound that cannot be met, ...).
+    #[error("{0}")]
+    Infeasible(String),
+}
+
+/// Result of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::InvalidInput`] for a number.
+    pub fn invalid(name: impl Into<String>, value: f64, allowed: impl Into<String>) -> Self {
+        Error::InvalidInput { name: name.into(), value: format!("{value:?}"), allowed: allowed.into() }
+    }
+}
+
+/// `value` must be finite (no NaN, no ±inf).
+pub fn finite(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, "finite"))
+    }
+}
+
+/// `value` must be finite and > 0; `unit` is shown in the message (`m/s`).
+pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!("> 0 [{unit}]")))
+    }
+}
+
+/// `value` must be finite and ≥ 0.
+pub fn non_negative(name: &str, value: f64, unit: &str) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!(">= 0 [{unit}]")))
+    }
+}
+
+/// `value` must be > 0 or +inf (a bound that may be switched off); NaN is refused.
+pub fn positive_or_inf(name: &str, value: f64, unit: &str) -> Result<f64> {
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!("> 0 [{unit}] (inf for no bound)")))
+    }
+}

@@ -1,0 +1,322 @@
+//! Point-to-point planning by differential flatness of the unicycle.
+//!
+//! The flat outputs z = (x, y) are polynomials in t meeting the boundary conditions; the
+//! state and inputs follow algebraically: θ = atan2(ẏ, ẋ), V = |ż|, ω = (ẋÿ − ẏẍ)/V²,
+//! a = (ẋẍ + ẏÿ)/V (Siciliano et al. 2010, §11.5; Levine 2009).
+//!
+//! At a rest endpoint ż vanishes and θ = atan2(ẏ, ẋ) is undefined. The planner factors the
+//! velocity as ż(t) = m(t)·q(t), with m(t) ∈ {1, t, t_f − t, t(t_f − t)} vanishing exactly at
+//! the rest endpoints and q(t) ≠ 0 on [0, t_f]. Then θ = atan2(q_y, q_x), V = m|q| and
+//! ω = (q × q̇)/|q|² are regular everywhere, rest endpoints included.
+
+use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::geometry::{unwrap_near, wrap_angle};
+use crate::path::{Path, PathPoint};
+
+/// A boundary state of the extended unicycle: position [m], heading [rad], speed [m/s].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlatState {
+    /// x [m].
+    pub x: f64,
+    /// y [m].
+    pub y: f64,
+    /// Heading [rad].
+    pub theta: f64,
+    /// Forward speed [m/s], ≥ 0 (flat trajectories drive forward).
+    pub v: f64,
+}
+
+impl FlatState {
+    /// A boundary state from its components.
+    pub const fn new(x: f64, y: f64, theta: f64, v: f64) -> Self {
+        FlatState { x, y, theta, v }
+    }
+
+    fn validate(&self, name: &str) -> Result<()> {
+        finite(&format!("{name}.x"), self.x)?;
+        finite(&format!("{name}.y"), self.y)?;
+        finite(&format!("{name}.theta"), self.theta)?;
+        non_negative(&format!("{name}.v"), self.v, "m/s")?;
+        Ok(())
+    }
+}
+
+/// The polynomial basis of the flat outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Basis {
+    /// The lecture's cubic: position and velocity at both ends. Needs V > 0 at both ends,
+    /// since at rest it leaves the heading free.
+    Cubic,
+    /// Quintic: position, velocity and acceleration at both ends. A moving end has zero
+    /// acceleration (a = ω = 0); a rest end accelerates along its heading, which fixes θ.
+    Quintic,
+}
+
+/// Options of [`plan`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlatOptions {
+    /// The basis; `None` picks the cubic when both ends move and the quintic otherwise.
+    pub basis: Option<Basis>,
+    /// Tangential acceleration [m/s²] at a rest end (speeding up from the start, slowing
+    /// into the goal). `None`: 6·D/t_f², D the start–goal distance, which makes a straight
+    /// rest-to-rest motion the cubic profile 3τ² − 2τ³.
+    pub rest_acceleration: Option<f64>,
+}
+
+/// A polynomial Σ c_k t^k.
+#[derive(Debug, Clone, PartialEq)]
+struct Poly(Vec<f64>);
+
+impl Poly {
+    fn eval(&self, t: f64) -> f64 {
+        self.0.iter().rev().fold(0.0, |acc, c| acc * t + c)
+    }
+
+    fn derivative(&self) -> Poly {
+        Poly(self.0.iter().enumerate().skip(1).map(|(k, c)| k as f64 * c).collect())
+    }
+
+    /// The quotient of division by t (the constant term, zero by construction, is dropped).
+    fn deflate_at_zero(&self) -> Poly {
+        Poly(self.0[1..].to_vec())
+    }
+
+    /// The quotient q of p = (t_f − t)·q (synthetic division; the remainder, zero by
+    /// construction up to rounding, is dropped).
+    fn deflate_at(&self, tf: f64) -> Poly {
+        let n = self.0.len();
+        let mut quotient = vec![0.0; n - 1];
+        let mut carry = 0.0;
+        for k in (1..n).rev() {
+            carry = self.0[k] + carry * tf;
+            quotient[k - 1] = -carry;
+        }
+        Poly(quotient)
+    }
+}
+
+/// Coefficients of the cubic with p(0)=p0, ṗ(0)=v0, p(T)=p1, ṗ(T)=v1.
+fn cubic(p0: f64, v0: f64, p1: f64, v1: f64, t: f64) -> Poly {
+    let d = p1 - p0;
+    Poly(vec![p0, v0, (3.0 * d - (2.0 * v0 + v1) * t) / t.powi(2), (-2.0 * d + (v0 + v1) * t) / t.powi(3)])
+}
+
+/// Coefficients of the quintic with position, velocity, acceleration given at 0 and T.
+fn quintic(p0: f64, v0: f64, a0: f64, p1: f64, v1: f64, a1: f64, t: f64) -> Poly {
+    let d = p1 - p0;
+    Poly(vec![
+        p0,
+        v0,
+        0.5 * a0,
+        (20.0 * d - (8.0 * v1 + 12.0 * v0) * t - (3.0 * a0 - a1) * t * t) / (2.0 * t.powi(3)),
+        (-30.0 * d + (14.0 * v1 + 16.0 * v0) * t + (3.0 * a0 - 2.0 * a1) * t * t) / (2.0 * t.powi(4)),
+        (12.0 * d - 6.0 * (v1 + v0) * t + (a1 - a0) * t * t) / (2.0 * t.powi(5)),
+    ])
+}
+
+/// Knots of the heading table: enough that θ moves by less than π/4 between two.
+const MIN_HEADING_KNOTS: usize = 128;
+
+/// A flat-output trajectory: polynomial x(t), y(t) on [0, t_f] and everything recovered from
+/// them. It is a [`Path`] whose parameter is the time t of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatTrajectory {
+    start: FlatState,
+    goal: FlatState,
+    tf: f64,
+    basis: Basis,
+    z: [Poly; 2],
+    zd: [Poly; 2],
+    zdd: [Poly; 2],
+    /// ż = m(t)·q(t), q ≠ 0 on [0, t_f].
+    q: [Poly; 2],
+    qd: [Poly; 2],
+    qdd: [Poly; 2],
+    rest_start: bool,
+    rest_goal: bool,
+    /// Unwrapped heading at uniform times, to pick the continuous branch of atan2.
+    heading_knots: Vec<f64>,
+}
+
+/// Plans the flat trajectory from `start` to `goal` arriving at `tf` [s].
+pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) -> Result<FlatTrajectory> {
+    start.validate("start")?;
+    goal.validate("goal")?;
+    positive("tf", tf, "s")?;
+    let (rest_start, rest_goal) = (start.v == 0.0, goal.v == 0.0);
+    let basis = options.basis.unwrap_or(if rest_start || rest_goal { Basis::Quintic } else { Basis::Cubic });
+    let distance = (goal.x - start.x).hypot(goal.y - start.y);
+    if basis == Basis::Cubic && (rest_start || rest_goal) {
+        let (name, v) = if rest_start { ("start.v", start.v) } else { ("goal.v", goal.v) };
+        return Err(Error::invalid(name, v, "> 0 [m/s] with the cubic basis, which leaves the heading free at rest; use the quintic basis"));
+    }
+    let rest_acceleration = match options.rest_acceleration {
+        Some(a) => positive("rest_acceleration", a, "m/s^2")?,
+        None => 6.0 * distance / (tf * tf),
+    };
+    if (rest_start || rest_goal) && rest_acceleration == 0.0 {
+        return Err(Error::Infeasible(
+            "start and goal positions coincide with a rest end: a flat trajectory cannot turn in place".into(),
+        ));
+    }
+    let (s0, c0) = start.theta.sin_cos();
+    let (s1, c1) = goal.theta.sin_cos();
+    let a0 = if rest_start { rest_acceleration } else { 0.0 };
+    let a1 = if rest_goal { -rest_acceleration } else { 0.0 };
+    let axis = |p0: f64, p1: f64, dir0: f64, dir1: f64| match basis {
+        Basis::Cubic => cubic(p0, start.v * dir0, p1, goal.v * dir1, tf),
+        Basis::Quintic => quintic(p0, start.v * dir0, a0 * dir0, p1, goal.v * dir1, a1 * dir1, tf),
+    };
+    let z = [axis(start.x, goal.x, c0, c1), axis(start.y, goal.y, s0, s1)];
+    let zd = [z[0].derivative(), z[1].derivative()];
+    let zdd = [zd[0].derivative(), zd[1].derivative()];
+    let deflate = |p: &Poly| {
+        let p = if rest_start { p.deflate_at_zero() } else { p.clone() };
+        if rest_goal {
+            p.deflate_at(tf)
+        } else {
+            p
+        }
+    };
+    let q = [deflate(&zd[0]), deflate(&zd[1])];
+    let qd = [q[0].derivative(), q[1].derivative()];
+    let qdd = [qd[0].derivative(), qd[1].derivative()];
+    let mut trajectory = FlatTrajectory {
+        start,
+        goal,
+        tf,
+        basis,
+        z,
+        zd,
+        zdd,
+        q,
+        qd,
+        qdd,
+        rest_start,
+        rest_goal,
+        heading_knots: Vec::new(),
+    };
+    trajectory.heading_knots = trajectory.unwrapped_heading_table()?;
+    Ok(trajectory)
+}
+
+impl FlatTrajectory {
+    /// The start state.
+    pub fn start(&self) -> FlatState {
+        self.start
+    }
+
+    /// The goal state.
+    pub fn goal(&self) -> FlatState {
+        self.goal
+    }
+
+    /// Final time t_f [s].
+    pub fn tf(&self) -> f64 {
+        self.tf
+    }
+
+    /// The basis used.
+    pub fn basis(&self) -> Basis {
+        self.basis
+    }
+
+    /// Flat outputs and their first two derivatives at t: `[x, y, ẋ, ẏ, ẍ, ÿ]`.
+    pub fn flat_outputs(&self, t: f64) -> [f64; 6] {
+        [
+            self.z[0].eval(t),
+            self.z[1].eval(t),
+            self.zd[0].eval(t),
+            self.zd[1].eval(t),
+            self.zdd[0].eval(t),
+            self.zdd[1].eval(t),
+        ]
+    }
+
+    /// m(t) and ṁ(t) of the factorization ż = m·q.
+    fn rest_factor(&self, t: f64) -> (f64, f64) {
+        match (self.rest_start, self.rest_goal) {
+            (false, false) => (1.0, 0.0),
+            (true, false) => (t, 1.0),
+            (false, true) => (self.tf - t, -1.0),
+            (true, true) => (t * (self.tf - t), self.tf - 2.0 * t),
+        }
+    }
+
+    fn raw_heading(&self, t: f64) -> f64 {
+        self.q[1].eval(t).atan2(self.q[0].eval(t))
+    }
+
+    /// Unwrapped headings at uniform knots, starting from start.θ; refuses a cusp (q = 0).
+    fn unwrapped_heading_table(&self) -> Result<Vec<f64>> {
+        let n = MIN_HEADING_KNOTS;
+        let times = (0..=n).map(|k| self.tf * k as f64 / n as f64);
+        let norms: Vec<f64> = times.clone().map(|t| self.q[0].eval(t).hypot(self.q[1].eval(t))).collect();
+        let peak = norms.iter().cloned().fold(0.0, f64::max);
+        if let Some(k) = norms.iter().position(|&q| q <= 1e-9 * peak) {
+            return Err(Error::Infeasible(format!(
+                "the flat trajectory stops at t={:.4} s (a cusp, where the heading flips): change tf or the boundary speeds",
+                self.tf * k as f64 / n as f64
+            )));
+        }
+        // The heading changes by at most max|ω|·Δt between knots; refine until that is < π/4.
+        let omega_peak = times.map(|t| self.point(t).dtheta_du.abs()).fold(0.0, f64::max);
+        let knots = ((omega_peak * self.tf / (std::f64::consts::PI / 4.0)).ceil() as usize).max(n);
+        let mut table = Vec::with_capacity(knots + 1);
+        let mut previous = self.start.theta;
+        for k in 0..=knots {
+            let theta = unwrap_near(self.raw_heading(self.tf * k as f64 / knots as f64), previous);
+            table.push(theta);
+            previous = theta;
+        }
+        Ok(table)
+    }
+
+    /// The continuous heading θ(t) [rad], θ(0) = start.θ.
+    pub fn heading(&self, t: f64) -> f64 {
+        let n = self.heading_knots.len() - 1;
+        let position = (t / self.tf * n as f64).clamp(0.0, n as f64);
+        let k = (position.floor() as usize).min(n - 1);
+        let w = position - k as f64;
+        let reference = (1.0 - w) * self.heading_knots[k] + w * self.heading_knots[k + 1];
+        unwrap_near(self.raw_heading(t), reference)
+    }
+
+    /// Wrapped heading errors at the two ends, |θ(0) − start.θ| and |θ(t_f) − goal.θ| (mod 2π).
+    pub fn heading_residuals(&self) -> [f64; 2] {
+        [
+            wrap_angle(self.heading(0.0) - self.start.theta).abs(),
+            wrap_angle(self.heading(self.tf) - self.goal.theta).abs(),
+        ]
+    }
+}
+
+impl Path for FlatTrajectory {
+    fn domain(&self) -> (f64, f64) {
+        (0.0, self.tf)
+    }
+
+    /// With u = t: ds/du = V, d²s/du² = a, dθ/du = ω, d²θ/du² = ω̇.
+    fn point(&self, t: f64) -> PathPoint {
+        let (m, m_rate) = self.rest_factor(t);
+        let q = [self.q[0].eval(t), self.q[1].eval(t)];
+        let qd = [self.qd[0].eval(t), self.qd[1].eval(t)];
+        let qdd = [self.qdd[0].eval(t), self.qdd[1].eval(t)];
+        let norm2 = q[0] * q[0] + q[1] * q[1];
+        let norm = norm2.sqrt();
+        let cross = q[0] * qd[1] - q[1] * qd[0];
+        let dot = q[0] * qd[0] + q[1] * qd[1];
+        let omega = cross / norm2;
+        let omega_rate = (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2);
+        let theta = if self.heading_knots.is_empty() { q[1].atan2(q[0]) } else { self.heading(t) };
+        PathPoint {
+            x: self.z[0].eval(t),
+            y: self.z[1].eval(t),
+            theta,
+            ds_du: m * norm,
+            d2s_du2: m_rate * norm + m * dot / norm,
+            dtheta_du: omega,
+            d2theta_du2: omega_rate,
+        }
+    }
+}

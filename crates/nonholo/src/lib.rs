@@ -1,0 +1,32 @@
+//! # nonholo
+//!
+//! Motion control for nonholonomic wheeled robots (the unicycle and the differential drive):
+//! point-to-point planning by differential flatness, time scaling under bounds, simulation.
+//!
+//! SI units and radians; frames per REP 103 (x forward, y left, θ counter-clockwise).
+//!
+//! ```
+//! use nonholo::{flat, FlatState, Trajectory, PathTrajectory};
+//! let start = FlatState::new(0.0, 0.0, 0.0, 0.0);
+//! let goal = FlatState::new(4.0, 2.0, 0.0, 0.0);
+//! let plan = flat::plan(start, goal, 10.0, Default::default()).unwrap();
+//! let reference = PathTrajectory::from_flat(plan);
+//! assert!((reference.sample(10.0).x - 4.0).abs() < 1e-9);
+//! ```
+
+pub mod error;
+pub mod flat;
+pub mod geometry;
+pub mod model;
+pub mod path;
+pub mod sim;
+pub mod timing;
+pub mod trajectory;
+
+pub use error::{Error, Result};
+pub use flat::{Basis, FlatOptions, FlatState, FlatTrajectory};
+pub use geometry::{wrap_angle, Pose};
+pub use model::DiffDrive;
+pub use path::{ArcLength, Path, PathPoint};
+pub use timing::{lecture_rescaling, PhaseProfile, TimingLaw, UniformLaw};
+pub use trajectory::{PathTrajectory, Sample, Trajectory};

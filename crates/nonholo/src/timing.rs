@@ -1,0 +1,170 @@
+//! Timing laws u(t) along a path: the path separated from time (Siciliano et al. 2010, §11.2).
+//!
+//! Along a law, V = (ds/du)·u̇ and ω = (dθ/du)·u̇. A law is a phase-plane profile u̇(u) on
+//! knots, or the uniform law s = tL/T.
+
+use std::sync::Arc;
+
+use crate::error::{positive, Error, Result};
+use crate::path::{ArcLength, Path};
+
+/// A monotone timing law t ↦ u(t) on [0, duration].
+pub trait TimingLaw: Send + Sync {
+    /// Duration T [s].
+    fn duration(&self) -> f64;
+    /// `[u, u̇, ü]` at time t [s], t clamped to [0, T].
+    fn at_time(&self, t: f64) -> [f64; 3];
+    /// u̇ as a function of the path parameter u (the phase-plane profile).
+    fn rate_at(&self, u: f64) -> f64;
+}
+
+/// A phase-plane profile: u̇ given at knots u_k, with u̇² linear in u between knots (constant
+/// ü on each interval), so that t_{k+1} − t_k = 2(u_{k+1} − u_k)/(u̇_k + u̇_{k+1}) exactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseProfile {
+    u: Vec<f64>,
+    rate2: Vec<f64>,
+    t: Vec<f64>,
+}
+
+impl PhaseProfile {
+    /// A profile from increasing knots `u` and rates u̇ ≥ 0 there, never zero at two
+    /// consecutive knots.
+    pub fn new(u: Vec<f64>, rate: &[f64]) -> Result<Self> {
+        if u.len() < 2 || u.len() != rate.len() {
+            return Err(Error::InvalidInput {
+                name: "rate".into(),
+                value: format!("{} values for {} knots", rate.len(), u.len()),
+                allowed: "one value per knot, at least 2 knots".into(),
+            });
+        }
+        let mut t = Vec::with_capacity(u.len());
+        t.push(0.0);
+        for k in 0..u.len() - 1 {
+            let (du, rates) = (u[k + 1] - u[k], rate[k] + rate[k + 1]);
+            if !(du > 0.0) {
+                return Err(Error::invalid(format!("u[{}]", k + 1), u[k + 1], format!("> u[{k}]={:?}", u[k])));
+            }
+            if !(rate[k] >= 0.0 && rate[k].is_finite()) {
+                return Err(Error::invalid(format!("rate[{k}]"), rate[k], "finite and >= 0"));
+            }
+            if !(rates > 0.0) {
+                return Err(Error::Infeasible(format!("the timing law stops between u={:?} and u={:?}", u[k], u[k + 1])));
+            }
+            t.push(t[k] + 2.0 * du / rates);
+        }
+        Ok(PhaseProfile { rate2: rate.iter().map(|r| r * r).collect(), u, t })
+    }
+
+    /// The law u = t on [u0, u1] (u̇ = 1).
+    pub fn identity(domain: (f64, f64)) -> Self {
+        PhaseProfile { u: vec![domain.0, domain.1], rate2: vec![1.0, 1.0], t: vec![0.0, domain.1 - domain.0] }
+    }
+
+    /// Knots u_k.
+    pub fn knots(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// Times t_k at the knots [s].
+    pub fn knot_times(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// u̇_k at the knots.
+    pub fn knot_rates(&self) -> Vec<f64> {
+        self.rate2.iter().map(|x| x.sqrt()).collect()
+    }
+}
+
+impl TimingLaw for PhaseProfile {
+    fn duration(&self) -> f64 {
+        *self.t.last().unwrap_or(&0.0)
+    }
+
+    fn at_time(&self, t: f64) -> [f64; 3] {
+        let t = t.clamp(0.0, self.duration());
+        let k = self.t.partition_point(|&tk| tk <= t).clamp(1, self.t.len() - 1) - 1;
+        let du = self.u[k + 1] - self.u[k];
+        let accel = (self.rate2[k + 1] - self.rate2[k]) / (2.0 * du);
+        let rate0 = self.rate2[k].sqrt();
+        let tau = t - self.t[k];
+        let u = (self.u[k] + rate0 * tau + 0.5 * accel * tau * tau).min(self.u[k + 1]);
+        [u, (rate0 + accel * tau).max(0.0), accel]
+    }
+
+    fn rate_at(&self, u: f64) -> f64 {
+        let k = self.u.partition_point(|&uk| uk <= u).clamp(1, self.u.len() - 1) - 1;
+        let w = ((u - self.u[k]) / (self.u[k + 1] - self.u[k])).clamp(0.0, 1.0);
+        ((1.0 - w) * self.rate2[k] + w * self.rate2[k + 1]).sqrt()
+    }
+}
+
+/// The uniform law s(t) = t·L/T along a path: constant speed L/T.
+pub struct UniformLaw {
+    path: Arc<dyn Path>,
+    arc: ArcLength,
+    duration: f64,
+}
+
+impl UniformLaw {
+    /// The uniform law over `duration` [s]. Refused on a path whose parameterization comes to
+    /// rest (ds/du = 0), where a constant speed needs an unbounded ω.
+    pub fn new(path: Arc<dyn Path>, duration: f64) -> Result<Self> {
+        positive("duration", duration, "s")?;
+        let (u0, u1) = path.domain();
+        let n = 256;
+        if let Some(u) = (0..=n).map(|k| u0 + (u1 - u0) * k as f64 / n as f64).find(|&u| !(path.point(u).ds_du > 0.0)) {
+            return Err(Error::Infeasible(format!(
+                "uniform timing s = t*L/T is undefined on this path: it comes to rest at u={u:?}, where its curvature is unbounded; use the bound-enforcing rescaling"
+            )));
+        }
+        let arc = ArcLength::new(path.as_ref());
+        Ok(UniformLaw { path, arc, duration })
+    }
+
+    fn speed(&self) -> f64 {
+        self.arc.length() / self.duration
+    }
+}
+
+impl TimingLaw for UniformLaw {
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    fn at_time(&self, t: f64) -> [f64; 3] {
+        let t = t.clamp(0.0, self.duration);
+        let u = self.arc.u_at(self.path.as_ref(), t * self.speed());
+        let p = self.path.point(u);
+        let rate = self.speed() / p.ds_du;
+        // (ds/du)·u̇ is constant, so d²s/du²·u̇² + ds/du·ü = 0.
+        [u, rate, -p.d2s_du2 * rate * rate / p.ds_du]
+    }
+
+    fn rate_at(&self, u: f64) -> f64 {
+        self.speed() / self.path.point(u).ds_du
+    }
+}
+
+/// The lecture's bound-enforcing rescaling of a nominal law (Siciliano et al. 2010, §11.5.3):
+/// Ṽ = min(V, V_max, ω_max·V/|ω|) at every point of the path, i.e. u̇ is divided by
+/// r(u) = max(1, V/V_max, |ω|/ω_max). The path is unchanged; `grid` intervals in u.
+pub fn lecture_rescaling(path: &dyn Path, nominal: &dyn TimingLaw, v_max: f64, omega_max: f64, grid: usize) -> Result<PhaseProfile> {
+    positive("v_max", v_max, "m/s")?;
+    positive("omega_max", omega_max, "rad/s")?;
+    if grid < 2 {
+        return Err(Error::invalid("grid", grid as f64, ">= 2 (intervals)"));
+    }
+    let (u0, u1) = path.domain();
+    let knots: Vec<f64> = (0..=grid).map(|k| u0 + (u1 - u0) * k as f64 / grid as f64).collect();
+    let rates: Vec<f64> = knots
+        .iter()
+        .map(|&u| {
+            let (p, rate) = (path.point(u), nominal.rate_at(u));
+            let r = 1f64.max(p.ds_du * rate / v_max).max(p.dtheta_du.abs() * rate / omega_max);
+            rate / r
+        })
+        .collect();
+    PhaseProfile::new(knots, &rates)
+}

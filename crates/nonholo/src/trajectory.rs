@@ -1,0 +1,145 @@
+//! Time-parameterized references: a path composed with a timing law.
+
+use std::sync::Arc;
+
+use crate::error::{finite, Error, Result};
+use crate::flat::FlatTrajectory;
+use crate::path::{Path, PathPoint};
+use crate::timing::{PhaseProfile, TimingLaw};
+
+/// A reference sample: pose, inputs and flat-output derivatives at time t.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time [s].
+    pub t: f64,
+    /// x [m].
+    pub x: f64,
+    /// y [m].
+    pub y: f64,
+    /// Heading [rad], continuous.
+    pub theta: f64,
+    /// Forward speed V [m/s].
+    pub v: f64,
+    /// Turn rate ω [rad/s].
+    pub omega: f64,
+    /// Tangential acceleration a = V̇ [m/s²].
+    pub a: f64,
+    /// ẋ [m/s].
+    pub xd: f64,
+    /// ẏ [m/s].
+    pub yd: f64,
+    /// ẍ [m/s²].
+    pub xdd: f64,
+    /// ÿ [m/s²].
+    pub ydd: f64,
+}
+
+impl Sample {
+    /// Number of fields, in the order t, x, y, θ, V, ω, a, ẋ, ẏ, ẍ, ÿ.
+    pub const FIELDS: usize = 11;
+
+    /// The sample at path point `p` reached at time t with rate u̇ and ü.
+    pub fn from_path(t: f64, p: &PathPoint, rate: f64, accel: f64) -> Sample {
+        let v = p.ds_du * rate;
+        let omega = p.dtheta_du * rate;
+        let a = p.d2s_du2 * rate * rate + p.ds_du * accel;
+        let (sin, cos) = p.theta.sin_cos();
+        Sample {
+            t,
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            v,
+            omega,
+            a,
+            xd: v * cos,
+            yd: v * sin,
+            xdd: a * cos - v * omega * sin,
+            ydd: a * sin + v * omega * cos,
+        }
+    }
+
+    /// The fields as an array, in the order of [`Sample::FIELDS`].
+    pub fn to_array(&self) -> [f64; Sample::FIELDS] {
+        [self.t, self.x, self.y, self.theta, self.v, self.omega, self.a, self.xd, self.yd, self.xdd, self.ydd]
+    }
+}
+
+/// A time-parameterized reference on [0, duration].
+pub trait Trajectory: Send + Sync {
+    /// Duration [s].
+    fn duration(&self) -> f64;
+    /// The sample at t [s], t clamped to [0, duration].
+    fn sample(&self, t: f64) -> Sample;
+
+    /// The samples at `times`, each of which must be finite and in [0, duration].
+    fn sample_checked(&self, times: &[f64]) -> Result<Vec<Sample>> {
+        let duration = self.duration();
+        times
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| {
+                let name = format!("t[{i}]");
+                finite(&name, t)?;
+                if !(0.0..=duration).contains(&t) {
+                    return Err(Error::invalid(name, t, format!("in [0, {duration:?}] [s]")));
+                }
+                Ok(self.sample(t))
+            })
+            .collect()
+    }
+
+    /// Samples at 0, dt, 2dt, … and at the final time.
+    fn table(&self, dt: f64) -> Result<Vec<Sample>> {
+        crate::error::positive("dt", dt, "s")?;
+        let duration = self.duration();
+        let steps = (duration / dt - 1e-9).ceil().max(1.0) as usize;
+        Ok((0..=steps).map(|k| self.sample((k as f64 * dt).min(duration))).collect())
+    }
+}
+
+/// A path composed with a timing law: x(t) = x(u(t)).
+#[derive(Clone)]
+pub struct PathTrajectory {
+    path: Arc<dyn Path>,
+    law: Arc<dyn TimingLaw>,
+}
+
+impl PathTrajectory {
+    /// The composition of `path` and `law`.
+    pub fn new(path: Arc<dyn Path>, law: Arc<dyn TimingLaw>) -> Self {
+        PathTrajectory { path, law }
+    }
+
+    /// A flat trajectory under its own time (u = t).
+    pub fn from_flat(flat: FlatTrajectory) -> Self {
+        let law = PhaseProfile::identity(flat.domain());
+        PathTrajectory::new(Arc::new(flat), Arc::new(law))
+    }
+
+    /// The geometric path.
+    pub fn path(&self) -> &Arc<dyn Path> {
+        &self.path
+    }
+
+    /// The timing law.
+    pub fn law(&self) -> &Arc<dyn TimingLaw> {
+        &self.law
+    }
+
+    /// The same path under another timing law.
+    pub fn with_law(&self, law: Arc<dyn TimingLaw>) -> Self {
+        PathTrajectory { path: self.path.clone(), law }
+    }
+}
+
+impl Trajectory for PathTrajectory {
+    fn duration(&self) -> f64 {
+        self.law.duration()
+    }
+
+    fn sample(&self, t: f64) -> Sample {
+        let [u, rate, accel] = self.law.at_time(t);
+        Sample::from_path(t.clamp(0.0, self.duration()), &self.path.point(u), rate, accel)
+    }
+}
