@@ -6,6 +6,7 @@
 //! regular even where the path's parameterization comes to rest (ds/du = 0).
 
 use crate::error::{positive, Error, Result};
+use crate::quadrature::Cumulative;
 
 /// A point of a path with the derivatives a timing law needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -112,75 +113,33 @@ impl Path for CircularArc {
     }
 }
 
-/// Gauss–Legendre nodes on [-1, 1] and weights, 5 points (exact to degree 9).
-const GAUSS_NODES: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
-const GAUSS_WEIGHTS: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
-
-/// Arc length s(u) of a path, tabulated by Gauss–Legendre quadrature, and its inverse u(s).
+/// Arc length s(u) of a path and its inverse u(s).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArcLength {
-    knots: Vec<f64>,
-    lengths: Vec<f64>,
+    table: Cumulative,
 }
 
 impl ArcLength {
     /// Knot intervals of the table.
-    const INTERVALS: usize = 256;
+    pub const INTERVALS: usize = 256;
 
     /// Tabulates the arc length of `path`.
     pub fn new(path: &dyn Path) -> Self {
-        let (u0, u1) = path.domain();
-        let n = Self::INTERVALS;
-        let knots: Vec<f64> = (0..=n).map(|k| u0 + (u1 - u0) * k as f64 / n as f64).collect();
-        let mut lengths = Vec::with_capacity(n + 1);
-        lengths.push(0.0);
-        for w in knots.windows(2) {
-            let last = *lengths.last().unwrap_or(&0.0);
-            lengths.push(last + Self::integrate(path, w[0], w[1]));
-        }
-        ArcLength { knots, lengths }
-    }
-
-    fn integrate(path: &dyn Path, a: f64, b: f64) -> f64 {
-        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        GAUSS_NODES.iter().zip(GAUSS_WEIGHTS).map(|(x, w)| w * path.point(mid + half * x).ds_du).sum::<f64>() * half
+        ArcLength { table: Cumulative::new(&|u| path.point(u).ds_du, path.domain(), Self::INTERVALS) }
     }
 
     /// Total length L [m].
     pub fn length(&self) -> f64 {
-        *self.lengths.last().unwrap_or(&0.0)
-    }
-
-    fn interval(&self, values: &[f64], value: f64) -> usize {
-        values.partition_point(|&v| v <= value).clamp(1, values.len() - 1) - 1
+        self.table.total()
     }
 
     /// s(u) [m].
     pub fn s_at(&self, path: &dyn Path, u: f64) -> f64 {
-        let k = self.interval(&self.knots, u);
-        self.lengths[k] + Self::integrate(path, self.knots[k], u)
+        self.table.at(&|u| path.point(u).ds_du, u)
     }
 
-    /// u(s): the parameter at arc length s, by Newton's method safeguarded by bisection.
+    /// u(s): the parameter at arc length s [m].
     pub fn u_at(&self, path: &dyn Path, s: f64) -> f64 {
-        let s = s.clamp(0.0, self.length());
-        let k = self.interval(&self.lengths, s);
-        let (mut lo, mut hi) = (self.knots[k], self.knots[k + 1]);
-        let fraction = (s - self.lengths[k]) / (self.lengths[k + 1] - self.lengths[k]).max(f64::MIN_POSITIVE);
-        let mut u = lo + fraction.clamp(0.0, 1.0) * (hi - lo);
-        for _ in 0..50 {
-            let residual = self.s_at(path, u) - s;
-            if residual.abs() <= 1e-13 * self.length().max(1.0) {
-                break;
-            }
-            if residual > 0.0 {
-                hi = u;
-            } else {
-                lo = u;
-            }
-            let newton = u - residual / path.point(u).ds_du;
-            u = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        }
-        u
+        self.table.inverse(&|u| path.point(u).ds_du, s)
     }
 }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use crate::error::{positive, Error, Result};
 use crate::path::{ArcLength, Path};
+use crate::quadrature::Cumulative;
 
 /// A monotone timing law t ↦ u(t) on [0, duration].
 pub trait TimingLaw: Send + Sync {
@@ -14,8 +15,8 @@ pub trait TimingLaw: Send + Sync {
     fn duration(&self) -> f64;
     /// `[u, u̇, ü]` at time t [s], t clamped to [0, T].
     fn at_time(&self, t: f64) -> [f64; 3];
-    /// u̇ as a function of the path parameter u (the phase-plane profile).
-    fn rate_at(&self, u: f64) -> f64;
+    /// `[u̇, ü]` as functions of the path parameter u (the phase-plane profile).
+    fn phase_at(&self, u: f64) -> [f64; 2];
 }
 
 /// A phase-plane profile: u̇ given at knots u_k, with u̇² linear in u between knots (constant
@@ -93,10 +94,12 @@ impl TimingLaw for PhaseProfile {
         [u, (rate0 + accel * tau).max(0.0), accel]
     }
 
-    fn rate_at(&self, u: f64) -> f64 {
+    fn phase_at(&self, u: f64) -> [f64; 2] {
         let k = self.u.partition_point(|&uk| uk <= u).clamp(1, self.u.len() - 1) - 1;
-        let w = ((u - self.u[k]) / (self.u[k + 1] - self.u[k])).clamp(0.0, 1.0);
-        ((1.0 - w) * self.rate2[k] + w * self.rate2[k + 1]).sqrt()
+        let du = self.u[k + 1] - self.u[k];
+        let w = ((u - self.u[k]) / du).clamp(0.0, 1.0);
+        let rate2 = (1.0 - w) * self.rate2[k] + w * self.rate2[k + 1];
+        [rate2.sqrt(), (self.rate2[k + 1] - self.rate2[k]) / (2.0 * du)]
     }
 }
 
@@ -136,35 +139,74 @@ impl TimingLaw for UniformLaw {
     fn at_time(&self, t: f64) -> [f64; 3] {
         let t = t.clamp(0.0, self.duration);
         let u = self.arc.u_at(self.path.as_ref(), t * self.speed());
+        let [rate, accel] = self.phase_at(u);
+        [u, rate, accel]
+    }
+
+    fn phase_at(&self, u: f64) -> [f64; 2] {
         let p = self.path.point(u);
         let rate = self.speed() / p.ds_du;
         // (ds/du)·u̇ is constant, so d²s/du²·u̇² + ds/du·ü = 0.
-        [u, rate, -p.d2s_du2 * rate * rate / p.ds_du]
-    }
-
-    fn rate_at(&self, u: f64) -> f64 {
-        self.speed() / self.path.point(u).ds_du
+        [rate, -p.d2s_du2 * rate * rate / p.ds_du]
     }
 }
 
 /// The lecture's bound-enforcing rescaling of a nominal law (Siciliano et al. 2010, §11.5.3):
-/// Ṽ = min(V, V_max, ω_max·V/|ω|) at every point of the path, i.e. u̇ is divided by
-/// r(u) = max(1, V/V_max, |ω|/ω_max). The path is unchanged; `grid` intervals in u.
-pub fn lecture_rescaling(path: &dyn Path, nominal: &dyn TimingLaw, v_max: f64, omega_max: f64, grid: usize) -> Result<PhaseProfile> {
-    positive("v_max", v_max, "m/s")?;
-    positive("omega_max", omega_max, "rad/s")?;
-    if grid < 2 {
-        return Err(Error::invalid("grid", grid as f64, ">= 2 (intervals)"));
+/// Ṽ = min(V, V_max, ω_max·V/|ω|) at every point of the path, i.e. the nominal u̇ divided by
+/// r(u) = max(1, V/V_max, |ω|/ω_max). The path is unchanged, and the bounds hold exactly at
+/// every sample, since u̇ is evaluated where it is sampled; only the clock t(u) = ∫ du/u̇ is
+/// tabulated (`grid` Gauss–Legendre intervals).
+///
+/// At a rest end of the path (V = 0) the stretch r stays finite, so the duration is finite.
+pub struct LectureRescaling {
+    path: Arc<dyn Path>,
+    nominal: Arc<dyn TimingLaw>,
+    v_max: f64,
+    omega_max: f64,
+    clock: Cumulative,
+}
+
+impl LectureRescaling {
+    /// Rescales `nominal` on `path` to |V| ≤ `v_max` [m/s] and |ω| ≤ `omega_max` [rad/s].
+    pub fn new(path: Arc<dyn Path>, nominal: Arc<dyn TimingLaw>, v_max: f64, omega_max: f64, grid: usize) -> Result<Self> {
+        positive("v_max", v_max, "m/s")?;
+        positive("omega_max", omega_max, "rad/s")?;
+        if grid < 2 {
+            return Err(Error::invalid("grid", grid as f64, ">= 2 (intervals)"));
+        }
+        let (u0, u1) = path.domain();
+        if let Some(u) = (0..=grid).map(|k| u0 + (u1 - u0) * k as f64 / grid as f64).find(|&u| !(nominal.phase_at(u)[0] > 0.0)) {
+            return Err(Error::Infeasible(format!("the nominal timing law stops at u={u:?}; rescaling needs a moving nominal")));
+        }
+        let mut law = LectureRescaling { path, nominal, v_max, omega_max, clock: Cumulative::new(&|_| 0.0, (u0, u1), 1) };
+        law.clock = Cumulative::new(&|u| 1.0 / law.phase_at(u)[0], (u0, u1), grid);
+        Ok(law)
     }
-    let (u0, u1) = path.domain();
-    let knots: Vec<f64> = (0..=grid).map(|k| u0 + (u1 - u0) * k as f64 / grid as f64).collect();
-    let rates: Vec<f64> = knots
-        .iter()
-        .map(|&u| {
-            let (p, rate) = (path.point(u), nominal.rate_at(u));
-            let r = 1f64.max(p.ds_du * rate / v_max).max(p.dtheta_du.abs() * rate / omega_max);
-            rate / r
-        })
-        .collect();
-    PhaseProfile::new(knots, &rates)
+}
+
+impl TimingLaw for LectureRescaling {
+    fn duration(&self) -> f64 {
+        self.clock.total()
+    }
+
+    fn at_time(&self, t: f64) -> [f64; 3] {
+        let u = self.clock.inverse(&|u| 1.0 / self.phase_at(u)[0], t);
+        let [rate, accel] = self.phase_at(u);
+        [u, rate, accel]
+    }
+
+    fn phase_at(&self, u: f64) -> [f64; 2] {
+        let p = self.path.point(u);
+        let [rate, accel] = self.nominal.phase_at(u);
+        let rate_du = accel / rate; // d(u̇)/du of the nominal
+        // The stretch r and dr/du on its active branch.
+        let v_ratio = (p.ds_du * rate / self.v_max, (p.d2s_du2 * rate + p.ds_du * rate_du) / self.v_max);
+        let sign = p.dtheta_du.signum();
+        let omega_ratio =
+            (p.dtheta_du.abs() * rate / self.omega_max, sign * (p.d2theta_du2 * rate + p.dtheta_du * rate_du) / self.omega_max);
+        let (r, r_du) = [v_ratio, omega_ratio].into_iter().fold((1.0, 0.0), |best, c| if c.0 > best.0 { c } else { best });
+        let scaled = rate / r;
+        let scaled_du = (rate_du * r - rate * r_du) / (r * r);
+        [scaled, scaled * scaled_du]
+    }
 }

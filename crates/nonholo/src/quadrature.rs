@@ -1,0 +1,76 @@
+//! Cumulative integrals F(u) = ∫_{u0}^{u} f by Gauss–Legendre quadrature, and their inverse.
+//!
+//! Arc length (f = ds/du) and the clock of a timing law (f = dt/du) are both of this kind.
+
+/// Gauss–Legendre nodes on [-1, 1] and weights, 5 points (exact to degree 9).
+const GAUSS_NODES: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+const GAUSS_WEIGHTS: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+
+/// ∫_a^b f by 5-point Gauss–Legendre.
+pub fn gauss_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    GAUSS_NODES.iter().zip(GAUSS_WEIGHTS).map(|(x, w)| w * f(mid + half * x)).sum::<f64>() * half
+}
+
+/// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on uniform knots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cumulative {
+    knots: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl Cumulative {
+    /// Tabulates F on `intervals` uniform intervals of `domain`.
+    pub fn new(f: &dyn Fn(f64) -> f64, domain: (f64, f64), intervals: usize) -> Self {
+        let n = intervals.max(1);
+        let knots: Vec<f64> = (0..=n).map(|k| domain.0 + (domain.1 - domain.0) * k as f64 / n as f64).collect();
+        let mut values = Vec::with_capacity(n + 1);
+        values.push(0.0);
+        for (k, w) in knots.windows(2).enumerate() {
+            values.push(values[k] + gauss_legendre(f, w[0], w[1]));
+        }
+        Cumulative { knots, values }
+    }
+
+    /// F(u1), the whole integral.
+    pub fn total(&self) -> f64 {
+        *self.values.last().unwrap_or(&0.0)
+    }
+
+    fn interval(values: &[f64], value: f64) -> usize {
+        values.partition_point(|&v| v <= value).clamp(1, values.len() - 1) - 1
+    }
+
+    /// F(u), u clamped to the domain.
+    pub fn at(&self, f: &dyn Fn(f64) -> f64, u: f64) -> f64 {
+        let u = u.clamp(self.knots[0], *self.knots.last().unwrap_or(&u));
+        let k = Self::interval(&self.knots, u);
+        self.values[k] + gauss_legendre(f, self.knots[k], u)
+    }
+
+    /// u with F(u) = value (clamped to [0, total]), by Newton's method safeguarded by
+    /// bisection inside the knot interval that holds it.
+    pub fn inverse(&self, f: &dyn Fn(f64) -> f64, value: f64) -> f64 {
+        let value = value.clamp(0.0, self.total());
+        let k = Self::interval(&self.values, value);
+        let (mut lo, mut hi) = (self.knots[k], self.knots[k + 1]);
+        let span = self.values[k + 1] - self.values[k];
+        let fraction = if span > 0.0 { (value - self.values[k]) / span } else { 0.0 };
+        let mut u = lo + fraction.clamp(0.0, 1.0) * (hi - lo);
+        let tolerance = 1e-14 * self.total().max(1.0);
+        for _ in 0..60 {
+            let residual = self.values[k] + gauss_legendre(f, self.knots[k], u) - value;
+            if residual.abs() <= tolerance {
+                break;
+            }
+            if residual > 0.0 {
+                hi = u;
+            } else {
+                lo = u;
+            }
+            let newton = u - residual / f(u);
+            u = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        }
+        u
+    }
+}

@@ -1,0 +1,162 @@
+//! Space–time separation: arc length, the uniform law, the lecture's rescaling.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::path::{CircularArc, Segment};
+use nonholo::timing::{LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
+use nonholo::{ArcLength, Error, Path, PathTrajectory, Trajectory};
+
+fn lecture_plan() -> PathTrajectory {
+    let start = FlatState::new(0.0, 0.0, -PI / 2.0, 0.5);
+    let goal = FlatState::new(5.0, 5.0, -PI / 2.0, 0.5);
+    PathTrajectory::from_flat(flat::plan(start, goal, 15.0, FlatOptions::default()).unwrap())
+}
+
+fn rescaled(reference: &PathTrajectory, v_max: f64, omega_max: f64) -> PathTrajectory {
+    let law = LectureRescaling::new(reference.path().clone(), reference.law().clone(), v_max, omega_max, 1000).unwrap();
+    reference.with_law(Arc::new(law))
+}
+
+#[test]
+fn arc_length_of_closed_forms() {
+    let arc = CircularArc::new([1.0, -2.0], 1.5, 0.3, -2.0).unwrap();
+    let table = ArcLength::new(&arc);
+    assert!((table.length() - 3.0).abs() < 1e-12);
+    for k in 0..=20 {
+        let s = 3.0 * k as f64 / 20.0;
+        assert!((table.u_at(&arc, s) - s).abs() < 1e-10);
+    }
+    // A flat straight line from rest to rest: length is the distance, inversion is exact.
+    let plan = flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(4.0, 0.0, 0.0, 0.0), 6.0, FlatOptions::default()).unwrap();
+    let table = ArcLength::new(&plan);
+    assert!((table.length() - 4.0).abs() < 1e-12);
+    for k in 0..=40 {
+        let s = 4.0 * k as f64 / 40.0;
+        let u = table.u_at(&plan, s);
+        assert!((plan.point(u).x - s).abs() < 1e-9, "x(u(s)) = s");
+    }
+}
+
+/// The phase profile integrates ü exactly: from rest with u̇² linear in u, u = t²/4 on [0, 1].
+#[test]
+fn phase_profile_constant_acceleration() {
+    let law = PhaseProfile::new(vec![0.0, 1.0], &[0.0, 1.0]).unwrap();
+    assert!((law.duration() - 2.0).abs() < 1e-15);
+    for k in 0..=10 {
+        let t = 0.2 * k as f64;
+        let [u, rate, accel] = law.at_time(t);
+        assert!((u - t * t / 4.0).abs() < 1e-15 && (rate - t / 2.0).abs() < 1e-15 && (accel - 0.5).abs() < 1e-15);
+    }
+    assert!(matches!(PhaseProfile::new(vec![0.0, 1.0], &[0.0, 0.0]), Err(Error::Infeasible(_))));
+    assert_eq!(
+        PhaseProfile::new(vec![0.0, 1.0, 1.0], &[1.0, 1.0, 1.0]).unwrap_err().to_string(),
+        "u[2]=1.0 must be > u[1]=1.0"
+    );
+}
+
+#[test]
+fn uniform_law_has_constant_speed() {
+    let reference = lecture_plan();
+    let length = ArcLength::new(reference.path().as_ref()).length();
+    let law = UniformLaw::new(reference.path().clone(), 20.0).unwrap();
+    let uniform = reference.with_law(Arc::new(law));
+    for k in 0..=200 {
+        let s = uniform.sample(20.0 * k as f64 / 200.0);
+        assert!((s.v - length / 20.0).abs() < 1e-9, "V = L/T");
+        assert!(s.a.abs() < 1e-7, "no tangential acceleration, a={}", s.a);
+    }
+    let end = uniform.sample(20.0);
+    assert!((end.x - 5.0).abs() < 1e-9 && (end.y - 5.0).abs() < 1e-9);
+    let rest = flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(2.0, 1.0, 0.0, 1.0), 5.0, FlatOptions::default()).unwrap();
+    assert!(matches!(UniformLaw::new(Arc::new(rest), 5.0), Err(Error::Infeasible(_))));
+}
+
+/// Nearest distance from each point of `a` to the polyline through `b`.
+fn path_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let segment = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        let (dx, dy) = (r[0] - q[0], r[1] - q[1]);
+        let w = (((p[0] - q[0]) * dx + (p[1] - q[1]) * dy) / (dx * dx + dy * dy).max(1e-300)).clamp(0.0, 1.0);
+        (p[0] - q[0] - w * dx).hypot(p[1] - q[1] - w * dy)
+    };
+    a.iter().map(|&p| b.windows(2).map(|w| segment(p, w[0], w[1])).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
+}
+
+/// Bounds at every sample, the same path, duration ≥ L/V_max, the duration equal to
+/// ∫ max(1, V/V_max, |ω|/ω_max) dt computed independently, and a = dV/dt.
+fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64) {
+    let scaled = rescaled(reference, v_max, omega_max);
+    let dense: Vec<_> = (0..=20000).map(|k| scaled.sample(scaled.duration() * k as f64 / 20000.0)).collect();
+    let worst = dense.iter().map(|s| (s.v.abs() / v_max).max(s.omega.abs() / omega_max)).fold(0.0, f64::max);
+    assert!(worst <= 1.0 + 1e-12, "the bound ratio reaches {worst}");
+    let active = dense.iter().filter(|s| (s.v / v_max).max(s.omega.abs() / omega_max) > 1.0 - 1e-9).count();
+    assert!(active > 100, "a bound is active along the rescaled reference");
+    for w in dense.windows(3).step_by(97) {
+        let derivative = (w[2].v - w[0].v) / (w[2].t - w[0].t);
+        assert!((derivative - w[1].a).abs() < 1e-3 * (1.0 + w[1].a.abs()), "a = dV/dt at t={}: {} vs {derivative}", w[1].t, w[1].a);
+    }
+    let original: Vec<_> = (0..=4000).map(|k| reference.sample(reference.duration() * k as f64 / 4000.0)).collect();
+    let a: Vec<[f64; 2]> = dense.iter().step_by(10).map(|s| [s.x, s.y]).collect();
+    let b: Vec<[f64; 2]> = original.iter().map(|s| [s.x, s.y]).collect();
+    assert!(path_distance(&a, &b) < 1e-3, "the rescaled path leaves the original");
+    let length = ArcLength::new(reference.path().as_ref()).length();
+    assert!(scaled.duration() >= length / v_max * (1.0 - 1e-12), "{} < L/V_max = {}", scaled.duration(), length / v_max);
+    // Independent duration: Simpson's rule on the stretch factor of the original timing.
+    let n = 20000;
+    let h = reference.duration() / n as f64;
+    let stretch = |t: f64| {
+        let s = reference.sample(t);
+        1f64.max(s.v / v_max).max(s.omega.abs() / omega_max)
+    };
+    let simpson: f64 = (0..n).map(|k| {
+        let t = k as f64 * h;
+        h / 6.0 * (stretch(t) + 4.0 * stretch(t + 0.5 * h) + stretch(t + h))
+    }).sum();
+    assert!((scaled.duration() - simpson).abs() < 1e-3 * simpson, "{} vs {simpson}", scaled.duration());
+    let end = scaled.sample(scaled.duration());
+    let goal = reference.sample(reference.duration());
+    assert!((end.x - goal.x).abs() < 1e-9 && (end.y - goal.y).abs() < 1e-9);
+}
+
+#[test]
+fn lecture_case_rescaled_within_bounds() {
+    let reference = lecture_plan();
+    let peak = (0..=1000).map(|k| reference.sample(0.015 * k as f64)).fold(0.0f64, |m, s| m.max(s.v));
+    assert!(peak > 0.5, "the lecture's plan exceeds V_max before scaling");
+    check_rescaling(&reference, 0.5, 1.0);
+}
+
+#[test]
+fn rest_ends_and_westward_rescaled_within_bounds() {
+    let cases = [
+        (FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(3.0, 2.0, PI / 2.0, 0.0), 4.0),
+        (FlatState::new(5.0, 0.0, -PI, 0.5), FlatState::new(0.0, 0.0, -PI, 0.5), 6.0),
+        (FlatState::new(0.0, 0.0, 3.0, 0.0), FlatState::new(-4.0, 1.0, -3.0, 0.8), 5.0),
+    ];
+    for (start, goal, tf) in cases {
+        let reference = PathTrajectory::from_flat(flat::plan(start, goal, tf, FlatOptions::default()).unwrap());
+        check_rescaling(&reference, 0.4, 0.7);
+    }
+}
+
+#[test]
+fn bad_inputs_of_timing() {
+    let reference = lecture_plan();
+    let (path, law) = (reference.path(), reference.law());
+    let message = |v_max: f64, omega_max: f64, grid: usize| match LectureRescaling::new(path.clone(), law.clone(), v_max, omega_max, grid) {
+        Err(e) => e.to_string(),
+        Ok(_) => "accepted".into(),
+    };
+    assert_eq!(message(-1.0, 1.0, 100), "v_max=-1.0 must be > 0 [m/s]");
+    assert_eq!(message(1.0, f64::NAN, 100), "omega_max=NaN must be > 0 [rad/s]");
+    assert_eq!(message(1.0, 1.0, 1), "grid=1.0 must be >= 2 (intervals)");
+    let err = reference.sample_checked(&[0.0, 15.5]).unwrap_err();
+    assert_eq!(err.to_string(), "t[1]=15.5 must be in [0, 15.0] [s]");
+    assert_eq!(reference.sample_checked(&[f64::NAN]).unwrap_err().to_string(), "t[0]=NaN must be finite");
+    assert_eq!(reference.table(0.0).unwrap_err().to_string(), "dt=0.0 must be > 0 [s]");
+    let table = reference.table(0.4).unwrap();
+    assert_eq!(table.len(), 39);
+    assert_eq!(table.last().unwrap().t, 15.0);
+    assert!(Segment::new(0.0, 0.0, 0.0, -1.0).is_err());
+}
