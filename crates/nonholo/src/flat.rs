@@ -148,7 +148,11 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     let distance = (goal.x - start.x).hypot(goal.y - start.y);
     if basis == Basis::Cubic && (rest_start || rest_goal) {
         let (name, v) = if rest_start { ("start.v", start.v) } else { ("goal.v", goal.v) };
-        return Err(Error::invalid(name, v, "> 0 [m/s] with the cubic basis, which leaves the heading free at rest; use the quintic basis"));
+        return Err(Error::invalid(
+            name,
+            v,
+            "> 0 [m/s] with the cubic basis, which leaves the heading free at rest; use the quintic basis",
+        ));
     }
     let rest_acceleration = match options.rest_acceleration {
         Some(a) => positive("rest_acceleration", a, "m/s^2")?,

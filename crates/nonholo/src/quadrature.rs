@@ -3,13 +3,21 @@
 //! Arc length (f = ds/du) and the clock of a timing law (f = dt/du) are both of this kind.
 
 /// Gauss–Legendre nodes on [-1, 1] and weights, 5 points (exact to degree 9).
-const GAUSS_NODES: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
-const GAUSS_WEIGHTS: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+const GAUSS_NODES: [f64; 5] =
+    [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+const GAUSS_WEIGHTS: [f64; 5] =
+    [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
 
 /// ∫_a^b f by 5-point Gauss–Legendre.
 pub fn gauss_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
     GAUSS_NODES.iter().zip(GAUSS_WEIGHTS).map(|(x, w)| w * f(mid + half * x)).sum::<f64>() * half
+}
+
+/// `intervals + 1` uniform knots spanning `domain`, ends included.
+pub fn uniform_knots(domain: (f64, f64), intervals: usize) -> impl Iterator<Item = f64> {
+    let n = intervals.max(1);
+    (0..=n).map(move |k| domain.0 + (domain.1 - domain.0) * k as f64 / n as f64)
 }
 
 /// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on uniform knots.
@@ -22,9 +30,8 @@ pub struct Cumulative {
 impl Cumulative {
     /// Tabulates F on `intervals` uniform intervals of `domain`.
     pub fn new(f: &dyn Fn(f64) -> f64, domain: (f64, f64), intervals: usize) -> Self {
-        let n = intervals.max(1);
-        let knots: Vec<f64> = (0..=n).map(|k| domain.0 + (domain.1 - domain.0) * k as f64 / n as f64).collect();
-        let mut values = Vec::with_capacity(n + 1);
+        let knots: Vec<f64> = uniform_knots(domain, intervals).collect();
+        let mut values = Vec::with_capacity(knots.len());
         values.push(0.0);
         for (k, w) in knots.windows(2).enumerate() {
             values.push(values[k] + gauss_legendre(f, w[0], w[1]));

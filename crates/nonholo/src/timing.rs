@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use crate::error::{positive, Error, Result};
 use crate::path::{ArcLength, Path};
-use crate::quadrature::Cumulative;
+use crate::quadrature::{uniform_knots, Cumulative};
 
 /// A monotone timing law t ↦ u(t) on [0, duration].
 pub trait TimingLaw: Send + Sync {
@@ -43,14 +43,18 @@ impl PhaseProfile {
         t.push(0.0);
         for k in 0..u.len() - 1 {
             let (du, rates) = (u[k + 1] - u[k], rate[k] + rate[k + 1]);
-            if !(du > 0.0) {
+            if du.is_nan() || du <= 0.0 {
                 return Err(Error::invalid(format!("u[{}]", k + 1), u[k + 1], format!("> u[{k}]={:?}", u[k])));
             }
             if !(rate[k] >= 0.0 && rate[k].is_finite()) {
                 return Err(Error::invalid(format!("rate[{k}]"), rate[k], "finite and >= 0"));
             }
-            if !(rates > 0.0) {
-                return Err(Error::Infeasible(format!("the timing law stops between u={:?} and u={:?}", u[k], u[k + 1])));
+            if rates.is_nan() || rates <= 0.0 {
+                return Err(Error::Infeasible(format!(
+                    "the timing law stops between u={:?} and u={:?}",
+                    u[k],
+                    u[k + 1]
+                )));
             }
             t.push(t[k] + 2.0 * du / rates);
         }
@@ -115,9 +119,9 @@ impl UniformLaw {
     /// rest (ds/du = 0), where a constant speed needs an unbounded ω.
     pub fn new(path: Arc<dyn Path>, duration: f64) -> Result<Self> {
         positive("duration", duration, "s")?;
-        let (u0, u1) = path.domain();
-        let n = 256;
-        if let Some(u) = (0..=n).map(|k| u0 + (u1 - u0) * k as f64 / n as f64).find(|&u| !(path.point(u).ds_du > 0.0)) {
+        if let Some(u) =
+            uniform_knots(path.domain(), 256).find(|&u| path.point(u).ds_du.is_nan() || path.point(u).ds_du <= 0.0)
+        {
             return Err(Error::Infeasible(format!(
                 "uniform timing s = t*L/T is undefined on this path: it comes to rest at u={u:?}, where its curvature is unbounded; use the bound-enforcing rescaling"
             )));
@@ -168,17 +172,28 @@ pub struct LectureRescaling {
 
 impl LectureRescaling {
     /// Rescales `nominal` on `path` to |V| ≤ `v_max` [m/s] and |ω| ≤ `omega_max` [rad/s].
-    pub fn new(path: Arc<dyn Path>, nominal: Arc<dyn TimingLaw>, v_max: f64, omega_max: f64, grid: usize) -> Result<Self> {
+    pub fn new(
+        path: Arc<dyn Path>,
+        nominal: Arc<dyn TimingLaw>,
+        v_max: f64,
+        omega_max: f64,
+        grid: usize,
+    ) -> Result<Self> {
         positive("v_max", v_max, "m/s")?;
         positive("omega_max", omega_max, "rad/s")?;
         if grid < 2 {
             return Err(Error::invalid("grid", grid as f64, ">= 2 (intervals)"));
         }
         let (u0, u1) = path.domain();
-        if let Some(u) = (0..=grid).map(|k| u0 + (u1 - u0) * k as f64 / grid as f64).find(|&u| !(nominal.phase_at(u)[0] > 0.0)) {
-            return Err(Error::Infeasible(format!("the nominal timing law stops at u={u:?}; rescaling needs a moving nominal")));
+        if let Some(u) =
+            uniform_knots((u0, u1), grid).find(|&u| nominal.phase_at(u)[0].is_nan() || nominal.phase_at(u)[0] <= 0.0)
+        {
+            return Err(Error::Infeasible(format!(
+                "the nominal timing law stops at u={u:?}; rescaling needs a moving nominal"
+            )));
         }
-        let mut law = LectureRescaling { path, nominal, v_max, omega_max, clock: Cumulative::new(&|_| 0.0, (u0, u1), 1) };
+        let mut law =
+            LectureRescaling { path, nominal, v_max, omega_max, clock: Cumulative::new(&|_| 0.0, (u0, u1), 1) };
         law.clock = Cumulative::new(&|u| 1.0 / law.phase_at(u)[0], (u0, u1), grid);
         Ok(law)
     }
@@ -199,12 +214,15 @@ impl TimingLaw for LectureRescaling {
         let p = self.path.point(u);
         let [rate, accel] = self.nominal.phase_at(u);
         let rate_du = accel / rate; // d(u̇)/du of the nominal
-        // The stretch r and dr/du on its active branch.
+                                    // The stretch r and dr/du on its active branch.
         let v_ratio = (p.ds_du * rate / self.v_max, (p.d2s_du2 * rate + p.ds_du * rate_du) / self.v_max);
         let sign = p.dtheta_du.signum();
-        let omega_ratio =
-            (p.dtheta_du.abs() * rate / self.omega_max, sign * (p.d2theta_du2 * rate + p.dtheta_du * rate_du) / self.omega_max);
-        let (r, r_du) = [v_ratio, omega_ratio].into_iter().fold((1.0, 0.0), |best, c| if c.0 > best.0 { c } else { best });
+        let omega_ratio = (
+            p.dtheta_du.abs() * rate / self.omega_max,
+            sign * (p.d2theta_du2 * rate + p.dtheta_du * rate_du) / self.omega_max,
+        );
+        let (r, r_du) =
+            [v_ratio, omega_ratio].into_iter().fold((1.0, 0.0), |best, c| if c.0 > best.0 { c } else { best });
         let scaled = rate / r;
         let scaled_du = (rate_du * r - rate * r_du) / (r * r);
         [scaled, scaled * scaled_du]

@@ -35,7 +35,12 @@ fn boundary_conditions_hold_for_random_states() {
             assert!((xd - state.v * state.theta.cos()).abs() < 1e-9, "case {case} xd");
             assert!((yd - state.v * state.theta.sin()).abs() < 1e-9, "case {case} yd");
             assert!((p.ds_du - state.v).abs() < 1e-9, "case {case} V");
-            assert!(wrap_angle(p.theta - state.theta).abs() < 1e-9, "case {case} θ at t={t}: {} vs {}", p.theta, state.theta);
+            assert!(
+                wrap_angle(p.theta - state.theta).abs() < 1e-9,
+                "case {case} θ at t={t}: {} vs {}",
+                p.theta,
+                state.theta
+            );
         }
         assert_eq!(plan.heading(0.0), plan.point(0.0).theta);
         assert!((plan.heading(0.0) - start.theta).abs() < 1e-9, "θ(0) is start.θ itself, not a 2π copy");
@@ -53,9 +58,11 @@ fn flatness_round_trip_through_the_model() {
     for case in 0..40 {
         let start = random_state(&mut rng, case % 2 == 0);
         let goal = random_state(&mut rng, case % 3 == 0);
-        let Ok(plan) = flat::plan(start, goal, 12.0, FlatOptions::default()) else { continue };
+        let Ok(plan) = flat::plan(start, goal, 12.0, FlatOptions::default()) else {
+            continue;
+        };
         let reference = PathTrajectory::from_flat(plan.clone());
-        let (times, states) = sim::open_loop(&reference, 1e-3).unwrap();
+        let (times, states) = sim::open_loop_extended(&reference, 1e-3).unwrap();
         let worst = times
             .iter()
             .zip(&states)

@@ -13,7 +13,10 @@ fn exact_unicycle_step_is_the_circular_arc() {
         let (v, omega, h) = (rng.random_range(-2.0..2.0), rng.random_range(-3.0..3.0), rng.random_range(0.001..2.0));
         let next = unicycle_step_exact(&state, [v, omega], h);
         let theta = state[2] + omega * h;
-        let expected = [state[0] + v / omega * (theta.sin() - state[2].sin()), state[1] - v / omega * (theta.cos() - state[2].cos())];
+        let expected = [
+            state[0] + v / omega * (theta.sin() - state[2].sin()),
+            state[1] - v / omega * (theta.cos() - state[2].cos()),
+        ];
         assert!((next[0] - expected[0]).abs() < 1e-9 * (1.0 + (v / omega).abs()));
         assert!((next[1] - expected[1]).abs() < 1e-9 * (1.0 + (v / omega).abs()));
         assert_eq!(next[2], theta);
@@ -23,7 +26,12 @@ fn exact_unicycle_step_is_the_circular_arc() {
     assert!((next[0] - (1.0 + 0.3f64.cos())).abs() < 1e-15 && (next[1] - (2.0 + 0.3f64.sin())).abs() < 1e-15);
 }
 
-fn rk4_fine<const N: usize>(step: impl Fn(&[f64; N], f64) -> [f64; N], state: [f64; N], h: f64, substeps: usize) -> [f64; N] {
+fn rk4_fine<const N: usize>(
+    step: impl Fn(&[f64; N], f64) -> [f64; N],
+    state: [f64; N],
+    h: f64,
+    substeps: usize,
+) -> [f64; N] {
     (0..substeps).fold(state, |x, _| step(&x, h / substeps as f64))
 }
 

@@ -29,7 +29,9 @@ fn arc_length_of_closed_forms() {
         assert!((table.u_at(&arc, s) - s).abs() < 1e-10);
     }
     // A flat straight line from rest to rest: length is the distance, inversion is exact.
-    let plan = flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(4.0, 0.0, 0.0, 0.0), 6.0, FlatOptions::default()).unwrap();
+    let plan =
+        flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(4.0, 0.0, 0.0, 0.0), 6.0, FlatOptions::default())
+            .unwrap();
     let table = ArcLength::new(&plan);
     assert!((table.length() - 4.0).abs() < 1e-12);
     for k in 0..=40 {
@@ -69,7 +71,9 @@ fn uniform_law_has_constant_speed() {
     }
     let end = uniform.sample(20.0);
     assert!((end.x - 5.0).abs() < 1e-9 && (end.y - 5.0).abs() < 1e-9);
-    let rest = flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(2.0, 1.0, 0.0, 1.0), 5.0, FlatOptions::default()).unwrap();
+    let rest =
+        flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(2.0, 1.0, 0.0, 1.0), 5.0, FlatOptions::default())
+            .unwrap();
     assert!(matches!(UniformLaw::new(Arc::new(rest), 5.0), Err(Error::Infeasible(_))));
 }
 
@@ -94,14 +98,24 @@ fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64) {
     assert!(active > 100, "a bound is active along the rescaled reference");
     for w in dense.windows(3).step_by(97) {
         let derivative = (w[2].v - w[0].v) / (w[2].t - w[0].t);
-        assert!((derivative - w[1].a).abs() < 1e-3 * (1.0 + w[1].a.abs()), "a = dV/dt at t={}: {} vs {derivative}", w[1].t, w[1].a);
+        assert!(
+            (derivative - w[1].a).abs() < 1e-3 * (1.0 + w[1].a.abs()),
+            "a = dV/dt at t={}: {} vs {derivative}",
+            w[1].t,
+            w[1].a
+        );
     }
     let original: Vec<_> = (0..=4000).map(|k| reference.sample(reference.duration() * k as f64 / 4000.0)).collect();
     let a: Vec<[f64; 2]> = dense.iter().step_by(10).map(|s| [s.x, s.y]).collect();
     let b: Vec<[f64; 2]> = original.iter().map(|s| [s.x, s.y]).collect();
     assert!(path_distance(&a, &b) < 1e-3, "the rescaled path leaves the original");
     let length = ArcLength::new(reference.path().as_ref()).length();
-    assert!(scaled.duration() >= length / v_max * (1.0 - 1e-12), "{} < L/V_max = {}", scaled.duration(), length / v_max);
+    assert!(
+        scaled.duration() >= length / v_max * (1.0 - 1e-12),
+        "{} < L/V_max = {}",
+        scaled.duration(),
+        length / v_max
+    );
     // Independent duration: Simpson's rule on the stretch factor of the original timing.
     let n = 20000;
     let h = reference.duration() / n as f64;
@@ -109,10 +123,12 @@ fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64) {
         let s = reference.sample(t);
         1f64.max(s.v / v_max).max(s.omega.abs() / omega_max)
     };
-    let simpson: f64 = (0..n).map(|k| {
-        let t = k as f64 * h;
-        h / 6.0 * (stretch(t) + 4.0 * stretch(t + 0.5 * h) + stretch(t + h))
-    }).sum();
+    let simpson: f64 = (0..n)
+        .map(|k| {
+            let t = k as f64 * h;
+            h / 6.0 * (stretch(t) + 4.0 * stretch(t + 0.5 * h) + stretch(t + h))
+        })
+        .sum();
     assert!((scaled.duration() - simpson).abs() < 1e-3 * simpson, "{} vs {simpson}", scaled.duration());
     let end = scaled.sample(scaled.duration());
     let goal = reference.sample(reference.duration());
@@ -144,7 +160,13 @@ fn rest_ends_and_westward_rescaled_within_bounds() {
 fn bad_inputs_of_timing() {
     let reference = lecture_plan();
     let (path, law) = (reference.path(), reference.law());
-    let message = |v_max: f64, omega_max: f64, grid: usize| match LectureRescaling::new(path.clone(), law.clone(), v_max, omega_max, grid) {
+    let message = |v_max: f64, omega_max: f64, grid: usize| match LectureRescaling::new(
+        path.clone(),
+        law.clone(),
+        v_max,
+        omega_max,
+        grid,
+    ) {
         Err(e) => e.to_string(),
         Ok(_) => "accepted".into(),
     };

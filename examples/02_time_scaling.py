@@ -1,0 +1,16 @@
+"""The lecture's case: plan in 15 s, then rescale time so that |V| ≤ 0.5 m/s, |ω| ≤ 1 rad/s."""
+
+import math
+
+import numpy as np
+
+import nonholo as nh
+
+plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), tf=15.0)
+scaled = plan.rescaled(v_max=0.5, omega_max=1.0)
+for name, reference in [("flat plan", plan), ("rescaled", scaled)]:
+    s = reference.sample(np.linspace(0, reference.duration, 2001))
+    print(f"{name:10s} T = {reference.duration:6.2f} s  max V = {s.v.max():.3f} m/s  max |ω| = {np.abs(s.omega).max():.3f} rad/s")
+times, states = scaled.open_loop(0.01)
+print(f"open-loop end pose {states[-1].round(4)} (goal x=5, y=5, θ=-π/2)")
+scaled.to_csv("lecture_rescaled.csv", dt=0.05)

@@ -1,0 +1,24 @@
+"""nonholo: motion control for nonholonomic wheeled robots.
+
+Plan by differential flatness, scale time under bounds, simulate. SI units, radians, REP 103
+frames (x forward, y left, θ counter-clockwise); arrays are float64 with time on axis 0.
+"""
+
+from nonholo.errors import InfeasibleError, InvalidInputError
+from nonholo.model import DiffDrive, extended_step, unicycle_step, wrap_angle
+from nonholo.trajectory import FIELDS, State, Trajectory, TrajectorySample, plan_flat
+
+__all__ = [
+    "FIELDS",
+    "DiffDrive",
+    "InfeasibleError",
+    "InvalidInputError",
+    "State",
+    "Trajectory",
+    "TrajectorySample",
+    "extended_step",
+    "plan_flat",
+    "unicycle_step",
+    "wrap_angle",
+]
+__version__ = "0.1.0"

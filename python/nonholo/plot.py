@@ -1,0 +1,60 @@
+"""Figures (matplotlib). Nothing here computes: it draws what the core returned."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from nonholo.trajectory import Trajectory
+
+
+def _pose_arrow(ax: Axes, pose: Sequence[float], color: str, label: str) -> None:
+    x, y, theta = pose[0], pose[1], pose[2]
+    ax.annotate(
+        "", xy=(x + 0.5 * np.cos(theta), y + 0.5 * np.sin(theta)), xytext=(x, y),
+        arrowprops={"arrowstyle": "->", "color": color, "lw": 2},
+    )
+    ax.plot([x], [y], "o", color=color, label=label)
+
+
+def plot_time_scaling(
+    references: dict[str, Trajectory],
+    *,
+    v_max: float,
+    omega_max: float,
+    driven: NDArray[np.float64] | None = None,
+    samples: int = 1500,
+) -> Figure:
+    """Path (top), V(t) and ω(t) against their bounds, one line per reference.
+
+    ``driven``: states (n, ≥2) of a run to draw on the path, e.g. the open-loop run.
+    """
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    grid = fig.add_gridspec(2, 2)
+    ax_path = fig.add_subplot(grid[:, 0])
+    ax_v, ax_w = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    for (name, reference), style in zip(references.items(), ["--", "-", ":", "-."]):
+        s = reference.sample(np.linspace(0.0, reference.duration, samples))
+        label = f"{name} (T = {reference.duration:.2f} s)"
+        ax_path.plot(s.x, s.y, style, label=name)
+        ax_v.plot(s.t, s.v, style, label=label)
+        ax_w.plot(s.t, s.omega, style, label=label)
+    if driven is not None:
+        ax_path.plot(driven[:, 0], driven[:, 1], color="k", lw=0.8, alpha=0.6, label="driven (open loop)")
+    first = next(iter(references.values())).sample([0.0, next(iter(references.values())).duration])
+    _pose_arrow(ax_path, first.pose[0], "tab:green", "start")
+    _pose_arrow(ax_path, first.pose[1], "tab:red", "goal")
+    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="path", aspect="equal")
+    ax_path.legend(loc="best")
+    for ax, bound, name, unit in [(ax_v, v_max, "V", "m/s"), (ax_w, omega_max, "ω", "rad/s")]:
+        ax.axhline(bound, color="tab:red", lw=1, label=f"±{name}_max")
+        ax.axhline(-bound, color="tab:red", lw=1)
+        ax.set(xlabel="t [s]", ylabel=f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    ax_v.set_title("speed and turn rate against their bounds")
+    return fig

@@ -1,0 +1,147 @@
+"""Time-parameterized references: sampling, tables, CSV export, time scaling."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nonholo import _core
+from nonholo.errors import InvalidInputError
+
+FIELDS = ("t", "x", "y", "theta", "v", "omega", "a", "xd", "yd", "xdd", "ydd")
+"""Columns of a sample, in order: time [s], pose [m, m, rad], V [m/s], ω [rad/s], a [m/s²],
+ẋ, ẏ [m/s], ẍ, ÿ [m/s²]."""
+
+
+class State(NamedTuple):
+    """A boundary state of the extended unicycle: position [m], heading [rad], speed [m/s]."""
+
+    x: float
+    y: float
+    theta: float
+    v: float = 0.0
+
+
+@dataclass(frozen=True)
+class TrajectorySample:
+    """Samples of a reference, one array of shape (n,) per field of :data:`FIELDS`."""
+
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    v: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    a: NDArray[np.float64]
+    xd: NDArray[np.float64]
+    yd: NDArray[np.float64]
+    xdd: NDArray[np.float64]
+    ydd: NDArray[np.float64]
+
+    @classmethod
+    def from_array(cls, table: NDArray[np.float64]) -> TrajectorySample:
+        return cls(*(table[:, i] for i in range(len(FIELDS))))
+
+    @property
+    def pose(self) -> NDArray[np.float64]:
+        """Poses, shape (n, 3): [x, y, θ]."""
+        return np.column_stack([self.x, self.y, self.theta])
+
+    def as_array(self) -> NDArray[np.float64]:
+        """All fields, shape (n, 11), columns in the order of :data:`FIELDS`."""
+        return np.column_stack([getattr(self, f) for f in FIELDS])
+
+
+def _times(t: ArrayLike) -> NDArray[np.float64]:
+    times = np.asarray(t, dtype=np.float64)
+    if times.ndim > 1:
+        raise InvalidInputError(f"t has shape {times.shape}, expected a scalar or a 1-D array of times [s]")
+    return np.ascontiguousarray(np.atleast_1d(times))
+
+
+class Trajectory:
+    """A reference on [0, duration]: a geometric path composed with a timing law.
+
+    Every kind (a flat plan, its rescaling, a time-optimal law) is one of these, so every
+    consumer samples them the same way.
+    """
+
+    def __init__(self, core: _core.Trajectory) -> None:
+        self._core = core
+
+    @property
+    def duration(self) -> float:
+        """Duration [s]."""
+        return self._core.duration
+
+    @property
+    def length(self) -> float:
+        """Length of the geometric path [m]."""
+        return self._core.length
+
+    def sample(self, t: ArrayLike) -> TrajectorySample:
+        """Samples at times ``t`` [s], a scalar or 1-D array with values in [0, duration]."""
+        return TrajectorySample.from_array(self._core.sample(_times(t)))
+
+    def table(self, dt: float) -> TrajectorySample:
+        """Samples at 0, dt, 2dt, … and at the final time."""
+        return TrajectorySample.from_array(self._core.table(float(dt)))
+
+    def to_csv(self, path: str | Path, dt: float) -> Path:
+        """Writes :meth:`table` at step ``dt`` [s] as CSV with a header of :data:`FIELDS`."""
+        path = Path(path)
+        with path.open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(FIELDS)
+            writer.writerows(self.table(dt).as_array().tolist())
+        return path
+
+    def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory:
+        """The same path rescaled in time (the lecture's law) so that |V| ≤ v_max [m/s] and
+        |ω| ≤ omega_max [rad/s]: Ṽ = min(V, v_max, omega_max·V/|ω|)."""
+        return Trajectory(self._core.rescaled(v_max=float(v_max), omega_max=float(omega_max), grid=int(grid)))
+
+    def uniform(self, duration: float) -> Trajectory:
+        """The same path at constant speed: s(t) = t·L/duration."""
+        return Trajectory(self._core.uniform(float(duration)))
+
+    def open_loop(self, dt: float, *, model: str = "unicycle") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The reference's inputs integrated through a model by RK4 at step ≤ ``dt`` [s] from
+        its start: ``"unicycle"`` takes (V, ω), states (n, 3) [x, y, θ]; ``"extended"`` takes
+        (a, ω), states (n, 4) [x, y, θ, V]. Returns (times (n,), states)."""
+        return self._core.open_loop(float(dt), model=model)
+
+    def __repr__(self) -> str:
+        return f"Trajectory(duration={self.duration:.6g} s, length={self.length:.6g} m)"
+
+
+def plan_flat(
+    start: State | tuple[float, float, float, float],
+    goal: State | tuple[float, float, float, float],
+    tf: float,
+    *,
+    basis: str = "auto",
+    rest_acceleration: float | None = None,
+) -> Trajectory:
+    """Plans the unicycle from ``start`` to ``goal`` in ``tf`` [s] by differential flatness.
+
+    States are (x [m], y [m], θ [rad], V [m/s]) with V ≥ 0. ``basis``: ``"cubic"`` (the
+    lecture's: position and velocity at both ends; both ends must move), ``"quintic"``
+    (acceleration too, so that a rest end keeps its heading), or ``"auto"`` (cubic unless an
+    end is at rest). ``rest_acceleration`` [m/s²]: tangential acceleration at a rest end,
+    default 6·D/tf² with D the start–goal distance.
+    """
+    return Trajectory(
+        _core.plan_flat(
+            [float(v) for v in start],
+            [float(v) for v in goal],
+            float(tf),
+            basis=basis,
+            rest_acceleration=None if rest_acceleration is None else float(rest_acceleration),
+        )
+    )

@@ -1,0 +1,56 @@
+"""The ``nonholo`` command and the numbered examples run, and what they write is right."""
+
+import subprocess
+import sys
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+
+def test_demo_writes_figure_csv_and_summary(tmp_path):
+    out = tmp_path / "demo"
+    run = subprocess.run(
+        [sys.executable, "-m", "nonholo.cli", "demo", "--out", str(out)], capture_output=True, text=True, check=True
+    )
+    assert "rescaled" in run.stdout and "end-pose error" in run.stdout
+    image = matplotlib.image.imread(out / "demo.png")
+    assert image.shape[0] > 400 and image.shape[1] > 600
+    assert np.std(image[..., :3]) > 0.05, "the figure is not blank"
+    data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    assert data["t"][-1] == pytest.approx(20.11, abs=0.01), "the rescaled lecture case lasts ≈ 20.1 s"
+    assert (data["x"][-1], data["y"][-1]) == pytest.approx((5.0, 5.0), abs=1e-9)
+    assert np.all(np.abs(data["v"]) <= 0.5 + 1e-12) and np.all(np.abs(data["omega"]) <= 1.0 + 1e-12)
+    assert len(data) == int(np.ceil(data["t"][-1] / 0.01)) + 1
+
+
+def test_demo_reports_bad_input_and_exits_2(tmp_path):
+    run = subprocess.run(
+        [sys.executable, "-m", "nonholo.cli", "demo", "--v-max", "-1", "--out", str(tmp_path)],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 2
+    assert run.stderr.strip() == "nonholo demo: v_max=-1.0 must be > 0 [m/s]"
+
+
+@pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("[0-9][0-9]_*.py")), ids=lambda p: p.name)
+def test_example_runs(example, tmp_path):
+    subprocess.run([sys.executable, str(example)], cwd=tmp_path, check=True, capture_output=True, timeout=300)
+
+
+def test_readme_test_command_is_what_ci_runs():
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    marker = "<!-- test-command -->"
+    command = readme.split(marker)[1].split("```bash\n")[1].split("```")[0].strip()
+    assert command in ci
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    readme = (ROOT / "README.md").read_text()
+    code = readme.split("```python\n")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "lecture.csv").stat().st_size > 1000

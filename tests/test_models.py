@@ -1,0 +1,57 @@
+"""Models from Python against closed forms written here."""
+
+import math
+
+import numpy as np
+import pytest
+
+import nonholo as nh
+
+
+def test_unicycle_exact_step_is_the_arc(rng):
+    for _ in range(200):
+        x, y, th = rng.uniform(-3, 3, 3)
+        v, w, h = rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(0.01, 1.0)
+        nx, ny, nth = nh.unicycle_step([x, y, th], [v, w], h)
+        assert nx == pytest.approx(x + v / w * (math.sin(th + w * h) - math.sin(th)), abs=1e-9)
+        assert ny == pytest.approx(y - v / w * (math.cos(th + w * h) - math.cos(th)), abs=1e-9)
+        fine = [x, y, th]
+        for _ in range(50):
+            fine = nh.unicycle_step(fine, [v, w], h / 50, method="rk4")
+        np.testing.assert_allclose(fine, [nx, ny, nth], atol=1e-10)
+
+
+def test_extended_exact_step_matches_fine_rk4(rng):
+    for _ in range(100):
+        state = [*rng.uniform(-3, 3, 3), rng.uniform(-1, 1)]
+        control, h = [rng.uniform(-1, 1), rng.uniform(-2, 2)], rng.uniform(0.05, 1.0)
+        fine = state
+        for _ in range(100):
+            fine = nh.extended_step(fine, control, h / 100, method="rk4")
+        np.testing.assert_allclose(nh.extended_step(state, control, h), fine, atol=1e-10)
+
+
+def test_diff_drive_mapping():
+    drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=10.0)
+    left, right = drive.wheel_speeds(0.4, 1.0)
+    assert (left, right) == pytest.approx(((0.4 - 0.15) / 0.05, (0.4 + 0.15) / 0.05))
+    assert drive.body_velocity(left, right) == pytest.approx([0.4, 1.0])
+    v, w = drive.saturate(1.0, 4.0)
+    assert max(map(abs, drive.wheel_speeds(v, w))) == pytest.approx(10.0)
+    assert w / v == pytest.approx(4.0)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: nh.unicycle_step([0, 0], [1, 0], 0.1), "state has 2 values, expected 3: [x, y, theta]"),
+        (lambda: nh.unicycle_step([0, 0, 0], [1, 0], 0.0), "dt=0.0 must be > 0 [s]"),
+        (lambda: nh.unicycle_step([0, 0, 0], [1, float("nan")], 0.1), "input[1]=NaN must be finite"),
+        (lambda: nh.extended_step([0, 0, 0, 0], [1, 0], 0.1, method="euler"), "method='euler' must be one of 'exact', 'rk4'"),
+        (lambda: nh.DiffDrive(wheel_radius=-0.05, track_width=0.3), "wheel_radius=-0.05 must be > 0 [m]"),
+    ],
+)
+def test_bad_model_inputs(call, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        call()
+    assert str(info.value) == message

@@ -1,0 +1,79 @@
+"""Space–time separation from Python: the lecture's rescaling and the uniform law."""
+
+import math
+
+import numpy as np
+import pytest
+
+import nonholo as nh
+
+
+def lecture_plan():
+    return nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
+
+
+def stretch_oracle(plan, v_max, omega_max, n=40000):
+    """Independent duration: ∫ max(1, V/V_max, |ω|/ω_max) dt by the trapezoid rule."""
+    t = np.linspace(0, plan.duration, n + 1)
+    s = plan.sample(t)
+    r = np.maximum.reduce([np.ones_like(t), s.v / v_max, np.abs(s.omega) / omega_max])
+    return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(t)))
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "tf"),
+    [
+        ((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0),
+        ((0, 0, 0, 0), (4, -3, -math.pi / 2, 0), 6.0),
+        ((5, 0, -math.pi, 0.5), (0, 0, -math.pi, 0.5), 5.0),
+    ],
+)
+def test_rescaled_reference_respects_bounds_on_the_same_path(start, goal, tf):
+    v_max, omega_max = 0.5, 1.0
+    plan = nh.plan_flat(start, goal, tf)
+    scaled = plan.rescaled(v_max=v_max, omega_max=omega_max)
+    s = scaled.sample(np.linspace(0, scaled.duration, 20001))
+    assert np.all(np.abs(s.v) <= v_max * (1 + 1e-12))
+    assert np.all(np.abs(s.omega) <= omega_max * (1 + 1e-12))
+    assert scaled.duration >= plan.length / v_max * (1 - 1e-12)
+    assert scaled.duration == pytest.approx(stretch_oracle(plan, v_max, omega_max), rel=1e-4)
+    original = plan.sample(np.linspace(0, plan.duration, 20001))
+    # Largest distance from the rescaled path to the original (nearest sample).
+    pts = np.column_stack([s.x[::20], s.y[::20]])
+    ref = np.column_stack([original.x, original.y])
+    gaps = np.min(np.linalg.norm(pts[:, None, :] - ref[None, :, :], axis=2), axis=1)
+    assert gaps.max() < 1e-3
+    np.testing.assert_allclose(scaled.sample(scaled.duration).pose, plan.sample(plan.duration).pose, atol=1e-9)
+
+
+def test_rescaling_with_loose_bounds_changes_nothing():
+    plan = lecture_plan()
+    scaled = plan.rescaled(v_max=10.0, omega_max=10.0)
+    assert scaled.duration == pytest.approx(15.0, rel=1e-12)
+    t = np.linspace(0, scaled.duration, 301)
+    np.testing.assert_allclose(scaled.sample(t).as_array(), plan.sample(t).as_array(), atol=1e-9)
+
+
+def test_uniform_law_has_constant_speed():
+    plan = lecture_plan()
+    uniform = plan.uniform(30.0)
+    s = uniform.sample(np.linspace(0, 30, 601))
+    np.testing.assert_allclose(s.v, plan.length / 30.0, rtol=1e-9)
+    with pytest.raises(nh.InfeasibleError, match="comes to rest"):
+        nh.plan_flat((0, 0, 0, 0), (3, 1, 0, 0.5), 5.0).uniform(10.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(v_max=-1.0, omega_max=1.0), "v_max=-1.0 must be > 0 [m/s]"),
+        (dict(v_max=0.0, omega_max=1.0), "v_max=0.0 must be > 0 [m/s]"),
+        (dict(v_max=1.0, omega_max=float("nan")), "omega_max=NaN must be > 0 [rad/s]"),
+        (dict(v_max=1.0, omega_max=float("inf")), "omega_max=inf must be > 0 [rad/s]"),
+        (dict(v_max=1.0, omega_max=1.0, grid=1), "grid=1.0 must be >= 2 (intervals)"),
+    ],
+)
+def test_bad_bounds(kwargs, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        lecture_plan().rescaled(**kwargs)
+    assert str(info.value) == message
