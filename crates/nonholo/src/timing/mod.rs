@@ -5,6 +5,10 @@
 
 use std::sync::Arc;
 
+pub mod optimal;
+
+pub use optimal::{time_optimal, ActiveBound, Limits, OptimalOptions, TimeOptimal};
+
 use crate::error::{positive, Error, Result};
 use crate::path::{ArcLength, Path};
 use crate::quadrature::{uniform_knots, Cumulative};
