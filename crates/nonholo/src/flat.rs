@@ -11,7 +11,7 @@
 
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::geometry::{unwrap_near, wrap_angle};
-use crate::path::{Path, PathPoint};
+use crate::path::{Path, PathPoint, PathRates};
 
 /// A boundary state of the extended unicycle: position [m], heading [rad], speed [m/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -63,31 +63,40 @@ pub struct FlatOptions {
     pub rest_acceleration: Option<f64>,
 }
 
-/// A polynomial Σ c_k t^k.
-#[derive(Debug, Clone, PartialEq)]
-struct Poly(Vec<f64>);
+/// Coefficients a polynomial can hold: degree ≤ 5 (the quintic).
+const COEFFICIENTS: usize = 6;
+
+/// A polynomial Σ c_k t^k of degree < [`COEFFICIENTS`], stored inline so that evaluation is an
+/// unrolled Horner scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Poly([f64; COEFFICIENTS]);
 
 impl Poly {
+    fn from_slice(c: &[f64]) -> Poly {
+        let mut coefficients = [0.0; COEFFICIENTS];
+        coefficients[..c.len()].copy_from_slice(c);
+        Poly(coefficients)
+    }
+
     fn eval(&self, t: f64) -> f64 {
         self.0.iter().rev().fold(0.0, |acc, c| acc * t + c)
     }
 
     fn derivative(&self) -> Poly {
-        Poly(self.0.iter().enumerate().skip(1).map(|(k, c)| k as f64 * c).collect())
+        Poly(std::array::from_fn(|k| if k + 1 < COEFFICIENTS { (k + 1) as f64 * self.0[k + 1] } else { 0.0 }))
     }
 
     /// The quotient of division by t (the constant term, zero by construction, is dropped).
     fn deflate_at_zero(&self) -> Poly {
-        Poly(self.0[1..].to_vec())
+        Poly(std::array::from_fn(|k| if k + 1 < COEFFICIENTS { self.0[k + 1] } else { 0.0 }))
     }
 
     /// The quotient q of p = (t_f − t)·q (synthetic division; the remainder, zero by
     /// construction up to rounding, is dropped).
     fn deflate_at(&self, tf: f64) -> Poly {
-        let n = self.0.len();
-        let mut quotient = vec![0.0; n - 1];
+        let mut quotient = [0.0; COEFFICIENTS];
         let mut carry = 0.0;
-        for k in (1..n).rev() {
+        for k in (1..COEFFICIENTS).rev() {
             carry = self.0[k] + carry * tf;
             quotient[k - 1] = -carry;
         }
@@ -98,13 +107,13 @@ impl Poly {
 /// Coefficients of the cubic with p(0)=p0, ṗ(0)=v0, p(T)=p1, ṗ(T)=v1.
 fn cubic(p0: f64, v0: f64, p1: f64, v1: f64, t: f64) -> Poly {
     let d = p1 - p0;
-    Poly(vec![p0, v0, (3.0 * d - (2.0 * v0 + v1) * t) / t.powi(2), (-2.0 * d + (v0 + v1) * t) / t.powi(3)])
+    Poly::from_slice(&[p0, v0, (3.0 * d - (2.0 * v0 + v1) * t) / t.powi(2), (-2.0 * d + (v0 + v1) * t) / t.powi(3)])
 }
 
 /// Coefficients of the quintic with position, velocity, acceleration given at 0 and T.
 fn quintic(p0: f64, v0: f64, a0: f64, p1: f64, v1: f64, a1: f64, t: f64) -> Poly {
     let d = p1 - p0;
-    Poly(vec![
+    Poly::from_slice(&[
         p0,
         v0,
         0.5 * a0,
@@ -175,7 +184,7 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     let zd = [z[0].derivative(), z[1].derivative()];
     let zdd = [zd[0].derivative(), zd[1].derivative()];
     let deflate = |p: &Poly| {
-        let p = if rest_start { p.deflate_at_zero() } else { p.clone() };
+        let p = if rest_start { p.deflate_at_zero() } else { *p };
         if rest_goal {
             p.deflate_at(tf)
         } else {
@@ -264,7 +273,7 @@ impl FlatTrajectory {
             )));
         }
         // The heading changes by at most max|ω|·Δt between knots; refine until that is < π/4.
-        let omega_peak = times.map(|t| self.point(t).dtheta_du.abs()).fold(0.0, f64::max);
+        let omega_peak = times.map(|t| self.rates(t).dtheta_du.abs()).fold(0.0, f64::max);
         let knots = ((omega_peak * self.tf / (std::f64::consts::PI / 4.0)).ceil() as usize).max(n);
         let mut table = Vec::with_capacity(knots + 1);
         let mut previous = self.start.theta;
@@ -300,8 +309,22 @@ impl Path for FlatTrajectory {
         (0.0, self.tf)
     }
 
-    /// With u = t: ds/du = V, d²s/du² = a, dθ/du = ω, d²θ/du² = ω̇.
     fn point(&self, t: f64) -> PathPoint {
+        let rates = self.rates(t);
+        let theta = if self.heading_knots.is_empty() { self.raw_heading(t) } else { self.heading(t) };
+        PathPoint {
+            x: self.z[0].eval(t),
+            y: self.z[1].eval(t),
+            theta,
+            ds_du: rates.ds_du,
+            d2s_du2: rates.d2s_du2,
+            dtheta_du: rates.dtheta_du,
+            d2theta_du2: rates.d2theta_du2,
+        }
+    }
+
+    /// With u = t: ds/du = V = m|q|, d²s/du² = a, dθ/du = ω = (q × q̇)/|q|², d²θ/du² = ω̇.
+    fn rates(&self, t: f64) -> PathRates {
         let (m, m_rate) = self.rest_factor(t);
         let q = [self.q[0].eval(t), self.q[1].eval(t)];
         let qd = [self.qd[0].eval(t), self.qd[1].eval(t)];
@@ -310,17 +333,11 @@ impl Path for FlatTrajectory {
         let norm = norm2.sqrt();
         let cross = q[0] * qd[1] - q[1] * qd[0];
         let dot = q[0] * qd[0] + q[1] * qd[1];
-        let omega = cross / norm2;
-        let omega_rate = (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2);
-        let theta = if self.heading_knots.is_empty() { q[1].atan2(q[0]) } else { self.heading(t) };
-        PathPoint {
-            x: self.z[0].eval(t),
-            y: self.z[1].eval(t),
-            theta,
+        PathRates {
             ds_du: m * norm,
             d2s_du2: m_rate * norm + m * dot / norm,
-            dtheta_du: omega,
-            d2theta_du2: omega_rate,
+            dtheta_du: cross / norm2,
+            d2theta_du2: (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2),
         }
     }
 }

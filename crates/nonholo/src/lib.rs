@@ -28,6 +28,6 @@ pub use error::{Error, Result};
 pub use flat::{Basis, FlatOptions, FlatState, FlatTrajectory};
 pub use geometry::{wrap_angle, Pose};
 pub use model::DiffDrive;
-pub use path::{ArcLength, Path, PathPoint};
+pub use path::{ArcLength, Path, PathPoint, PathRates};
 pub use timing::{LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
 pub use trajectory::{PathTrajectory, Sample, Trajectory};

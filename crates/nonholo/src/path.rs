@@ -32,6 +32,24 @@ impl PathPoint {
     pub fn curvature(&self) -> f64 {
         self.dtheta_du / self.ds_du
     }
+
+    /// The derivatives alone.
+    pub fn rates(&self) -> PathRates {
+        PathRates { ds_du: self.ds_du, d2s_du2: self.d2s_du2, dtheta_du: self.dtheta_du, d2theta_du2: self.d2theta_du2 }
+    }
+}
+
+/// The derivatives of a path point, all a timing law's bounds depend on.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PathRates {
+    /// ds/du.
+    pub ds_du: f64,
+    /// d²s/du².
+    pub d2s_du2: f64,
+    /// dθ/du.
+    pub dtheta_du: f64,
+    /// d²θ/du².
+    pub d2theta_du2: f64,
 }
 
 /// A geometric path over the parameter interval `domain()`.
@@ -40,6 +58,10 @@ pub trait Path: Send + Sync {
     fn domain(&self) -> (f64, f64);
     /// The point at parameter u (clamped to the domain).
     fn point(&self, u: f64) -> PathPoint;
+    /// The derivatives at u; a path may compute them faster than the whole point.
+    fn rates(&self, u: f64) -> PathRates {
+        self.point(u).rates()
+    }
 }
 
 /// A straight segment by arc length, from (x, y) along heading θ for `length` [m].
@@ -125,7 +147,7 @@ impl ArcLength {
 
     /// Tabulates the arc length of `path`.
     pub fn new(path: &dyn Path) -> Self {
-        ArcLength { table: Cumulative::new(&|u| path.point(u).ds_du, path.domain(), Self::INTERVALS) }
+        ArcLength { table: Cumulative::new(&|u| path.rates(u).ds_du, path.domain(), Self::INTERVALS) }
     }
 
     /// Total length L [m].
@@ -135,11 +157,11 @@ impl ArcLength {
 
     /// s(u) [m].
     pub fn s_at(&self, path: &dyn Path, u: f64) -> f64 {
-        self.table.at(&|u| path.point(u).ds_du, u)
+        self.table.at(&|u| path.rates(u).ds_du, u)
     }
 
     /// u(s): the parameter at arc length s [m].
     pub fn u_at(&self, path: &dyn Path, s: f64) -> f64 {
-        self.table.inverse(&|u| path.point(u).ds_du, s)
+        self.table.inverse(&|u| path.rates(u).ds_du, s)
     }
 }

@@ -80,13 +80,18 @@ fn random_paths_converge_and_respect_bounds() {
         let path = plan.path().as_ref();
         let l = limits(0.8, 1.0, 0.5, 1.5);
         let (v0, v1) = (plan.sample(0.0).v.min(0.3), plan.sample(plan.duration()).v.min(0.3));
-        let ends = [if path.point(0.0).ds_du == 0.0 { 0.0 } else { v0 }, if plan.sample(plan.duration()).v == 0.0 { 0.0 } else { v1 }];
+        let ends = [
+            if path.point(0.0).ds_du == 0.0 { 0.0 } else { v0 },
+            if plan.sample(plan.duration()).v == 0.0 { 0.0 } else { v1 },
+        ];
         let Ok(coarse) = time_optimal(path, &l, ends[0], ends[1], OptimalOptions::default()) else { continue };
         let fine = solve(path, &l, ends, 10 * coarse.law.knots().len());
         let (tc, tf) = (coarse.law.duration(), fine.law.duration());
         assert!((tc - tf).abs() <= 1e-3 * tf, "grid convergence: {tc} vs {tf}");
         let reference = plan.with_law(Arc::new(coarse.law.clone()));
-        for &t in coarse.law.knot_times() {
+        for (k, &t) in coarse.law.knot_times().iter().enumerate() {
+            let u = reference.law().at_time(t);
+            assert_eq!(u[0], coarse.law.knots()[k], "knot {k} of {}", coarse.law.knots().len());
             check_bounds(&reference, t, &l, 1e-9);
         }
         let n = 20 * coarse.law.knots().len();
@@ -98,7 +103,12 @@ fn random_paths_converge_and_respect_bounds() {
         let v_ends = [plan.sample(0.0).v.min(0.8), plan.sample(plan.duration()).v.min(0.8)];
         let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.8, 1.0, 4000).unwrap();
         let optimal = solve(path, &loose, v_ends, 1000);
-        assert!(optimal.law.duration() <= lecture.duration() * (1.0 + 1e-4), "{} > {}", optimal.law.duration(), lecture.duration());
+        assert!(
+            optimal.law.duration() <= lecture.duration() * (1.0 + 1e-4),
+            "{} > {}",
+            optimal.law.duration(),
+            lecture.duration()
+        );
         checked += 1;
     }
 }
@@ -108,7 +118,9 @@ fn check_bounds(reference: &PathTrajectory, t: f64, l: &Limits, tolerance: f64) 
     let u = reference.law().at_time(t);
     let p = reference.path().point(u[0]);
     let omega_dot = p.d2theta_du2 * u[1] * u[1] + p.dtheta_du * u[2];
-    for (value, bound, name) in [(s.v, l.v_max, "V"), (s.omega, l.omega_max, "ω"), (s.a, l.a_max, "a"), (omega_dot, l.omega_dot_max, "ω̇")] {
+    for (value, bound, name) in
+        [(s.v, l.v_max, "V"), (s.omega, l.omega_max, "ω"), (s.a, l.a_max, "a"), (omega_dot, l.omega_dot_max, "ω̇")]
+    {
         assert!(value.abs() <= bound * (1.0 + tolerance), "t={t}: |{name}|={} > {bound}", value.abs());
     }
 }
@@ -121,7 +133,9 @@ fn lecture_case_starts_and_ends_at_its_speeds() {
     let plan = PathTrajectory::from_flat(flat::plan(start, goal, 15.0, FlatOptions::default()).unwrap());
     let result = solve(plan.path().as_ref(), &limits(0.5, 1.0, 0.5, 2.0), [0.5, 0.5], 1000);
     let reference = plan.with_law(Arc::new(result.law.clone()));
-    assert!((reference.sample(0.0).v - 0.5).abs() < 1e-9 && (reference.sample(reference.duration()).v - 0.5).abs() < 1e-9);
+    assert!(
+        (reference.sample(0.0).v - 0.5).abs() < 1e-9 && (reference.sample(reference.duration()).v - 0.5).abs() < 1e-9
+    );
     let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, 1000).unwrap();
     assert!(result.law.duration() < lecture.duration(), "{} vs {}", result.law.duration(), lecture.duration());
     assert!(result.active.contains(&ActiveBound::Speed) && result.active.contains(&ActiveBound::TurnRate));
@@ -148,7 +162,10 @@ fn infeasible_ends_and_bad_limits_say_why() {
         Err(e) => (matches!(e, Error::Infeasible(_)), e.to_string()),
         Ok(_) => (false, "accepted".into()),
     };
-    assert_eq!(message(0.8, 0.0, &l), (true, "v_start=0.8 m/s exceeds the bound v_max at the start of the path".into()));
+    assert_eq!(
+        message(0.8, 0.0, &l),
+        (true, "v_start=0.8 m/s exceeds the bound v_max at the start of the path".into())
+    );
     assert_eq!(message(0.0, 0.6, &l), (true, "v_end=0.6 m/s exceeds the bound v_max at the end of the path".into()));
     // Braking from 0.5 m/s at 0.1 m/s² takes 1.25 m; the segment has 1 m: √(2·0.1·1) m/s at most.
     let (infeasible, text) = message(0.5, 0.0, &l);
@@ -157,6 +174,9 @@ fn infeasible_ends_and_bad_limits_say_why() {
     let allowed: f64 = text.strip_prefix(prefix).and_then(|t| t.strip_suffix(" m/s there")).unwrap().parse().unwrap();
     assert!((allowed - 0.2f64.sqrt()).abs() < 1e-12, "{text}");
     assert_eq!(message(0.0, 0.0, &limits(INF, 1.0, 1.0, 1.0)), (false, "v_max=inf must be > 0 [m/s]".into()));
-    assert_eq!(message(0.0, 0.0, &limits(1.0, 1.0, -1.0, 1.0)), (false, "a_max=-1.0 must be > 0 [m/s^2] (inf for no bound)".into()));
+    assert_eq!(
+        message(0.0, 0.0, &limits(1.0, 1.0, -1.0, 1.0)),
+        (false, "a_max=-1.0 must be > 0 [m/s^2] (inf for no bound)".into())
+    );
     assert_eq!(message(-0.1, 0.0, &l), (false, "v_start=-0.1 must be >= 0 [m/s]".into()));
 }

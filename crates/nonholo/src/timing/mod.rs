@@ -43,26 +43,34 @@ impl PhaseProfile {
                 allowed: "one value per knot, at least 2 knots".into(),
             });
         }
+        if let Some(k) = rate.iter().position(|r| !r.is_finite() || *r < 0.0) {
+            return Err(Error::invalid(format!("rate[{k}]"), rate[k], "finite and >= 0"));
+        }
+        PhaseProfile::from_squared_rates(u, rate.iter().map(|r| r * r).collect())
+    }
+
+    /// A profile from knots and u̇² ≥ 0 there, as a time-scaling algorithm computes it.
+    pub(crate) fn from_squared_rates(u: Vec<f64>, rate2: Vec<f64>) -> Result<Self> {
         let mut t = Vec::with_capacity(u.len());
         t.push(0.0);
+        let mut previous = rate2[0].max(0.0).sqrt();
         for k in 0..u.len() - 1 {
-            let (du, rates) = (u[k + 1] - u[k], rate[k] + rate[k + 1]);
+            let du = u[k + 1] - u[k];
             if du.is_nan() || du <= 0.0 {
                 return Err(Error::invalid(format!("u[{}]", k + 1), u[k + 1], format!("> u[{k}]={:?}", u[k])));
             }
-            if !(rate[k] >= 0.0 && rate[k].is_finite()) {
-                return Err(Error::invalid(format!("rate[{k}]"), rate[k], "finite and >= 0"));
-            }
-            if rates.is_nan() || rates <= 0.0 {
+            let next = rate2[k + 1].max(0.0).sqrt();
+            if previous + next <= 0.0 {
                 return Err(Error::Infeasible(format!(
                     "the timing law stops between u={:?} and u={:?}",
                     u[k],
                     u[k + 1]
                 )));
             }
-            t.push(t[k] + 2.0 * du / rates);
+            t.push(t[k] + 2.0 * du / (previous + next));
+            previous = next;
         }
-        Ok(PhaseProfile { rate2: rate.iter().map(|r| r * r).collect(), u, t })
+        Ok(PhaseProfile { rate2, u, t })
     }
 
     /// The law u = t on [u0, u1] (u̇ = 1).
@@ -124,7 +132,7 @@ impl UniformLaw {
     pub fn new(path: Arc<dyn Path>, duration: f64) -> Result<Self> {
         positive("duration", duration, "s")?;
         if let Some(u) =
-            uniform_knots(path.domain(), 256).find(|&u| path.point(u).ds_du.is_nan() || path.point(u).ds_du <= 0.0)
+            uniform_knots(path.domain(), 256).find(|&u| path.rates(u).ds_du.is_nan() || path.rates(u).ds_du <= 0.0)
         {
             return Err(Error::Infeasible(format!(
                 "uniform timing s = t*L/T is undefined on this path: it comes to rest at u={u:?}, where its curvature is unbounded; use the bound-enforcing rescaling"
@@ -152,7 +160,7 @@ impl TimingLaw for UniformLaw {
     }
 
     fn phase_at(&self, u: f64) -> [f64; 2] {
-        let p = self.path.point(u);
+        let p = self.path.rates(u);
         let rate = self.speed() / p.ds_du;
         // (ds/du)·u̇ is constant, so d²s/du²·u̇² + ds/du·ü = 0.
         [rate, -p.d2s_du2 * rate * rate / p.ds_du]
@@ -215,7 +223,7 @@ impl TimingLaw for LectureRescaling {
     }
 
     fn phase_at(&self, u: f64) -> [f64; 2] {
-        let p = self.path.point(u);
+        let p = self.path.rates(u);
         let [rate, accel] = self.nominal.phase_at(u);
         let rate_du = accel / rate; // d(u̇)/du of the nominal
                                     // The stretch r and dr/du on its active branch.

@@ -7,17 +7,17 @@
 //! 2018, "A new approach to time-optimal path parameterization based on reachability
 //! analysis") gives the optimum: a backward pass computes the controllable set K_i of x at
 //! each knot by a two-variable linear program, a forward pass takes the largest ü that stays
-//! controllable. Each interval's ü must satisfy the acceleration rows at both of its ends, so
-//! the bounds hold exactly at every knot, whichever interval a sample falls in. The passes are
-//! implicit in ü (the row is imposed where it acts), which keeps them stable at inflection
-//! points, where the ω̇ bound is stiff. The grid is refined until the bounds also hold within
-//! the tolerance at every interval midpoint.
+//! controllable. The bounds hold exactly at every knot (the last one too). The passes are implicit in ü (the row
+//! is imposed where it acts), which keeps them stable at inflection points, where the ω̇ bound
+//! is stiff. The grid is refined locally where the active bound
+//! switches (a switch inside an interval costs O(Δu²) of time) and where a bound is broken at
+//! an interval's midpoint by more than the tolerance.
 
 use std::time::{Duration, Instant};
 
 use crate::error::{non_negative, positive, positive_or_inf, Error, Result};
 use crate::model::DiffDrive;
-use crate::path::{Path, PathPoint};
+use crate::path::{Path, PathRates};
 use crate::quadrature::uniform_knots;
 use crate::timing::PhaseProfile;
 
@@ -77,25 +77,27 @@ impl ActiveBound {
     }
 }
 
-/// Rounds of refinement at the intervals where the active bound switches.
-const SWITCH_ROUNDS: usize = 2;
 /// Parts an interval is split into when refined.
-const SPLIT: usize = 8;
+const SPLIT: usize = 16;
 
 /// Options of [`time_optimal`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalOptions {
     /// Number of uniform grid intervals before refinement, ≥ 2.
     pub grid: usize,
-    /// Largest bound ratio allowed at interval midpoints (0.01: within 1 %).
+    /// Largest excess of a bound allowed between knots (0.01: within 1 %), checked at each
+    /// interval's midpoint and far end; intervals beyond it are split. `f64::INFINITY`
+    /// switches this refinement off.
     pub between_tolerance: f64,
+    /// Rounds of splitting the intervals where the active bound switches (0: none).
+    pub switch_rounds: usize,
     /// Largest number of grid intervals the refinement may reach.
     pub max_grid: usize,
 }
 
 impl Default for OptimalOptions {
     fn default() -> Self {
-        OptimalOptions { grid: 1000, between_tolerance: 0.01, max_grid: 1_000_000 }
+        OptimalOptions { grid: 1000, between_tolerance: 0.01, switch_rounds: 1, max_grid: 1_000_000 }
     }
 }
 
@@ -106,7 +108,7 @@ pub struct TimeOptimal {
     pub law: PhaseProfile,
     /// The bound active at each knot.
     pub active: Vec<ActiveBound>,
-    /// Largest ratio |value|/bound over the interval midpoints (≤ 1 + tolerance).
+    /// Largest ratio |value|/bound between knots (at interval midpoints and far ends).
     pub between_ratio: f64,
     /// Rounds of local grid refinement.
     pub refinements: usize,
@@ -117,110 +119,151 @@ pub struct TimeOptimal {
 /// An interval [lo, hi] of x = u̇².
 type Interval = [f64; 2];
 
-/// Lines p + q·x bounding ü from one side.
+/// A grid knot: parameter, path derivatives, velocity cap on x and the bound that sets it.
 #[derive(Clone, Copy)]
-struct Lines {
-    p: [f64; 5],
-    q: [f64; 5],
-    row: [usize; 5],
-    len: usize,
+struct Knot {
+    u: f64,
+    rates: PathRates,
+    cap: f64,
+    cap_bound: ActiveBound,
 }
 
-impl Lines {
-    const EMPTY: Lines = Lines { p: [0.0; 5], q: [0.0; 5], row: [0; 5], len: 0 };
-
-    fn push(&mut self, p: f64, q: f64, row: usize) {
-        self.p[self.len] = p;
-        self.q[self.len] = q;
-        self.row[self.len] = row;
-        self.len += 1;
-    }
-
-    fn min_at(&self, x: f64) -> f64 {
-        (0..self.len).map(|k| self.p[k] + self.q[k] * x).fold(f64::INFINITY, f64::min)
+impl Knot {
+    fn new(path: &dyn Path, u: f64, limits: &Limits) -> Knot {
+        let rates = path.rates(u);
+        let (cap, cap_bound) = velocity_cap(&rates, limits);
+        Knot { u, rates, cap, cap_bound }
     }
 }
 
-/// The per-interval data: acceleration rows |α·ü + β·x| ≤ bound, the velocity cap on x.
+/// The acceleration rows of an interval: |α·ü + β·x| ≤ bound for (α, β) = (σ, σ′) [a] and
+/// (θ′, θ″) [ω̇] at its first knot a, solved for ü as q·x − reach ≤ ü ≤ q·x + reach. The last
+/// interval also carries the rows of its far knot b, which only it reaches.
 #[derive(Clone, Copy)]
 struct Stage {
-    rows: [[f64; 3]; 4],
-    rows_len: usize,
-    cap: f64,
-    step: f64, // 2Δu
+    q: [f64; 4],
+    reach: [f64; 4],
+    /// Per row, 1/g with g = 1 + q·step, and reach·step: x_b ∈ [g·x − R, g·x + R].
+    inv_g: [f64; 4],
+    reach_step: [f64; 4],
+    kind: [ActiveBound; 4],
+    rows: usize,
+    /// Rows 0..near are knot a's, near..rows knot b's.
+    near: usize,
+    /// x ≤ this, from the cap, the rows with no ü term, and each pair of rows together.
+    x_max: f64,
+    /// 2Δu: x_b = x_a + step·ü.
+    step: f64,
 }
 
 impl Stage {
-    /// ü bounds as lines in x from the rows and the next knot's set; x bounds of rows with
-    /// α = 0 go into `x_range`.
-    fn lines(&self, next: Interval, x_range: &mut Interval) -> (Lines, Lines) {
-        let (mut lower, mut upper) = (Lines::EMPTY, Lines::EMPTY);
-        for (k, &[alpha, beta, bound]) in self.rows[..self.rows_len].iter().enumerate() {
+    fn new(a: &Knot, b: &Knot, limits: &Limits, last: bool) -> Stage {
+        let step = 2.0 * (b.u - a.u);
+        let mut stage = Stage {
+            q: [0.0; 4],
+            reach: [0.0; 4],
+            inv_g: [0.0; 4],
+            reach_step: [0.0; 4],
+            kind: [ActiveBound::None; 4],
+            rows: 0,
+            near: 0,
+            x_max: a.cap,
+            step,
+        };
+        let (ra, rb) = (&a.rates, &b.rates);
+        let (accel, turn) = (ActiveBound::Acceleration, ActiveBound::TurnAcceleration);
+        let near =
+            [(ra.ds_du, ra.d2s_du2, limits.a_max, accel), (ra.dtheta_du, ra.d2theta_du2, limits.omega_dot_max, turn)];
+        // At b, x_b = x_a + step·ü: (α_b + step·β_b)·ü + β_b·x_a.
+        let far = [
+            (rb.ds_du + step * rb.d2s_du2, rb.d2s_du2, limits.a_max, accel),
+            (rb.dtheta_du + step * rb.d2theta_du2, rb.d2theta_du2, limits.omega_dot_max, turn),
+        ];
+        for (k, &(alpha, beta, bound, kind)) in near.iter().chain(if last { &far[..] } else { &[] }).enumerate() {
+            if k == near.len() {
+                stage.near = stage.rows;
+            }
+            if !bound.is_finite() {
+                continue;
+            }
             if alpha == 0.0 {
                 if beta != 0.0 {
-                    x_range[1] = x_range[1].min(bound / beta.abs());
+                    stage.x_max = stage.x_max.min(bound / beta.abs());
                 }
                 continue;
             }
-            let (p_lo, p_hi) = if alpha > 0.0 { (-bound / alpha, bound / alpha) } else { (bound / alpha, -bound / alpha) };
-            lower.push(p_lo, -beta / alpha, k);
-            upper.push(p_hi, -beta / alpha, k);
+            let inv = 1.0 / alpha;
+            let (q, reach) = (-beta * inv, (bound * inv).abs());
+            stage.q[stage.rows] = q;
+            stage.reach[stage.rows] = reach;
+            stage.inv_g[stage.rows] = 1.0 / (1.0 + q * step);
+            stage.reach_step[stage.rows] = reach * step;
+            stage.kind[stage.rows] = kind;
+            stage.rows += 1;
         }
-        let inv = 1.0 / self.step;
-        lower.push(next[0] * inv, -inv, usize::MAX);
-        if next[1].is_finite() {
-            upper.push(next[1] * inv, -inv, usize::MAX);
+        if !last {
+            stage.near = stage.rows;
         }
-        (lower, upper)
+        // Two rows' ü intervals overlap where |q_j − q_k|·x ≤ reach_j + reach_k.
+        for j in 0..stage.rows {
+            for k in j + 1..stage.rows {
+                let gap = (stage.q[j] - stage.q[k]).abs();
+                if gap > 0.0 {
+                    stage.x_max = stage.x_max.min((stage.reach[j] + stage.reach[k]) / gap);
+                }
+            }
+        }
+        stage
     }
 
-    /// The set of x at this knot from which some ü keeps every row and reaches `next`.
+    /// The x at knot a from which some ü keeps every row and reaches `next` at knot b: the
+    /// linear program in (x, ü), reduced per row to x_b ∈ [g·x − R, g·x + R] meeting `next`.
     fn controllable(&self, next: Interval) -> Option<Interval> {
-        let mut range = [0.0, self.cap];
-        let (lower, upper) = self.lines(next, &mut range);
-        for j in 0..lower.len {
-            for k in 0..upper.len {
-                if lower.row[j] == upper.row[k] && lower.row[j] != usize::MAX {
-                    continue; // both sides of one row: always compatible
-                }
-                let (c, d) = (lower.q[j] - upper.q[k], upper.p[k] - lower.p[j]);
-                if c > 0.0 {
-                    range[1] = range[1].min(d / c);
-                } else if c < 0.0 {
-                    range[0] = range[0].max(d / c);
-                } else if d < 0.0 {
-                    return None;
-                }
+        let mut range = [0.0, self.x_max];
+        for k in 0..self.rows {
+            let (inv_g, reach) = (self.inv_g[k], self.reach_step[k]);
+            let (lo, hi) = ((next[0] - reach) * inv_g, (next[1] + reach) * inv_g);
+            // g = 0 gives inv_g = ±∞: the range is then all or nothing, as it should be.
+            if inv_g > 0.0 {
+                range[0] = range[0].max(lo);
+                range[1] = range[1].min(hi);
+            } else {
+                range[0] = range[0].max(hi);
+                range[1] = range[1].min(lo);
             }
         }
         (range[0] <= range[1] * (1.0 + 1e-12) + 1e-300).then_some([range[0], range[1].max(range[0])])
     }
 
-    /// The largest ü at x that keeps every row and reaches `next`.
-    fn greatest_accel(&self, x: f64, next: Interval) -> f64 {
-        let mut range = [0.0, f64::INFINITY];
-        let (_, upper) = self.lines(next, &mut range);
-        upper.min_at(x)
+    /// The acceleration row among `rows` that is at its bound for (x, ü), if any.
+    fn active_row(&self, x: f64, accel: f64, rows: std::ops::Range<usize>) -> Option<ActiveBound> {
+        rows.into_iter().find(|&k| (accel - self.q[k] * x).abs() >= (1.0 - 1e-6) * self.reach[k]).map(|k| self.kind[k])
+    }
+
+    /// The largest ü at x that keeps both rows and stays at most `next_hi` at knot b.
+    fn greatest_accel(&self, x: f64, next_hi: f64) -> f64 {
+        (0..self.rows).map(|k| self.q[k] * x + self.reach[k]).fold((next_hi - x) / self.step, f64::min)
     }
 }
 
-/// Velocity caps at a path point: (cap on x, the bound that sets it).
-fn velocity_cap(p: &PathPoint, limits: &Limits) -> (f64, ActiveBound) {
-    // The faster wheel turns at (|V| + b|ω|/2)/r.
-    let wheel = limits.drive.map_or(f64::INFINITY, |d| {
-        d.wheel_speed_max() * d.wheel_radius() / (p.ds_du.abs() + 0.5 * d.track_width() * p.dtheta_du.abs())
+/// Velocity cap on x at a path point, and the bound that sets it: x ≤ 1/max((σ/v_max)²,
+/// (θ′/ω_max)², ((|σ| + b|θ′|/2)/(r·w_max))²).
+fn velocity_cap(p: &PathRates, limits: &Limits) -> (f64, ActiveBound) {
+    let wheel = limits.drive.map_or(0.0, |d| {
+        (p.ds_du.abs() + 0.5 * d.track_width() * p.dtheta_du.abs()) / (d.wheel_speed_max() * d.wheel_radius())
     });
-    [
-        (limits.v_max / p.ds_du.abs(), ActiveBound::Speed),
-        (limits.omega_max / p.dtheta_du.abs(), ActiveBound::TurnRate),
+    let (ratio, bound) = [
+        (p.ds_du / limits.v_max, ActiveBound::Speed),
+        (p.dtheta_du / limits.omega_max, ActiveBound::TurnRate),
         (wheel, ActiveBound::WheelSpeed),
     ]
     .into_iter()
-    .fold((f64::INFINITY, ActiveBound::None), |m, (c, b)| if c * c < m.0 { (c * c, b) } else { m })
+    .fold((0.0, ActiveBound::None), |m, (r, b)| if r.abs() > m.0 { (r.abs(), b) } else { m });
+    (1.0 / (ratio * ratio), bound)
 }
 
-/// Ratios |value|/bound of every bound at a point with x = u̇² and ü, with their names.
-fn bound_ratios(p: &PathPoint, x: f64, accel: f64, limits: &Limits) -> [(f64, ActiveBound); 5] {
+/// The largest ratio |value|/bound at a point with x = u̇² and ü, and its bound.
+fn worst_ratio(p: &PathRates, x: f64, accel: f64, limits: &Limits) -> (f64, ActiveBound) {
     let rate = x.max(0.0).sqrt();
     let wheel = limits.drive.map_or(0.0, |d| {
         let [l, r] = d.wheel_speeds(p.ds_du * rate, p.dtheta_du * rate);
@@ -233,15 +276,13 @@ fn bound_ratios(p: &PathPoint, x: f64, accel: f64, limits: &Limits) -> [(f64, Ac
         ((p.d2s_du2 * x + p.ds_du * accel).abs() / limits.a_max, ActiveBound::Acceleration),
         ((p.d2theta_du2 * x + p.dtheta_du * accel).abs() / limits.omega_dot_max, ActiveBound::TurnAcceleration),
     ]
-}
-
-fn worst(ratios: &[(f64, ActiveBound); 5]) -> (f64, ActiveBound) {
-    ratios.iter().copied().fold((0.0, ActiveBound::None), |m, c| if c.0 > m.0 { c } else { m })
+    .into_iter()
+    .fold((0.0, ActiveBound::None), |m, c| if c.0 > m.0 { c } else { m })
 }
 
 /// x at an end of the path for a speed v [m/s]; `None` where the parameterization is at rest
 /// (ds/du = 0), where every x gives V = 0.
-fn end_condition(p: &PathPoint, v: f64, name: &str) -> Result<Option<f64>> {
+fn end_condition(p: &PathRates, v: f64, name: &str) -> Result<Option<f64>> {
     if p.ds_du == 0.0 {
         if v != 0.0 {
             return Err(Error::Infeasible(format!("{name}={v:?} m/s is impossible: the path is at rest at that end")));
@@ -251,73 +292,94 @@ fn end_condition(p: &PathPoint, v: f64, name: &str) -> Result<Option<f64>> {
     Ok(Some((v / p.ds_du).powi(2)))
 }
 
-/// The profile x_k on one grid; the knots' path points are given.
-fn solve_grid(knots: &[f64], points: &[PathPoint], limits: &Limits, ends: [Option<f64>; 2], v_ends: [f64; 2]) -> Result<Vec<f64>> {
+/// The optimal x_k on one grid and the bound active at each knot: backward pass of
+/// controllable sets, forward greedy pass.
+fn solve_grid(
+    knots: &[Knot],
+    limits: &Limits,
+    ends: [Option<f64>; 2],
+    v_ends: [f64; 2],
+    sets: &mut Vec<Interval>,
+) -> Result<(Vec<f64>, Vec<ActiveBound>)> {
     let n = knots.len() - 1;
-    let caps: Vec<(f64, ActiveBound)> = points.iter().map(|p| velocity_cap(p, limits)).collect();
-    let stage = |i: usize| {
-        let (a, b) = (&points[i], &points[i + 1]);
-        let step = 2.0 * (knots[i + 1] - knots[i]);
-        let mut rows = [[0.0; 3]; 4];
-        let mut len = 0;
-        for (alpha0, beta0, alpha1, beta1, bound) in [
-            (a.ds_du, a.d2s_du2, b.ds_du, b.d2s_du2, limits.a_max),
-            (a.dtheta_du, a.d2theta_du2, b.dtheta_du, b.d2theta_du2, limits.omega_dot_max),
-        ] {
-            if bound.is_finite() {
-                rows[len] = [alpha0, beta0, bound];
-                // At the far end x = x_i + step·ü: (α1 + step·β1)·ü + β1·x_i.
-                rows[len + 1] = [alpha1 + step * beta1, beta1, bound];
-                len += 2;
-            }
-        }
-        Stage { rows, rows_len: len, cap: caps[i].0, step }
-    };
-    let last = ends[1].map_or([0.0, caps[n].0], |x| [x, x]);
-    if last[0] > caps[n].0 * (1.0 + 1e-12) {
-        let bound = caps[n].1.name();
-        return Err(Error::Infeasible(format!("v_end={:?} m/s exceeds the bound {bound} at the end of the path", v_ends[1])));
+    let last = ends[1].map_or([0.0, knots[n].cap], |x| [x, x]);
+    if last[0] > knots[n].cap * (1.0 + 1e-12) {
+        let bound = knots[n].cap_bound.name();
+        return Err(Error::Infeasible(format!(
+            "v_end={:?} m/s exceeds the bound {bound} at the end of the path",
+            v_ends[1]
+        )));
     }
-    let mut sets = vec![[0.0; 2]; n + 1];
+    sets.clear();
+    sets.resize(n + 1, [0.0; 2]);
     sets[n] = last;
+    // Backward pass; the stages are kept, last first, for the forward pass.
+    let mut stages = Vec::with_capacity(n);
     for i in (0..n).rev() {
-        sets[i] = stage(i).controllable(sets[i + 1]).ok_or_else(|| {
+        let stage = Stage::new(&knots[i], &knots[i + 1], limits, i + 1 == n);
+        sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| {
             Error::Infeasible(format!(
                 "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
-                knots[i], v_ends[1]
+                knots[i].u, v_ends[1]
             ))
         })?;
+        stages.push(stage);
     }
     let x0 = match ends[0] {
         Some(x) => x,
         None if sets[0][1].is_finite() => sets[0][1],
-        None => return Err(Error::Infeasible("the speed at the start is unbounded: set a finite omega_max or a_max".into())),
+        None => {
+            return Err(Error::Infeasible(
+                "the speed at the start is unbounded: set a finite omega_max or a_max".into(),
+            ))
+        }
     };
-    if x0 > caps[0].0 * (1.0 + 1e-12) {
-        let bound = caps[0].1.name();
-        return Err(Error::Infeasible(format!("v_start={:?} m/s exceeds the bound {bound} at the start of the path", v_ends[0])));
+    if x0 > knots[0].cap * (1.0 + 1e-12) {
+        let bound = knots[0].cap_bound.name();
+        return Err(Error::Infeasible(format!(
+            "v_start={:?} m/s exceeds the bound {bound} at the start of the path",
+            v_ends[0]
+        )));
     }
     if x0 > sets[0][1] * (1.0 + 1e-9) + 1e-300 || x0 < sets[0][0] * (1.0 - 1e-9) {
         return Err(Error::Infeasible(format!(
             "v_start={:?} m/s cannot be brought within the bounds in time: the path allows at most {:?} m/s there",
             v_ends[0],
-            sets[0][1].sqrt() * points[0].ds_du
+            sets[0][1].sqrt() * knots[0].rates.ds_du
         )));
     }
     let mut x = Vec::with_capacity(n + 1);
     x.push(x0);
-    for i in 0..n {
-        let s = stage(i);
-        let accel = s.greatest_accel(x[i], sets[i + 1]);
-        x.push((x[i] + s.step * accel).clamp(sets[i + 1][0], sets[i + 1][1]));
+    for (i, stage) in stages.iter().rev().enumerate() {
+        let accel = stage.greatest_accel(x[i], sets[i + 1][1]);
+        x.push((x[i] + stage.step * accel).clamp(sets[i + 1][0], sets[i + 1][1]));
     }
-    Ok(x)
+    // The bound at each knot: a velocity cap, else an acceleration row at its limit (the
+    // last knot: the far rows of the last interval, in terms of that interval's start).
+    let active = (0..=n)
+        .map(|i| {
+            if x[i] >= knots[i].cap * (1.0 - 1e-6) {
+                return knots[i].cap_bound;
+            }
+            let j = i.min(n - 1);
+            let stage = &stages[n - 1 - j];
+            let rows = if i < n { 0..stage.near } else { stage.near..stage.rows };
+            stage.active_row(x[j], (x[j + 1] - x[j]) / stage.step, rows).unwrap_or(ActiveBound::None)
+        })
+        .collect();
+    Ok((x, active))
 }
 
 /// The time-optimal timing law of `path` under `limits`, from speed `v_start` to `v_end`
 /// [m/s] (≥ 0). At an end where the path's parameterization is at rest (ds/du = 0) the speed
 /// must be 0 and the law is free there.
-pub fn time_optimal(path: &dyn Path, limits: &Limits, v_start: f64, v_end: f64, options: OptimalOptions) -> Result<TimeOptimal> {
+pub fn time_optimal(
+    path: &dyn Path,
+    limits: &Limits,
+    v_start: f64,
+    v_end: f64,
+    options: OptimalOptions,
+) -> Result<TimeOptimal> {
     let clock = Instant::now();
     limits.validate()?;
     non_negative("v_start", v_start, "m/s")?;
@@ -325,59 +387,66 @@ pub fn time_optimal(path: &dyn Path, limits: &Limits, v_start: f64, v_end: f64, 
     if options.grid < 2 {
         return Err(Error::invalid("grid", options.grid as f64, ">= 2 (intervals)"));
     }
-    positive("between_tolerance", options.between_tolerance, "")?;
+    positive_or_inf("between_tolerance", options.between_tolerance, "")?;
     let domain = path.domain();
     let ends = [
-        end_condition(&path.point(domain.0), v_start, "v_start")?,
-        end_condition(&path.point(domain.1), v_end, "v_end")?,
+        end_condition(&path.rates(domain.0), v_start, "v_start")?,
+        end_condition(&path.rates(domain.1), v_end, "v_end")?,
     ];
-    let mut knots: Vec<f64> = uniform_knots(domain, options.grid).collect();
+    let check_between = options.between_tolerance.is_finite();
+    let mut knots: Vec<Knot> = uniform_knots(domain, options.grid).map(|u| Knot::new(path, u, limits)).collect();
+    let midpoint = |a: &Knot, b: &Knot| path.rates(0.5 * (a.u + b.u));
+    let mut mids: Vec<PathRates> =
+        if check_between { knots.windows(2).map(|w| midpoint(&w[0], &w[1])).collect() } else { Vec::new() };
+    let mut sets = Vec::with_capacity(knots.len());
     let mut refinements = 0;
     loop {
-        let points: Vec<PathPoint> = knots.iter().map(|&u| path.point(u)).collect();
-        let x = solve_grid(&knots, &points, limits, ends, [v_start, v_end])?;
+        let (x, active) = solve_grid(&knots, limits, ends, [v_start, v_end], &mut sets)?;
         let n = knots.len() - 1;
-        let accel: Vec<f64> = (0..n).map(|i| (x[i + 1] - x[i]) / (2.0 * (knots[i + 1] - knots[i]))).collect();
-        let active: Vec<ActiveBound> = (0..=n)
-            .map(|i| {
-                let (ratio, bound) = worst(&bound_ratios(&points[i], x[i], accel[i.min(n - 1)], limits));
-                if ratio >= 1.0 - 1e-6 {
-                    bound
-                } else {
-                    ActiveBound::None
-                }
-            })
-            .collect();
-        let midpoint_ratio: Vec<f64> = (0..n)
-            .map(|i| {
-                let p = path.point(0.5 * (knots[i] + knots[i + 1]));
-                worst(&bound_ratios(&p, 0.5 * (x[i] + x[i + 1]), accel[i], limits)).0
-            })
-            .collect();
-        // Split the intervals that break a bound between knots and, in the first rounds, those
-        // where the active bound switches (a switch inside an interval costs O(Δu²) of time).
+        // Between knots: at each interval's midpoint and at its far end, with its own ü.
+        let between: Vec<f64> = if check_between {
+            (0..n)
+                .map(|i| {
+                    let accel = (x[i + 1] - x[i]) / (2.0 * (knots[i + 1].u - knots[i].u));
+                    let mid = worst_ratio(&mids[i], 0.5 * (x[i] + x[i + 1]), accel, limits).0;
+                    mid.max(worst_ratio(&knots[i + 1].rates, x[i + 1], accel, limits).0)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let split: Vec<bool> = (0..n)
             .map(|i| {
-                midpoint_ratio[i] > 1.0 + options.between_tolerance
-                    || (refinements < SWITCH_ROUNDS && active[i] != active[i + 1])
+                (check_between && between[i] > 1.0 + options.between_tolerance)
+                    || (refinements < options.switch_rounds && active[i] != active[i + 1])
             })
             .collect();
-        let between_ratio = midpoint_ratio.iter().copied().fold(0.0, f64::max);
         let added = split.iter().filter(|&&s| s).count() * (SPLIT - 1);
         if added == 0 || n + added > options.max_grid {
-            let rates: Vec<f64> = x.iter().map(|v| v.max(0.0).sqrt()).collect();
-            let law = PhaseProfile::new(knots, &rates)?;
+            let between_ratio = between.iter().copied().fold(0.0, f64::max);
+            let law = PhaseProfile::from_squared_rates(knots.iter().map(|k| k.u).collect(), x)?;
             return Ok(TimeOptimal { law, active, between_ratio, refinements, elapsed: clock.elapsed() });
         }
-        let mut refined = Vec::with_capacity(n + added + 1);
+        let (mut new_knots, mut new_mids) = (Vec::with_capacity(n + added + 1), Vec::with_capacity(n + added));
         for i in 0..n {
-            refined.push(knots[i]);
-            if split[i] {
-                refined.extend((1..SPLIT).map(|k| knots[i] + (knots[i + 1] - knots[i]) * k as f64 / SPLIT as f64));
+            let (a, b) = (knots[i], knots[i + 1]);
+            let start = new_knots.len();
+            new_knots.push(a);
+            if !split[i] {
+                if check_between {
+                    new_mids.push(mids[i]);
+                }
+                continue;
+            }
+            new_knots.extend((1..SPLIT).map(|k| Knot::new(path, a.u + (b.u - a.u) * k as f64 / SPLIT as f64, limits)));
+            if check_between {
+                let pieces: Vec<Knot> = new_knots[start..].iter().copied().chain([b]).collect();
+                new_mids.extend(pieces.windows(2).map(|w| midpoint(&w[0], &w[1])));
             }
         }
-        refined.push(knots[n]);
-        knots = refined;
+        new_knots.push(knots[n]);
+        knots = new_knots;
+        mids = new_mids;
         refinements += 1;
     }
 }
