@@ -1,5 +1,6 @@
 """The ``nonholo`` command and the numbered examples run, and what they write is right."""
 
+import math
 import subprocess
 import sys
 
@@ -7,6 +8,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
+import nonholo as nh
 from conftest import ROOT
 
 
@@ -15,14 +17,16 @@ def test_demo_writes_figure_csv_and_summary(tmp_path):
     run = subprocess.run(
         [sys.executable, "-m", "nonholo.cli", "demo", "--out", str(out)], capture_output=True, text=True, check=True
     )
-    assert "rescaled" in run.stdout and "end-pose error" in run.stdout
+    assert "lecture rescaling" in run.stdout and "time-optimal" in run.stdout and "end-pose error" in run.stdout
     image = matplotlib.image.imread(out / "demo.png")
     assert image.shape[0] > 400 and image.shape[1] > 600
     assert np.std(image[..., :3]) > 0.05, "the figure is not blank"
     data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
-    assert data["t"][-1] == pytest.approx(20.11, abs=0.01), "the rescaled lecture case lasts ≈ 20.1 s"
+    lecture = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0).rescaled(v_max=0.5, omega_max=1.0)
+    assert 0.9 * lecture.duration < data["t"][-1] < lecture.duration, "time-optimal beats the lecture's rescaling"
     assert (data["x"][-1], data["y"][-1]) == pytest.approx((5.0, 5.0), abs=1e-9)
-    assert np.all(np.abs(data["v"]) <= 0.5 + 1e-12) and np.all(np.abs(data["omega"]) <= 1.0 + 1e-12)
+    assert np.all(np.abs(data["v"]) <= 0.5 * 1.01) and np.all(np.abs(data["omega"]) <= 1.0 * 1.01)
+    assert np.all(np.abs(data["a"]) <= 0.5 * 1.01)
     assert len(data) == int(np.ceil(data["t"][-1] / 0.01)) + 1
 
 

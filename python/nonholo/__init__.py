@@ -6,7 +6,7 @@ frames (x forward, y left, θ counter-clockwise); arrays are float64 with time o
 
 from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import DiffDrive, extended_step, unicycle_step, wrap_angle
-from nonholo.trajectory import FIELDS, State, Trajectory, TrajectorySample, plan_flat
+from nonholo.trajectory import FIELDS, State, TimeOptimalResult, Trajectory, TrajectorySample, plan_flat
 
 __all__ = [
     "FIELDS",
@@ -14,6 +14,7 @@ __all__ = [
     "InfeasibleError",
     "InvalidInputError",
     "State",
+    "TimeOptimalResult",
     "Trajectory",
     "TrajectorySample",
     "extended_step",

@@ -15,6 +15,20 @@ class Trajectory:
     def table(self, dt: float) -> NDArray[np.float64]: ...
     def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory: ...
     def uniform(self, duration: float) -> Trajectory: ...
+    def time_optimal(
+        self,
+        *,
+        v_max: float,
+        omega_max: float,
+        a_max: float,
+        omega_dot_max: float,
+        drive: DiffDrive | None,
+        v_start: float,
+        v_end: float,
+        grid: int,
+        between_tolerance: float,
+        switch_rounds: int,
+    ) -> tuple[Trajectory, NDArray[np.float64], NDArray[np.float64], list[str], float, int, float]: ...
     def open_loop(self, dt: float, *, model: str = "unicycle") -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
 class DiffDrive:

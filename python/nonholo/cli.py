@@ -23,37 +23,45 @@ def _state(text: Sequence[str]) -> State:
 
 
 def demo(args: argparse.Namespace) -> int:
-    """Plans the lecture's case, time-scales it, runs it open loop; writes PNG and CSV."""
+    """Plans the lecture's case, time-scales it (lecture's rescaling and time-optimal), runs the
+    chosen reference open loop; writes PNG and CSV."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     plan = plan_flat(args.start, args.goal, args.tf)
-    scaled = plan.rescaled(v_max=args.v_max, omega_max=args.omega_max)
+    lecture = plan.rescaled(v_max=args.v_max, omega_max=args.omega_max)
+    optimal = plan.time_optimal(
+        v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max,
+        v_start=min(args.start[3], args.v_max), v_end=min(args.goal[3], args.v_max),
+    ).trajectory
+    scaled = optimal if args.timing == "optimal" else lecture
     times, states = scaled.open_loop(args.dt)
     goal = scaled.sample(scaled.duration)
     end_error = math.hypot(states[-1, 0] - goal.x[0], states[-1, 1] - goal.y[0])
     heading_error = abs(math.remainder(states[-1, 2] - goal.theta[0], 2 * math.pi))
 
-    figure = plot_time_scaling(
-        {"flat plan": plan, "rescaled": scaled}, v_max=args.v_max, omega_max=args.omega_max, driven=states
-    )
+    references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal": optimal}
+    figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, driven=states)
     pose = ", ".join
     figure.suptitle(
         f"start ({pose(f'{v:.3g}' for v in args.start)}) → goal ({pose(f'{v:.3g}' for v in args.goal)}), "
-        f"tf = {args.tf:g} s; bounds V ≤ {args.v_max:g} m/s, |ω| ≤ {args.omega_max:g} rad/s"
+        f"tf = {args.tf:g} s; |V| ≤ {args.v_max:g} m/s, |ω| ≤ {args.omega_max:g} rad/s, "
+        f"|a| ≤ {args.a_max:g} m/s² (time-optimal), |ω̇| ≤ {args.omega_dot_max:g} rad/s²"
     )
     png = out / "demo.png"
     figure.savefig(png, dpi=110)
     csv = scaled.to_csv(out / "trajectory.csv", args.dt)
 
-    rows = []
-    for name, reference in [("flat plan", plan), ("rescaled", scaled)]:
+    print(
+        f"path length {plan.length:.4f} m; v_max = {args.v_max} m/s, omega_max = {args.omega_max} rad/s, "
+        f"a_max = {args.a_max} m/s^2, omega_dot_max = {args.omega_dot_max} rad/s^2"
+    )
+    print(f"{'reference':<20}{'duration [s]':>14}{'peak |V| [m/s]':>16}{'peak |ω| [rad/s]':>18}{'peak |a| [m/s²]':>17}")
+    for name, reference in references.items():
         s = reference.sample(np.linspace(0.0, reference.duration, 4001))
-        rows.append((name, reference.duration, np.abs(s.v).max(), np.abs(s.omega).max()))
-    print(f"path length {plan.length:.4f} m; bounds v_max = {args.v_max} m/s, omega_max = {args.omega_max} rad/s")
-    print(f"{'reference':<12}{'duration [s]':>14}{'peak |V| [m/s]':>16}{'peak |ω| [rad/s]':>18}")
-    for name, duration, v, w in rows:
-        print(f"{name:<12}{duration:>14.4f}{v:>16.4f}{w:>18.4f}")
-    print(f"open-loop run (RK4, dt = {args.dt} s): end-pose error {end_error:.3e} m, {heading_error:.3e} rad")
+        peaks = (np.abs(s.v).max(), np.abs(s.omega).max(), np.abs(s.a).max())
+        print(f"{name:<20}{reference.duration:>14.4f}{peaks[0]:>16.4f}{peaks[1]:>18.4f}{peaks[2]:>17.4f}")
+    print(f"open-loop run of the {args.timing} reference (RK4, dt = {args.dt} s): "
+          f"end-pose error {end_error:.3e} m, {heading_error:.3e} rad")
     print(f"wrote {png} and {csv}")
     return 0
 
@@ -67,6 +75,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tf", type=float, default=15.0, help="final time of the flat plan [s] (default 15)")
     p.add_argument("--v-max", type=float, default=0.5, help="speed bound [m/s] (default 0.5)")
     p.add_argument("--omega-max", type=float, default=1.0, help="turn-rate bound [rad/s] (default 1)")
+    p.add_argument("--a-max", type=float, default=0.5, help="acceleration bound of the time-optimal law [m/s^2]")
+    p.add_argument("--omega-dot-max", type=float, default=2.0, help="turn-acceleration bound of the time-optimal law [rad/s^2]")
+    p.add_argument("--timing", choices=("optimal", "lecture"), default="optimal",
+                   help="the reference that is run and written: time-optimal (default) or the lecture's rescaling")
     p.add_argument("--dt", type=float, default=0.01, help="step of the open-loop run and the CSV [s]")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     p.set_defaults(run=demo)

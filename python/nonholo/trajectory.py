@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -106,6 +107,52 @@ class Trajectory:
         |ω| ≤ omega_max [rad/s]: Ṽ = min(V, v_max, omega_max·V/|ω|)."""
         return Trajectory(self._core.rescaled(v_max=float(v_max), omega_max=float(omega_max), grid=int(grid)))
 
+    def time_optimal(
+        self,
+        *,
+        v_max: float,
+        omega_max: float = math.inf,
+        a_max: float = math.inf,
+        omega_dot_max: float = math.inf,
+        drive: _core.DiffDrive | None = None,
+        v_start: float | None = None,
+        v_end: float | None = None,
+        grid: int = 1000,
+        between_tolerance: float = 0.01,
+        switch_rounds: int = 1,
+    ) -> TimeOptimalResult:
+        """The fastest timing law on the same path with |V| ≤ v_max [m/s], |ω| ≤ omega_max
+        [rad/s], |a| ≤ a_max [m/s²], |ω̇| ≤ omega_dot_max [rad/s²] and, given a ``drive``, its
+        wheel-speed limit (TOPP-RA reachability analysis on ``grid`` intervals, refined where
+        the active bound switches and where a bound is exceeded between knots by more than
+        ``between_tolerance``). ``v_start``/``v_end`` [m/s] default to this reference's speeds
+        at its ends. A bound that cannot be met raises :class:`InfeasibleError`.
+        """
+        ends = self.sample([0.0, self.duration]).v
+        trajectory, times, arc_length, active, between, refinements, elapsed = self._core.time_optimal(
+            v_max=float(v_max),
+            omega_max=float(omega_max),
+            a_max=float(a_max),
+            omega_dot_max=float(omega_dot_max),
+            drive=drive,
+            v_start=float(ends[0] if v_start is None else v_start),
+            v_end=float(ends[1] if v_end is None else v_end),
+            grid=int(grid),
+            between_tolerance=float(between_tolerance),
+            switch_rounds=int(switch_rounds),
+        )
+        result = Trajectory(trajectory)
+        return TimeOptimalResult(
+            trajectory=result,
+            knot_times=times,
+            arc_length=arc_length,
+            speed=result.sample(times).v,
+            active=tuple(active),
+            between_ratio=between,
+            refinements=refinements,
+            compute_time=elapsed,
+        )
+
     def uniform(self, duration: float) -> Trajectory:
         """The same path at constant speed: s(t) = t·L/duration."""
         return Trajectory(self._core.uniform(float(duration)))
@@ -118,6 +165,33 @@ class Trajectory:
 
     def __repr__(self) -> str:
         return f"Trajectory(duration={self.duration:.6g} s, length={self.length:.6g} m)"
+
+
+@dataclass(frozen=True)
+class TimeOptimalResult:
+    """A time-optimal timing law: the trajectory and how it was found."""
+
+    trajectory: Trajectory
+    """The reference on the same path under the optimal law."""
+    knot_times: NDArray[np.float64]
+    """Times of the grid knots [s]."""
+    arc_length: NDArray[np.float64]
+    """Arc length s at the knots [m]: with :attr:`speed`, the speed profile V(s)."""
+    speed: NDArray[np.float64]
+    """V at the knots [m/s]."""
+    active: tuple[str, ...]
+    """Name of the bound active at each knot (``"v_max"``, ``"a_max"``, …, ``"none"``)."""
+    between_ratio: float
+    """Largest |value|/bound between knots (≤ 1 + between_tolerance)."""
+    refinements: int
+    """Rounds of local grid refinement."""
+    compute_time: float
+    """Wall time of the native computation [s]."""
+
+    @property
+    def duration(self) -> float:
+        """Duration [s]."""
+        return self.trajectory.duration
 
 
 def plan_flat(

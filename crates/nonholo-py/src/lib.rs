@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use nonholo::flat::{self, Basis, FlatOptions, FlatState};
 use nonholo::model;
-use nonholo::timing::{LectureRescaling, UniformLaw};
+use nonholo::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, UniformLaw};
 use nonholo::{ArcLength, PathTrajectory, Sample, Trajectory as _};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
@@ -77,6 +77,53 @@ impl Trajectory {
         let law = LectureRescaling::new(self.inner.path().clone(), self.inner.law().clone(), v_max, omega_max, grid)
             .map_err(to_py)?;
         Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
+    }
+
+    /// The time-optimal law on the same path under |V| ≤ v_max, |ω| ≤ omega_max,
+    /// |a| ≤ a_max, |ω̇| ≤ omega_dot_max and the drive's wheel-speed limit, from v_start to
+    /// v_end [m/s]. Returns (trajectory, knot times [s], arc length at the knots [m], active
+    /// bound names per knot, largest bound ratio between knots, refinement rounds, compute
+    /// time [s]).
+    #[pyo3(signature = (*, v_max, omega_max, a_max, omega_dot_max, drive, v_start, v_end, grid, between_tolerance, switch_rounds))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn time_optimal<'py>(
+        &self,
+        py: Python<'py>,
+        v_max: f64,
+        omega_max: f64,
+        a_max: f64,
+        omega_dot_max: f64,
+        drive: Option<PyRef<'py, DiffDrive>>,
+        v_start: f64,
+        v_end: f64,
+        grid: usize,
+        between_tolerance: f64,
+        switch_rounds: usize,
+    ) -> PyResult<(Trajectory, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Vec<&'static str>, f64, usize, f64)>
+    {
+        let limits = Limits { v_max, omega_max, a_max, omega_dot_max, drive: drive.map(|d| d.inner) };
+        let options = OptimalOptions { grid, between_tolerance, switch_rounds, ..Default::default() };
+        let path = self.inner.path().clone();
+        let (result, arc) = py
+            .detach(|| {
+                let result = time_optimal(path.as_ref(), &limits, v_start, v_end, options)?;
+                let table = ArcLength::new(path.as_ref());
+                let arc: Vec<f64> = result.law.knots().iter().map(|&u| table.s_at(path.as_ref(), u)).collect();
+                Ok::<_, nonholo::Error>((result, arc))
+            })
+            .map_err(to_py)?;
+        let times = result.law.knot_times().to_vec();
+        let active = result.active.iter().map(|b| b.name()).collect();
+        let trajectory = Trajectory { inner: self.inner.with_law(Arc::new(result.law)) };
+        Ok((
+            trajectory,
+            times.into_pyarray(py),
+            arc.into_pyarray(py),
+            active,
+            result.between_ratio,
+            result.refinements,
+            result.elapsed.as_secs_f64(),
+        ))
     }
 
     /// The same path at the constant speed L/duration.

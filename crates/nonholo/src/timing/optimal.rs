@@ -77,6 +77,8 @@ impl ActiveBound {
     }
 }
 
+/// Intervals narrower than this fraction of the domain are not split further.
+const MIN_WIDTH: f64 = 1e-9;
 /// Parts an interval is split into when refined.
 const SPLIT: usize = 16;
 
@@ -137,8 +139,9 @@ impl Knot {
 }
 
 /// The acceleration rows of an interval: |α·ü + β·x| ≤ bound for (α, β) = (σ, σ′) [a] and
-/// (θ′, θ″) [ω̇] at its first knot a, solved for ü as q·x − reach ≤ ü ≤ q·x + reach. The last
-/// interval also carries the rows of its far knot b, which only it reaches.
+/// (θ′, θ″) [ω̇] at its first knot a, solved for ü as q·x − reach ≤ ü ≤ q·x + reach. The end
+/// intervals also carry the rows of their far knot b: the last because no interval follows
+/// its end, the first because at a rest end (σ = 0) the near rows do not bound ü at all.
 #[derive(Clone, Copy)]
 struct Stage {
     q: [f64; 4],
@@ -157,7 +160,7 @@ struct Stage {
 }
 
 impl Stage {
-    fn new(a: &Knot, b: &Knot, limits: &Limits, last: bool) -> Stage {
+    fn new(a: &Knot, b: &Knot, limits: &Limits, both_ends: bool) -> Stage {
         let step = 2.0 * (b.u - a.u);
         let mut stage = Stage {
             q: [0.0; 4],
@@ -179,7 +182,7 @@ impl Stage {
             (rb.ds_du + step * rb.d2s_du2, rb.d2s_du2, limits.a_max, accel),
             (rb.dtheta_du + step * rb.d2theta_du2, rb.d2theta_du2, limits.omega_dot_max, turn),
         ];
-        for (k, &(alpha, beta, bound, kind)) in near.iter().chain(if last { &far[..] } else { &[] }).enumerate() {
+        for (k, &(alpha, beta, bound, kind)) in near.iter().chain(if both_ends { &far[..] } else { &[] }).enumerate() {
             if k == near.len() {
                 stage.near = stage.rows;
             }
@@ -201,7 +204,7 @@ impl Stage {
             stage.kind[stage.rows] = kind;
             stage.rows += 1;
         }
-        if !last {
+        if !both_ends {
             stage.near = stage.rows;
         }
         // Two rows' ü intervals overlap where |q_j − q_k|·x ≤ reach_j + reach_k.
@@ -316,7 +319,7 @@ fn solve_grid(
     // Backward pass; the stages are kept, last first, for the forward pass.
     let mut stages = Vec::with_capacity(n);
     for i in (0..n).rev() {
-        let stage = Stage::new(&knots[i], &knots[i + 1], limits, i + 1 == n);
+        let stage = Stage::new(&knots[i], &knots[i + 1], limits, i == 0 || i + 1 == n);
         sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| {
             Error::Infeasible(format!(
                 "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
@@ -415,10 +418,12 @@ pub fn time_optimal(
         } else {
             Vec::new()
         };
+        let narrowest = MIN_WIDTH * (domain.1 - domain.0);
         let split: Vec<bool> = (0..n)
             .map(|i| {
-                (check_between && between[i] > 1.0 + options.between_tolerance)
-                    || (refinements < options.switch_rounds && active[i] != active[i + 1])
+                knots[i + 1].u - knots[i].u > narrowest
+                    && ((check_between && between[i] > 1.0 + options.between_tolerance)
+                        || (refinements < options.switch_rounds && active[i] != active[i + 1]))
             })
             .collect();
         let added = split.iter().filter(|&&s| s).count() * (SPLIT - 1);

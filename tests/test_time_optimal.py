@@ -1,0 +1,62 @@
+"""Time-optimal scaling from Python: the result object, a closed form, the errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+import nonholo as nh
+
+BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
+
+
+def lecture_plan():
+    return nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
+
+
+def test_result_describes_the_profile():
+    plan = lecture_plan()
+    result = plan.time_optimal(**BOUNDS)
+    assert result.duration == result.trajectory.duration
+    assert result.duration < plan.rescaled(v_max=0.5, omega_max=1.0).duration
+    assert len(result.knot_times) == len(result.arc_length) == len(result.speed) == len(result.active)
+    assert result.arc_length[0] == 0.0 and result.arc_length[-1] == pytest.approx(plan.length, rel=1e-12)
+    assert np.all(np.diff(result.arc_length) > 0) and np.all(np.diff(result.knot_times) > 0)
+    assert np.all(result.speed <= 0.5 * (1 + 1e-9))
+    assert result.speed[0] == pytest.approx(0.5) and result.speed[-1] == pytest.approx(0.5)
+    assert set(result.active) <= {"none", "v_max", "omega_max", "a_max", "omega_dot_max", "wheel_speed_max"}
+    assert {"v_max", "omega_max", "a_max"} <= set(result.active)
+    assert result.between_ratio <= 1.01 and result.compute_time > 0
+    s = result.trajectory.sample(np.linspace(0, result.duration, 30001))
+    assert np.abs(s.v).max() <= 0.5 * 1.01 and np.abs(s.omega).max() <= 1.01 and np.abs(s.a).max() <= 0.5 * 1.01
+
+
+def test_rest_to_rest_on_a_straight_line_is_the_trapezoid():
+    plan = nh.plan_flat((0, 0, 0.3, 0), (4 * math.cos(0.3), 4 * math.sin(0.3), 0.3, 0), 10.0)
+    result = plan.time_optimal(v_max=1.0, a_max=0.5)
+    assert result.duration == pytest.approx(4.0 / 1.0 + 1.0 / 0.5, rel=1e-5)
+
+
+def test_wheel_speed_limit_of_a_drive():
+    drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=11.0)
+    result = lecture_plan().time_optimal(**BOUNDS, drive=drive)
+    s = result.trajectory.sample(result.knot_times)
+    wheels = np.array([drive.wheel_speeds(v, w) for v, w in zip(s.v, s.omega)])
+    assert np.abs(wheels).max() <= 11.0 * (1 + 1e-9)
+    assert "wheel_speed_max" in result.active
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        (dict(BOUNDS, v_start=0.8), nh.InfeasibleError, "v_start=0.8 m/s exceeds the bound v_max at the start of the path"),
+        (dict(BOUNDS, v_max=float("inf")), nh.InvalidInputError, "v_max=inf must be > 0 [m/s]"),
+        (dict(BOUNDS, a_max=0.0), nh.InvalidInputError, "a_max=0.0 must be > 0 [m/s^2] (inf for no bound)"),
+        (dict(BOUNDS, v_end=-1.0), nh.InvalidInputError, "v_end=-1.0 must be >= 0 [m/s]"),
+        (dict(BOUNDS, grid=1), nh.InvalidInputError, "grid=1.0 must be >= 2 (intervals)"),
+    ],
+)
+def test_bad_bounds_say_which(kwargs, error, message):
+    with pytest.raises(error) as info:
+        lecture_plan().time_optimal(**kwargs)
+    assert str(info.value) == message
