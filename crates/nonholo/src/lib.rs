@@ -14,6 +14,7 @@
 //! assert!((reference.sample(10.0).x - 4.0).abs() < 1e-9);
 //! ```
 
+pub mod control;
 pub mod error;
 pub mod flat;
 pub mod geometry;

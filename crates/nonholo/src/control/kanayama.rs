@@ -1,0 +1,53 @@
+//! The nonlinear Lyapunov tracking law of Kanayama, Kimura, Miyazaki and Noguchi (1990), "A
+//! stable tracking control method for an autonomous mobile robot": with the error
+//! (e_x, e_y, e_θ) of the reference in the robot frame,
+//! V = V_d cos e_θ + k_x e_x, ω = ω_d + V_d (k_y e_y + k_θ sin e_θ).
+
+use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
+use crate::error::Result;
+use crate::model::ExtendedState;
+
+/// Gains of the Kanayama law: k_x [1/s] on the longitudinal error, k_y [1/m²] on the lateral
+/// error, k_θ [1/m] on the heading error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KanayamaGains {
+    /// Longitudinal gain [1/s].
+    pub kx: f64,
+    /// Lateral gain [1/m²].
+    pub ky: f64,
+    /// Heading gain [1/m].
+    pub ktheta: f64,
+}
+
+impl Default for KanayamaGains {
+    fn default() -> Self {
+        KanayamaGains { kx: 1.0, ky: 4.0, ktheta: 2.0 }
+    }
+}
+
+/// The Kanayama tracker.
+pub struct KanayamaTracker {
+    reference: Reference,
+    gains: KanayamaGains,
+}
+
+impl KanayamaTracker {
+    /// A tracker of `reference` with `gains` (each > 0).
+    pub fn new(reference: Reference, gains: KanayamaGains) -> Result<Self> {
+        gain("kx", gains.kx)?;
+        gain("ky", gains.ky)?;
+        gain("ktheta", gains.ktheta)?;
+        Ok(KanayamaTracker { reference, gains })
+    }
+}
+
+impl Controller for KanayamaTracker {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        let s = reference_at(self.reference.as_ref(), t);
+        let e = pose_of(&s).relative_to(&pose_of_state(state));
+        let g = &self.gains;
+        [s.v * e.theta.cos() + g.kx * e.x, s.omega + s.v * (g.ky * e.y + g.ktheta * e.theta.sin())]
+    }
+
+    fn reset(&mut self) {}
+}

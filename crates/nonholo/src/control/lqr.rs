@@ -1,0 +1,96 @@
+//! Linearization along the reference and time-varying LQR.
+//!
+//! With the robot's pose in the reference's frame, e = (e_x, e_y, e_θ), and the input
+//! deviation δu = (V − V_d, ω − ω_d), the error dynamics linearized along the reference are
+//! ė_x = ω_d e_y + δV, ė_y = −ω_d e_x + V_d e_θ, ė_θ = δω (Siciliano et al. 2010, §11.6.2).
+//! Discretized at the control period, a backward Riccati recursion over the whole reference
+//! gives the gain schedule K_k; the command is u = u_d − K_k e.
+
+use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
+
+use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
+use crate::error::{positive, Result};
+use crate::model::ExtendedState;
+
+/// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` [s] (explicit Euler) along
+/// a reference moving at V_d [m/s], ω_d [rad/s].
+pub fn error_dynamics(v_d: f64, omega_d: f64, dt: f64) -> (Matrix3<f64>, Matrix3x2<f64>) {
+    let a = Matrix3::new(1.0, omega_d * dt, 0.0, -omega_d * dt, 1.0, v_d * dt, 0.0, 0.0, 1.0);
+    let b = Matrix3x2::new(dt, 0.0, 0.0, 0.0, 0.0, dt);
+    (a, b)
+}
+
+/// The tracking error (e_x, e_y, e_θ): the robot's pose in the reference's frame.
+pub fn tracking_error(reference: &crate::trajectory::Sample, state: &ExtendedState) -> Vector3<f64> {
+    let e = pose_of_state(state).relative_to(&pose_of(reference));
+    Vector3::new(e.x, e.y, e.theta)
+}
+
+/// Weights of the quadratic cost Σ eᵀQe + δuᵀRδu (diagonal), and the control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LqrWeights {
+    /// Q diagonal on (e_x [m], e_y [m], e_θ [rad]).
+    pub q: [f64; 3],
+    /// R diagonal on (δV [m/s], δω [rad/s]).
+    pub r: [f64; 2],
+    /// Control period [s] at which the gains are scheduled.
+    pub period: f64,
+}
+
+impl Default for LqrWeights {
+    fn default() -> Self {
+        LqrWeights { q: [10.0, 10.0, 1.0], r: [1.0, 1.0], period: 0.02 }
+    }
+}
+
+/// Time-varying LQR tracker.
+pub struct LqrTracker {
+    reference: Reference,
+    period: f64,
+    gains: Vec<Matrix2x3<f64>>,
+}
+
+impl LqrTracker {
+    /// Computes the gain schedule along `reference` (weights > 0, period > 0 [s]).
+    pub fn new(reference: Reference, weights: LqrWeights) -> Result<Self> {
+        for (i, &q) in weights.q.iter().enumerate() {
+            gain(&format!("q[{i}]"), q)?;
+        }
+        for (i, &r) in weights.r.iter().enumerate() {
+            gain(&format!("r[{i}]"), r)?;
+        }
+        let period = positive("period", weights.period, "s")?;
+        let q = Matrix3::from_diagonal(&Vector3::from(weights.q));
+        let r = Matrix2::new(weights.r[0], 0.0, 0.0, weights.r[1]);
+        let steps = (reference.duration() / period).ceil() as usize + 1;
+        let mut gains = vec![Matrix2x3::zeros(); steps];
+        let mut p = q;
+        for k in (0..steps).rev() {
+            let s = reference_at(reference.as_ref(), k as f64 * period);
+            let (a, b) = error_dynamics(s.v, s.omega, period);
+            let bt_p = b.transpose() * p;
+            // R + BᵀPB is positive definite (R > 0): the inverse exists.
+            let k_gain = (r + bt_p * b).try_inverse().unwrap_or_else(Matrix2::zeros) * bt_p * a;
+            p = q + a.transpose() * p * (a - b * k_gain);
+            p = 0.5 * (p + p.transpose());
+            gains[k] = k_gain;
+        }
+        Ok(LqrTracker { reference, period, gains })
+    }
+
+    /// The gain K at time t [s].
+    pub fn gain_at(&self, t: f64) -> Matrix2x3<f64> {
+        let k = ((t.max(0.0) / self.period) as usize).min(self.gains.len() - 1);
+        self.gains[k]
+    }
+}
+
+impl Controller for LqrTracker {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        let s = reference_at(self.reference.as_ref(), t);
+        let du = -self.gain_at(t) * tracking_error(&s, state);
+        [s.v + du[0], s.omega + du[1]]
+    }
+
+    fn reset(&mut self) {}
+}

@@ -1,0 +1,72 @@
+//! Closed-loop control: one controller protocol, the trackers of a time-parameterized
+//! reference, the posture regulator, and the track-then-park switch.
+//!
+//! A controller maps the time and the measured state `[x, y, θ, V]` to the command `[V, ω]`.
+//! Its per-tick call allocates nothing, so a robot's control loop can call it directly. The
+//! laws are pure functions of (state, reference, gains); saturation, noise and delay belong to
+//! the simulator.
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::geometry::Pose;
+use crate::model::ExtendedState;
+use crate::trajectory::{Sample, Trajectory};
+
+pub mod flatness;
+pub mod kanayama;
+pub mod lqr;
+pub mod mpc;
+pub mod posture;
+pub mod pursuit;
+pub mod switch;
+
+pub use flatness::{FlatnessGains, FlatnessTracker};
+pub use kanayama::{KanayamaGains, KanayamaTracker};
+pub use lqr::{LqrTracker, LqrWeights};
+pub use mpc::{MpcSettings, MpcTracker};
+pub use posture::{AicardiGains, PostureRegulator};
+pub use pursuit::{PurePursuit, PursuitSettings};
+pub use switch::{Mode, TrackThenPark};
+
+/// The controller protocol.
+pub trait Controller: Send {
+    /// The command `[V [m/s], ω [rad/s]]` at time t [s] for the measured state
+    /// `[x, y, θ, V]`.
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2];
+    /// Forgets any internal state (integrators, previous commands, the switch's mode).
+    fn reset(&mut self);
+}
+
+/// The reference at t; past its end, its final pose at rest (a reference is never held past
+/// its end with a non-zero velocity).
+pub fn reference_at(reference: &dyn Trajectory, t: f64) -> Sample {
+    let end = reference.duration();
+    if t <= end {
+        return reference.sample(t.max(0.0));
+    }
+    let s = reference.sample(end);
+    Sample { t, x: s.x, y: s.y, theta: s.theta, ..Sample::default() }
+}
+
+/// The pose of a reference sample.
+pub fn pose_of(s: &Sample) -> Pose {
+    Pose::new(s.x, s.y, s.theta)
+}
+
+/// The pose of a measured state.
+pub fn pose_of_state(state: &ExtendedState) -> Pose {
+    Pose::new(state[0], state[1], state[2])
+}
+
+/// A gain must be finite and > 0.
+pub(crate) fn gain(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, "finite and > 0"))
+    }
+}
+
+/// A reference shared by a tracker.
+pub type Reference = Arc<dyn Trajectory>;

@@ -1,0 +1,256 @@
+//! Linear time-varying model predictive control: over a horizon of N control periods, the
+//! error dynamics linearized along the reference ([`super::lqr::error_dynamics`]) predict
+//! e_1..e_N from the input deviations δu_0..δu_{N−1}; the condensed quadratic program
+//! min Σ eᵀQe + δuᵀRδu subject to |V| ≤ v_max, |ω| ≤ omega_max and the rate bounds
+//! |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt is solved by Clarabel (Goulart & Chen 2024,
+//! an interior-point solver), and the first input is applied (receding horizon).
+//!
+//! The solver and its matrices are built once; each tick updates the data in place. Clarabel
+//! is an interior-point method and has no warm start; the data update is what is reused.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX};
+
+use super::lqr::{error_dynamics, tracking_error};
+use super::{gain, reference_at, Controller, Reference};
+use crate::error::{positive, Error, Result};
+use crate::model::ExtendedState;
+
+/// Settings of the MPC tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcSettings {
+    /// Horizon N ≥ 1 [control periods].
+    pub horizon: usize,
+    /// Control period = prediction step [s].
+    pub period: f64,
+    /// Q diagonal on (e_x [m], e_y [m], e_θ [rad]).
+    pub q: [f64; 3],
+    /// R diagonal on (δV, δω).
+    pub r: [f64; 2],
+    /// |V| ≤ v_max [m/s].
+    pub v_max: f64,
+    /// |ω| ≤ omega_max [rad/s].
+    pub omega_max: f64,
+    /// |ΔV|/dt ≤ a_max [m/s²] (inf: no bound).
+    pub a_max: f64,
+    /// |Δω|/dt ≤ omega_dot_max [rad/s²] (inf: no bound).
+    pub omega_dot_max: f64,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        MpcSettings {
+            horizon: 10,
+            period: 0.05,
+            q: [10.0, 10.0, 1.0],
+            r: [0.1, 0.1],
+            v_max: 1.0,
+            omega_max: 2.0,
+            a_max: f64::INFINITY,
+            omega_dot_max: f64::INFINITY,
+        }
+    }
+}
+
+/// The MPC tracker.
+pub struct MpcTracker {
+    reference: Reference,
+    settings: MpcSettings,
+    solver: DefaultSolver<f64>,
+    /// Scratch of the condensed problem, reused every tick.
+    hessian: DMatrix<f64>,
+    gradient: DVector<f64>,
+    constraints: DMatrix<f64>,
+    bounds: Vec<f64>,
+    prediction: Vec<Matrix3xX<f64>>,
+    /// Buffers of the data handed to the solver.
+    p_values: Vec<f64>,
+    q_values: Vec<f64>,
+    a_values: Vec<f64>,
+    previous: Option<[f64; 2]>,
+    failures: usize,
+}
+
+/// Upper triangle of a dense symmetric matrix, every entry stored (fixed sparsity).
+fn upper_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
+    let n = m.ncols();
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..n {
+        for i in 0..=j {
+            rowval.push(i);
+            nzval.push(m[(i, j)]);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+fn upper_values(m: &DMatrix<f64>, out: &mut Vec<f64>) {
+    out.clear();
+    for j in 0..m.ncols() {
+        out.extend((0..=j).map(|i| m[(i, j)]));
+    }
+}
+
+fn dense_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
+    let (rows, cols) = m.shape();
+    let colptr = (0..=cols).map(|j| j * rows).collect();
+    let rowval = (0..cols).flat_map(|_| 0..rows).collect();
+    CscMatrix::new(rows, cols, colptr, rowval, m.as_slice().to_vec())
+}
+
+impl MpcTracker {
+    /// An MPC tracker of `reference`.
+    pub fn new(reference: Reference, settings: MpcSettings) -> Result<Self> {
+        if settings.horizon < 1 {
+            return Err(Error::invalid("horizon", settings.horizon as f64, ">= 1 [control periods]"));
+        }
+        positive("period", settings.period, "s")?;
+        for (i, &q) in settings.q.iter().enumerate() {
+            gain(&format!("q[{i}]"), q)?;
+        }
+        for (i, &r) in settings.r.iter().enumerate() {
+            gain(&format!("r[{i}]"), r)?;
+        }
+        positive("v_max", settings.v_max, "m/s")?;
+        positive("omega_max", settings.omega_max, "rad/s")?;
+        crate::error::positive_or_inf("a_max", settings.a_max, "m/s^2")?;
+        crate::error::positive_or_inf("omega_dot_max", settings.omega_dot_max, "rad/s^2")?;
+        let n = 2 * settings.horizon;
+        let rows = 4 * n;
+        let hessian = DMatrix::identity(n, n);
+        let constraints = DMatrix::zeros(rows, n);
+        let bounds = vec![1.0; rows];
+        let solver_settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .build()
+            .map_err(|e| Error::Infeasible(format!("MPC solver settings: {e}")))?;
+        let solver = DefaultSolver::new(
+            &upper_csc(&hessian),
+            &vec![0.0; n],
+            &dense_csc(&constraints),
+            &bounds,
+            &[NonnegativeConeT(rows)],
+            solver_settings,
+        )
+        .map_err(|e| Error::Infeasible(format!("MPC solver: {e}")))?;
+        Ok(MpcTracker {
+            reference,
+            settings,
+            solver,
+            hessian,
+            gradient: DVector::zeros(n),
+            constraints,
+            bounds,
+            prediction: vec![Matrix3xX::zeros(n); settings.horizon],
+            p_values: Vec::new(),
+            q_values: Vec::new(),
+            a_values: Vec::new(),
+            previous: None,
+            failures: 0,
+        })
+    }
+
+    /// Ticks where the QP was not solved (the reference input, clamped, was applied).
+    pub fn failures(&self) -> usize {
+        self.failures
+    }
+
+    /// Fills the condensed QP for the error e0 at time t.
+    fn build(&mut self, t: f64, e0: &nalgebra::Vector3<f64>, previous: [f64; 2]) {
+        let s = self.settings;
+        let (n, dt) = (s.horizon, s.period);
+        let q = Matrix3::from_diagonal(&nalgebra::Vector3::from(s.q));
+        self.hessian.fill(0.0);
+        self.gradient.fill(0.0);
+        for k in 0..n {
+            self.hessian[(2 * k, 2 * k)] = s.r[0];
+            self.hessian[(2 * k + 1, 2 * k + 1)] = s.r[1];
+        }
+        // e_{k+1} = Φ_{k+1} e0 + G_{k+1} z, built forward.
+        let mut phi = Matrix3::identity();
+        for k in 0..n {
+            let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
+            let (a, b) = error_dynamics(r.v, r.omega, dt);
+            let mut g = if k == 0 { Matrix3xX::zeros(2 * n) } else { a * &self.prediction[k - 1] };
+            g.view_mut((0, 2 * k), (3, 2)).copy_from(&b);
+            phi = a * phi;
+            let free = phi * e0;
+            let qg = q * &g;
+            self.hessian += g.transpose() * &qg;
+            self.gradient += qg.transpose() * free;
+            self.prediction[k] = g;
+            // Bounds on u_k = u_d + δu_k, then rates against u_{k−1}.
+            let (ud, row) = ([r.v, r.omega], 8 * k);
+            let (limit, rate) = ([s.v_max, s.omega_max], [s.a_max * dt, s.omega_dot_max * dt]);
+            for i in 0..2 {
+                let col = 2 * k + i;
+                self.constraints.row_mut(row + 2 * i).fill(0.0);
+                self.constraints.row_mut(row + 2 * i + 1).fill(0.0);
+                self.constraints[(row + 2 * i, col)] = 1.0;
+                self.constraints[(row + 2 * i + 1, col)] = -1.0;
+                self.bounds[row + 2 * i] = limit[i] - ud[i];
+                self.bounds[row + 2 * i + 1] = limit[i] + ud[i];
+                // u_k − u_{k−1} = (ud_k + δu_k) − (ud_{k−1} + δu_{k−1}); u_{−1} = previous.
+                let (r0, r1) = (row + 4 + 2 * i, row + 5 + 2 * i);
+                self.constraints.row_mut(r0).fill(0.0);
+                self.constraints.row_mut(r1).fill(0.0);
+                self.constraints[(r0, col)] = 1.0;
+                self.constraints[(r1, col)] = -1.0;
+                let before = if k == 0 {
+                    previous[i]
+                } else {
+                    self.constraints[(r0, col - 2)] = -1.0;
+                    self.constraints[(r1, col - 2)] = 1.0;
+                    let r_prev = reference_at(self.reference.as_ref(), t + (k - 1) as f64 * dt);
+                    [r_prev.v, r_prev.omega][i]
+                };
+                let step = if rate[i].is_finite() { rate[i] } else { 1e9 };
+                self.bounds[r0] = step - ud[i] + before;
+                self.bounds[r1] = step + ud[i] - before;
+            }
+        }
+    }
+}
+
+impl Controller for MpcTracker {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        let s = reference_at(self.reference.as_ref(), t);
+        let e0 = tracking_error(&s, state);
+        let previous = self.previous.unwrap_or([state[3], s.omega]);
+        self.build(t, &e0, previous);
+        upper_values(&self.hessian, &mut self.p_values);
+        self.q_values.clear();
+        self.q_values.extend_from_slice(self.gradient.as_slice());
+        self.a_values.clear();
+        self.a_values.extend_from_slice(self.constraints.as_slice());
+        let updated = self.solver.update_P(&self.p_values).is_ok()
+            && self.solver.update_q(&self.q_values).is_ok()
+            && self.solver.update_A(&self.a_values).is_ok()
+            && self.solver.update_b(&self.bounds).is_ok();
+        if updated {
+            self.solver.solve();
+        }
+        let solved =
+            updated && matches!(self.solver.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let command = if solved {
+            [s.v + self.solver.solution.x[0], s.omega + self.solver.solution.x[1]]
+        } else {
+            self.failures += 1;
+            [s.v, s.omega]
+        };
+        let command = [
+            command[0].clamp(-self.settings.v_max, self.settings.v_max),
+            command[1].clamp(-self.settings.omega_max, self.settings.omega_max),
+        ];
+        self.previous = Some(command);
+        command
+    }
+
+    fn reset(&mut self) {
+        self.previous = None;
+        self.failures = 0;
+    }
+}

@@ -1,0 +1,96 @@
+//! Posture regulation in polar coordinates: Aicardi, Casalino, Bicchi and Balestrino (1995),
+//! "Closed loop steering of unicycle-like vehicles via Lyapunov techniques", IEEE Robotics &
+//! Automation Magazine.
+//!
+//! In the goal frame (a translation to the goal, then a rotation by −θ_goal) with
+//! ρ = √(x² + y²), α = atan2(y, x) − θ + π, δ = α + θ (both wrapped to [-π, π)):
+//! V = k1 ρ cos α, ω = k2 α + k1 (sin α cos α / α)(α + k3 δ). Along the closed loop the
+//! Lyapunov function L = ½ρ² + ½(α² + k3 δ²) decreases: L̇ = −k1 ρ² cos²α − k2 α² ≤ 0.
+
+use super::{gain, pose_of_state, Controller};
+use crate::error::Result;
+use crate::geometry::{wrap_angle, Pose};
+use crate::model::ExtendedState;
+
+/// Gains of the Aicardi law, each > 0: k1 [1/s] (speed), k2 [1/s] (turn on α), k3 [—]
+/// (weight of δ, the approach direction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AicardiGains {
+    /// Speed gain k1 [1/s].
+    pub k1: f64,
+    /// Turn gain k2 [1/s].
+    pub k2: f64,
+    /// Approach-direction weight k3.
+    pub k3: f64,
+}
+
+impl Default for AicardiGains {
+    fn default() -> Self {
+        AicardiGains { k1: 0.8, k2: 1.5, k3: 1.0 }
+    }
+}
+
+/// sin(α)/α, = 1 at α = 0 (unnormalized, unlike numpy's sinc).
+fn sinc(alpha: f64) -> f64 {
+    if alpha.abs() < 1e-4 {
+        1.0 - alpha * alpha / 6.0
+    } else {
+        alpha.sin() / alpha
+    }
+}
+
+/// The polar coordinates (ρ [m], α [rad], δ [rad]) of a pose with respect to `goal`.
+pub fn polar(state: &ExtendedState, goal: &Pose) -> [f64; 3] {
+    let p = pose_of_state(state).relative_to(goal);
+    let rho = p.x.hypot(p.y);
+    let alpha = wrap_angle(p.y.atan2(p.x) - p.theta + std::f64::consts::PI);
+    [rho, alpha, wrap_angle(alpha + p.theta)]
+}
+
+/// The Aicardi posture regulator to a goal pose.
+pub struct PostureRegulator {
+    goal: Pose,
+    gains: AicardiGains,
+}
+
+impl PostureRegulator {
+    /// A regulator to `goal` with gains k1, k2, k3 > 0.
+    pub fn new(goal: Pose, gains: AicardiGains) -> Result<Self> {
+        gain("k1", gains.k1)?;
+        gain("k2", gains.k2)?;
+        gain("k3", gains.k3)?;
+        Ok(PostureRegulator { goal, gains })
+    }
+
+    /// The goal pose.
+    pub fn goal(&self) -> Pose {
+        self.goal
+    }
+
+    /// The Lyapunov function L = ½ρ² + ½(α² + k3 δ²) at a state.
+    pub fn lyapunov(&self, state: &ExtendedState) -> f64 {
+        let [rho, alpha, delta] = polar(state, &self.goal);
+        0.5 * rho * rho + 0.5 * (alpha * alpha + self.gains.k3 * delta * delta)
+    }
+
+    /// The law at a state: [V, ω]; zero at the goal position, where α is undefined: ρ = 0, or
+    /// ρ so small against the coordinates' rounding that α is not known to 1e-3 rad
+    /// (ρ ≤ 2¹⁰·ε·(|x| + |y| + |x_goal| + |y_goal|)).
+    pub fn law(&self, state: &ExtendedState) -> [f64; 2] {
+        let [rho, alpha, delta] = polar(state, &self.goal);
+        let scale = state[0].abs() + state[1].abs() + self.goal.x.abs() + self.goal.y.abs();
+        if rho <= 1024.0 * f64::EPSILON * scale || rho == 0.0 {
+            return [0.0, 0.0];
+        }
+        let AicardiGains { k1, k2, k3 } = self.gains;
+        [k1 * rho * alpha.cos(), k2 * alpha + k1 * sinc(alpha) * alpha.cos() * (alpha + k3 * delta)]
+    }
+}
+
+impl Controller for PostureRegulator {
+    fn command(&mut self, _t: f64, state: &ExtendedState) -> [f64; 2] {
+        self.law(state)
+    }
+
+    fn reset(&mut self) {}
+}

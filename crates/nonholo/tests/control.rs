@@ -1,0 +1,376 @@
+//! Controllers: each law against an independent formula, convergence, Lyapunov decrease,
+//! bounds, the switch, and pinned errors.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use nonholo::control::lqr::error_dynamics;
+use nonholo::control::posture::polar;
+use nonholo::control::*;
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::path::CircularArc;
+use nonholo::sim::{closed_loop, ClosedLoopOptions};
+use nonholo::timing::PhaseProfile;
+use nonholo::{wrap_angle, LectureRescaling, PathTrajectory, Pose, Trajectory};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+
+fn circle(radius: f64, speed: f64) -> Arc<dyn Trajectory> {
+    let arc = CircularArc::new([0.0, 0.0], radius, -PI / 2.0, 4.0 * PI).unwrap();
+    let law = PhaseProfile::new(vec![0.0, 4.0 * PI * radius], &[speed, speed]).unwrap();
+    Arc::new(PathTrajectory::new(Arc::new(arc), Arc::new(law)))
+}
+
+fn lecture() -> Arc<dyn Trajectory> {
+    let plan = PathTrajectory::from_flat(
+        flat::plan(
+            FlatState::new(0.0, 0.0, -PI / 2.0, 0.5),
+            FlatState::new(5.0, 5.0, -PI / 2.0, 0.5),
+            15.0,
+            FlatOptions::default(),
+        )
+        .unwrap(),
+    );
+    let law = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, 1000).unwrap();
+    Arc::new(plan.with_law(Arc::new(law)))
+}
+
+fn random_state(rng: &mut StdRng) -> [f64; 4] {
+    [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-PI..PI), rng.random_range(-1.0..1.0)]
+}
+
+#[test]
+fn laws_match_independent_formulas() {
+    let mut rng = StdRng::seed_from_u64(1);
+    let reference = lecture();
+    let gains = FlatnessGains { kpx: 1.3, kdx: 2.1, kpy: 0.7, kdy: 1.9 };
+    let flatness = FlatnessTracker::new(reference.clone(), gains, 0.05).unwrap();
+    let mut kanayama =
+        KanayamaTracker::new(reference.clone(), KanayamaGains { kx: 1.1, ky: 3.0, ktheta: 2.5 }).unwrap();
+    let goal = Pose::new(1.0, -2.0, 0.7);
+    let (k1, k2, k3) = (0.6, 1.7, 0.9);
+    let posture = PostureRegulator::new(goal, AicardiGains { k1, k2, k3 }).unwrap();
+    for _ in 0..500 {
+        let t = rng.random_range(0.0..reference.duration());
+        let x = random_state(&mut rng);
+        let s = reference.sample(t);
+        // Flatness: w = z̈_d + k_p(z_d − z) + k_d(ż_d − V(cos θ, sin θ)), [a, ω] = J⁻¹ w.
+        let w1 = s.xdd + 1.3 * (s.x - x[0]) + 2.1 * (s.xd - x[3] * x[2].cos());
+        let w2 = s.ydd + 0.7 * (s.y - x[1]) + 1.9 * (s.yd - x[3] * x[2].sin());
+        let ([v1, v2], [a, omega]) = flatness.law(t, &x);
+        assert!((v1 - w1).abs() < 1e-12 && (v2 - w2).abs() < 1e-12);
+        if x[3].abs() >= 0.05 {
+            // J [a, ω]ᵀ = w
+            let j = [[x[2].cos(), -x[3] * x[2].sin()], [x[2].sin(), x[3] * x[2].cos()]];
+            assert!(
+                (j[0][0] * a + j[0][1] * omega - w1).abs() < 1e-9 && (j[1][0] * a + j[1][1] * omega - w2).abs() < 1e-9
+            );
+        }
+        // Kanayama: errors in the robot frame.
+        let (dx, dy) = (s.x - x[0], s.y - x[1]);
+        let (ex, ey) = (x[2].cos() * dx + x[2].sin() * dy, -x[2].sin() * dx + x[2].cos() * dy);
+        let eth = wrap_angle(s.theta - x[2]);
+        let [v, w] = kanayama.command(t, &x);
+        assert!((v - (s.v * eth.cos() + 1.1 * ex)).abs() < 1e-12);
+        assert!((w - (s.omega + s.v * (3.0 * ey + 2.5 * eth.sin()))).abs() < 1e-12);
+        // Aicardi, written from the paper's definitions.
+        let (gx, gy) = (x[0] - goal.x, x[1] - goal.y);
+        let (lx, ly) = (goal.theta.cos() * gx + goal.theta.sin() * gy, -goal.theta.sin() * gx + goal.theta.cos() * gy);
+        let th = wrap_angle(x[2] - goal.theta);
+        let rho = lx.hypot(ly);
+        let alpha = wrap_angle(ly.atan2(lx) - th + PI);
+        let delta = wrap_angle(alpha + th);
+        let [v, w] = posture.law(&x);
+        assert!((v - k1 * rho * alpha.cos()).abs() < 1e-12);
+        let expected = k2 * alpha + k1 * alpha.sin() * alpha.cos() / alpha * (alpha + k3 * delta);
+        assert!((w - expected).abs() < 1e-9, "{w} vs {expected}");
+    }
+}
+
+/// The time-varying LQR gain at a constant straight reference solves the discrete algebraic
+/// Riccati equation (checked through its fixed point).
+#[test]
+fn lqr_gain_solves_the_riccati_equation() {
+    let line = Arc::new(nonholo::path::Segment::new(0.0, 0.0, 0.0, 200.0).unwrap());
+    let reference: Arc<dyn Trajectory> =
+        Arc::new(PathTrajectory::new(line, Arc::new(PhaseProfile::new(vec![0.0, 200.0], &[1.0, 1.0]).unwrap())));
+    let weights = LqrWeights { q: [4.0, 9.0, 1.0], r: [0.5, 2.0], period: 0.05 };
+    let lqr = LqrTracker::new(reference, weights).unwrap();
+    let k = lqr.gain_at(10.0);
+    let (a, b) = error_dynamics(1.0, 0.0, 0.05);
+    let q = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(4.0, 9.0, 1.0));
+    let r = nalgebra::Matrix2::new(0.5, 0.0, 0.0, 2.0);
+    // Iterate the Riccati map to its fixed point independently and compare the gains.
+    let mut p = q;
+    for _ in 0..20000 {
+        let gain = (r + b.transpose() * p * b).try_inverse().unwrap() * b.transpose() * p * a;
+        p = q + a.transpose() * p * a - a.transpose() * p * b * gain;
+    }
+    let expected = (r + b.transpose() * p * b).try_inverse().unwrap() * b.transpose() * p * a;
+    assert!((k - expected).abs().max() < 1e-6, "{k} vs {expected}");
+}
+
+/// From an offset start on a circle the flatness tracker's error decays at the rate its gains
+/// set: with k_p = ω_n², k_d = 2ζω_n (ζ = 1.5, ω_n = 2) the slow pole is −ω_n(ζ − √(ζ² − 1)).
+#[test]
+fn flatness_error_decays_at_the_designed_rate() {
+    let reference = circle(2.0, 0.5);
+    let gains = FlatnessGains::from_damping(1.5, 2.0).unwrap();
+    let mut tracker = FlatnessTracker::new(reference.clone(), gains, 0.05).unwrap();
+    let s0 = reference.sample(0.0);
+    let initial = [s0.x + 0.3, s0.y - 0.2, s0.theta, s0.v];
+    let options = ClosedLoopOptions { period: 0.002, duration: 12.0, ..Default::default() };
+    let run = closed_loop(&mut tracker, initial, Some(reference.as_ref()), None, &options).unwrap();
+    let (mut ts, mut logs) = (Vec::new(), Vec::new());
+    for step in run.steps.iter().filter(|s| (4.0..10.0).contains(&s.t)) {
+        let r = reference.sample(step.t);
+        let e = (step.state[0] - r.x).hypot(step.state[1] - r.y);
+        ts.push(step.t);
+        logs.push(e.ln());
+    }
+    let n = ts.len() as f64;
+    let (mt, ml) = (ts.iter().sum::<f64>() / n, logs.iter().sum::<f64>() / n);
+    let slope = ts.iter().zip(&logs).map(|(t, l)| (t - mt) * (l - ml)).sum::<f64>()
+        / ts.iter().map(|t| (t - mt).powi(2)).sum::<f64>();
+    let expected = -2.0 * (1.5 - (1.5f64 * 1.5 - 1.0).sqrt());
+    assert!((slope - expected).abs() < 0.05 * expected.abs(), "decay rate {slope} vs {expected}");
+    // Under seeded noise the error stays bounded.
+    let noisy = ClosedLoopOptions {
+        period: 0.02,
+        duration: 24.0,
+        input_noise: [0.02, 0.05],
+        measurement_noise: [0.005, 0.005, 0.01, 0.01],
+        seed: 3,
+        ..options
+    };
+    let run = closed_loop(&mut tracker, initial, Some(reference.as_ref()), None, &noisy).unwrap();
+    let error_between = |a: f64, b: f64| {
+        run.steps
+            .iter()
+            .filter(|s| (a..b).contains(&s.t))
+            .map(|s| {
+                let r = reference.sample(s.t);
+                (s.state[0] - r.x).hypot(s.state[1] - r.y)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (middle, late) = (error_between(8.0, 16.0), error_between(16.0, 24.0));
+    assert!(middle < 0.05 && late < 0.05, "noisy tracking error {middle}, {late}");
+}
+
+fn suite() -> Vec<(&'static str, Arc<dyn Trajectory>)> {
+    let straight = Arc::new(nonholo::path::Segment::new(0.0, 0.0, 0.3, 10.0).unwrap());
+    let line: Arc<dyn Trajectory> =
+        Arc::new(PathTrajectory::new(straight, Arc::new(PhaseProfile::new(vec![0.0, 10.0], &[0.5, 0.5]).unwrap())));
+    let westward = PathTrajectory::from_flat(
+        flat::plan(
+            FlatState::new(5.0, 0.0, -PI, 0.4),
+            FlatState::new(0.0, 1.0, -PI, 0.4),
+            15.0,
+            FlatOptions::default(),
+        )
+        .unwrap(),
+    );
+    vec![("straight", line), ("circle", circle(2.0, 0.5)), ("lecture", lecture()), ("westward", Arc::new(westward))]
+}
+
+fn trackers(reference: &Arc<dyn Trajectory>) -> Vec<(&'static str, Box<dyn Controller>)> {
+    vec![
+        (
+            "flatness",
+            Box::new(
+                FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 2.0).unwrap(), 0.05).unwrap(),
+            ),
+        ),
+        (
+            "pure pursuit",
+            Box::new(
+                PurePursuit::new(reference.clone(), PursuitSettings { lookahead: 0.05, lookahead_time: 0.1, kv: 2.0 })
+                    .unwrap(),
+            ),
+        ),
+        (
+            "lqr",
+            Box::new(LqrTracker::new(reference.clone(), LqrWeights { period: 0.01, ..Default::default() }).unwrap()),
+        ),
+        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
+        (
+            "mpc",
+            Box::new(
+                MpcTracker::new(reference.clone(), MpcSettings { period: 0.01, horizon: 10, ..Default::default() })
+                    .unwrap(),
+            ),
+        ),
+    ]
+}
+
+/// Every tracker brings the noise-free error below 1 cm on the suite's smooth references
+/// (starting on the reference).
+#[test]
+fn every_tracker_tracks_the_suite_within_a_centimetre() {
+    for (name, reference) in suite() {
+        for (tracker_name, mut tracker) in trackers(&reference) {
+            let s0 = reference.sample(0.0);
+            let options = ClosedLoopOptions { period: 0.01, duration: reference.duration(), ..Default::default() };
+            let run =
+                closed_loop(tracker.as_mut(), [s0.x, s0.y, s0.theta, s0.v], Some(reference.as_ref()), None, &options)
+                    .unwrap();
+            assert!(run.metrics.max_position_error < 0.01, "{tracker_name} on {name}: {:?}", run.metrics);
+        }
+    }
+}
+
+/// From a grid of ≥ 100 starts (ahead, behind, beside the goal) the Aicardi law parks within
+/// 1 cm and 0.02 rad, and its Lyapunov function never increases.
+#[test]
+fn aicardi_parks_from_every_start_and_lyapunov_decreases() {
+    let goal = Pose::new(1.0, 2.0, 0.5);
+    let mut count = 0;
+    for (i, radius) in [0.5, 1.5, 3.0].into_iter().enumerate() {
+        for bearing in 0..8 {
+            for heading in 0..5 {
+                let b = bearing as f64 * PI / 4.0 + 0.1 * i as f64;
+                let start = [
+                    goal.x + radius * b.cos(),
+                    goal.y + radius * b.sin(),
+                    goal.theta - PI + heading as f64 * PI / 2.5,
+                    0.0,
+                ];
+                let mut park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+                let options = ClosedLoopOptions { period: 0.005, duration: 60.0, ..Default::default() };
+                let run = closed_loop(&mut park, start, None, Some(goal), &options).unwrap();
+                assert!(run.metrics.final_position_error < 0.01, "start {start:?}: {:?}", run.metrics);
+                assert!(run.metrics.final_heading_error < 0.02, "start {start:?}: {:?}", run.metrics);
+                let lyapunov: Vec<f64> = run.steps.iter().map(|s| park.lyapunov(&s.state)).collect();
+                for w in lyapunov.windows(2) {
+                    assert!(w[1] <= w[0] + 1e-6, "L rose from {} to {} (start {start:?})", w[0], w[1]);
+                }
+                count += 1;
+            }
+        }
+    }
+    assert!(count >= 100);
+}
+
+#[test]
+fn commands_are_finite_at_the_singular_points() {
+    let goal = Pose::new(0.0, 0.0, 0.0);
+    let park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+    assert_eq!(park.law(&[0.0, 0.0, 0.3, 0.0]), [0.0, 0.0], "at the goal position: no spin in place");
+    let on_axis = park.law(&[-1.0, 0.0, 0.0, 0.0]); // α = 0 exactly: goal straight ahead
+    assert!(on_axis.iter().all(|c| c.is_finite()) && on_axis[0] > 0.0);
+    assert_eq!(polar(&[-1.0, 0.0, 0.0, 0.0], &goal)[1], 0.0);
+    let behind = park.law(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
+    assert!(behind.iter().all(|c| c.is_finite()));
+    let reference = lecture();
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05).unwrap();
+    for v in [0.0, 1e-12, -1e-9] {
+        let c = tracker.command(1.0, &[0.1, 0.2, 0.3, v]);
+        assert!(c.iter().all(|x| x.is_finite()));
+        let (w, [_, omega]) = tracker.law(1.0, &[0.1, 0.2, 0.3, v]);
+        assert!(omega.abs() <= w[0].hypot(w[1]) / 0.05 + 1e-12, "|ω| ≤ |w|/v_min at rest");
+    }
+}
+
+/// No wind-up: with the actuator saturated at a low speed, the tracker's speed command stays
+/// near the measured speed instead of growing.
+#[test]
+fn flatness_speed_does_not_wind_up_under_saturation() {
+    let reference = lecture();
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05).unwrap();
+    let s0 = reference.sample(0.0);
+    let options = ClosedLoopOptions { period: 0.02, duration: 10.0, v_max: 0.2, ..Default::default() };
+    let run = closed_loop(&mut tracker, [s0.x, s0.y, s0.theta, 0.2], Some(reference.as_ref()), None, &options).unwrap();
+    let peak = run.steps.iter().map(|s| s.command[0]).fold(0.0, f64::max);
+    assert!(peak < 0.4, "the command wound up to {peak}");
+    assert!(run.metrics.saturated_fraction > 0.5);
+}
+
+#[test]
+fn mpc_respects_its_bounds_at_every_step() {
+    let reference = circle(1.0, 0.6);
+    let settings = MpcSettings {
+        period: 0.05,
+        horizon: 12,
+        v_max: 0.5,
+        omega_max: 0.55,
+        a_max: 1.0,
+        omega_dot_max: 2.0,
+        ..Default::default()
+    };
+    let mut mpc = MpcTracker::new(reference.clone(), settings).unwrap();
+    let s0 = reference.sample(0.0);
+    let options = ClosedLoopOptions { period: 0.05, duration: 8.0, ..Default::default() };
+    let run =
+        closed_loop(&mut mpc, [s0.x - 0.3, s0.y + 0.2, s0.theta + 0.3, 0.0], Some(reference.as_ref()), None, &options)
+            .unwrap();
+    assert_eq!(mpc.failures(), 0);
+    for w in run.steps.windows(2) {
+        let [v, omega] = w[1].command;
+        assert!(v.abs() <= 0.5 + 1e-6 && omega.abs() <= 0.55 + 1e-6, "{:?}", w[1]);
+        assert!(
+            (v - w[0].command[0]).abs() <= 1.0 * 0.05 + 1e-6 && (omega - w[0].command[1]).abs() <= 2.0 * 0.05 + 1e-6
+        );
+    }
+}
+
+#[test]
+fn track_then_park_ends_parked_at_the_goal() {
+    let reference = lecture();
+    let end = reference.sample(reference.duration());
+    let goal = Pose::new(end.x, end.y, end.theta);
+    let tracker = Box::new(
+        FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 1.5).unwrap(), 0.05).unwrap(),
+    );
+    let park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+    let mut switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0).unwrap();
+    let s0 = reference.sample(0.0);
+    let options = ClosedLoopOptions {
+        period: 0.02,
+        duration: reference.duration() + 30.0,
+        input_noise: [0.01, 0.02],
+        seed: 11,
+        stop_at_goal: Some([0.01, 0.02]),
+        ..Default::default()
+    };
+    let run =
+        closed_loop(&mut switch, [s0.x, s0.y, s0.theta, s0.v], Some(reference.as_ref()), Some(goal), &options).unwrap();
+    assert_eq!(switch.mode(), Mode::Park);
+    assert!(run.metrics.final_position_error < 0.05 && run.metrics.final_heading_error < 0.05, "{:?}", run.metrics);
+}
+
+#[test]
+fn bad_settings_name_the_parameter() {
+    let reference = lecture();
+    let message = |r: Result<(), nonholo::Error>| r.unwrap_err().to_string();
+    assert_eq!(message(FlatnessGains::from_damping(-1.0, 1.0).map(|_| ())), "zeta=-1.0 must be finite and > 0");
+    let bad = FlatnessGains { kpx: f64::NAN, ..FlatnessGains::default() };
+    assert_eq!(
+        message(FlatnessTracker::new(reference.clone(), bad, 0.05).map(|_| ())),
+        "kpx=NaN must be finite and > 0"
+    );
+    assert_eq!(
+        message(PostureRegulator::new(Pose::default(), AicardiGains { k2: 0.0, ..Default::default() }).map(|_| ())),
+        "k2=0.0 must be finite and > 0"
+    );
+    let horizon = MpcSettings { horizon: 0, ..Default::default() };
+    assert_eq!(
+        message(MpcTracker::new(reference.clone(), horizon).map(|_| ())),
+        "horizon=0.0 must be >= 1 [control periods]"
+    );
+    assert_eq!(
+        message(LqrTracker::new(reference.clone(), LqrWeights { period: 0.0, ..Default::default() }).map(|_| ())),
+        "period=0.0 must be > 0 [s]"
+    );
+    let mut park = PostureRegulator::new(Pose::default(), AicardiGains::default()).unwrap();
+    let mut run =
+        |options: ClosedLoopOptions| closed_loop(&mut park, [1.0, 0.0, 0.0, 0.0], None, None, &options).map(|_| ());
+    assert_eq!(message(run(ClosedLoopOptions { period: 0.0, ..Default::default() })), "period=0.0 must be > 0 [s]");
+    assert_eq!(
+        message(run(ClosedLoopOptions { period: 2.0, duration: 1.0, ..Default::default() })),
+        "period=2.0 must be <= duration=1.0 [s]"
+    );
+    assert_eq!(
+        message(run(ClosedLoopOptions { input_noise: [-0.1, 0.0], ..Default::default() })),
+        "input_noise[0]=-0.1 must be >= 0 [m/s, rad/s]"
+    );
+}
