@@ -4,12 +4,36 @@ Plan by differential flatness, scale time under bounds, simulate. SI units, radi
 frames (x forward, y left, θ counter-clockwise); arrays are float64 with time on axis 0.
 """
 
+from nonholo.control import (
+    TRACKERS,
+    Controller,
+    FlatnessTracker,
+    KanayamaTracker,
+    LqrTracker,
+    MpcTracker,
+    PostureRegulator,
+    PurePursuit,
+    TrackThenPark,
+)
 from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import DiffDrive, extended_step, unicycle_step, wrap_angle
+from nonholo.sim import Metrics, SimResult, simulate
 from nonholo.trajectory import FIELDS, State, TimeOptimalResult, Trajectory, TrajectorySample, plan_flat
 
 __all__ = [
     "FIELDS",
+    "TRACKERS",
+    "Controller",
+    "FlatnessTracker",
+    "KanayamaTracker",
+    "LqrTracker",
+    "Metrics",
+    "MpcTracker",
+    "PostureRegulator",
+    "PurePursuit",
+    "SimResult",
+    "TrackThenPark",
+    "simulate",
     "DiffDrive",
     "InfeasibleError",
     "InvalidInputError",

@@ -49,3 +49,57 @@ def plan_flat(
 def unicycle_step(state: list[float], input: list[float], dt: float, *, method: str = "exact") -> list[float]: ...
 def extended_step(state: list[float], input: list[float], dt: float, *, method: str = "exact") -> list[float]: ...
 def wrap_angle(angle: float) -> float: ...
+
+class Controller:
+    def command(self, t: float, state: list[float]) -> list[float]: ...
+    def reset(self) -> None: ...
+
+def flatness_tracker(reference: Trajectory, *, kpx: float, kdx: float, kpy: float, kdy: float, v_min: float) -> Controller: ...
+def flatness_gains_from_damping(*, zeta: float, omega_n: float) -> tuple[float, float]: ...
+def pure_pursuit(reference: Trajectory, *, lookahead: float, lookahead_time: float, kv: float) -> Controller: ...
+def lqr_tracker(reference: Trajectory, *, q: list[float], r: list[float], period: float) -> Controller: ...
+def kanayama_tracker(reference: Trajectory, *, kx: float, ky: float, ktheta: float) -> Controller: ...
+def mpc_tracker(
+    reference: Trajectory,
+    *,
+    horizon: int,
+    period: float,
+    q: list[float],
+    r: list[float],
+    v_max: float,
+    omega_max: float,
+    a_max: float,
+    omega_dot_max: float,
+) -> Controller: ...
+def posture_regulator(goal: list[float], *, k1: float, k2: float, k3: float) -> Controller: ...
+def posture_lyapunov(
+    goal: list[float], states: NDArray[np.float64], *, k1: float, k2: float, k3: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def track_then_park(
+    tracker: Controller,
+    park_goal: list[float],
+    *,
+    k1: float,
+    k2: float,
+    k3: float,
+    reference_end: float,
+    handover_time: float,
+    handover_radius: float,
+) -> Controller: ...
+def simulate(
+    controller: object,
+    initial: list[float],
+    *,
+    reference: Trajectory | None,
+    goal: list[float] | None,
+    period: float,
+    duration: float,
+    input_noise: list[float],
+    measurement_noise: list[float],
+    v_max: float,
+    omega_max: float,
+    a_max: float,
+    delay: int,
+    seed: int,
+    stop_at_goal: list[float] | None,
+) -> tuple[NDArray[np.float64], list[bool], list[tuple[str, float]], bool]: ...

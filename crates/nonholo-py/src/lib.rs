@@ -1,10 +1,12 @@
 //! `nonholo._core`: converts arrays and errors and calls the core; no math of its own.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use nonholo::flat::{self, Basis, FlatOptions, FlatState};
 use nonholo::model;
+use nonholo::sim::{closed_loop, ClosedLoopOptions};
 use nonholo::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, UniformLaw};
+use nonholo::{control, Pose};
 use nonholo::{ArcLength, PathTrajectory, Sample, Trajectory as _};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
@@ -276,6 +278,298 @@ impl DiffDrive {
     }
 }
 
+/// A native controller. Built by the functions below; `take` moves it into a composite
+/// (the switch), after which this handle is empty.
+#[pyclass(module = "nonholo._core")]
+struct Controller {
+    inner: Mutex<Option<Box<dyn control::Controller>>>,
+}
+
+impl Controller {
+    fn wrap(controller: impl control::Controller + 'static) -> Controller {
+        Controller { inner: Mutex::new(Some(Box::new(controller))) }
+    }
+
+    fn take(&self) -> PyResult<Box<dyn control::Controller>> {
+        self.inner
+            .lock()
+            .map_err(|_| invalid("the controller is unusable after a panic".into()))?
+            .take()
+            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))
+    }
+
+    fn with<R>(&self, f: impl FnOnce(&mut dyn control::Controller) -> R) -> PyResult<R> {
+        let mut guard = self.inner.lock().map_err(|_| invalid("the controller is unusable after a panic".into()))?;
+        let controller = guard
+            .as_mut()
+            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))?;
+        Ok(f(controller.as_mut()))
+    }
+}
+
+#[pymethods]
+impl Controller {
+    /// The command (V [m/s], ω [rad/s]) at time t [s] for the measured [x, y, θ, V].
+    fn command(&self, t: f64, state: [f64; 4]) -> PyResult<[f64; 2]> {
+        self.with(|c| c.command(t, &state))
+    }
+
+    /// Forgets the controller's internal state.
+    fn reset(&self) -> PyResult<()> {
+        self.with(|c| c.reset())
+    }
+}
+
+fn reference_of(reference: &Trajectory) -> Arc<dyn nonholo::Trajectory> {
+    Arc::new(reference.inner.clone())
+}
+
+/// Flatness-based dynamic feedback linearization tracker.
+#[pyfunction]
+#[pyo3(signature = (reference, *, kpx, kdx, kpy, kdy, v_min))]
+fn flatness_tracker(
+    reference: &Trajectory,
+    kpx: f64,
+    kdx: f64,
+    kpy: f64,
+    kdy: f64,
+    v_min: f64,
+) -> PyResult<Controller> {
+    let gains = control::FlatnessGains { kpx, kdx, kpy, kdy };
+    Ok(Controller::wrap(control::FlatnessTracker::new(reference_of(reference), gains, v_min).map_err(to_py)?))
+}
+
+/// (kp, kd) for damping ratio ζ and natural frequency ω_n [rad/s].
+#[pyfunction]
+#[pyo3(signature = (*, zeta, omega_n))]
+fn flatness_gains_from_damping(zeta: f64, omega_n: f64) -> PyResult<(f64, f64)> {
+    let g = control::FlatnessGains::from_damping(zeta, omega_n).map_err(to_py)?;
+    Ok((g.kpx, g.kdx))
+}
+
+/// Pure pursuit with a lookahead distance [m] and time [s].
+#[pyfunction]
+#[pyo3(signature = (reference, *, lookahead, lookahead_time, kv))]
+fn pure_pursuit(reference: &Trajectory, lookahead: f64, lookahead_time: f64, kv: f64) -> PyResult<Controller> {
+    let settings = control::PursuitSettings { lookahead, lookahead_time, kv };
+    Ok(Controller::wrap(control::PurePursuit::new(reference_of(reference), settings).map_err(to_py)?))
+}
+
+/// Time-varying LQR on the linearized error dynamics.
+#[pyfunction]
+#[pyo3(signature = (reference, *, q, r, period))]
+fn lqr_tracker(reference: &Trajectory, q: [f64; 3], r: [f64; 2], period: f64) -> PyResult<Controller> {
+    let weights = control::LqrWeights { q, r, period };
+    Ok(Controller::wrap(control::LqrTracker::new(reference_of(reference), weights).map_err(to_py)?))
+}
+
+/// Kanayama et al. (1990) nonlinear tracking law.
+#[pyfunction]
+#[pyo3(signature = (reference, *, kx, ky, ktheta))]
+fn kanayama_tracker(reference: &Trajectory, kx: f64, ky: f64, ktheta: f64) -> PyResult<Controller> {
+    let gains = control::KanayamaGains { kx, ky, ktheta };
+    Ok(Controller::wrap(control::KanayamaTracker::new(reference_of(reference), gains).map_err(to_py)?))
+}
+
+/// Linear time-varying MPC solved by Clarabel.
+#[pyfunction]
+#[pyo3(signature = (reference, *, horizon, period, q, r, v_max, omega_max, a_max, omega_dot_max))]
+#[allow(clippy::too_many_arguments)]
+fn mpc_tracker(
+    reference: &Trajectory,
+    horizon: usize,
+    period: f64,
+    q: [f64; 3],
+    r: [f64; 2],
+    v_max: f64,
+    omega_max: f64,
+    a_max: f64,
+    omega_dot_max: f64,
+) -> PyResult<Controller> {
+    let settings = control::MpcSettings { horizon, period, q, r, v_max, omega_max, a_max, omega_dot_max };
+    Ok(Controller::wrap(control::MpcTracker::new(reference_of(reference), settings).map_err(to_py)?))
+}
+
+fn pose(values: [f64; 3], name: &str) -> PyResult<Pose> {
+    for (i, v) in values.iter().enumerate() {
+        nonholo::error::finite(&format!("{name}[{i}]"), *v).map_err(to_py)?;
+    }
+    Ok(Pose::new(values[0], values[1], values[2]))
+}
+
+/// Aicardi et al. (1995) posture regulator to goal [x, y, θ].
+#[pyfunction]
+#[pyo3(signature = (goal, *, k1, k2, k3))]
+fn posture_regulator(goal: [f64; 3], k1: f64, k2: f64, k3: f64) -> PyResult<Controller> {
+    let gains = control::AicardiGains { k1, k2, k3 };
+    Ok(Controller::wrap(control::PostureRegulator::new(pose(goal, "goal")?, gains).map_err(to_py)?))
+}
+
+/// The Aicardi Lyapunov function ½ρ² + ½(α² + k3δ²) and the polar coordinates (ρ, α, δ) of
+/// states (n, ≥3) with respect to goal.
+#[pyfunction]
+#[pyo3(signature = (goal, states, *, k1, k2, k3))]
+fn posture_lyapunov<'py>(
+    py: Python<'py>,
+    goal: [f64; 3],
+    states: numpy::PyReadonlyArray2<'py, f64>,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let goal = pose(goal, "goal")?;
+    let regulator = control::PostureRegulator::new(goal, control::AicardiGains { k1, k2, k3 }).map_err(to_py)?;
+    let states = states.as_array();
+    if states.ncols() < 3 {
+        return Err(invalid(format!("states has shape {:?}, expected (n, 3) or (n, 4)", states.shape())));
+    }
+    let mut values = Vec::with_capacity(states.nrows());
+    let mut coordinates = Vec::with_capacity(3 * states.nrows());
+    for row in states.rows() {
+        let state = [row[0], row[1], row[2], 0.0];
+        values.push(regulator.lyapunov(&state));
+        coordinates.extend(control::posture::polar(&state, &goal));
+    }
+    let coordinates = Array2::from_shape_vec((values.len(), 3), coordinates).expect("n rows of 3");
+    Ok((values.into_pyarray(py), coordinates.into_pyarray(py)))
+}
+
+/// Track, then park: hands over from `tracker` to `park` (both moved in).
+#[pyfunction]
+#[pyo3(signature = (tracker, park_goal, *, k1, k2, k3, reference_end, handover_time, handover_radius))]
+#[allow(clippy::too_many_arguments)]
+fn track_then_park(
+    tracker: &Controller,
+    park_goal: [f64; 3],
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    reference_end: f64,
+    handover_time: f64,
+    handover_radius: f64,
+) -> PyResult<Controller> {
+    let park = control::PostureRegulator::new(pose(park_goal, "goal")?, control::AicardiGains { k1, k2, k3 })
+        .map_err(to_py)?;
+    let switch = control::TrackThenPark::new(tracker.take()?, park, reference_end, handover_time, handover_radius)
+        .map_err(to_py)?;
+    Ok(Controller::wrap(switch))
+}
+
+/// A controller written in Python: any object with `command(t, state) -> (v, omega)` and
+/// `reset()`. A Python exception stops the run and is raised again.
+struct PythonController {
+    object: Py<PyAny>,
+    error: Option<PyErr>,
+}
+
+impl control::Controller for PythonController {
+    fn command(&mut self, t: f64, state: &[f64; 4]) -> [f64; 2] {
+        if self.error.is_some() {
+            return [f64::NAN; 2];
+        }
+        Python::attach(|py| {
+            let result = self
+                .object
+                .call_method1(py, "command", (t, (state[0], state[1], state[2], state[3])))
+                .and_then(|r| r.extract::<(f64, f64)>(py));
+            match result {
+                Ok((v, omega)) => [v, omega],
+                Err(e) => {
+                    self.error = Some(e);
+                    [f64::NAN; 2]
+                }
+            }
+        })
+    }
+
+    fn reset(&mut self) {
+        if self.error.is_none() {
+            if let Err(e) = Python::attach(|py| self.object.call_method0(py, "reset").map(|_| ())) {
+                self.error = Some(e);
+            }
+        }
+    }
+}
+
+/// Closed-loop run; returns (steps (n, 13): t, state[4], measured[4], command[2], applied[2];
+/// saturated (n,); metrics dict; stopped_at_goal).
+#[pyfunction]
+#[pyo3(signature = (controller, initial, *, reference, goal, period, duration, input_noise, measurement_noise, v_max, omega_max, a_max, delay, seed, stop_at_goal))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn simulate<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    initial: [f64; 4],
+    reference: Option<&Trajectory>,
+    goal: Option<[f64; 3]>,
+    period: f64,
+    duration: f64,
+    input_noise: [f64; 2],
+    measurement_noise: [f64; 4],
+    v_max: f64,
+    omega_max: f64,
+    a_max: f64,
+    delay: usize,
+    seed: u64,
+    stop_at_goal: Option<[f64; 2]>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<bool>, Vec<(&'static str, f64)>, bool)> {
+    let options = ClosedLoopOptions {
+        period,
+        duration,
+        input_noise,
+        measurement_noise,
+        v_max,
+        omega_max,
+        a_max,
+        delay,
+        seed,
+        stop_at_goal,
+    };
+    let goal = goal.map(|g| pose(g, "goal")).transpose()?;
+    let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
+    let run = if let Ok(native) = controller.cast::<Controller>() {
+        let native = native.borrow();
+        let mut guard = native.inner.lock().map_err(|_| invalid("the controller is unusable after a panic".into()))?;
+        let inner =
+            guard.as_mut().ok_or_else(|| invalid("this controller was moved into another controller".into()))?;
+        py.detach(|| closed_loop(inner.as_mut(), initial, reference, goal, &options)).map_err(to_py)?
+    } else {
+        let mut wrapper = PythonController { object: controller.clone().unbind(), error: None };
+        let run = closed_loop(&mut wrapper, initial, reference, goal, &options);
+        if let Some(error) = wrapper.error {
+            return Err(error);
+        }
+        run.map_err(to_py)?
+    };
+    let n = run.steps.len();
+    let data: Vec<f64> = run
+        .steps
+        .iter()
+        .flat_map(|s| {
+            let mut row = vec![s.t];
+            row.extend(s.state);
+            row.extend(s.measured);
+            row.extend(s.command);
+            row.extend(s.applied);
+            row
+        })
+        .collect();
+    let m = run.metrics;
+    let metrics = vec![
+        ("rms_position_error", m.rms_position_error),
+        ("max_position_error", m.max_position_error),
+        ("rms_heading_error", m.rms_heading_error),
+        ("max_heading_error", m.max_heading_error),
+        ("final_position_error", m.final_position_error),
+        ("final_heading_error", m.final_heading_error),
+        ("time_to_goal", m.time_to_goal),
+        ("control_effort", m.control_effort),
+        ("saturated_fraction", m.saturated_fraction),
+    ];
+    let steps = Array2::from_shape_vec((n, 13), data).expect("n rows of 13");
+    Ok((steps.into_pyarray(py), run.steps.iter().map(|s| s.saturated).collect(), metrics, run.stopped_at_goal))
+}
+
 /// Wraps an angle to [-π, π).
 #[pyfunction]
 fn wrap_angle(angle: f64) -> f64 {
@@ -293,5 +587,20 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(unicycle_step, m)?)?;
     m.add_function(wrap_pyfunction!(extended_step, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
+    m.add_class::<Controller>()?;
+    for f in [
+        wrap_pyfunction!(flatness_tracker, m)?,
+        wrap_pyfunction!(flatness_gains_from_damping, m)?,
+        wrap_pyfunction!(pure_pursuit, m)?,
+        wrap_pyfunction!(lqr_tracker, m)?,
+        wrap_pyfunction!(kanayama_tracker, m)?,
+        wrap_pyfunction!(mpc_tracker, m)?,
+        wrap_pyfunction!(posture_regulator, m)?,
+        wrap_pyfunction!(posture_lyapunov, m)?,
+        wrap_pyfunction!(track_then_park, m)?,
+        wrap_pyfunction!(simulate, m)?,
+    ] {
+        m.add_function(f)?;
+    }
     Ok(())
 }

@@ -1,0 +1,189 @@
+"""Closed-loop control: trackers of a reference, the posture regulator, track-then-park.
+
+Every controller answers ``command(t, state) -> (v, omega)`` for the measured state
+``(x, y, θ, V)`` and has ``reset()``. The native ones run in the Rust core; a class of your own
+with the same two methods can be simulated too (:func:`nonholo.simulate`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nonholo import _core
+from nonholo.errors import InvalidInputError
+from nonholo.trajectory import Trajectory
+
+
+def _checked_reference(reference: object) -> Trajectory:
+    if not isinstance(reference, Trajectory):
+        raise InvalidInputError(f"reference must be a nonholo.Trajectory, got {type(reference).__name__}")
+    return reference
+
+
+class Controller:
+    """A native controller. Subclasses build their core object in ``_build``."""
+
+    def __init__(self) -> None:
+        self._native = self._build()
+
+    def _build(self) -> _core.Controller:
+        raise NotImplementedError
+
+    def command(self, t: float, state: Sequence[float]) -> tuple[float, float]:
+        """The command (V [m/s], ω [rad/s]) at time ``t`` [s] for the measured (x, y, θ, V)."""
+        v, omega = self._native.command(float(t), [float(s) for s in state])
+        return v, omega
+
+    def reset(self) -> None:
+        """Forgets internal state (integrators, previous commands, the switch's mode)."""
+        self._native.reset()
+
+
+class FlatnessTracker(Controller):
+    """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
+    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, V integrated from the
+    measured speed (no wind-up). Gains kpx, kpy [1/s²], kdx, kdy [1/s]. Below ``v_min`` [m/s]
+    the turn command uses |V| = v_min in J⁻¹ (det J = V vanishes at rest).
+    """
+
+    def __init__(
+        self, reference: Trajectory, *, kpx: float = 1.0, kdx: float = 2.0, kpy: float = 1.0, kdy: float = 2.0,
+        v_min: float = 0.05,
+    ) -> None:
+        self.reference, self.gains, self.v_min = _checked_reference(reference), dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy), v_min
+        super().__init__()
+
+    @classmethod
+    def from_damping(cls, reference: Trajectory, *, zeta: float, omega_n: float, v_min: float = 0.05) -> FlatnessTracker:
+        """Both axes with damping ratio ζ and natural frequency ω_n [rad/s]: k_p = ω_n², k_d = 2ζω_n."""
+        kp, kd = _core.flatness_gains_from_damping(zeta=float(zeta), omega_n=float(omega_n))
+        return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, v_min=v_min)
+
+    def _build(self) -> _core.Controller:
+        gains = {k: float(v) for k, v in self.gains.items()}
+        return _core.flatness_tracker(self.reference._core, **gains, v_min=float(self.v_min))
+
+
+class PurePursuit(Controller):
+    """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
+    least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
+
+    def __init__(self, reference: Trajectory, *, lookahead: float = 0.3, lookahead_time: float = 0.5, kv: float = 1.0) -> None:
+        self.reference, self.settings = _checked_reference(reference), dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        return _core.pure_pursuit(self.reference._core, **{k: float(v) for k, v in self.settings.items()})
+
+
+class LqrTracker(Controller):
+    """Time-varying LQR on the error dynamics linearized along the reference, gains scheduled
+    at ``period`` [s] by a backward Riccati recursion; Q = diag(q) on (e_x, e_y, e_θ),
+    R = diag(r) on (δV, δω)."""
+
+    def __init__(
+        self, reference: Trajectory, *, q: Sequence[float] = (10.0, 10.0, 1.0), r: Sequence[float] = (1.0, 1.0),
+        period: float = 0.02,
+    ) -> None:
+        self.reference, self.q, self.r, self.period = _checked_reference(reference), tuple(q), tuple(r), period
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        return _core.lqr_tracker(
+            self.reference._core, q=[float(v) for v in self.q], r=[float(v) for v in self.r], period=float(self.period)
+        )
+
+
+class KanayamaTracker(Controller):
+    """Kanayama et al. (1990): V = V_d cos e_θ + kx·e_x, ω = ω_d + V_d(ky·e_y + kθ·sin e_θ),
+    errors in the robot frame; kx [1/s], ky [1/m²], ktheta [1/m]."""
+
+    def __init__(self, reference: Trajectory, *, kx: float = 1.0, ky: float = 4.0, ktheta: float = 2.0) -> None:
+        self.reference, self.gains = _checked_reference(reference), dict(kx=kx, ky=ky, ktheta=ktheta)
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        return _core.kanayama_tracker(self.reference._core, **{k: float(v) for k, v in self.gains.items()})
+
+
+class MpcTracker(Controller):
+    """Linear time-varying MPC over ``horizon`` periods of ``period`` [s], bounds on V, ω and
+    their rates, solved by Clarabel each tick."""
+
+    def __init__(
+        self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),
+        r: Sequence[float] = (0.1, 0.1), v_max: float = 1.0, omega_max: float = 2.0, a_max: float = math.inf,
+        omega_dot_max: float = math.inf,
+    ) -> None:
+        self.reference = _checked_reference(reference)
+        self.settings = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r), v_max=v_max, omega_max=omega_max,
+                             a_max=a_max, omega_dot_max=omega_dot_max)
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        s = self.settings
+        return _core.mpc_tracker(
+            self.reference._core, horizon=int(s["horizon"]), period=float(s["period"]), q=[float(v) for v in s["q"]],
+            r=[float(v) for v in s["r"]], v_max=float(s["v_max"]), omega_max=float(s["omega_max"]),
+            a_max=float(s["a_max"]), omega_dot_max=float(s["omega_dot_max"]),
+        )
+
+
+class PostureRegulator(Controller):
+    """Aicardi et al. (1995) polar-coordinate law to ``goal`` (x, y, θ): V = k1 ρ cos α,
+    ω = k2 α + k1 (sin α cos α/α)(α + k3 δ), in the goal frame; gains > 0."""
+
+    def __init__(self, goal: Sequence[float], *, k1: float = 0.8, k2: float = 1.5, k3: float = 1.0) -> None:
+        self.goal, self.gains = tuple(float(g) for g in goal), dict(k1=k1, k2=k2, k3=k3)
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        return _core.posture_regulator(list(self.goal), **{k: float(v) for k, v in self.gains.items()})
+
+    def lyapunov(self, states: ArrayLike) -> NDArray[np.float64]:
+        """L = ½ρ² + ½(α² + k3 δ²) at states (n, ≥3)."""
+        values, _ = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
+                                           **{k: float(v) for k, v in self.gains.items()})
+        return values
+
+    def polar(self, states: ArrayLike) -> NDArray[np.float64]:
+        """(ρ [m], α [rad], δ [rad]) of states (n, ≥3) in the goal frame, shape (n, 3)."""
+        _, coordinates = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
+                                                **{k: float(v) for k, v in self.gains.items()})
+        return coordinates
+
+
+class TrackThenPark(Controller):
+    """A tracker, then the posture regulator ``park``: hands over at t ≥ T − handover_time
+    (T the tracker's reference duration) or within handover_radius [m] of the goal, for good."""
+
+    def __init__(self, tracker: Controller, park: PostureRegulator, *, handover_time: float = 0.5,
+                 handover_radius: float = 0.0) -> None:
+        if not isinstance(getattr(tracker, "reference", None), Trajectory):
+            raise InvalidInputError(f"tracker must be one of nonholo's trackers {sorted(TRACKERS)}, got {type(tracker).__name__}")
+        if not isinstance(park, PostureRegulator):
+            raise InvalidInputError(f"park must be a nonholo.PostureRegulator, got {type(park).__name__}")
+        self.tracker, self.park = tracker, park
+        self.handover_time, self.handover_radius = handover_time, handover_radius
+        super().__init__()
+
+    def _build(self) -> _core.Controller:
+        return _core.track_then_park(
+            self.tracker._build(), list(self.park.goal), **{k: float(v) for k, v in self.park.gains.items()},
+            reference_end=self.tracker.reference.duration, handover_time=float(self.handover_time),
+            handover_radius=float(self.handover_radius),
+        )
+
+
+TRACKERS = {
+    "flatness": FlatnessTracker,
+    "pure_pursuit": PurePursuit,
+    "lqr": LqrTracker,
+    "kanayama": KanayamaTracker,
+    "mpc": MpcTracker,
+}
+"""The trackers by name, as the CLI and scenario files spell them."""

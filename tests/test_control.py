@@ -1,0 +1,124 @@
+"""Controllers and the simulator from Python: a user's controller, independent oracles, the
+switch, and pinned errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+import nonholo as nh
+
+BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
+
+
+@pytest.fixture(scope="module")
+def optimal():
+    plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
+    return plan.time_optimal(**BOUNDS).trajectory
+
+
+def test_trackers_follow_the_time_optimal_lecture_reference_within_a_centimetre(optimal):
+    for name in ("flatness", "lqr", "kanayama", "mpc"):
+        run = nh.simulate(nh.TRACKERS[name](optimal), reference=optimal, period=0.01)
+        assert run.metrics.max_position_error < 0.01, name
+        assert run.position_error.max() == pytest.approx(run.metrics.max_position_error, rel=1e-9)
+    pursuit = nh.PurePursuit(optimal, lookahead=0.05, lookahead_time=0.1, kv=2.0)
+    assert nh.simulate(pursuit, reference=optimal, period=0.01).metrics.max_position_error < 0.01
+
+
+def test_a_python_controller_runs_in_the_simulator():
+    class Circle:
+        resets = 0
+
+        def command(self, t, state):
+            return 0.5, 0.25
+
+        def reset(self):
+            Circle.resets += 1
+
+    run = nh.simulate(Circle(), initial=(0, 0, 0, 0), duration=4.0, period=0.1)
+    assert Circle.resets == 1
+    # Exact integration of a constant (V, ω) = (0.5, 0.25): the circle of radius 2.
+    expected = (2 * math.sin(0.25 * 4.0), 2 * (1 - math.cos(0.25 * 4.0)))
+    assert run.states[-1, :2] == pytest.approx(expected, abs=1e-12)
+
+    class Broken(Circle):
+        def command(self, t, state):
+            raise ZeroDivisionError("user bug")
+
+    with pytest.raises(ZeroDivisionError, match="user bug"):
+        nh.simulate(Broken(), initial=(0, 0, 0, 0), duration=1.0)
+
+
+def test_noise_is_seeded_and_saturation_is_reported(optimal):
+    kwargs = dict(reference=optimal, input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02), v_max=0.45)
+    a = nh.simulate(nh.FlatnessTracker(optimal), seed=4, **kwargs)
+    b = nh.simulate(nh.FlatnessTracker(optimal), seed=4, **kwargs)
+    c = nh.simulate(nh.FlatnessTracker(optimal), seed=5, **kwargs)
+    np.testing.assert_array_equal(a.states, b.states)
+    assert not np.array_equal(a.states, c.states)
+    assert np.all(np.abs(a.applied[:, 0]) <= 0.45)
+    assert 0 < a.metrics.saturated_fraction == pytest.approx(a.saturated.mean())
+
+
+def test_delay_shifts_the_applied_command():
+    class Step:
+        def command(self, t, state):
+            return (1.0, 0.0) if t >= 0.5 else (0.0, 0.0)
+
+        def reset(self):
+            pass
+
+    run = nh.simulate(Step(), initial=(0, 0, 0, 0), duration=2.0, period=0.1, delay=3)
+    first = run.t[np.argmax(run.applied[:, 0] > 0)]
+    assert first == pytest.approx(0.5 + 0.3)
+
+
+def test_posture_lyapunov_never_increases_and_parks():
+    goal = (2.0, -1.0, 1.0)
+    park = nh.PostureRegulator(goal, k1=0.8, k2=1.5, k3=1.0)
+    for start in [(0, 0, 0, 0), (4, -1, 1.0, 0), (2, 1, 1.0, 0), (2.0, -3.0, -2.0, 0)]:
+        run = nh.simulate(park, initial=start, goal=goal, duration=40.0, period=0.005, stop_at_goal=(0.01, 0.02))
+        lyapunov = park.lyapunov(run.states)
+        assert np.all(np.diff(lyapunov) <= 1e-6)
+        assert run.stopped_at_goal and run.metrics.final_position_error < 0.01
+        rho, alpha, delta = park.polar(run.states[:1])[0]
+        assert rho == pytest.approx(math.dist(start[:2], goal[:2]))
+    assert park.command(0.0, (*goal, 0.0)) == (0.0, 0.0)
+
+
+def test_track_then_park_under_noise_ends_at_the_goal(optimal):
+    switch = nh.TrackThenPark(nh.FlatnessTracker(optimal), nh.PostureRegulator((5, 5, -math.pi / 2)), handover_time=0.5)
+    run = nh.simulate(switch, reference=optimal, duration=optimal.duration + 30, input_noise=(0.01, 0.02), seed=2,
+                      stop_at_goal=(0.02, 0.03))
+    assert run.stopped_at_goal
+    assert run.metrics.final_position_error < 0.02 and run.metrics.final_heading_error < 0.03
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda r: nh.FlatnessTracker(r, kpx=-1.0), "kpx=-1.0 must be finite and > 0"),
+        (lambda r: nh.FlatnessTracker.from_damping(r, zeta=float("nan"), omega_n=1.0), "zeta=NaN must be finite and > 0"),
+        (lambda r: nh.KanayamaTracker(r, ky=0.0), "ky=0.0 must be finite and > 0"),
+        (lambda r: nh.MpcTracker(r, horizon=0), "horizon=0.0 must be >= 1 [control periods]"),
+        (lambda r: nh.LqrTracker(r, q=(1.0, -1.0, 1.0)), "q[1]=-1.0 must be finite and > 0"),
+        (lambda r: nh.PurePursuit(r, lookahead=0.0), "lookahead=0.0 must be finite and > 0"),
+        (lambda r: nh.PostureRegulator((0, 0, 0), k3=-2.0), "k3=-2.0 must be finite and > 0"),
+        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, period=0.0), "period=0.0 must be > 0 [s]"),
+        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, period=100.0, duration=50.0),
+         "period=100.0 must be <= duration=50.0 [s]"),
+        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, initial=(0, 0, float("nan"), 0)), "initial[2]=NaN must be finite"),
+    ],
+)
+def test_bad_settings_are_refused(optimal, build, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        build(optimal)
+    assert str(info.value) == message
+
+
+def test_a_reference_of_the_wrong_kind_is_refused():
+    with pytest.raises(nh.InvalidInputError, match=r"^tracker must be one of nonholo's trackers \[.*\], got PostureRegulator$"):
+        nh.TrackThenPark(nh.PostureRegulator((0, 0, 0)), nh.PostureRegulator((0, 0, 0)))
+    with pytest.raises(nh.InvalidInputError, match="^reference must be a nonholo.Trajectory, got str$"):
+        nh.FlatnessTracker("not a trajectory")  # type: ignore[arg-type]
