@@ -34,6 +34,9 @@ fn fixed<const N: usize>(name: &str, values: Vec<f64>, layout: &str) -> PyResult
     values.try_into().map_err(|_| invalid(format!("{name} has {count} values, expected {N}: {layout}")))
 }
 
+/// A 1-D and a 2-D array (times and states, values and coordinates).
+type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 fn samples_to_array<'py>(py: Python<'py>, samples: &[Sample]) -> Bound<'py, PyArray2<f64>> {
     let data: Vec<f64> = samples.iter().flat_map(|s| s.to_array()).collect();
     Array2::from_shape_vec((samples.len(), Sample::FIELDS), data).expect("rows of FIELDS values").into_pyarray(py)
@@ -416,7 +419,7 @@ fn posture_lyapunov<'py>(
     k1: f64,
     k2: f64,
     k3: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<ArrayPair<'py>> {
     let goal = pose(goal, "goal")?;
     let regulator = control::PostureRegulator::new(goal, control::AicardiGains { k1, k2, k3 }).map_err(to_py)?;
     let states = states.as_array();
