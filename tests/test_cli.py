@@ -17,14 +17,17 @@ def test_demo_writes_figure_csv_and_summary(tmp_path):
     run = subprocess.run(
         [sys.executable, "-m", "nonholo.cli", "demo", "--out", str(out)], capture_output=True, text=True, check=True
     )
-    assert "lecture rescaling" in run.stdout and "time-optimal" in run.stdout and "end-pose error" in run.stdout
+    assert "lecture rescaling" in run.stdout and "time-optimal to rest" in run.stdout and "end-pose error" in run.stdout
+    assert "closed loop (parked" in run.stdout
+    tracking = matplotlib.image.imread(out / "tracking.png")
+    assert np.std(tracking[..., :3]) > 0.05
     image = matplotlib.image.imread(out / "demo.png")
     assert image.shape[0] > 400 and image.shape[1] > 600
     assert np.std(image[..., :3]) > 0.05, "the figure is not blank"
     data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
     lecture = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0).rescaled(v_max=0.5, omega_max=1.0)
-    assert 0.9 * lecture.duration < data["t"][-1] < lecture.duration, "time-optimal beats the lecture's rescaling"
-    assert (data["x"][-1], data["y"][-1]) == pytest.approx((5.0, 5.0), abs=1e-9)
+    assert 0.9 * lecture.duration < data["t"][-1] < 1.1 * lecture.duration
+    assert (data["x"][-1], data["y"][-1], data["v"][-1]) == pytest.approx((5.0, 5.0, 0.0), abs=1e-9)
     assert np.all(np.abs(data["v"]) <= 0.5 * 1.01) and np.all(np.abs(data["omega"]) <= 1.0 * 1.01)
     assert np.all(np.abs(data["a"]) <= 0.5 * 1.01)
     assert len(data) == int(np.ceil(data["t"][-1] / 0.01)) + 1
@@ -42,6 +45,19 @@ def test_demo_reports_bad_input_and_exits_2(tmp_path):
 @pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("[0-9][0-9]_*.py")), ids=lambda p: p.name)
 def test_example_runs(example, tmp_path):
     subprocess.run([sys.executable, str(example)], cwd=tmp_path, check=True, capture_output=True, timeout=300)
+
+
+def test_compare_prints_every_tracker_on_every_reference(tmp_path):
+    out = tmp_path / "compare.json"
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "compare", "--json", str(out)],
+                         capture_output=True, text=True, check=True)
+    import json
+
+    rows = json.loads(out.read_text())
+    assert {r["tracker"] for r in rows} == set(nh.TRACKERS)
+    assert len(rows) == len(nh.TRACKERS) * 6
+    assert all(r["rms_position_error"] < 0.02 for r in rows), "every tracker within 2 cm RMS under the default noise"
+    assert "figure eight" in run.stdout
 
 
 def test_readme_test_command_is_what_ci_runs():

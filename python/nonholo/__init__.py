@@ -18,7 +18,17 @@ from nonholo.control import (
 from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import DiffDrive, extended_step, unicycle_step, wrap_angle
 from nonholo.sim import Metrics, SimResult, simulate
-from nonholo.trajectory import FIELDS, State, TimeOptimalResult, Trajectory, TrajectorySample, plan_flat
+from nonholo.trajectory import (
+    FIELDS,
+    State,
+    TimeOptimalResult,
+    Trajectory,
+    TrajectorySample,
+    circle,
+    figure_eight,
+    line,
+    plan_flat,
+)
 
 __all__ = [
     "FIELDS",
@@ -34,6 +44,9 @@ __all__ = [
     "SimResult",
     "TrackThenPark",
     "simulate",
+    "circle",
+    "figure_eight",
+    "line",
     "DiffDrive",
     "InfeasibleError",
     "InvalidInputError",

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import math
 import sys
 from collections.abc import Sequence
@@ -10,8 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
-from nonholo.plot import plot_time_scaling
+from nonholo.plot import plot_closed_loop, plot_time_scaling
+from nonholo.sim import simulate
+from nonholo.suite import references
 from nonholo.trajectory import State, plan_flat
 
 LECTURE_START = State(0.0, 0.0, -math.pi / 2, 0.5)
@@ -31,15 +36,15 @@ def demo(args: argparse.Namespace) -> int:
     lecture = plan.rescaled(v_max=args.v_max, omega_max=args.omega_max)
     optimal = plan.time_optimal(
         v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max,
-        v_start=min(args.start[3], args.v_max), v_end=min(args.goal[3], args.v_max),
-    ).trajectory
+        v_start=min(args.start[3], args.v_max), v_end=0.0,
+    ).trajectory  # the robot parks at the goal: the fastest law that ends at rest
     scaled = optimal if args.timing == "optimal" else lecture
     times, states = scaled.open_loop(args.dt)
     goal = scaled.sample(scaled.duration)
     end_error = math.hypot(states[-1, 0] - goal.x[0], states[-1, 1] - goal.y[0])
     heading_error = abs(math.remainder(states[-1, 2] - goal.theta[0], 2 * math.pi))
 
-    references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal": optimal}
+    references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal to rest": optimal}
     figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, driven=states)
     pose = ", ".join
     figure.suptitle(
@@ -62,7 +67,48 @@ def demo(args: argparse.Namespace) -> int:
         print(f"{name:<20}{reference.duration:>14.4f}{peaks[0]:>16.4f}{peaks[1]:>18.4f}{peaks[2]:>17.4f}")
     print(f"open-loop run of the {args.timing} reference (RK4, dt = {args.dt} s): "
           f"end-pose error {end_error:.3e} m, {heading_error:.3e} rad")
-    print(f"wrote {png} and {csv}")
+
+    # Closed loop: track the scaled reference under input noise, then park at the goal.
+    goal = (args.goal[0], args.goal[1], args.goal[2])
+    tracker = FlatnessTracker.from_damping(scaled, zeta=1.0, omega_n=args.omega_n)
+    switch = TrackThenPark(tracker, PostureRegulator(goal), handover_time=0.5)
+    run = simulate(
+        switch, reference=scaled, goal=goal, period=args.period, duration=scaled.duration + args.park_time,
+        input_noise=tuple(args.input_noise), seed=args.seed, stop_at_goal=(0.01, 0.02),
+    )
+    figure = plot_closed_loop({"flatness tracker, then Aicardi parking": run})
+    figure.suptitle(
+        f"closed loop at {1 / args.period:g} Hz, input noise σ = {tuple(args.input_noise)} (seed {args.seed})"
+    )
+    tracking_png = out / "tracking.png"
+    figure.savefig(tracking_png, dpi=110)
+    m = run.metrics
+    print(f"closed loop ({'parked' if run.stopped_at_goal else 'not parked'} at t = {run.t[-1]:.2f} s): "
+          f"RMS error {100 * m.rms_position_error:.2f} cm while tracking and parking, "
+          f"final error {100 * m.final_position_error:.2f} cm, {m.final_heading_error:.4f} rad")
+    print(f"wrote {png}, {tracking_png} and {csv}")
+    return 0
+
+
+def compare(args: argparse.Namespace) -> int:
+    """Every tracker on the suite of references, same noise seed; prints a table."""
+    rows = []
+    for ref_name, reference in references().items():
+        for name, tracker in TRACKERS.items():
+            run = simulate(
+                tracker(reference), reference=reference, period=args.period,
+                input_noise=tuple(args.input_noise), seed=args.seed,
+            )
+            rows.append((ref_name, name, run.metrics))
+    print(f"period {args.period} s, input noise σ = {tuple(args.input_noise)}, seed {args.seed}")
+    print(f"{'reference':<15}{'tracker':<14}{'RMS [cm]':>10}{'max [cm]':>10}{'final [cm]':>12}{'effort':>9}{'saturated':>11}")
+    for ref_name, name, m in rows:
+        print(f"{ref_name:<15}{name:<14}{100 * m.rms_position_error:>10.3f}{100 * m.max_position_error:>10.3f}"
+              f"{100 * m.final_position_error:>12.3f}{m.control_effort:>9.2f}{m.saturated_fraction:>11.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            [{"reference": r, "tracker": t, **dataclasses.asdict(m)} for r, t, m in rows], indent=1))
+        print(f"wrote {args.json}")
     return 0
 
 
@@ -81,7 +127,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the reference that is run and written: time-optimal (default) or the lecture's rescaling")
     p.add_argument("--dt", type=float, default=0.01, help="step of the open-loop run and the CSV [s]")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    p.add_argument("--period", type=float, default=0.02, help="control period of the closed loop [s]")
+    p.add_argument("--omega-n", type=float, default=1.5, help="natural frequency of the flatness tracker [rad/s]")
+    p.add_argument("--input-noise", nargs=2, type=float, default=[0.02, 0.05], metavar=("SIGMA_V", "SIGMA_OMEGA"),
+                   help="standard deviation of the input noise [m/s, rad/s]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    p.add_argument("--park-time", type=float, default=30.0, help="time allowed to park after the reference [s]")
     p.set_defaults(run=demo)
+    c = commands.add_parser("compare", help="every tracker on the suite of references, one table")
+    c.add_argument("--period", type=float, default=0.02, help="control period [s]")
+    c.add_argument("--input-noise", nargs=2, type=float, default=[0.02, 0.05], metavar=("SIGMA_V", "SIGMA_OMEGA"))
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--json", help="also write the table as JSON to this file")
+    c.set_defaults(run=compare)
     return parser
 
 

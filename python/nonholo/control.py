@@ -45,34 +45,38 @@ class Controller:
 
 class FlatnessTracker(Controller):
     """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
-    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, V integrated from the
-    measured speed (no wind-up). Gains kpx, kpy [1/s²], kdx, kdy [1/s]. Below ``v_min`` [m/s]
-    the turn command uses |V| = v_min in J⁻¹ (det J = V vanishes at rest).
+    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, and the speed command
+    integrated, ξ += a·Δt, clamped to ±``v_max`` [m/s] (the actuator's bound: no wind-up).
+    Gains kpx, kpy [1/s²], kdx, kdy [1/s]. Below ``v_min`` [m/s] the turn command uses
+    |V| = v_min in J⁻¹ (det J = V vanishes at rest).
     """
 
     def __init__(
         self, reference: Trajectory, *, kpx: float = 1.0, kdx: float = 2.0, kpy: float = 1.0, kdy: float = 2.0,
-        v_min: float = 0.05,
+        v_min: float = 0.05, v_max: float = math.inf,
     ) -> None:
-        self.reference, self.gains, self.v_min = _checked_reference(reference), dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy), v_min
+        self.reference = _checked_reference(reference)
+        self.gains, self.v_min, self.v_max = dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy), v_min, v_max
         super().__init__()
 
     @classmethod
-    def from_damping(cls, reference: Trajectory, *, zeta: float, omega_n: float, v_min: float = 0.05) -> FlatnessTracker:
+    def from_damping(
+        cls, reference: Trajectory, *, zeta: float, omega_n: float, v_min: float = 0.05, v_max: float = math.inf
+    ) -> FlatnessTracker:
         """Both axes with damping ratio ζ and natural frequency ω_n [rad/s]: k_p = ω_n², k_d = 2ζω_n."""
         kp, kd = _core.flatness_gains_from_damping(zeta=float(zeta), omega_n=float(omega_n))
-        return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, v_min=v_min)
+        return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, v_min=v_min, v_max=v_max)
 
     def _build(self) -> _core.Controller:
         gains = {k: float(v) for k, v in self.gains.items()}
-        return _core.flatness_tracker(self.reference._core, **gains, v_min=float(self.v_min))
+        return _core.flatness_tracker(self.reference._core, **gains, v_min=float(self.v_min), v_max=float(self.v_max))
 
 
 class PurePursuit(Controller):
     """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
-    def __init__(self, reference: Trajectory, *, lookahead: float = 0.3, lookahead_time: float = 0.5, kv: float = 1.0) -> None:
+    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.1, kv: float = 2.0) -> None:
         self.reference, self.settings = _checked_reference(reference), dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
         super().__init__()
 

@@ -9,6 +9,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from nonholo.sim import SimResult
 from nonholo.trajectory import Trajectory
 
 
@@ -57,4 +58,45 @@ def plot_time_scaling(
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     ax_v.set_title("speed and turn rate against their bounds")
+    return fig
+
+
+def plot_closed_loop(
+    runs: dict[str, SimResult],
+    *,
+    v_max: float | None = None,
+    omega_max: float | None = None,
+) -> Figure:
+    """Driven paths against the reference (left); position and heading errors and the applied
+    commands over time (right), one line per run."""
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    grid = fig.add_gridspec(3, 2)
+    ax_path = fig.add_subplot(grid[:, 0])
+    ax_e, ax_h, ax_u = (fig.add_subplot(grid[i, 1]) for i in range(3))
+    first = next(iter(runs.values()))
+    if first.reference is not None:
+        ax_path.plot(first.reference.x, first.reference.y, "k--", lw=1, label="reference")
+    for name, run in runs.items():
+        ax_path.plot(run.states[:, 0], run.states[:, 1], lw=1.2, label=name)
+        if run.reference is not None:
+            ax_e.semilogy(run.t, np.maximum(run.position_error, 1e-6), lw=1, label=name)
+            heading = np.abs(np.angle(np.exp(1j * (run.states[:, 2] - run.reference.theta))))
+            ax_h.semilogy(run.t, np.maximum(heading, 1e-6), lw=1, label=name)
+        ax_u.plot(run.t, run.applied[:, 0], lw=1, label=f"V, {name}")
+        ax_u.plot(run.t, run.applied[:, 1], lw=1, ls=":", label=f"ω, {name}")
+    start, end = first.states[0], first.states[-1]
+    _pose_arrow(ax_path, start[:3], "tab:green", "start")
+    _pose_arrow(ax_path, end[:3], "tab:red", "end")
+    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="driven paths", aspect="equal")
+    ax_path.legend(loc="best", fontsize="small")
+    ax_e.set(ylabel="position error [m]", title="tracking errors (to the final pose after the reference ends)")
+    ax_h.set(ylabel="heading error [rad]")
+    ax_u.set(xlabel="t [s]", ylabel="V [m/s], ω [rad/s]", title="applied commands")
+    for bound in (v_max, omega_max):
+        if bound is not None:
+            ax_u.axhline(bound, color="tab:red", lw=0.8)
+            ax_u.axhline(-bound, color="tab:red", lw=0.8)
+    for ax in (ax_e, ax_h, ax_u):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize="x-small")
     return fig

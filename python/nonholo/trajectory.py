@@ -219,3 +219,23 @@ def plan_flat(
             rest_acceleration=None if rest_acceleration is None else float(rest_acceleration),
         )
     )
+
+
+def line(start: tuple[float, float, float], *, length: float, speed: float) -> Trajectory:
+    """A straight line from the pose ``start`` (x, y, θ), ``length`` [m] at ``speed`` [m/s]."""
+    x, y, theta = (float(v) for v in start)
+    return Trajectory(_core.line(x, y, theta, length=float(length), speed=float(speed)))
+
+
+def circle(center: tuple[float, float], *, radius: float, speed: float, laps: float = 1.0) -> Trajectory:
+    """A counter-clockwise circle about ``center`` from its lowest point, at ``speed`` [m/s]."""
+    return Trajectory(
+        _core.circle(float(center[0]), float(center[1]), radius=float(radius), speed=float(speed), laps=float(laps))
+    )
+
+
+def figure_eight(center: tuple[float, float], *, size: float, period: float, laps: int = 1) -> Trajectory:
+    """A figure eight x = a sin(2πt/T), y = (a/2) sin(4πt/T) about ``center``, a = ``size`` [m]."""
+    return Trajectory(
+        _core.figure_eight(float(center[0]), float(center[1]), size=float(size), period=float(period), laps=int(laps))
+    )

@@ -189,6 +189,38 @@ fn plan_flat(
     Ok(Trajectory { inner: PathTrajectory::from_flat(plan) })
 }
 
+fn constant_speed(path: impl nonholo::Path + 'static, speed: f64) -> PyResult<Trajectory> {
+    nonholo::error::positive("speed", speed, "m/s").map_err(to_py)?;
+    let (u0, u1) = path.domain();
+    let law = nonholo::PhaseProfile::new(vec![u0, u1], &[speed, speed]).map_err(to_py)?;
+    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+}
+
+/// A straight line from (x, y) along θ, `length` [m] at `speed` [m/s].
+#[pyfunction]
+#[pyo3(signature = (x, y, theta, *, length, speed))]
+fn line(x: f64, y: f64, theta: f64, length: f64, speed: f64) -> PyResult<Trajectory> {
+    constant_speed(nonholo::path::Segment::new(x, y, theta, length).map_err(to_py)?, speed)
+}
+
+/// A counter-clockwise circle about (cx, cy) starting at its lowest point, `laps` times.
+#[pyfunction]
+#[pyo3(signature = (cx, cy, *, radius, speed, laps))]
+fn circle(cx: f64, cy: f64, radius: f64, speed: f64, laps: f64) -> PyResult<Trajectory> {
+    let sweep = 2.0 * std::f64::consts::PI * nonholo::error::positive("laps", laps, "").map_err(to_py)?;
+    let arc = nonholo::path::CircularArc::new([cx, cy], radius, -std::f64::consts::FRAC_PI_2, sweep).map_err(to_py)?;
+    constant_speed(arc, speed)
+}
+
+/// A figure eight of half-width `size` [m] about (cx, cy), one lap in `period` [s].
+#[pyfunction]
+#[pyo3(signature = (cx, cy, *, size, period, laps))]
+fn figure_eight(cx: f64, cy: f64, size: f64, period: f64, laps: usize) -> PyResult<Trajectory> {
+    let path = nonholo::path::FigureEight::new([cx, cy], size, period, laps).map_err(to_py)?;
+    let law = nonholo::PhaseProfile::identity(nonholo::Path::domain(&path));
+    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+}
+
 fn checked_step(dt: f64, state: &[f64], input: &[f64]) -> PyResult<()> {
     nonholo::error::positive("dt", dt, "s").map_err(to_py)?;
     for (name, values) in [("state", state), ("input", input)] {
@@ -329,7 +361,8 @@ fn reference_of(reference: &Trajectory) -> Arc<dyn nonholo::Trajectory> {
 
 /// Flatness-based dynamic feedback linearization tracker.
 #[pyfunction]
-#[pyo3(signature = (reference, *, kpx, kdx, kpy, kdy, v_min))]
+#[pyo3(signature = (reference, *, kpx, kdx, kpy, kdy, v_min, v_max))]
+#[allow(clippy::too_many_arguments)]
 fn flatness_tracker(
     reference: &Trajectory,
     kpx: f64,
@@ -337,9 +370,10 @@ fn flatness_tracker(
     kpy: f64,
     kdy: f64,
     v_min: f64,
+    v_max: f64,
 ) -> PyResult<Controller> {
     let gains = control::FlatnessGains { kpx, kdx, kpy, kdy };
-    Ok(Controller::wrap(control::FlatnessTracker::new(reference_of(reference), gains, v_min).map_err(to_py)?))
+    Ok(Controller::wrap(control::FlatnessTracker::new(reference_of(reference), gains, v_min, v_max).map_err(to_py)?))
 }
 
 /// (kp, kd) for damping ratio ζ and natural frequency ω_n [rad/s].
@@ -602,6 +636,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(posture_lyapunov, m)?,
         wrap_pyfunction!(track_then_park, m)?,
         wrap_pyfunction!(simulate, m)?,
+        wrap_pyfunction!(line, m)?,
+        wrap_pyfunction!(circle, m)?,
+        wrap_pyfunction!(figure_eight, m)?,
     ] {
         m.add_function(f)?;
     }

@@ -10,8 +10,7 @@
 //! ω = (q × q̇)/|q|² are regular everywhere, rest endpoints included.
 
 use crate::error::{finite, non_negative, positive, Error, Result};
-use crate::geometry::{unwrap_near, wrap_angle};
-use crate::path::{Path, PathPoint, PathRates};
+use crate::path::{curve_rates, HeadingTable, Path, PathPoint, PathRates};
 
 /// A boundary state of the extended unicycle: position [m], heading [rad], speed [m/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -123,7 +122,7 @@ fn quintic(p0: f64, v0: f64, a0: f64, p1: f64, v1: f64, a1: f64, t: f64) -> Poly
     ])
 }
 
-/// Knots of the heading table: enough that θ moves by less than π/4 between two.
+/// Samples of the cusp check and of the largest turn rate.
 const MIN_HEADING_KNOTS: usize = 128;
 
 /// A flat-output trajectory: polynomial x(t), y(t) on [0, t_f] and everything recovered from
@@ -143,8 +142,8 @@ pub struct FlatTrajectory {
     qdd: [Poly; 2],
     rest_start: bool,
     rest_goal: bool,
-    /// Unwrapped heading at uniform times, to pick the continuous branch of atan2.
-    heading_knots: Vec<f64>,
+    /// The continuous branch of atan2(q), from start.θ (None while planning).
+    heading: Option<HeadingTable>,
 }
 
 /// Plans the flat trajectory from `start` to `goal` arriving at `tf` [s].
@@ -194,22 +193,9 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     let q = [deflate(&zd[0]), deflate(&zd[1])];
     let qd = [q[0].derivative(), q[1].derivative()];
     let qdd = [qd[0].derivative(), qd[1].derivative()];
-    let mut trajectory = FlatTrajectory {
-        start,
-        goal,
-        tf,
-        basis,
-        z,
-        zd,
-        zdd,
-        q,
-        qd,
-        qdd,
-        rest_start,
-        rest_goal,
-        heading_knots: Vec::new(),
-    };
-    trajectory.heading_knots = trajectory.unwrapped_heading_table()?;
+    let mut trajectory =
+        FlatTrajectory { start, goal, tf, basis, z, zd, zdd, q, qd, qdd, rest_start, rest_goal, heading: None };
+    trajectory.heading = Some(trajectory.heading_table()?);
     Ok(trajectory)
 }
 
@@ -260,8 +246,8 @@ impl FlatTrajectory {
         self.q[1].eval(t).atan2(self.q[0].eval(t))
     }
 
-    /// Unwrapped headings at uniform knots, starting from start.θ; refuses a cusp (q = 0).
-    fn unwrapped_heading_table(&self) -> Result<Vec<f64>> {
+    /// The heading table from start.θ; refuses a cusp (q = 0).
+    fn heading_table(&self) -> Result<HeadingTable> {
         let n = MIN_HEADING_KNOTS;
         let times = (0..=n).map(|k| self.tf * k as f64 / n as f64);
         let norms: Vec<f64> = times.clone().map(|t| self.q[0].eval(t).hypot(self.q[1].eval(t))).collect();
@@ -272,35 +258,14 @@ impl FlatTrajectory {
                 self.tf * k as f64 / n as f64
             )));
         }
-        // The heading changes by at most max|ω|·Δt between knots; refine until that is < π/4.
         let omega_peak = times.map(|t| self.rates(t).dtheta_du.abs()).fold(0.0, f64::max);
-        let knots = ((omega_peak * self.tf / (std::f64::consts::PI / 4.0)).ceil() as usize).max(n);
-        let mut table = Vec::with_capacity(knots + 1);
-        let mut previous = self.start.theta;
-        for k in 0..=knots {
-            let theta = unwrap_near(self.raw_heading(self.tf * k as f64 / knots as f64), previous);
-            table.push(theta);
-            previous = theta;
-        }
-        Ok(table)
+        Ok(HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak))
     }
 
     /// The continuous heading θ(t) [rad], θ(0) = start.θ.
     pub fn heading(&self, t: f64) -> f64 {
-        let n = self.heading_knots.len() - 1;
-        let position = (t / self.tf * n as f64).clamp(0.0, n as f64);
-        let k = (position.floor() as usize).min(n - 1);
-        let w = position - k as f64;
-        let reference = (1.0 - w) * self.heading_knots[k] + w * self.heading_knots[k + 1];
-        unwrap_near(self.raw_heading(t), reference)
-    }
-
-    /// Wrapped heading errors at the two ends, |θ(0) − start.θ| and |θ(t_f) − goal.θ| (mod 2π).
-    pub fn heading_residuals(&self) -> [f64; 2] {
-        [
-            wrap_angle(self.heading(0.0) - self.start.theta).abs(),
-            wrap_angle(self.heading(self.tf) - self.goal.theta).abs(),
-        ]
+        let raw = self.raw_heading(t);
+        self.heading.as_ref().map_or(raw, |table| table.heading(t, raw))
     }
 }
 
@@ -311,7 +276,7 @@ impl Path for FlatTrajectory {
 
     fn point(&self, t: f64) -> PathPoint {
         let rates = self.rates(t);
-        let theta = if self.heading_knots.is_empty() { self.raw_heading(t) } else { self.heading(t) };
+        let theta = self.heading(t);
         PathPoint {
             x: self.z[0].eval(t),
             y: self.z[1].eval(t),
@@ -329,15 +294,6 @@ impl Path for FlatTrajectory {
         let q = [self.q[0].eval(t), self.q[1].eval(t)];
         let qd = [self.qd[0].eval(t), self.qd[1].eval(t)];
         let qdd = [self.qdd[0].eval(t), self.qdd[1].eval(t)];
-        let norm2 = q[0] * q[0] + q[1] * q[1];
-        let norm = norm2.sqrt();
-        let cross = q[0] * qd[1] - q[1] * qd[0];
-        let dot = q[0] * qd[0] + q[1] * qd[1];
-        PathRates {
-            ds_du: m * norm,
-            d2s_du2: m_rate * norm + m * dot / norm,
-            dtheta_du: cross / norm2,
-            d2theta_du2: (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2),
-        }
+        curve_rates(m, m_rate, q, qd, qdd)
     }
 }

@@ -6,7 +6,8 @@
 //! regular even where the path's parameterization comes to rest (ds/du = 0).
 
 use crate::error::{positive, Error, Result};
-use crate::quadrature::Cumulative;
+use crate::geometry::unwrap_near;
+use crate::quadrature::{uniform_knots, Cumulative};
 
 /// A point of a path with the derivatives a timing law needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -61,6 +62,134 @@ pub trait Path: Send + Sync {
     /// The derivatives at u; a path may compute them faster than the whole point.
     fn rates(&self, u: f64) -> PathRates {
         self.point(u).rates()
+    }
+}
+
+/// The rates of a planar curve whose velocity is dz/du = m(u)·q(u), m ≥ 0 a scalar factor
+/// that may vanish (a rest point of the parameterization) and q ≠ 0: σ = m|q|,
+/// σ′ = ṁ|q| + m(q·q′)/|q|, θ′ = (q × q′)/|q|², θ″ = (q × q″)/|q|² − 2(q × q′)(q·q′)/|q|⁴,
+/// regular where m = 0. With m = 1 and q = ż these are the flatness formulas V = |ż|,
+/// a = (ż·z̈)/V, ω = (ż × z̈)/V² of the unicycle.
+pub fn curve_rates(m: f64, m_rate: f64, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> PathRates {
+    let norm2 = q[0] * q[0] + q[1] * q[1];
+    let norm = norm2.sqrt();
+    let cross = q[0] * qd[1] - q[1] * qd[0];
+    let dot = q[0] * qd[0] + q[1] * qd[1];
+    PathRates {
+        ds_du: m * norm,
+        d2s_du2: m_rate * norm + m * dot / norm,
+        dtheta_du: cross / norm2,
+        d2theta_du2: (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2),
+    }
+}
+
+/// The continuous branch of a heading given by atan2 over a domain: unwrapped values at
+/// uniform knots, close enough that the heading turns by less than π/4 between two.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadingTable {
+    domain: (f64, f64),
+    knots: Vec<f64>,
+}
+
+impl HeadingTable {
+    /// The table of `raw(u)` (an atan2 in (−π, π]) unwrapped from `start` [rad] at u0;
+    /// `max_rate` bounds |dθ/du| on the domain.
+    pub fn new(domain: (f64, f64), start: f64, raw: &dyn Fn(f64) -> f64, max_rate: f64) -> Self {
+        let span = domain.1 - domain.0;
+        let intervals = ((max_rate * span / (std::f64::consts::PI / 4.0)).ceil() as usize).max(128);
+        let mut knots = Vec::with_capacity(intervals + 1);
+        let mut previous = start;
+        for u in uniform_knots(domain, intervals) {
+            previous = unwrap_near(raw(u), previous);
+            knots.push(previous);
+        }
+        HeadingTable { domain, knots }
+    }
+
+    /// The continuous heading at u whose atan2 value is `raw` [rad].
+    pub fn heading(&self, u: f64, raw: f64) -> f64 {
+        let n = self.knots.len() - 1;
+        let position = ((u - self.domain.0) / (self.domain.1 - self.domain.0) * n as f64).clamp(0.0, n as f64);
+        let k = (position.floor() as usize).min(n - 1);
+        let w = position - k as f64;
+        unwrap_near(raw, (1.0 - w) * self.knots[k] + w * self.knots[k + 1])
+    }
+}
+
+/// A figure eight (a Lissajous curve 1:2) parameterized by time u ∈ [0, laps·period]:
+/// x = cx + a sin(2πu/T), y = cy + (a/2) sin(4πu/T).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureEight {
+    centre: [f64; 2],
+    size: f64,
+    frequency: f64,
+    duration: f64,
+    heading: HeadingTable,
+}
+
+impl FigureEight {
+    /// A figure eight of half-width `size` [m] > 0 run in `period` [s] > 0, `laps` ≥ 1 times.
+    pub fn new(centre: [f64; 2], size: f64, period: f64, laps: usize) -> Result<Self> {
+        positive("size", size, "m")?;
+        positive("period", period, "s")?;
+        if laps < 1 {
+            return Err(Error::invalid("laps", laps as f64, ">= 1"));
+        }
+        let frequency = 2.0 * std::f64::consts::PI / period;
+        let mut path = FigureEight {
+            centre,
+            size,
+            frequency,
+            duration: period * laps as f64,
+            heading: HeadingTable { domain: (0.0, 1.0), knots: vec![0.0, 0.0] },
+        };
+        let raw = |u: f64| {
+            let d = path.derivatives(u);
+            d[1][1].atan2(d[1][0])
+        };
+        let max_rate = uniform_knots((0.0, period), 512).map(|u| path.rates(u).dtheta_du.abs()).fold(0.0, f64::max);
+        let heading = HeadingTable::new((0.0, path.duration), raw(0.0), &raw, max_rate);
+        path.heading = heading;
+        Ok(path)
+    }
+
+    /// z, ż, z̈, z⃛ at u.
+    fn derivatives(&self, u: f64) -> [[f64; 2]; 4] {
+        let (w, a) = (self.frequency, self.size);
+        let (s1, c1) = (w * u).sin_cos();
+        let (s2, c2) = (2.0 * w * u).sin_cos();
+        [
+            [self.centre[0] + a * s1, self.centre[1] + 0.5 * a * s2],
+            [a * w * c1, a * w * c2],
+            [-a * w * w * s1, -2.0 * a * w * w * s2],
+            [-a * w.powi(3) * c1, -4.0 * a * w.powi(3) * c2],
+        ]
+    }
+}
+
+impl Path for FigureEight {
+    fn domain(&self) -> (f64, f64) {
+        (0.0, self.duration)
+    }
+
+    fn point(&self, u: f64) -> PathPoint {
+        let u = u.clamp(0.0, self.duration);
+        let d = self.derivatives(u);
+        let r = self.rates(u);
+        PathPoint {
+            x: d[0][0],
+            y: d[0][1],
+            theta: self.heading.heading(u, d[1][1].atan2(d[1][0])),
+            ds_du: r.ds_du,
+            d2s_du2: r.d2s_du2,
+            dtheta_du: r.dtheta_du,
+            d2theta_du2: r.d2theta_du2,
+        }
+    }
+
+    fn rates(&self, u: f64) -> PathRates {
+        let d = self.derivatives(u.clamp(0.0, self.duration));
+        curve_rates(1.0, 0.0, d[1], d[2], d[3])
     }
 }
 

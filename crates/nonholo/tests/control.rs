@@ -43,7 +43,7 @@ fn laws_match_independent_formulas() {
     let mut rng = StdRng::seed_from_u64(1);
     let reference = lecture();
     let gains = FlatnessGains { kpx: 1.3, kdx: 2.1, kpy: 0.7, kdy: 1.9 };
-    let flatness = FlatnessTracker::new(reference.clone(), gains, 0.05).unwrap();
+    let flatness = FlatnessTracker::new(reference.clone(), gains, 0.05, f64::INFINITY).unwrap();
     let mut kanayama =
         KanayamaTracker::new(reference.clone(), KanayamaGains { kx: 1.1, ky: 3.0, ktheta: 2.5 }).unwrap();
     let goal = Pose::new(1.0, -2.0, 0.7);
@@ -115,7 +115,7 @@ fn lqr_gain_solves_the_riccati_equation() {
 fn flatness_error_decays_at_the_designed_rate() {
     let reference = circle(2.0, 0.5);
     let gains = FlatnessGains::from_damping(1.5, 2.0).unwrap();
-    let mut tracker = FlatnessTracker::new(reference.clone(), gains, 0.05).unwrap();
+    let mut tracker = FlatnessTracker::new(reference.clone(), gains, 0.05, f64::INFINITY).unwrap();
     let s0 = reference.sample(0.0);
     let initial = [s0.x + 0.3, s0.y - 0.2, s0.theta, s0.v];
     let options = ClosedLoopOptions { period: 0.002, duration: 12.0, ..Default::default() };
@@ -178,7 +178,13 @@ fn trackers(reference: &Arc<dyn Trajectory>) -> Vec<(&'static str, Box<dyn Contr
         (
             "flatness",
             Box::new(
-                FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 2.0).unwrap(), 0.05).unwrap(),
+                FlatnessTracker::new(
+                    reference.clone(),
+                    FlatnessGains::from_damping(1.0, 2.0).unwrap(),
+                    0.05,
+                    f64::INFINITY,
+                )
+                .unwrap(),
             ),
         ),
         (
@@ -262,7 +268,7 @@ fn commands_are_finite_at_the_singular_points() {
     let behind = park.law(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
     assert!(behind.iter().all(|c| c.is_finite()));
     let reference = lecture();
-    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05).unwrap();
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap();
     for v in [0.0, 1e-12, -1e-9] {
         let c = tracker.command(1.0, &[0.1, 0.2, 0.3, v]);
         assert!(c.iter().all(|x| x.is_finite()));
@@ -276,13 +282,18 @@ fn commands_are_finite_at_the_singular_points() {
 #[test]
 fn flatness_speed_does_not_wind_up_under_saturation() {
     let reference = lecture();
-    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05).unwrap();
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, 0.2).unwrap();
     let s0 = reference.sample(0.0);
     let options = ClosedLoopOptions { period: 0.02, duration: 10.0, v_max: 0.2, ..Default::default() };
     let run = closed_loop(&mut tracker, [s0.x, s0.y, s0.theta, 0.2], Some(reference.as_ref()), None, &options).unwrap();
     let peak = run.steps.iter().map(|s| s.command[0]).fold(0.0, f64::max);
-    assert!(peak < 0.4, "the command wound up to {peak}");
-    assert!(run.metrics.saturated_fraction > 0.5);
+    assert!(peak <= 0.2, "the command wound up to {peak}");
+    // Without the bound the integrator runs away from the saturated actuator.
+    let mut unbounded = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap();
+    let run =
+        closed_loop(&mut unbounded, [s0.x, s0.y, s0.theta, 0.2], Some(reference.as_ref()), None, &options).unwrap();
+    let peak = run.steps.iter().map(|s| s.command[0]).fold(0.0, f64::max);
+    assert!(peak > 0.4, "{peak}");
 }
 
 #[test]
@@ -319,7 +330,8 @@ fn track_then_park_ends_parked_at_the_goal() {
     let end = reference.sample(reference.duration());
     let goal = Pose::new(end.x, end.y, end.theta);
     let tracker = Box::new(
-        FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 1.5).unwrap(), 0.05).unwrap(),
+        FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 1.5).unwrap(), 0.05, f64::INFINITY)
+            .unwrap(),
     );
     let park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
     let mut switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0).unwrap();
@@ -345,7 +357,7 @@ fn bad_settings_name_the_parameter() {
     assert_eq!(message(FlatnessGains::from_damping(-1.0, 1.0).map(|_| ())), "zeta=-1.0 must be finite and > 0");
     let bad = FlatnessGains { kpx: f64::NAN, ..FlatnessGains::default() };
     assert_eq!(
-        message(FlatnessTracker::new(reference.clone(), bad, 0.05).map(|_| ())),
+        message(FlatnessTracker::new(reference.clone(), bad, 0.05, f64::INFINITY).map(|_| ())),
         "kpx=NaN must be finite and > 0"
     );
     assert_eq!(

@@ -53,21 +53,27 @@ impl Default for FlatnessGains {
 /// used as is. Starting at rest the robot first accelerates along its heading and turns as
 /// it gains speed.
 ///
-/// V is integrated from the measured speed (V_cmd = V_meas + a·Δt, Δt the time since the
-/// previous call), so a saturated actuator cannot wind it up.
+/// The compensator's state is the commanded speed ξ, integrated as ξ += a·Δt (Δt the time
+/// since the previous call; ξ starts at the measured speed). It is clamped to ±v_max, the
+/// actuator's bound, so that a saturated actuator cannot wind it up.
 pub struct FlatnessTracker {
     reference: Reference,
     gains: FlatnessGains,
     v_min: f64,
-    previous_t: Option<f64>,
+    v_max: f64,
+    speed: Option<(f64, f64)>,
 }
 
 impl FlatnessTracker {
-    /// A tracker of `reference` with `gains`; `v_min` [m/s] > 0 as above.
-    pub fn new(reference: Reference, gains: FlatnessGains, v_min: f64) -> Result<Self> {
+    /// A tracker of `reference` with `gains`; `v_min` [m/s] > 0 and `v_max` [m/s] > v_min
+    /// (or inf) as above.
+    pub fn new(reference: Reference, gains: FlatnessGains, v_min: f64, v_max: f64) -> Result<Self> {
         gains.validate()?;
         positive("v_min", v_min, "m/s")?;
-        Ok(FlatnessTracker { reference, gains, v_min, previous_t: None })
+        if v_max.is_nan() || v_max <= v_min {
+            return Err(crate::Error::invalid("v_max", v_max, format!("> v_min={v_min:?} [m/s] (inf for no bound)")));
+        }
+        Ok(FlatnessTracker { reference, gains, v_min, v_max, speed: None })
     }
 
     /// The virtual input w and the inputs (a, ω) = J⁻¹w at the measured state.
@@ -88,12 +94,13 @@ impl FlatnessTracker {
 impl Controller for FlatnessTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let (_, [a, omega]) = self.law(t, state);
-        let dt = self.previous_t.map_or(0.0, |p| (t - p).max(0.0));
-        self.previous_t = Some(t);
-        [state[3] + a * dt, omega]
+        let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
+        let xi = (xi + a * (t - previous_t).max(0.0)).clamp(-self.v_max, self.v_max);
+        self.speed = Some((t, xi));
+        [xi, omega]
     }
 
     fn reset(&mut self) {
-        self.previous_t = None;
+        self.speed = None;
     }
 }

@@ -118,7 +118,9 @@ impl MpcTracker {
         crate::error::positive_or_inf("a_max", settings.a_max, "m/s^2")?;
         crate::error::positive_or_inf("omega_dot_max", settings.omega_dot_max, "rad/s^2")?;
         let n = 2 * settings.horizon;
-        let rows = 4 * n;
+        let rate_rows =
+            2 * usize::from(settings.a_max.is_finite()) + 2 * usize::from(settings.omega_dot_max.is_finite());
+        let rows = settings.horizon * (4 + rate_rows);
         let hessian = DMatrix::identity(n, n);
         let constraints = DMatrix::zeros(rows, n);
         let bounds = vec![1.0; rows];
@@ -170,6 +172,8 @@ impl MpcTracker {
             self.hessian[(2 * k + 1, 2 * k + 1)] = s.r[1];
         }
         // e_{k+1} = Φ_{k+1} e0 + G_{k+1} z, built forward.
+        let (limit, rate) = ([s.v_max, s.omega_max], [s.a_max * dt, s.omega_dot_max * dt]);
+        let mut row = 0;
         let mut phi = Matrix3::identity();
         for k in 0..n {
             let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
@@ -182,34 +186,34 @@ impl MpcTracker {
             self.hessian += g.transpose() * &qg;
             self.gradient += qg.transpose() * free;
             self.prediction[k] = g;
-            // Bounds on u_k = u_d + δu_k, then rates against u_{k−1}.
-            let (ud, row) = ([r.v, r.omega], 8 * k);
-            let (limit, rate) = ([s.v_max, s.omega_max], [s.a_max * dt, s.omega_dot_max * dt]);
+            // Bounds on u_k = u_d + δu_k, then the finite rate bounds against u_{k−1}.
+            let ud = [r.v, r.omega];
+            let before = if k == 0 {
+                previous
+            } else {
+                let p = reference_at(self.reference.as_ref(), t + (k - 1) as f64 * dt);
+                [p.v, p.omega]
+            };
             for i in 0..2 {
                 let col = 2 * k + i;
-                self.constraints.row_mut(row + 2 * i).fill(0.0);
-                self.constraints.row_mut(row + 2 * i + 1).fill(0.0);
-                self.constraints[(row + 2 * i, col)] = 1.0;
-                self.constraints[(row + 2 * i + 1, col)] = -1.0;
-                self.bounds[row + 2 * i] = limit[i] - ud[i];
-                self.bounds[row + 2 * i + 1] = limit[i] + ud[i];
-                // u_k − u_{k−1} = (ud_k + δu_k) − (ud_{k−1} + δu_{k−1}); u_{−1} = previous.
-                let (r0, r1) = (row + 4 + 2 * i, row + 5 + 2 * i);
-                self.constraints.row_mut(r0).fill(0.0);
-                self.constraints.row_mut(r1).fill(0.0);
-                self.constraints[(r0, col)] = 1.0;
-                self.constraints[(r1, col)] = -1.0;
-                let before = if k == 0 {
-                    previous[i]
-                } else {
-                    self.constraints[(r0, col - 2)] = -1.0;
-                    self.constraints[(r1, col - 2)] = 1.0;
-                    let r_prev = reference_at(self.reference.as_ref(), t + (k - 1) as f64 * dt);
-                    [r_prev.v, r_prev.omega][i]
-                };
-                let step = if rate[i].is_finite() { rate[i] } else { 1e9 };
-                self.bounds[r0] = step - ud[i] + before;
-                self.bounds[r1] = step + ud[i] - before;
+                for sign in [1.0, -1.0] {
+                    self.constraints.row_mut(row).fill(0.0);
+                    self.constraints[(row, col)] = sign;
+                    self.bounds[row] = limit[i] - sign * ud[i];
+                    row += 1;
+                }
+                if rate[i].is_finite() {
+                    // ±(u_k − u_{k−1}) ≤ rate, u_k − u_{k−1} = (ud_k + δu_k) − (ud_{k−1} + δu_{k−1}).
+                    for sign in [1.0, -1.0] {
+                        self.constraints.row_mut(row).fill(0.0);
+                        self.constraints[(row, col)] = sign;
+                        if k > 0 {
+                            self.constraints[(row, col - 2)] = -sign;
+                        }
+                        self.bounds[row] = rate[i] - sign * (ud[i] - before[i]);
+                        row += 1;
+                    }
+                }
             }
         }
     }
@@ -226,10 +230,11 @@ impl Controller for MpcTracker {
         self.q_values.extend_from_slice(self.gradient.as_slice());
         self.a_values.clear();
         self.a_values.extend_from_slice(self.constraints.as_slice());
-        let updated = self.solver.update_P(&self.p_values).is_ok()
-            && self.solver.update_q(&self.q_values).is_ok()
-            && self.solver.update_A(&self.a_values).is_ok()
-            && self.solver.update_b(&self.bounds).is_ok();
+        let r1 = self.solver.update_P(&self.p_values);
+        let r2 = self.solver.update_q(&self.q_values);
+        let r3 = self.solver.update_A(&self.a_values);
+        let r4 = self.solver.update_b(&self.bounds);
+        let updated = r1.is_ok() && r2.is_ok() && r3.is_ok() && r4.is_ok();
         if updated {
             self.solver.solve();
         }

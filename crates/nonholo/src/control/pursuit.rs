@@ -20,7 +20,7 @@ pub struct PursuitSettings {
 
 impl Default for PursuitSettings {
     fn default() -> Self {
-        PursuitSettings { lookahead: 0.3, lookahead_time: 0.5, kv: 1.0 }
+        PursuitSettings { lookahead: 0.1, lookahead_time: 0.1, kv: 2.0 }
     }
 }
 
@@ -56,8 +56,10 @@ impl Controller for PurePursuit {
             time = (time + SEARCH_STEP).min(end);
             target = pose_of(&reference_at(self.reference.as_ref(), time)).relative_to(&robot);
         }
-        let distance2 = target.x * target.x + target.y * target.y;
-        let curvature = if distance2 > 0.0 { 2.0 * target.y / distance2 } else { 0.0 };
+        // ℓ² ≥ lookahead²: past the reference's end the target is the final pose, which may be
+        // closer than the lookahead; the arc's curvature stays ≤ 2|y|/lookahead².
+        let distance2 = (target.x * target.x + target.y * target.y).max(self.settings.lookahead.powi(2));
+        let curvature = 2.0 * target.y / distance2;
         [v, curvature * v]
     }
 

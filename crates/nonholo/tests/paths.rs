@@ -1,0 +1,62 @@
+//! Path derivatives against finite differences of the positions and headings.
+
+use std::f64::consts::PI;
+
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::path::{CircularArc, FigureEight};
+use nonholo::Path;
+
+/// ds/du, dθ/du and their derivatives match central differences of the path itself.
+fn check(path: &dyn Path, name: &str) {
+    let (u0, u1) = path.domain();
+    let h = 1e-5 * (u1 - u0);
+    for k in 1..200 {
+        let u = u0 + (u1 - u0) * k as f64 / 200.0;
+        let (a, p, b) = (path.point(u - h), path.point(u), path.point(u + h));
+        let speed = (b.x - a.x).hypot(b.y - a.y) / (2.0 * h);
+        assert!((p.ds_du - speed).abs() < 1e-6 * (1.0 + speed), "{name} ds/du at {u}");
+        assert!(
+            (p.dtheta_du - (b.theta - a.theta) / (2.0 * h)).abs() < 1e-5 * (1.0 + p.dtheta_du.abs()),
+            "{name} dθ/du at {u}"
+        );
+        assert!(
+            (p.d2s_du2 - (b.ds_du - a.ds_du) / (2.0 * h)).abs() < 1e-5 * (1.0 + p.d2s_du2.abs()),
+            "{name} d²s/du² at {u}"
+        );
+        let d2 = (b.dtheta_du - a.dtheta_du) / (2.0 * h);
+        assert!((p.d2theta_du2 - d2).abs() < 1e-5 * (1.0 + d2.abs()), "{name} d²θ/du² at {u}");
+        assert!((b.theta - a.theta).abs() < 0.1, "{name}: heading jumps at {u}");
+        let (dx, dy) = (b.x - a.x, b.y - a.y);
+        assert!(
+            (dy.atan2(dx) - p.theta).rem_euclid(2.0 * PI).min((p.theta - dy.atan2(dx)).rem_euclid(2.0 * PI)) < 1e-6
+        );
+    }
+}
+
+#[test]
+fn derivatives_match_finite_differences() {
+    check(&FigureEight::new([1.0, -1.0], 2.0, 20.0, 2).unwrap(), "figure eight");
+    check(&CircularArc::new([0.0, 0.0], 1.5, 0.2, -5.0).unwrap(), "arc");
+    let rest = flat::plan(
+        FlatState::new(0.0, 0.0, PI / 2.0, 0.0),
+        FlatState::new(3.0, 1.0, -PI, 0.0),
+        9.0,
+        FlatOptions::default(),
+    )
+    .unwrap();
+    check(&rest, "flat rest to rest");
+    let moving = flat::plan(
+        FlatState::new(5.0, 0.0, -PI, 0.5),
+        FlatState::new(0.0, 2.0, PI - 0.2, 0.3),
+        12.0,
+        FlatOptions::default(),
+    )
+    .unwrap();
+    check(&moving, "flat westward");
+}
+
+#[test]
+fn figure_eight_refuses_bad_sizes() {
+    assert_eq!(FigureEight::new([0.0, 0.0], -1.0, 10.0, 1).unwrap_err().to_string(), "size=-1.0 must be > 0 [m]");
+    assert_eq!(FigureEight::new([0.0, 0.0], 1.0, 10.0, 0).unwrap_err().to_string(), "laps=0.0 must be >= 1");
+}
