@@ -55,7 +55,7 @@ pub fn open_loop_extended(reference: &dyn Trajectory, dt: f64) -> Result<(Vec<f6
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoopOptions {
     /// Control period [s]: the command is held (zero-order hold) for one period, during which
-    /// the unicycle is integrated exactly.
+    /// the unicycle is integrated exactly; the last period ends at `duration`.
     pub period: f64,
     /// Length of the run [s].
     pub duration: f64,
@@ -193,7 +193,7 @@ pub fn closed_loop(
     let mut stopped = false;
     controller.reset();
     for k in 0..=steps {
-        let t = k as f64 * options.period;
+        let t = (k as f64 * options.period).min(options.duration);
         let mut measured = state;
         for (i, m) in measured.iter_mut().enumerate() {
             *m += normal(&mut rng, options.measurement_noise[i]);
@@ -228,7 +228,9 @@ pub fn closed_loop(
         if k == steps {
             break;
         }
-        let pose = unicycle_step_exact(&[state[0], state[1], state[2]], clipped, options.period);
+        // The last period is shortened so that the run ends at `duration`.
+        let h = options.period.min(options.duration - t);
+        let pose = unicycle_step_exact(&[state[0], state[1], state[2]], clipped, h);
         state = [pose[0], pose[1], pose[2], clipped[0]];
         previous_v = clipped[0];
     }

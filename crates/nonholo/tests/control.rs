@@ -199,13 +199,7 @@ fn trackers(reference: &Arc<dyn Trajectory>) -> Vec<(&'static str, Box<dyn Contr
             Box::new(LqrTracker::new(reference.clone(), LqrWeights { period: 0.01, ..Default::default() }).unwrap()),
         ),
         ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
-        (
-            "mpc",
-            Box::new(
-                MpcTracker::new(reference.clone(), MpcSettings { period: 0.01, horizon: 10, ..Default::default() })
-                    .unwrap(),
-            ),
-        ),
+        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
     ]
 }
 
@@ -385,4 +379,28 @@ fn bad_settings_name_the_parameter() {
         message(run(ClosedLoopOptions { input_noise: [-0.1, 0.0], ..Default::default() })),
         "input_noise[0]=-0.1 must be >= 0 [m/s, rad/s]"
     );
+}
+
+/// From an offset start (10 cm beside, 0.1 rad off) every tracker's feedback brings the error
+/// below 1 cm within 8 s on the circle and the lecture case.
+#[test]
+fn every_tracker_corrects_an_offset_start() {
+    for (name, reference) in [("circle", circle(2.0, 0.5)), ("lecture", lecture())] {
+        for (tracker_name, mut tracker) in trackers(&reference) {
+            let s0 = reference.sample(0.0);
+            let start = [s0.x - 0.1 * s0.theta.sin(), s0.y + 0.1 * s0.theta.cos(), s0.theta + 0.1, s0.v];
+            let options = ClosedLoopOptions { period: 0.01, duration: reference.duration(), ..Default::default() };
+            let run = closed_loop(tracker.as_mut(), start, Some(reference.as_ref()), None, &options).unwrap();
+            let late = run
+                .steps
+                .iter()
+                .filter(|s| s.t > 8.0)
+                .map(|s| {
+                    let r = reference.sample(s.t);
+                    (s.state[0] - r.x).hypot(s.state[1] - r.y)
+                })
+                .fold(0.0, f64::max);
+            assert!(late < 0.01, "{tracker_name} on {name}: {late}");
+        }
+    }
 }

@@ -1,0 +1,61 @@
+//! Per-tick cost of each controller, called natively: median over 7 repeats of the time of
+//! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan.
+//! Prints a markdown table.
+//!
+//!     cargo bench -p nonholo --bench controllers
+
+use std::f64::consts::PI;
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Instant;
+
+use nonholo::control::*;
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::{PathTrajectory, Pose, Trajectory};
+
+fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64 {
+    let mut times = Vec::new();
+    for _ in 0..7 {
+        let start = Instant::now();
+        for k in 0..calls {
+            let t = duration * k as f64 / calls as f64;
+            let state = [0.01 * (k % 7) as f64, 0.02 * (k % 5) as f64, 0.1 * (k % 3) as f64, 0.4];
+            black_box(controller.command(black_box(t), black_box(&state)));
+        }
+        times.push(start.elapsed().as_secs_f64() / calls as f64);
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn main() {
+    let plan = PathTrajectory::from_flat(
+        flat::plan(
+            FlatState::new(0.0, 0.0, -PI / 2.0, 0.5),
+            FlatState::new(5.0, 5.0, -PI / 2.0, 0.5),
+            15.0,
+            FlatOptions::default(),
+        )
+        .unwrap(),
+    );
+    let reference: Arc<dyn Trajectory> = Arc::new(plan);
+    let duration = reference.duration();
+    let goal = Pose::new(5.0, 5.0, -PI / 2.0);
+    let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
+        (
+            "flatness",
+            Box::new(FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap()),
+        ),
+        ("pure_pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default()).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default()).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
+        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
+        ("posture (Aicardi)", Box::new(PostureRegulator::new(goal, AicardiGains::default()).unwrap())),
+    ];
+    println!("| controller | native ns/call |");
+    println!("|---|---:|");
+    for (name, controller) in controllers.iter_mut() {
+        let calls = if *name == "mpc" { 200 } else { 20_000 };
+        println!("| {name} | {:.0} |", 1e9 * per_call(controller.as_mut(), duration, calls));
+    }
+}
