@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,7 +15,9 @@ import numpy as np
 
 from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
-from nonholo.plot import plot_closed_loop, plot_time_scaling
+from nonholo.nav import navigate
+from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
+from nonholo.scenario import default_scenario, load_scenario
 from nonholo.sim import simulate
 from nonholo.suite import references
 from nonholo.trajectory import State, plan_flat
@@ -112,6 +115,38 @@ def compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def run(args: argparse.Namespace) -> int:
+    """Navigates a scenario (the embedded default without a file); writes PNG, JSON (and GIF)."""
+    scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+
+    def progress(t: float, mode: str) -> None:
+        print(f"  ... t = {t:6.1f} s, {mode}", file=sys.stderr, flush=True)
+
+    result = navigate(scenario, progress=progress)
+    metrics = result.metrics()
+    print(f"scenario {scenario.source} on map '{scenario.map_name}', tracker {scenario.controller}, "
+          f"{time.monotonic() - started:.2f} s of compute")
+    print(f"{'t [s]':>8}  plan (reason)")
+    for plan in result.plans:
+        print(f"{plan.t:>8.2f}  {plan.reason}: {len(plan.grid_path)} A* cells, reference {plan.reference.duration:.2f} s, "
+              f"{plan.reference.length:.2f} m")
+    for key in ("status", "failure", "time", "final_position_error", "final_heading_error", "driven_length", "replans",
+                "time_tracking", "time_parking"):
+        value = metrics[key]
+        print(f"  {key:<22}{value:.4f}" if isinstance(value, float) else f"  {key:<22}{value}")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    plot_navigation(result).savefig(out / "run.png", dpi=110)
+    written = [out / "run.png", out / "metrics.json"]
+    if args.animate:
+        animate_navigation(result, str(out / "run.gif"))
+        written.append(out / "run.gif")
+    print("wrote " + ", ".join(map(str, written)))
+    return 0 if result.status == "done" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nonholo", description="Motion control for nonholonomic wheeled robots.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -140,6 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--json", help="also write the table as JSON to this file")
     c.set_defaults(run=compare)
+    r = commands.add_parser("run", help="navigate a map end to end (a scenario TOML, or the embedded default)")
+    r.add_argument("scenario", nargs="?", help="scenario TOML file (default: the embedded office scenario)")
+    r.add_argument("--out", default="out/run", help="output folder (default out/run)")
+    r.add_argument("--animate", action="store_true", help="also write an animated GIF of the run")
+    r.set_defaults(run=run)
     return parser
 
 

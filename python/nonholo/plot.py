@@ -9,6 +9,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from nonholo.maps import Map
+from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 from nonholo.trajectory import Trajectory
 
@@ -100,3 +102,72 @@ def plot_closed_loop(
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="x-small")
     return fig
+
+
+def _draw_map(ax: Axes, grid: Map) -> None:
+    shade = np.array([1.0, 0.15, 0.6])[grid.cells()]
+    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent(), interpolation="nearest")
+
+
+def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figure:
+    """The map, each A* path and smooth reference, the driven path with the robot's footprint
+    every ``footprint_every`` [s], the obstacles that appeared, and the goal."""
+    from matplotlib.patches import Circle
+
+    s = result.scenario
+    fig = Figure(figsize=(11, 7.5), layout="constrained")
+    ax = fig.add_subplot()
+    _draw_map(ax, result.final_map)
+    for k, plan in enumerate(result.plans):
+        ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 600))
+        label = "" if k else "A* path"
+        ax.plot(plan.grid_path[:, 0], plan.grid_path[:, 1], ":", color="tab:gray", lw=1, label=label)
+        ax.plot(ref.x, ref.y, "-", color="tab:blue", lw=1.2, alpha=0.9,
+                label=f"plan {k} at t = {plan.t:.1f} s ({plan.reason})")
+    ax.plot(result.states[:, 0], result.states[:, 1], color="tab:orange", lw=1.6, label="driven")
+    stride = max(1, int(round(footprint_every / s.period)))
+    for state in result.states[::stride]:
+        ax.add_patch(Circle((state[0], state[1]), s.robot["radius"], fill=False, color="tab:orange", lw=0.6))
+        ax.plot([state[0], state[0] + s.robot["radius"] * np.cos(state[2])],
+                [state[1], state[1] + s.robot["radius"] * np.sin(state[2])], color="tab:orange", lw=0.6)
+    for o in s.obstacles:
+        ax.add_patch(Circle((o.x, o.y), o.radius, fill=False, color="tab:red", ls="--", lw=1))
+        ax.annotate(f"appears at {o.t:g} s", (o.x, o.y + o.radius), color="tab:red", fontsize="small", ha="center",
+                    va="bottom")
+    _pose_arrow(ax, s.start, "tab:green", "start")
+    _pose_arrow(ax, s.goal, "tab:red", "goal")
+    m = result.metrics()
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
+           title=f"{s.map_name}: {m['status']} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
+                 f"{m['final_heading_error']:.3f} rad, {m['replans']} replan(s); tracker {s.controller}")
+    ax.legend(loc="upper left", fontsize="small", framealpha=0.9)
+    return fig
+
+
+def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: float = 5.0) -> None:
+    """Writes a GIF of the run (``speed``× real time) to ``path``."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    s = result.scenario
+    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    ax = fig.add_subplot()
+    _draw_map(ax, result.final_map)
+    ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]")
+    trail, = ax.plot([], [], color="tab:orange", lw=1.5)
+    body = ax.add_patch(Circle((0, 0), s.robot["radius"], color="tab:orange", alpha=0.8))
+    nose, = ax.plot([], [], color="k", lw=1.5)
+    title = ax.set_title("")
+    _pose_arrow(ax, s.goal, "tab:red", "goal")
+    stride = max(1, int(round(speed / (fps * s.period))))
+    frames = list(range(0, len(result.t), stride)) + [len(result.t) - 1]
+
+    def draw(i: int):
+        x, y, theta = result.states[i, :3]
+        trail.set_data(result.states[: i + 1, 0], result.states[: i + 1, 1])
+        body.center = (x, y)
+        nose.set_data([x, x + 1.5 * s.robot["radius"] * np.cos(theta)], [y, y + 1.5 * s.robot["radius"] * np.sin(theta)])
+        title.set_text(f"t = {result.t[i]:5.1f} s   {result.modes[i]}")
+        return trail, body, nose, title
+
+    FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))

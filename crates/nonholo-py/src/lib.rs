@@ -4,9 +4,10 @@ use std::sync::{Arc, Mutex};
 
 use nonholo::flat::{self, Basis, FlatOptions, FlatState};
 use nonholo::model;
+use nonholo::plan::{Occupancy, Thresholds};
 use nonholo::sim::{closed_loop, ClosedLoopOptions};
 use nonholo::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, UniformLaw};
-use nonholo::{control, Pose};
+use nonholo::{control, nav, Pose};
 use nonholo::{ArcLength, PathTrajectory, Sample, Trajectory as _};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
@@ -607,6 +608,334 @@ fn simulate<'py>(
     Ok((steps.into_pyarray(py), run.steps.iter().map(|s| s.saturated).collect(), metrics, run.stopped_at_goal))
 }
 
+/// An occupancy grid (row 0 = lowest y): 0 free, 1 occupied, 2 unknown.
+#[pyclass(module = "nonholo._core", frozen)]
+struct OccupancyGrid {
+    inner: nonholo::plan::OccupancyGrid,
+}
+
+#[pymethods]
+impl OccupancyGrid {
+    /// From cell codes (height, width) u8 (0 free, 1 occupied, 2 unknown), row 0 the lowest.
+    #[new]
+    #[pyo3(signature = (cells, *, resolution, origin))]
+    fn new(cells: numpy::PyReadonlyArray2<'_, u8>, resolution: f64, origin: [f64; 3]) -> PyResult<Self> {
+        let array = cells.as_array();
+        let (height, width) = (array.nrows(), array.ncols());
+        let mut values = Vec::with_capacity(width * height);
+        for (i, &c) in array.iter().enumerate() {
+            values.push(match c {
+                0 => Occupancy::Free,
+                1 => Occupancy::Occupied,
+                2 => Occupancy::Unknown,
+                other => {
+                    return Err(invalid(format!(
+                        "cells[{}, {}]={other} must be 0 (free), 1 (occupied) or 2 (unknown)",
+                        i / width,
+                        i % width
+                    )))
+                }
+            });
+        }
+        let grid = nonholo::plan::OccupancyGrid::new(width, height, resolution, pose(origin, "origin")?, values)
+            .map_err(to_py)?;
+        Ok(OccupancyGrid { inner: grid })
+    }
+
+    /// From an image (height, width, channels) u8 with the top row first, as map_server reads it.
+    #[staticmethod]
+    #[pyo3(signature = (image, *, resolution, origin, occupied_thresh, free_thresh, negate))]
+    fn from_image(
+        image: numpy::PyReadonlyArray3<'_, u8>,
+        resolution: f64,
+        origin: [f64; 3],
+        occupied_thresh: f64,
+        free_thresh: f64,
+        negate: bool,
+    ) -> PyResult<Self> {
+        let array = image.as_array();
+        let (height, width, channels) = array.dim();
+        let pixels: Vec<u8> = array.iter().copied().collect();
+        let thresholds = Thresholds { occupied: occupied_thresh, free: free_thresh, negate };
+        let grid = nonholo::plan::OccupancyGrid::from_image(
+            &pixels,
+            width,
+            height,
+            channels,
+            resolution,
+            pose(origin, "origin")?,
+            thresholds,
+        )
+        .map_err(to_py)?;
+        Ok(OccupancyGrid { inner: grid })
+    }
+
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.inner.resolution()
+    }
+
+    #[getter]
+    fn origin(&self) -> [f64; 3] {
+        let o = self.inner.origin();
+        [o.x, o.y, o.theta]
+    }
+
+    /// Cell codes (height, width): 0 free, 1 occupied, 2 unknown; row 0 the lowest y.
+    fn cells<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<u8>> {
+        let g = &self.inner;
+        let codes: Vec<u8> = g.cells().iter().map(|&c| c as u8).collect();
+        Array2::from_shape_vec((g.height(), g.width()), codes).expect("height rows of width").into_pyarray(py)
+    }
+
+    /// The grid with cells within `radius` [m] of a blocked cell blocked.
+    fn inflated(&self, radius: f64) -> PyResult<OccupancyGrid> {
+        Ok(OccupancyGrid { inner: self.inner.inflated(radius).map_err(to_py)? })
+    }
+
+    /// The (column, row) of world point (x, y), or None off the map.
+    fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        self.inner.cell_of(x, y)
+    }
+
+    /// World position of the centre of cell (column, row).
+    fn centre_of(&self, column: usize, row: usize) -> PyResult<[f64; 2]> {
+        if column >= self.inner.width() || row >= self.inner.height() {
+            return Err(invalid(format!(
+                "cell ({column}, {row}) must be inside the {}x{} grid",
+                self.inner.width(),
+                self.inner.height()
+            )));
+        }
+        Ok(self.inner.centre_of((column, row)))
+    }
+
+    /// A* between world points: (points (n, 2) [m], cost [m], expansions).
+    fn astar<'py>(
+        &self,
+        py: Python<'py>,
+        start: [f64; 2],
+        goal: [f64; 2],
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, usize)> {
+        let path = py.detach(|| nonholo::plan::astar(&self.inner, start, goal)).map_err(to_py)?;
+        let points: Vec<f64> = path.cells.iter().flat_map(|&c| self.inner.centre_of(c)).collect();
+        let n = path.cells.len();
+        let points = Array2::from_shape_vec((n, 2), points).expect("n rows of 2").into_pyarray(py);
+        Ok((points, path.cost_cells * self.inner.resolution(), path.expansions))
+    }
+}
+
+/// A* on a boolean grid (height, width) of free cells, between (column, row) cells: (cells
+/// (n, 2) as (column, row), cost in cells, expansions), or None when unreachable.
+#[pyfunction]
+fn astar_cells<'py>(
+    py: Python<'py>,
+    free: numpy::PyReadonlyArray2<'py, bool>,
+    start: (usize, usize),
+    goal: (usize, usize),
+) -> PyResult<Option<(Bound<'py, numpy::PyArray2<u64>>, f64, usize)>> {
+    let array = free.as_array();
+    let (height, width) = (array.nrows(), array.ncols());
+    for (name, c) in [("start", start), ("goal", goal)] {
+        if c.0 >= width || c.1 >= height {
+            return Err(invalid(format!("{name}={c:?} must be a (column, row) inside the {width}x{height} grid")));
+        }
+        if !array[(c.1, c.0)] {
+            return Err(invalid(format!("{name}={c:?} must be a free cell")));
+        }
+    }
+    let cells: Vec<bool> = array.iter().copied().collect();
+    let found = py.detach(|| nonholo::plan::astar::astar_cells(&cells, width, height, start, goal));
+    Ok(found.map(|p| {
+        let flat: Vec<u64> = p.cells.iter().flat_map(|&(c, r)| [c as u64, r as u64]).collect();
+        let n = p.cells.len();
+        (Array2::from_shape_vec((n, 2), flat).expect("n rows of 2").into_pyarray(py), p.cost_cells, p.expansions)
+    }))
+}
+
+/// The see-think-act navigator.
+#[pyclass(module = "nonholo._core")]
+struct Navigator {
+    inner: Mutex<nav::Navigator>,
+}
+
+fn tracker_spec(kind: &str, gains: &Bound<'_, pyo3::types::PyDict>, period: f64) -> PyResult<nav::TrackerSpec> {
+    let get = |name: &str, default: f64| -> PyResult<f64> {
+        Ok(match gains.get_item(name)? {
+            Some(v) => v.extract::<f64>()?,
+            None => default,
+        })
+    };
+    let allowed: &[&str] = match kind {
+        "flatness" => &["kpx", "kdx", "kpy", "kdy", "v_min"],
+        "pure_pursuit" => &["lookahead", "lookahead_time", "kv"],
+        "lqr" => &["q", "r"],
+        "kanayama" => &["kx", "ky", "ktheta"],
+        "mpc" => &["horizon", "q", "r"],
+        other => {
+            return Err(invalid(format!(
+                "controller.kind='{other}' must be one of 'flatness', 'pure_pursuit', 'lqr', 'kanayama', 'mpc'"
+            )))
+        }
+    };
+    for key in gains.keys() {
+        let key: String = key.extract()?;
+        if !allowed.contains(&key.as_str()) {
+            return Err(invalid(format!(
+                "controller.{key} is not a setting of '{kind}'; allowed: {}",
+                allowed.join(", ")
+            )));
+        }
+    }
+    let triple = |name: &str, default: [f64; 3]| -> PyResult<[f64; 3]> {
+        Ok(match gains.get_item(name)? {
+            Some(v) => v.extract()?,
+            None => default,
+        })
+    };
+    let pair = |name: &str, default: [f64; 2]| -> PyResult<[f64; 2]> {
+        Ok(match gains.get_item(name)? {
+            Some(v) => v.extract()?,
+            None => default,
+        })
+    };
+    Ok(match kind {
+        "flatness" => {
+            let d = control::FlatnessGains::from_damping(1.0, 1.5).map_err(to_py)?;
+            let g = control::FlatnessGains {
+                kpx: get("kpx", d.kpx)?,
+                kdx: get("kdx", d.kdx)?,
+                kpy: get("kpy", d.kpy)?,
+                kdy: get("kdy", d.kdy)?,
+            };
+            nav::TrackerSpec::Flatness(g, get("v_min", 0.05)?)
+        }
+        "pure_pursuit" => {
+            let d = control::PursuitSettings::default();
+            nav::TrackerSpec::PurePursuit(control::PursuitSettings {
+                lookahead: get("lookahead", d.lookahead)?,
+                lookahead_time: get("lookahead_time", d.lookahead_time)?,
+                kv: get("kv", d.kv)?,
+            })
+        }
+        "lqr" => {
+            let d = control::LqrWeights::default();
+            nav::TrackerSpec::Lqr(control::LqrWeights { q: triple("q", d.q)?, r: pair("r", d.r)?, period })
+        }
+        "kanayama" => {
+            let d = control::KanayamaGains::default();
+            nav::TrackerSpec::Kanayama(control::KanayamaGains {
+                kx: get("kx", d.kx)?,
+                ky: get("ky", d.ky)?,
+                ktheta: get("ktheta", d.ktheta)?,
+            })
+        }
+        _ => {
+            let d = control::MpcSettings::default();
+            let horizon = match gains.get_item("horizon")? {
+                Some(v) => v.extract::<usize>()?,
+                None => d.horizon,
+            };
+            nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q: triple("q", d.q)?, r: pair("r", d.r)?, ..d })
+        }
+    })
+}
+
+#[pymethods]
+impl Navigator {
+    #[new]
+    #[pyo3(signature = (map, *, start, goal, radius, margin, v_max, omega_max, a_max, omega_dot_max, controller, gains, park, period, input_noise, measurement_noise, seed, replan_deviation, goal_tolerance, max_time, obstacles))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        map: &OccupancyGrid,
+        start: [f64; 3],
+        goal: [f64; 3],
+        radius: f64,
+        margin: f64,
+        v_max: f64,
+        omega_max: f64,
+        a_max: f64,
+        omega_dot_max: f64,
+        controller: &str,
+        gains: &Bound<'_, pyo3::types::PyDict>,
+        park: [f64; 3],
+        period: f64,
+        input_noise: [f64; 2],
+        measurement_noise: [f64; 4],
+        seed: u64,
+        replan_deviation: f64,
+        goal_tolerance: [f64; 2],
+        max_time: f64,
+        obstacles: Vec<[f64; 4]>,
+    ) -> PyResult<Self> {
+        let limits = Limits { v_max, omega_max, a_max, omega_dot_max, drive: None };
+        let config = nav::NavConfig {
+            start: pose(start, "start")?,
+            goal: pose(goal, "goal")?,
+            radius,
+            margin,
+            limits,
+            tracker: tracker_spec(controller, gains, period)?,
+            park: control::AicardiGains { k1: park[0], k2: park[1], k3: park[2] },
+            period,
+            input_noise,
+            measurement_noise,
+            seed,
+            replan_deviation,
+            goal_tolerance,
+            max_time,
+            obstacles: obstacles.into_iter().map(|[t, x, y, radius]| nav::Obstacle { t, x, y, radius }).collect(),
+        };
+        let navigator = nav::Navigator::new(map.inner.clone(), config).map_err(to_py)?;
+        Ok(Navigator { inner: Mutex::new(navigator) })
+    }
+
+    /// Steps until time t [s] or the end; returns the mode's name.
+    fn run_until(&self, py: Python<'_>, t: f64) -> PyResult<&'static str> {
+        let mut navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let navigator: &mut nav::Navigator = &mut navigator;
+        Ok(py.detach(|| navigator.run_until(t)).name())
+    }
+
+    /// (mode name, time [s], failure reason or None).
+    fn status(&self) -> PyResult<(&'static str, f64, Option<String>)> {
+        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        Ok((navigator.mode().name(), navigator.time(), navigator.failure().map(str::to_owned)))
+    }
+
+    /// The record: (steps (n, 11): t, state[4], estimate[4], applied[2]; mode names).
+    fn record<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<&'static str>)> {
+        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let steps = navigator.steps();
+        let data: Vec<f64> =
+            steps.iter().flat_map(|s| [s.t].into_iter().chain(s.state).chain(s.estimate).chain(s.applied)).collect();
+        let array = Array2::from_shape_vec((steps.len(), 11), data).expect("n rows of 11").into_pyarray(py);
+        Ok((array, steps.iter().map(|s| s.mode.name()).collect()))
+    }
+
+    /// The plans: (time [s], reason, A* points (n, 2), reference) each.
+    #[allow(clippy::type_complexity)]
+    fn plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<(f64, String, Bound<'py, PyArray2<f64>>, Trajectory)>> {
+        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        Ok(navigator
+            .plans()
+            .iter()
+            .map(|p| {
+                let n = p.grid_path.len();
+                let points = Array2::from_shape_vec((n, 2), p.grid_path.iter().flatten().copied().collect())
+                    .expect("n rows of 2");
+                (p.t, p.reason.clone(), points.into_pyarray(py), Trajectory { inner: (*p.reference).clone() })
+            })
+            .collect())
+    }
+
+    /// The map as it is now, with the obstacles that appeared.
+    fn map(&self) -> PyResult<OccupancyGrid> {
+        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        Ok(OccupancyGrid { inner: navigator.map().clone() })
+    }
+}
+
 /// Wraps an angle to [-π, π).
 #[pyfunction]
 fn wrap_angle(angle: f64) -> f64 {
@@ -625,6 +954,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(extended_step, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
     m.add_class::<Controller>()?;
+    m.add_class::<OccupancyGrid>()?;
+    m.add_class::<Navigator>()?;
     for f in [
         wrap_pyfunction!(flatness_tracker, m)?,
         wrap_pyfunction!(flatness_gains_from_damping, m)?,
@@ -639,6 +970,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(line, m)?,
         wrap_pyfunction!(circle, m)?,
         wrap_pyfunction!(figure_eight, m)?,
+        wrap_pyfunction!(astar_cells, m)?,
     ] {
         m.add_function(f)?;
     }

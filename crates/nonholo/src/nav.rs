@@ -1,0 +1,415 @@
+//! The see-think-act loop on a map: plan (A* on the inflated map), smooth, time-scale
+//! (time-optimal within [`HEADROOM`] of the bounds, ending at rest), track, park; with a noisy
+//! state estimate at the control rate, replanning when the robot strays from its plan or an
+//! obstacle appears on it. Parking is the Aicardi law until the estimate is within the
+//! position tolerance, then a turn to the goal heading; the run is done once the estimated
+//! heading is within half the heading tolerance and the robot is at rest.
+
+use std::sync::Arc;
+
+use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand_distr::StandardNormal;
+
+use crate::control::{
+    reference_at, AicardiGains, Controller, FlatnessGains, FlatnessTracker, KanayamaGains, KanayamaTracker, LqrTracker,
+    LqrWeights, Mode, MpcSettings, MpcTracker, PostureRegulator, PurePursuit, PursuitSettings, TrackThenPark,
+};
+use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::geometry::{wrap_angle, Pose};
+use crate::model::{unicycle_step_exact, ExtendedState};
+use crate::plan::{astar, smooth_path, OccupancyGrid, SplinePath};
+use crate::timing::{time_optimal, Limits, OptimalOptions};
+use crate::trajectory::{PathTrajectory, Trajectory};
+
+/// The plan uses this fraction of each bound; the rest is the tracker's headroom to correct.
+pub const HEADROOM: f64 = 0.9;
+
+/// Which tracker follows the plan, with its settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackerSpec {
+    /// Flatness-based feedback linearization (gains, v_min [m/s]).
+    Flatness(FlatnessGains, f64),
+    /// Pure pursuit.
+    PurePursuit(PursuitSettings),
+    /// Time-varying LQR.
+    Lqr(LqrWeights),
+    /// Kanayama's law.
+    Kanayama(KanayamaGains),
+    /// Linear time-varying MPC.
+    Mpc(MpcSettings),
+}
+
+impl TrackerSpec {
+    fn build(&self, reference: Arc<dyn Trajectory>, v_max: f64) -> Result<Box<dyn Controller>> {
+        Ok(match *self {
+            TrackerSpec::Flatness(gains, v_min) => Box::new(FlatnessTracker::new(reference, gains, v_min, v_max)?),
+            TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings)?),
+            TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights)?),
+            TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains)?),
+            TrackerSpec::Mpc(settings) => Box::new(MpcTracker::new(reference, settings)?),
+        })
+    }
+}
+
+/// An obstacle (a disc) that appears at time `t` [s].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// When it appears [s].
+    pub t: f64,
+    /// Centre x [m].
+    pub x: f64,
+    /// Centre y [m].
+    pub y: f64,
+    /// Radius [m].
+    pub radius: f64,
+}
+
+/// A navigation task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavConfig {
+    /// Start pose; the robot starts at rest.
+    pub start: Pose,
+    /// Goal pose.
+    pub goal: Pose,
+    /// Robot radius [m]; obstacles are inflated by radius + margin.
+    pub radius: f64,
+    /// Clearance kept beyond the radius [m].
+    pub margin: f64,
+    /// Bounds of the time-optimal law; the actuators saturate at v_max, omega_max and a_max.
+    pub limits: Limits,
+    /// The tracker.
+    pub tracker: TrackerSpec,
+    /// Gains of the posture regulator.
+    pub park: AicardiGains,
+    /// Control period [s].
+    pub period: f64,
+    /// Input noise (σ_V [m/s], σ_ω [rad/s]).
+    pub input_noise: [f64; 2],
+    /// Noise of the state estimate (σ_x, σ_y [m], σ_θ [rad], σ_V [m/s]).
+    pub measurement_noise: [f64; 4],
+    /// Seed of the noise.
+    pub seed: u64,
+    /// Replan when the estimate strays this far from the plan [m].
+    pub replan_deviation: f64,
+    /// Done within (position [m], heading [rad]) of the goal, at rest.
+    pub goal_tolerance: [f64; 2],
+    /// Give up after this long [s].
+    pub max_time: f64,
+    /// Obstacles that appear during the run.
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// The navigator's mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NavMode {
+    /// Planning (a tick where a plan is made).
+    Plan,
+    /// Tracking the plan.
+    Track,
+    /// Parking at the goal.
+    Park,
+    /// Parked within tolerance.
+    Done,
+    /// Stopped: no plan could be made, or time ran out.
+    Failed,
+}
+
+impl NavMode {
+    /// Lower-case name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            NavMode::Plan => "plan",
+            NavMode::Track => "track",
+            NavMode::Park => "park",
+            NavMode::Done => "done",
+            NavMode::Failed => "failed",
+        }
+    }
+}
+
+/// A plan the navigator made.
+#[derive(Clone)]
+pub struct NavPlan {
+    /// When it was made [s].
+    pub t: f64,
+    /// Why: "start", "strayed 0.31 m from the plan", "obstacle on the plan".
+    pub reason: String,
+    /// The A* path (world points).
+    pub grid_path: Vec<[f64; 2]>,
+    /// The smooth path.
+    pub path: Arc<SplinePath>,
+    /// The time-optimal reference on it.
+    pub reference: Arc<PathTrajectory>,
+}
+
+/// One control period of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavStep {
+    /// Time [s].
+    pub t: f64,
+    /// True state.
+    pub state: ExtendedState,
+    /// The noisy estimate the navigator acted on.
+    pub estimate: ExtendedState,
+    /// Command applied (after saturation and noise).
+    pub applied: [f64; 2],
+    /// Mode in this period.
+    pub mode: NavMode,
+}
+
+/// The navigator: call [`Navigator::step`] (or [`Navigator::run_until`]) until it is done.
+pub struct Navigator {
+    config: NavConfig,
+    map: OccupancyGrid,
+    inflated: OccupancyGrid,
+    state: ExtendedState,
+    t: f64,
+    rng: StdRng,
+    controller: Option<(TrackThenPark, f64)>,
+    pending: Option<String>,
+    next_obstacle: usize,
+    plans: Vec<NavPlan>,
+    steps: Vec<NavStep>,
+    mode: NavMode,
+    failure: Option<String>,
+}
+
+impl Navigator {
+    /// A navigator on `map` for `config`; the start and goal must be in free space of the
+    /// inflated map.
+    pub fn new(map: OccupancyGrid, mut config: NavConfig) -> Result<Self> {
+        for (name, p) in [("start", config.start), ("goal", config.goal)] {
+            finite(&format!("{name}.x"), p.x)?;
+            finite(&format!("{name}.y"), p.y)?;
+            finite(&format!("{name}.theta"), p.theta)?;
+        }
+        positive("radius", config.radius, "m")?;
+        non_negative("margin", config.margin, "m")?;
+        positive("period", config.period, "s")?;
+        positive("replan_deviation", config.replan_deviation, "m")?;
+        positive("goal_tolerance[0]", config.goal_tolerance[0], "m")?;
+        positive("goal_tolerance[1]", config.goal_tolerance[1], "rad")?;
+        positive("max_time", config.max_time, "s")?;
+        for (i, o) in config.obstacles.iter().enumerate() {
+            non_negative(&format!("obstacles[{i}].t"), o.t, "s")?;
+            positive(&format!("obstacles[{i}].radius"), o.radius, "m")?;
+        }
+        config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let inflated = map.inflated(config.radius + config.margin)?;
+        for (name, p) in [("start", config.start), ("goal", config.goal)] {
+            if map.cell_of(p.x, p.y).is_none() {
+                return Err(Error::InvalidInput {
+                    name: name.into(),
+                    value: format!("({:?}, {:?})", p.x, p.y),
+                    allowed: "inside the map".into(),
+                });
+            }
+            if !inflated.is_free_at(p.x, p.y) {
+                return Err(Error::InvalidInput {
+                    name: name.into(),
+                    value: format!("({:?}, {:?})", p.x, p.y),
+                    allowed: format!(
+                        "in free space at least radius + margin = {:?} m from obstacles and the map's edge",
+                        config.radius + config.margin
+                    ),
+                });
+            }
+        }
+        let state = [config.start.x, config.start.y, config.start.theta, 0.0];
+        Ok(Navigator {
+            rng: StdRng::seed_from_u64(config.seed),
+            config,
+            map,
+            inflated,
+            state,
+            t: 0.0,
+            controller: None,
+            pending: Some("start".into()),
+            next_obstacle: 0,
+            plans: Vec::new(),
+            steps: Vec::new(),
+            mode: NavMode::Plan,
+            failure: None,
+        })
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> NavMode {
+        self.mode
+    }
+
+    /// The time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Why the run failed, if it did.
+    pub fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+
+    /// The plans made so far.
+    pub fn plans(&self) -> &[NavPlan] {
+        &self.plans
+    }
+
+    /// The record so far.
+    pub fn steps(&self) -> &[NavStep] {
+        &self.steps
+    }
+
+    /// The map as it is now (with the obstacles that appeared).
+    pub fn map(&self) -> &OccupancyGrid {
+        &self.map
+    }
+
+    fn noise(&mut self, sigma: f64) -> f64 {
+        if sigma > 0.0 {
+            sigma * self.rng.sample::<f64, _>(StandardNormal)
+        } else {
+            0.0
+        }
+    }
+
+    /// Plans from the estimate; on success the controller is replaced.
+    fn plan(&mut self, estimate: &ExtendedState, reason: String) -> Result<()> {
+        let start = [estimate[0], estimate[1], estimate[2]];
+        let goal = [self.config.goal.x, self.config.goal.y, self.config.goal.theta];
+        // Near an obstacle (after a disturbance), plan on the map inflated by the radius only.
+        let grid = if self.inflated.is_free_at(start[0], start[1]) {
+            self.inflated.clone()
+        } else {
+            self.map.inflated(self.config.radius)?
+        };
+        let grid_path = astar(&grid, [start[0], start[1]], [goal[0], goal[1]])?;
+        let path = Arc::new(smooth_path(&grid, &grid_path, start, goal)?);
+        let l = self.config.limits;
+        let planned = Limits {
+            v_max: HEADROOM * l.v_max,
+            omega_max: HEADROOM * l.omega_max,
+            a_max: HEADROOM * l.a_max,
+            omega_dot_max: HEADROOM * l.omega_dot_max,
+            drive: l.drive,
+        };
+        let v_start = estimate[3].clamp(0.0, planned.v_max);
+        let law = time_optimal(path.as_ref(), &planned, v_start, 0.0, OptimalOptions::default())?.law;
+        let reference = Arc::new(PathTrajectory::new(path.clone(), Arc::new(law)));
+        let tracker = self.config.tracker.build(reference.clone(), l.v_max)?;
+        let park = PostureRegulator::new(self.config.goal, self.config.park)?;
+        let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
+        self.controller = Some((switch, self.t));
+        let grid_path = grid_path.cells.iter().map(|&c| grid.centre_of(c)).collect();
+        self.plans.push(NavPlan { t: self.t, reason, grid_path, path, reference });
+        Ok(())
+    }
+
+    /// Whether the rest of the current plan crosses a blocked cell of the inflated map.
+    fn plan_blocked(&self) -> bool {
+        let (Some((_, t0)), Some(plan)) = (&self.controller, self.plans.last()) else { return false };
+        let reference = plan.reference.as_ref();
+        let (from, to) = ((self.t - t0).max(0.0), reference.duration());
+        let steps = (((to - from) * self.config.limits.v_max) / (0.5 * self.map.resolution())).ceil().max(1.0) as usize;
+        (0..=steps).any(|k| {
+            let s = reference.sample(from + (to - from) * k as f64 / steps as f64);
+            !self.inflated.is_free_at(s.x, s.y)
+        })
+    }
+
+    /// One control period.
+    pub fn step(&mut self) -> NavMode {
+        if matches!(self.mode, NavMode::Done | NavMode::Failed) {
+            return self.mode;
+        }
+        while let Some(o) = self.config.obstacles.get(self.next_obstacle).copied() {
+            if o.t > self.t {
+                break;
+            }
+            self.next_obstacle += 1;
+            self.map = self.map.with_disc(o.x, o.y, o.radius);
+            match self.map.inflated(self.config.radius + self.config.margin) {
+                Ok(grid) => self.inflated = grid,
+                Err(e) => return self.fail(e.to_string()),
+            }
+            if self.plan_blocked() {
+                self.pending = Some("obstacle on the plan".into());
+            }
+        }
+        let mut estimate = self.state;
+        for (i, e) in estimate.iter_mut().enumerate() {
+            let sigma = self.config.measurement_noise[i];
+            *e += self.noise(sigma);
+        }
+        let mut mode = NavMode::Track;
+        if let Some(reason) = self.pending.take() {
+            if let Err(e) = self.plan(&estimate, reason) {
+                return self.fail(format!("planning at t={:.2} s failed: {e}", self.t));
+            }
+            mode = NavMode::Plan;
+        }
+        let Some((controller, t0)) = self.controller.as_mut() else { return self.fail("no plan".into()) };
+        let local = self.t - *t0;
+        let mut command = controller.command(local, &estimate);
+        let parking = controller.mode() == Mode::Park;
+        if mode != NavMode::Plan {
+            mode = if parking { NavMode::Park } else { NavMode::Track };
+        }
+        // Within the position tolerance the estimate's polar angles are dominated by its noise:
+        // stop translating and turn to the goal heading (ω = k2·θ error).
+        let g = self.config.goal;
+        let heading_error = wrap_angle(g.theta - estimate[2]);
+        let near = (estimate[0] - g.x).hypot(estimate[1] - g.y) <= self.config.goal_tolerance[0];
+        if parking && near {
+            command = [0.0, self.config.park.k2 * heading_error];
+        }
+        if mode == NavMode::Track {
+            if let Some(plan) = self.plans.last() {
+                let r = reference_at(plan.reference.as_ref(), local);
+                let off = (estimate[0] - r.x).hypot(estimate[1] - r.y);
+                if off > self.config.replan_deviation {
+                    self.pending = Some(format!("strayed {off:.2} m from the plan"));
+                }
+            }
+        }
+        let l = self.config.limits;
+        let dv = l.a_max * self.config.period;
+        let v = command[0].clamp(self.state[3] - dv, self.state[3] + dv);
+        let sigma = self.config.input_noise;
+        let applied = [
+            (v + self.noise(sigma[0])).clamp(-l.v_max, l.v_max),
+            (command[1] + self.noise(sigma[1])).clamp(-l.omega_max, l.omega_max),
+        ];
+        let parked =
+            parking && near && heading_error.abs() <= 0.5 * self.config.goal_tolerance[1] && self.state[3].abs() < 0.01;
+        if parked {
+            mode = NavMode::Done;
+        }
+        self.steps.push(NavStep { t: self.t, state: self.state, estimate, applied, mode });
+        self.mode = mode;
+        if mode == NavMode::Done {
+            return mode;
+        }
+        let pose = unicycle_step_exact(&[self.state[0], self.state[1], self.state[2]], applied, self.config.period);
+        self.state = [pose[0], pose[1], pose[2], applied[0]];
+        self.t += self.config.period;
+        if self.t > self.config.max_time {
+            return self.fail(format!("not parked after max_time={:?} s", self.config.max_time));
+        }
+        self.mode
+    }
+
+    fn fail(&mut self, reason: String) -> NavMode {
+        self.failure = Some(reason);
+        self.mode = NavMode::Failed;
+        let state = self.state;
+        self.steps.push(NavStep { t: self.t, state, estimate: state, applied: [0.0; 2], mode: NavMode::Failed });
+        self.mode
+    }
+
+    /// Steps until time `t` [s] or the end of the run; returns the mode.
+    pub fn run_until(&mut self, t: f64) -> NavMode {
+        while self.t < t && !matches!(self.mode, NavMode::Done | NavMode::Failed) {
+            self.step();
+        }
+        self.mode
+    }
+}

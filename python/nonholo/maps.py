@@ -1,0 +1,112 @@
+"""Occupancy maps: ROS map_server files (YAML + PGM/PNG) and the built-in maps."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from PIL import Image
+
+from nonholo import _core
+from nonholo.errors import InvalidInputError
+
+BUILTIN = ("office", "maze", "parking")
+"""Names of the maps shipped with the package."""
+
+_REQUIRED = ("image", "resolution", "origin")
+
+
+@dataclass(frozen=True)
+class Map:
+    """An occupancy grid with where it came from. Cells: row 0 is the lowest y."""
+
+    grid: _core.OccupancyGrid
+    source: str
+
+    @property
+    def resolution(self) -> float:
+        """Metres per cell."""
+        return self.grid.resolution
+
+    @property
+    def origin(self) -> tuple[float, float, float]:
+        """(x [m], y [m], yaw [rad]) of the corner of cell (0, 0)."""
+        x, y, yaw = self.grid.origin
+        return x, y, yaw
+
+    def cells(self) -> NDArray[np.uint8]:
+        """(height, width): 0 free, 1 occupied, 2 unknown; row 0 the lowest y."""
+        return self.grid.cells()
+
+    def occupancy(self) -> NDArray[np.int8]:
+        """map_server's OccupancyGrid data (height, width): 0 free, 100 occupied, −1 unknown."""
+        return np.array([0, 100, -1], dtype=np.int8)[self.cells()]
+
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1) [m] of the map for an axis-aligned origin (for plotting)."""
+        h, w = self.cells().shape
+        x, y, _ = self.origin
+        return x, x + w * self.resolution, y, y + h * self.resolution
+
+    def is_free(self, x: float, y: float) -> bool:
+        """Whether the world point is on the map in a free cell."""
+        cell = self.grid.cell_of(float(x), float(y))
+        return cell is not None and self.cells()[cell[1], cell[0]] == 0
+
+
+def _field(meta: dict, name: str, source: str, kind: type | tuple[type, ...], allowed: str) -> object:
+    if name not in meta:
+        raise InvalidInputError(f"{source}: missing field '{name}' ({allowed})")
+    value = meta[name]
+    if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+        raise InvalidInputError(f"{source}: {name}={value!r} must be {allowed}")
+    return value
+
+
+def load_map(path: str | Path) -> Map:
+    """Reads a map_server YAML file and its image (PGM or PNG; RGB averaged; alpha ignored)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"map file '{path}' does not exist")
+    try:
+        meta = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise InvalidInputError(f"{path}: not valid YAML ({error})") from None
+    if not isinstance(meta, dict):
+        raise InvalidInputError(f"{path}: expected a mapping with {', '.join(_REQUIRED)}")
+    image_name = _field(meta, "image", str(path), str, "an image file name")
+    resolution = float(_field(meta, "resolution", str(path), (int, float), "a number of metres per cell"))
+    origin = _field(meta, "origin", str(path), list, "[x, y, yaw]")
+    if len(origin) != 3 or not all(isinstance(v, (int, float)) for v in origin):
+        raise InvalidInputError(f"{path}: origin={origin!r} must be [x, y, yaw]")
+    mode = meta.get("mode", "trinary")
+    if mode != "trinary":
+        raise InvalidInputError(f"{path}: mode={mode!r} is not supported; allowed: 'trinary'")
+    image_path = path.parent / str(image_name)
+    if not image_path.is_file():
+        raise InvalidInputError(f"{path}: image '{image_name}' does not exist next to it")
+    with Image.open(image_path) as image:
+        pixels = np.asarray(image.convert("RGB") if image.mode not in ("L", "RGB") else image, dtype=np.uint8)
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, None]
+    grid = _core.OccupancyGrid.from_image(
+        np.ascontiguousarray(pixels),
+        resolution=resolution,
+        origin=[float(v) for v in origin],
+        occupied_thresh=float(meta.get("occupied_thresh", 0.65)),
+        free_thresh=float(meta.get("free_thresh", 0.196)),
+        negate=bool(int(meta.get("negate", 0))),
+    )
+    return Map(grid=grid, source=str(path))
+
+
+def builtin_map(name: str) -> Map:
+    """One of the maps shipped with nonholo: 'office', 'maze' or 'parking'."""
+    if name not in BUILTIN:
+        raise InvalidInputError(f"map='{name}' is not a built-in map; allowed: {', '.join(map(repr, BUILTIN))}")
+    with resources.as_file(resources.files("nonholo") / "maps" / f"{name}.yaml") as path:
+        return load_map(path)

@@ -1,0 +1,8 @@
+# maze, 10 x 10 m, serpentine corridors
+image: maze.pgm
+resolution: 0.05
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary

@@ -1,0 +1,8 @@
+# office floor, 16 x 10 m, two rooms below a corridor
+image: office.pgm
+resolution: 0.05
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary

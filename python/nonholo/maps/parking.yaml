@@ -1,0 +1,8 @@
+# parking lot, 12 x 8 m, bays along the top wall
+image: parking.pgm
+resolution: 0.05
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary

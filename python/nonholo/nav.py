@@ -1,0 +1,121 @@
+"""Navigate a map end to end: plan (A*), smooth, time-scale, track, park, replan."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nonholo import _core
+from nonholo.maps import Map
+from nonholo.scenario import Scenario
+from nonholo.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A plan the navigator made."""
+
+    t: float
+    """When [s]."""
+    reason: str
+    """Why: 'start', 'strayed … m from the plan', 'obstacle on the plan'."""
+    grid_path: NDArray[np.float64]
+    """The A* path, (n, 2) cell centres [m]."""
+    reference: Trajectory
+    """The time-optimal reference on the smooth path (its time starts at ``t``)."""
+
+
+@dataclass(frozen=True)
+class NavResult:
+    """A navigation run, one row per control period."""
+
+    scenario: Scenario
+    t: NDArray[np.float64]
+    states: NDArray[np.float64]
+    """True states (n, 4): x, y, θ, V."""
+    estimates: NDArray[np.float64]
+    """The noisy estimates the navigator acted on (n, 4)."""
+    applied: NDArray[np.float64]
+    """Commands applied (n, 2)."""
+    modes: tuple[str, ...]
+    """Mode per period: plan, track, park, done, failed."""
+    plans: tuple[Plan, ...]
+    final_map: Map
+    """The map with the obstacles that appeared."""
+    status: str
+    """'done' or 'failed'."""
+    failure: str | None
+
+    def metrics(self) -> dict[str, float | int | str | None]:
+        """Summary numbers of the run."""
+        gx, gy, gtheta = self.scenario.goal
+        end = self.states[-1]
+        steps = np.diff(self.states[:, :2], axis=0)
+        return {
+            "status": self.status,
+            "failure": self.failure,
+            "time": float(self.t[-1]),
+            "final_position_error": float(np.hypot(end[0] - gx, end[1] - gy)),
+            "final_heading_error": float(abs(np.angle(np.exp(1j * (end[2] - gtheta))))),
+            "driven_length": float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
+            "plans": len(self.plans),
+            "replans": len(self.plans) - 1,
+            "time_tracking": float(self.modes.count("track") * self.scenario.period),
+            "time_parking": float(self.modes.count("park") * self.scenario.period),
+        }
+
+
+def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | None = None) -> NavResult:
+    """Runs ``scenario``; ``progress(t, mode)`` is called about once a second of wall time."""
+    s = scenario
+    navigator = _core.Navigator(
+        s.map.grid,
+        start=list(s.start),
+        goal=list(s.goal),
+        radius=s.robot["radius"],
+        margin=s.robot["margin"],
+        v_max=s.robot["v_max"],
+        omega_max=s.robot["omega_max"],
+        a_max=s.robot["a_max"],
+        omega_dot_max=s.robot["omega_dot_max"],
+        controller=s.controller,
+        gains=dict(s.gains),
+        park=[s.park["k1"], s.park["k2"], s.park["k3"]],
+        period=s.period,
+        input_noise=list(s.input_noise),
+        measurement_noise=list(s.measurement_noise),
+        seed=s.seed,
+        replan_deviation=s.replan_deviation,
+        goal_tolerance=list(s.tolerance),
+        max_time=s.max_time,
+        obstacles=[[o.t, o.x, o.y, o.radius] for o in s.obstacles],
+    )
+    last_report = time.monotonic()
+    chunk = 2.0
+    while True:
+        mode, t, _ = navigator.status()
+        if mode in ("done", "failed"):
+            break
+        navigator.run_until(t + chunk)
+        if progress is not None and time.monotonic() - last_report > 1.0:
+            progress(*navigator.status()[1::-1])
+            last_report = time.monotonic()
+    mode, _, failure = navigator.status()
+    steps, modes = navigator.record()
+    plans = tuple(Plan(t, reason, points, Trajectory(reference)) for t, reason, points, reference in navigator.plans())
+    return NavResult(
+        scenario=s,
+        t=steps[:, 0],
+        states=steps[:, 1:5],
+        estimates=steps[:, 5:9],
+        applied=steps[:, 9:11],
+        modes=tuple(modes),
+        plans=plans,
+        final_map=Map(grid=navigator.map(), source=s.map.source),
+        status=mode,
+        failure=failure,
+    )

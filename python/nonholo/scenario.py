@@ -1,0 +1,198 @@
+"""Navigation scenarios as TOML files, checked field by field.
+
+    map = "office"                  # a built-in map, or a map_server YAML path (relative to this file)
+    start = [1.0, 1.0, 0.0]         # x [m], y [m], θ [rad]; the robot starts at rest
+    goal = [14.0, 8.0, 1.5708]
+    seed = 0
+    period = 0.02                   # control period [s]
+    max_time = 120.0                # [s]
+    [robot]    radius, margin [m], v_max [m/s], omega_max [rad/s], a_max [m/s²], omega_dot_max [rad/s²]
+    [controller] kind = "flatness" | "pure_pursuit" | "lqr" | "kanayama" | "mpc", and its gains
+    [park]     k1, k2, k3           # Aicardi gains
+    [noise]    input = [σ_V, σ_ω], measurement = [σ_x, σ_y, σ_θ, σ_V]
+    [replan]   deviation = 0.3      # [m]
+    tolerance = [0.05, 0.05]        # parked within [m, rad]
+    [[obstacles]] t, x, y, radius   # a disc that appears at time t
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from nonholo.control import TRACKERS
+from nonholo.errors import InvalidInputError
+from nonholo.maps import BUILTIN, Map, builtin_map, load_map
+
+ROBOT = {"radius": 0.2, "margin": 0.05, "v_max": 0.5, "omega_max": 1.0, "a_max": 0.5, "omega_dot_max": 2.0}
+PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
+TOP = {"map", "start", "goal", "seed", "period", "max_time", "robot", "controller", "park", "noise", "replan",
+       "tolerance", "obstacles"}
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A disc of ``radius`` [m] at (x, y) [m] that appears at ``t`` [s]."""
+
+    t: float
+    x: float
+    y: float
+    radius: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A navigation task."""
+
+    source: str
+    map_name: str
+    map: Map
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    robot: dict[str, float] = field(default_factory=lambda: dict(ROBOT))
+    controller: str = "flatness"
+    gains: dict[str, Any] = field(default_factory=dict)
+    park: dict[str, float] = field(default_factory=lambda: dict(PARK))
+    input_noise: tuple[float, float] = (0.0, 0.0)
+    measurement_noise: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    seed: int = 0
+    period: float = 0.02
+    max_time: float = 120.0
+    replan_deviation: float = 0.3
+    tolerance: tuple[float, float] = (0.05, 0.05)
+    obstacles: tuple[Obstacle, ...] = ()
+
+
+class _Reader:
+    def __init__(self, source: str, data: dict[str, Any]) -> None:
+        self.source, self.data = source, data
+
+    def error(self, message: str) -> InvalidInputError:
+        return InvalidInputError(f"{self.source}: {message}")
+
+    def keys(self, table: dict[str, Any], allowed: set[str], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                place = f"{where}." if where else ""
+                raise self.error(f"unknown field '{place}{key}'; allowed: {', '.join(sorted(allowed))}")
+
+    def number(self, table: dict[str, Any], name: str, where: str, default: float | None = None) -> float:
+        if name not in table:
+            if default is None:
+                raise self.error(f"missing field '{where}{name}' (a number)")
+            return default
+        value = table[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(f"{where}{name}={value!r} must be a number")
+        return float(value)
+
+    def vector(self, table: dict[str, Any], name: str, size: int, layout: str, default: tuple | None = None) -> tuple:
+        if name not in table:
+            if default is None:
+                raise self.error(f"missing field '{name}' (expected {layout})")
+            return default
+        value = table[name]
+        if (not isinstance(value, list) or len(value) != size
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            raise self.error(f"{name}={value!r} must be {layout}")
+        return tuple(float(v) for v in value)
+
+    def table(self, name: str) -> dict[str, Any]:
+        value = self.data.get(name, {})
+        if not isinstance(value, dict):
+            raise self.error(f"{name} must be a table ([{name}])")
+        return value
+
+
+def _load_scenario_map(reader: _Reader, folder: Path | None) -> tuple[str, Map]:
+    if "map" not in reader.data:
+        raise reader.error(f"missing field 'map' (a built-in map {', '.join(map(repr, BUILTIN))} or a map_server YAML path)")
+    name = reader.data["map"]
+    if not isinstance(name, str):
+        raise reader.error(f"map={name!r} must be a built-in map name or a path")
+    if name in BUILTIN:
+        return name, builtin_map(name)
+    path = Path(name) if folder is None or Path(name).is_absolute() else folder / name
+    if not path.is_file():
+        raise reader.error(
+            f"map='{name}' is neither a built-in map ({', '.join(map(repr, BUILTIN))}) nor an existing file ({path})"
+        )
+    try:
+        return name, load_map(path)
+    except InvalidInputError as error:
+        raise reader.error(f"map: {error}") from None
+
+
+def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None = None) -> Scenario:
+    """A scenario from TOML text; paths are relative to ``folder``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InvalidInputError(f"{source}: not valid TOML ({error})") from None
+    r = _Reader(source, data)
+    r.keys(data, TOP, "")
+    map_name, grid = _load_scenario_map(r, folder)
+    robot_table = r.table("robot")
+    r.keys(robot_table, set(ROBOT), "robot")
+    robot = {k: r.number(robot_table, k, "robot.", default) for k, default in ROBOT.items()}
+    controller = r.table("controller")
+    kind = controller.get("kind", "flatness")
+    if kind not in TRACKERS:
+        raise r.error(f"controller.kind={kind!r} must be one of {', '.join(map(repr, TRACKERS))}")
+    park_table = r.table("park")
+    r.keys(park_table, set(PARK), "park")
+    noise = r.table("noise")
+    r.keys(noise, {"input", "measurement"}, "noise")
+    replan = r.table("replan")
+    r.keys(replan, {"deviation"}, "replan")
+    obstacles = data.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise r.error("obstacles must be an array of tables ([[obstacles]])")
+    parsed = []
+    for i, o in enumerate(obstacles):
+        if not isinstance(o, dict):
+            raise r.error(f"obstacles[{i}] must be a table with t, x, y, radius")
+        r.keys(o, {"t", "x", "y", "radius"}, f"obstacles[{i}]")
+        parsed.append(Obstacle(*(r.number(o, k, f"obstacles[{i}].") for k in ("t", "x", "y", "radius"))))
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise r.error(f"seed={seed!r} must be an integer >= 0")
+    return Scenario(
+        source=source,
+        map_name=map_name,
+        map=grid,
+        start=r.vector(data, "start", 3, "[x, y, theta]"),
+        goal=r.vector(data, "goal", 3, "[x, y, theta]"),
+        robot=robot,
+        controller=kind,
+        gains={k: v for k, v in controller.items() if k != "kind"},
+        park={k: r.number(park_table, k, "park.", default) for k, default in PARK.items()},
+        input_noise=r.vector(noise, "input", 2, "[sigma_v, sigma_omega]", (0.0, 0.0)),
+        measurement_noise=r.vector(noise, "measurement", 4, "[sigma_x, sigma_y, sigma_theta, sigma_v]", (0.0,) * 4),
+        seed=seed,
+        period=r.number(data, "period", "", 0.02),
+        max_time=r.number(data, "max_time", "", 120.0),
+        replan_deviation=r.number(replan, "deviation", "replan.", 0.3),
+        tolerance=r.vector(data, "tolerance", 2, "[position, heading]", (0.05, 0.05)),
+        obstacles=tuple(parsed),
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Reads a scenario TOML file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"scenario file '{path}' does not exist")
+    return parse_scenario(path.read_text(), source=str(path), folder=path.parent)
+
+
+def default_scenario() -> Scenario:
+    """The embedded default: across the office floor, with an obstacle that appears on the way."""
+    text = (resources.files("nonholo") / "scenarios" / "office.toml").read_text()
+    return parse_scenario(text, source="nonholo/scenarios/office.toml")
+
+
+__all__ = ["Obstacle", "Scenario", "default_scenario", "load_scenario", "parse_scenario"]
