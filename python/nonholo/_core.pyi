@@ -135,6 +135,10 @@ def astar_cells(
     free: NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
 ) -> tuple[NDArray[np.uint64], float, int] | None: ...
 
+def astar_cells_many(
+    free: NDArray[np.bool_], queries: NDArray[np.uint64]
+) -> tuple[NDArray[np.float64], NDArray[np.uint64]]: ...
+
 class Navigator:
     def __init__(
         self,

@@ -753,6 +753,41 @@ fn astar_cells<'py>(
     }))
 }
 
+/// A* for many queries (n, 4) of (start column, start row, goal column, goal row) on one
+/// boolean grid (height, width), in parallel: (costs in cells (n,), NaN when unreachable;
+/// expansions (n,)).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn astar_cells_many<'py>(
+    py: Python<'py>,
+    free: numpy::PyReadonlyArray2<'py, bool>,
+    queries: numpy::PyReadonlyArray2<'py, u64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u64>>)> {
+    let array = free.as_array();
+    let (height, width) = (array.nrows(), array.ncols());
+    let queries = queries.as_array();
+    if queries.ncols() != 4 {
+        return Err(invalid(format!("queries has shape {:?}, expected (n, 4)", queries.shape())));
+    }
+    let mut pairs = Vec::with_capacity(queries.nrows());
+    for (i, q) in queries.rows().into_iter().enumerate() {
+        let (start, goal) = ((q[0] as usize, q[1] as usize), (q[2] as usize, q[3] as usize));
+        for (name, c) in [("start", start), ("goal", goal)] {
+            if c.0 >= width || c.1 >= height || !array[(c.1, c.0)] {
+                return Err(invalid(format!(
+                    "queries[{i}] {name}={c:?} must be a free cell inside the {width}x{height} grid"
+                )));
+            }
+        }
+        pairs.push((start, goal));
+    }
+    let cells: Vec<bool> = array.iter().copied().collect();
+    let results = py.detach(|| nonholo::plan::astar::astar_many(&cells, width, height, &pairs));
+    let costs: Vec<f64> = results.iter().map(|r| r.0.unwrap_or(f64::NAN)).collect();
+    let expansions: Vec<u64> = results.iter().map(|r| r.1 as u64).collect();
+    Ok((costs.into_pyarray(py), expansions.into_pyarray(py)))
+}
+
 /// The see-think-act navigator.
 #[pyclass(module = "nonholo._core")]
 struct Navigator {
@@ -971,6 +1006,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(circle, m)?,
         wrap_pyfunction!(figure_eight, m)?,
         wrap_pyfunction!(astar_cells, m)?,
+        wrap_pyfunction!(astar_cells_many, m)?,
     ] {
         m.add_function(f)?;
     }

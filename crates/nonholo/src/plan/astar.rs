@@ -83,6 +83,19 @@ pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal
     None
 }
 
+/// A* for many (start, goal) pairs on one grid, in parallel: each pair's cost in cells (None
+/// when unreachable) and expansions.
+pub fn astar_many(free: &[bool], width: usize, height: usize, pairs: &[(Cell, Cell)]) -> Vec<(Option<f64>, usize)> {
+    use rayon::prelude::*;
+    pairs
+        .par_iter()
+        .map(|&(start, goal)| match astar_cells(free, width, height, start, goal) {
+            Some(path) => (Some(path.cost_cells), path.expansions),
+            None => (None, 0),
+        })
+        .collect()
+}
+
 /// A* on `grid` (unknown cells are blocked) between world points; the error says whether the
 /// start or the goal is off the map or blocked, or the goal unreachable.
 pub fn astar(grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath> {

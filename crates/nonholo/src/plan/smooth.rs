@@ -71,6 +71,7 @@ impl SplinePath {
     }
 
     /// S, S′, S″, S‴ at u.
+    #[allow(clippy::needless_range_loop)] // one index runs over x and y of four arrays
     fn derivatives(&self, u: f64) -> [[f64; 2]; 4] {
         let n = self.knots.len() - 1;
         let u = u.clamp(0.0, self.knots[n]);

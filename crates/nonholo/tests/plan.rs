@@ -1,0 +1,232 @@
+//! Grids, A* against an independent Dijkstra, inflation, smoothing.
+
+use std::collections::BinaryHeap;
+
+use nonholo::plan::astar::astar_cells;
+use nonholo::plan::{astar, smooth_path, Occupancy, OccupancyGrid, Thresholds};
+use nonholo::{Error, Path, Pose};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+
+/// Dijkstra with the same move rule, written out independently (no heuristic).
+fn dijkstra(free: &[bool], w: usize, h: usize, start: (usize, usize), goal: (usize, usize)) -> Option<f64> {
+    let mut dist = vec![f64::INFINITY; w * h];
+    let mut heap = BinaryHeap::new();
+    dist[start.1 * w + start.0] = 0.0;
+    heap.push((std::cmp::Reverse((0.0f64).to_bits()), start));
+    while let Some((std::cmp::Reverse(bits), (x, y))) = heap.pop() {
+        let d = f64::from_bits(bits);
+        if d > dist[y * w + x] {
+            continue;
+        }
+        if (x, y) == goal {
+            return Some(d);
+        }
+        for dx in -1i64..=1 {
+            for dy in -1i64..=1 {
+                if dx == 0 && dy == 0 {
+                    continue;
+                }
+                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 || !free[ny as usize * w + nx as usize] {
+                    continue;
+                }
+                if dx != 0 && dy != 0 && !(free[y * w + nx as usize] && free[ny as usize * w + x]) {
+                    continue;
+                }
+                let nd = d + if dx != 0 && dy != 0 { 2f64.sqrt() } else { 1.0 };
+                let i = ny as usize * w + nx as usize;
+                if nd < dist[i] {
+                    dist[i] = nd;
+                    heap.push((std::cmp::Reverse(nd.to_bits()), (nx as usize, ny as usize)));
+                }
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn astar_is_optimal_on_random_grids() {
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut solved = 0;
+    for case in 0..300 {
+        let (w, h) = (rng.random_range(2..60), rng.random_range(2..60));
+        let density = [0.0, 0.1, 0.25, 0.4][case % 4];
+        let free: Vec<bool> = (0..w * h).map(|_| !rng.random_bool(density)).collect();
+        let pick = |rng: &mut StdRng| (rng.random_range(0..w), rng.random_range(0..h));
+        let (start, goal) = (pick(&mut rng), pick(&mut rng));
+        if !free[start.1 * w + start.0] || !free[goal.1 * w + goal.0] {
+            continue;
+        }
+        let expected = dijkstra(&free, w, h, start, goal);
+        let found = astar_cells(&free, w, h, start, goal);
+        match (expected, found) {
+            (None, None) => {}
+            (Some(cost), Some(path)) => {
+                assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
+                assert_eq!(path.cells.first(), Some(&start));
+                assert_eq!(path.cells.last(), Some(&goal));
+                let mut length = 0.0;
+                for pair in path.cells.windows(2) {
+                    let (a, b) = (pair[0], pair[1]);
+                    let (dx, dy) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+                    assert!(dx <= 1 && dy <= 1 && dx + dy > 0, "case {case}: a jump");
+                    assert!(free[b.1 * w + b.0], "case {case}: enters an occupied cell");
+                    if dx == 1 && dy == 1 {
+                        assert!(free[a.1 * w + b.0] && free[b.1 * w + a.0], "case {case}: cuts a corner");
+                    }
+                    length += if dx + dy == 2 { 2f64.sqrt() } else { 1.0 };
+                }
+                assert!((length - path.cost_cells).abs() < 1e-9);
+                solved += 1;
+            }
+            other => panic!("case {case}: {other:?}"),
+        }
+    }
+    assert!(solved > 100);
+}
+
+fn grid_from(rows: &[&str], resolution: f64, origin: Pose) -> OccupancyGrid {
+    // rows[0] is the top row, as in a picture.
+    let (h, w) = (rows.len(), rows[0].len());
+    let cells = (0..h)
+        .rev()
+        .flat_map(|r| rows[r].chars().map(|c| if c == '#' { Occupancy::Occupied } else { Occupancy::Free }))
+        .collect();
+    OccupancyGrid::new(w, h, resolution, origin, cells).unwrap()
+}
+
+#[test]
+fn cells_and_world_points_follow_the_origin() {
+    let origin = Pose::new(2.0, 3.0, 1.0);
+    let grid = grid_from(&["....", "....", "...."], 0.1, origin);
+    for (col, row) in [(0, 0), (3, 2), (1, 1)] {
+        let [x, y] = grid.centre_of((col, row));
+        // Independent: rotate the local centre by the yaw and translate.
+        let (u, v) = ((col as f64 + 0.5) * 0.1, (row as f64 + 0.5) * 0.1);
+        assert!((x - (2.0 + u * 1f64.cos() - v * 1f64.sin())).abs() < 1e-12);
+        assert!((y - (3.0 + u * 1f64.sin() + v * 1f64.cos())).abs() < 1e-12);
+        assert_eq!(grid.cell_of(x, y), Some((col, row)));
+    }
+    assert_eq!(grid.cell_of(1.9, 3.0), None);
+}
+
+#[test]
+fn image_classification_follows_map_server() {
+    // Pixel values across the thresholds; p = (255 − v)/255.
+    let pixels = [0u8, 100, 205, 254, 255, 166];
+    let grid = OccupancyGrid::from_image(&pixels, 6, 1, 1, 0.05, Pose::default(), Thresholds::default()).unwrap();
+    let expected: Vec<Occupancy> = pixels
+        .iter()
+        .map(|&v| {
+            let p = (255.0 - v as f64) / 255.0;
+            if p >= 0.65 {
+                Occupancy::Occupied
+            } else if p <= 0.196 {
+                Occupancy::Free
+            } else {
+                Occupancy::Unknown
+            }
+        })
+        .collect();
+    assert_eq!(grid.cells(), &expected[..]);
+    let negated = OccupancyGrid::from_image(
+        &pixels,
+        6,
+        1,
+        1,
+        0.05,
+        Pose::default(),
+        Thresholds { negate: true, ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(negated.at((0, 0)), Occupancy::Free);
+    assert_eq!(negated.at((4, 0)), Occupancy::Occupied);
+    // Image rows are stored top first: the first row is the highest y.
+    let two = OccupancyGrid::from_image(&[0, 255], 1, 2, 1, 1.0, Pose::default(), Thresholds::default()).unwrap();
+    assert_eq!((two.at((0, 1)), two.at((0, 0))), (Occupancy::Occupied, Occupancy::Free));
+    let err = OccupancyGrid::from_image(
+        &pixels,
+        6,
+        1,
+        1,
+        0.05,
+        Pose::default(),
+        Thresholds { free: 0.9, ..Default::default() },
+    );
+    assert_eq!(err.unwrap_err().to_string(), "free_thresh=0.9 must be <= occupied_thresh=0.65");
+}
+
+#[test]
+fn inflation_blocks_exactly_the_cells_within_the_radius() {
+    let mut rng = StdRng::seed_from_u64(2);
+    let (w, h, res) = (30, 20, 0.1);
+    let cells: Vec<Occupancy> =
+        (0..w * h).map(|_| if rng.random_bool(0.03) { Occupancy::Occupied } else { Occupancy::Free }).collect();
+    let grid = OccupancyGrid::new(w, h, res, Pose::default(), cells).unwrap();
+    let radius = 0.25;
+    let inflated = grid.inflated(radius).unwrap();
+    for row in 0..h {
+        for col in 0..w {
+            let [x, y] = grid.centre_of((col, row));
+            let near_obstacle = (0..h).any(|r| {
+                (0..w).any(|c| {
+                    grid.at((c, r)) != Occupancy::Free && {
+                        let [ox, oy] = grid.centre_of((c, r));
+                        (x - ox).hypot(y - oy) <= radius
+                    }
+                })
+            });
+            let reach = (radius / res).floor() as usize;
+            let near_edge = col < reach || row < reach || col + reach >= w || row + reach >= h;
+            assert_eq!(!inflated.is_free((col, row)), near_obstacle || near_edge, "cell ({col}, {row})");
+        }
+    }
+}
+
+#[test]
+fn smooth_path_is_collision_free_and_meets_the_ends() {
+    let rows = [
+        "....................",
+        "....................",
+        "....................",
+        "........#...........",
+        "........#...........",
+        "........#...........",
+        "........#######.....",
+        "........#...........",
+        "........#...........",
+        "....................",
+        "....................",
+        "....................",
+    ];
+    let grid = grid_from(&rows, 0.25, Pose::default()).inflated(0.25).unwrap();
+    let (start, goal) = ([0.6, 0.6, 0.0], [4.4, 2.4, 1.5]);
+    let found = astar(&grid, [start[0], start[1]], [goal[0], goal[1]]).unwrap();
+    let path = smooth_path(&grid, &found, start, goal).unwrap();
+    let (u0, u1) = path.domain();
+    for k in 0..=4000 {
+        let p = path.point(u0 + (u1 - u0) * k as f64 / 4000.0);
+        assert!(grid.is_free_at(p.x, p.y), "collides at ({}, {})", p.x, p.y);
+    }
+    let (a, b) = (path.point(u0), path.point(u1));
+    assert!((a.x - 0.6).abs() < 1e-12 && (b.y - 2.4).abs() < 1e-12);
+    assert!(a.theta.abs() < 1e-9 && (b.theta.rem_euclid(2.0 * std::f64::consts::PI) - 1.5).abs() < 1e-9);
+    assert!(path.waypoints().len() < found.cells.len(), "shortcut");
+}
+
+#[test]
+fn astar_says_which_end_is_wrong() {
+    let grid = grid_from(&["..#..", "..#..", "....."], 1.0, Pose::default());
+    let message = |s: [f64; 2], g: [f64; 2]| astar(&grid, s, g).unwrap_err().to_string();
+    assert_eq!(
+        message([-1.0, 0.5], [4.5, 0.5]),
+        "start=(-1.0, 0.5) must be inside the map: 5x3 cells of 1.0 m from the origin (0.0, 0.0)"
+    );
+    assert_eq!(
+        message([0.5, 0.5], [2.5, 2.5]),
+        "goal=(2.5, 2.5) must be in free space, not in an obstacle or its inflated margin (cell (2, 2) is Occupied)"
+    );
+    let walled = grid_from(&["..#..", "..#..", "..#.."], 1.0, Pose::default());
+    assert!(matches!(astar(&walled, [0.5, 0.5], [4.5, 0.5]), Err(Error::Infeasible(_))));
+}

@@ -1,0 +1,138 @@
+"""Navigation end to end: every example scenario parks without touching the map, with and
+without noise; replanning around an obstacle that appears; pinned scenario errors."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import nonholo as nh
+from conftest import ROOT
+from nonholo.nav import navigate
+from nonholo.scenario import default_scenario, load_scenario, parse_scenario
+
+SCENARIOS = sorted((ROOT / "examples").glob("[0-9][0-9]_*.toml"))
+
+
+def clearance(result) -> float:
+    """Smallest distance from the robot's disc to a blocked cell's square of the final map
+    (the appeared obstacles included), over the whole run: an independent check."""
+    grid = result.final_map
+    blocked = np.argwhere(grid.cells() != 0)  # (row, col)
+    res = grid.resolution
+    x0, _, y0, _ = grid.extent()
+    centres = np.column_stack([x0 + (blocked[:, 1] + 0.5) * res, y0 + (blocked[:, 0] + 0.5) * res])
+    worst = np.inf
+    for x, y in result.states[::5, :2]:
+        near = centres[np.abs(centres[:, 0] - x) < 1.0]
+        near = near[np.abs(near[:, 1] - y) < 1.0]
+        if len(near):
+            dx = np.maximum(np.abs(near[:, 0] - x) - res / 2, 0)
+            dy = np.maximum(np.abs(near[:, 1] - y) - res / 2, 0)
+            worst = min(worst, float(np.min(np.hypot(dx, dy))))
+    return worst - result.scenario.robot["radius"]
+
+
+def quiet(scenario):
+    return dataclasses.replace(scenario, input_noise=(0.0, 0.0), measurement_noise=(0.0, 0.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize("noise", [True, False], ids=["noisy", "noise-free"])
+@pytest.mark.parametrize("path", [*SCENARIOS, None], ids=[p.name for p in SCENARIOS] + ["default"])
+def test_every_scenario_parks_without_touching_the_map(path, noise):
+    scenario = default_scenario() if path is None else load_scenario(path)
+    result = navigate(scenario if noise else quiet(scenario))
+    m = result.metrics()
+    assert result.status == "done", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0, "the robot's disc touched an obstacle"
+    assert result.modes[0] == "plan" and result.modes[-1] == "done" and "track" in result.modes
+
+
+def test_an_obstacle_on_the_plan_makes_it_replan_around():
+    scenario = load_scenario(ROOT / "examples" / "05_replan.toml")
+    result = navigate(scenario)
+    reasons = [p.reason for p in result.plans]
+    assert reasons[0] == "start" and "obstacle on the plan" in reasons
+    obstacle = scenario.obstacles[0]
+    gap = np.hypot(result.states[:, 0] - obstacle.x, result.states[:, 1] - obstacle.y) - obstacle.radius
+    assert gap.min() > scenario.robot["radius"]
+    # The first plan went through the obstacle; the one made when it appeared does not.
+    first = result.plans[0].reference.sample(np.linspace(0, result.plans[0].reference.duration, 2000))
+    assert np.min(np.hypot(first.x - obstacle.x, first.y - obstacle.y)) < obstacle.radius + scenario.robot["radius"]
+    replan = next(p for p in result.plans if p.reason == "obstacle on the plan")
+    assert replan.t == pytest.approx(obstacle.t, abs=scenario.period)
+
+
+BASE = 'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('start = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n',
+         "s.toml: missing field 'map' (a built-in map 'office', 'maze', 'parking' or a map_server YAML path)"),
+        ('map = "office"\nstart = [1.0, 1.0, 0.0]\n', "s.toml: missing field 'goal' (expected [x, y, theta])"),
+        (BASE + "robto = 1\n", "s.toml: unknown field 'robto'; allowed: controller, goal, map, max_time, noise, obstacles, "
+                               "park, period, replan, robot, seed, start, tolerance"),
+        (BASE + "[robot]\nv_max = \"fast\"\n", "s.toml: robot.v_max='fast' must be a number"),
+        (BASE + "[robot]\nradiuss = 0.2\n", "s.toml: unknown field 'robot.radiuss'; allowed: a_max, margin, omega_dot_max, "
+                                            "omega_max, radius, v_max"),
+        (BASE + '[controller]\nkind = "pid"\n',
+         "s.toml: controller.kind='pid' must be one of 'flatness', 'pure_pursuit', 'lqr', 'kanayama', 'mpc'"),
+        ('map = "mall.yaml"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n',
+         "s.toml: map='mall.yaml' is neither a built-in map ('office', 'maze', 'parking') nor an existing file"),
+        (BASE.replace("[1.0, 1.0, 0.0]", "[1.0, 1.0]"), "s.toml: start=[1.0, 1.0] must be [x, y, theta]"),
+        (BASE + "[[obstacles]]\nt = 1.0\nx = 2.0\ny = 2.0\n", "s.toml: missing field 'obstacles[0].radius' (a number)"),
+        ("map = \n", "s.toml: not valid TOML"),
+    ],
+)
+def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
+    with pytest.raises(nh.InvalidInputError) as info:
+        parse_scenario(text, source="s.toml", folder=tmp_path)
+    assert str(info.value).startswith(message)
+
+
+def test_a_malformed_map_file_is_reported_with_the_scenario(tmp_path):
+    (tmp_path / "m.yaml").write_text("resolution: 0.05\n")
+    with pytest.raises(nh.InvalidInputError, match=r"^s.toml: map: .*m.yaml: missing field 'image'"):
+        parse_scenario('map = "m.yaml"\nstart = [0.5, 0.5, 0]\ngoal = [1, 1, 0]\n', source="s.toml", folder=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "message"),
+    [
+        ((3.0, 2.5, 0.0), (14.0, 8.0, 0.0), "start=(3.0, 2.5) must be in free space at least radius + margin = 0.25 m from "
+                                            "obstacles and the map's edge"),
+        ((1.0, 1.0, 0.0), (14.0, 9.95, 0.0), "goal=(14.0, 9.95) must be in free space"),
+        ((1.0, 1.0, 0.0), (40.0, 8.0, 0.0), "goal=(40.0, 8.0) must be inside the map"),
+    ],
+)
+def test_start_or_goal_in_an_obstacle_is_refused(start, goal, message):
+    scenario = dataclasses.replace(default_scenario(), start=start, goal=goal)
+    with pytest.raises(nh.InvalidInputError) as info:
+        navigate(scenario)
+    assert str(info.value).startswith(message)
+
+
+def test_nonholo_run_writes_figure_metrics_and_animation(tmp_path):
+    out = tmp_path / "run"
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "run", str(ROOT / "examples" / "04_parking.toml"),
+                          "--out", str(out), "--animate"], capture_output=True, text=True, check=True)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "done" and "final_position_error" in run.stdout
+    assert (out / "run.png").stat().st_size > 20_000
+    assert (out / "run.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+
+
+def test_nonholo_run_default_scenario(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "run", "--out", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "obstacle on the plan" in run.stdout
+    bad = subprocess.run([sys.executable, "-m", "nonholo.cli", "run", str(tmp_path / "none.toml")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.strip() == f"nonholo run: scenario file '{tmp_path / 'none.toml'}' does not exist"
