@@ -728,6 +728,7 @@ impl OccupancyGrid {
 /// A* on a boolean grid (height, width) of free cells, between (column, row) cells: (cells
 /// (n, 2) as (column, row), cost in cells, expansions), or None when unreachable.
 #[pyfunction]
+#[allow(clippy::type_complexity)]
 fn astar_cells<'py>(
     py: Python<'py>,
     free: numpy::PyReadonlyArray2<'py, bool>,
