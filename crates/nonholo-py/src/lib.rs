@@ -745,7 +745,10 @@ fn astar_cells<'py>(
             return Err(invalid(format!("{name}={c:?} must be a free cell")));
         }
     }
-    let cells: Vec<bool> = array.iter().copied().collect();
+    let cells: std::borrow::Cow<[bool]> = match array.as_slice() {
+        Some(slice) => slice.into(),
+        None => array.iter().copied().collect::<Vec<bool>>().into(),
+    };
     let found = py.detach(|| nonholo::plan::astar::astar_cells(&cells, width, height, start, goal));
     Ok(found.map(|p| {
         let flat: Vec<u64> = p.cells.iter().flat_map(|&(c, r)| [c as u64, r as u64]).collect();

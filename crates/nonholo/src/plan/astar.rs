@@ -21,62 +21,81 @@ pub struct GridPath {
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
-fn octile(a: Cell, b: Cell) -> f64 {
-    let (dx, dy) = (a.0.abs_diff(b.0) as f64, a.1.abs_diff(b.1) as f64);
-    let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
-    hi - lo + SQRT2 * lo
-}
-
 /// A* from `start` to `goal` on cells where `free[row * width + col]`; `None` when no path.
+///
+/// The grid is copied into one with a blocked border, so that neighbours need no bounds
+/// checks; the open list is a binary heap with lazy deletion, ties broken toward the larger g.
 pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal: Cell) -> Option<GridPath> {
-    let index = |c: Cell| c.1 * width + c.0;
-    let n = width * height;
+    let stride = width + 2;
+    let padded_index = |c: Cell| (c.1 + 1) * stride + c.0 + 1;
+    let mut open_cell = vec![false; stride * (height + 2)];
+    for row in 0..height {
+        open_cell[(row + 1) * stride + 1..(row + 1) * stride + 1 + width]
+            .copy_from_slice(&free[row * width..(row + 1) * width]);
+    }
+    let n = open_cell.len();
     let mut cost = vec![f64::INFINITY; n];
     let mut parent = vec![u32::MAX; n];
     let mut closed = vec![false; n];
-    let mut open = BinaryHeap::new();
-    cost[index(start)] = 0.0;
-    // f ≥ 0, so its bit pattern orders like the value; ties go to the larger g (deeper first).
-    open.push(Reverse((octile(start, goal).to_bits(), Reverse(0u64), index(start) as u32)));
+    let mut heap = BinaryHeap::with_capacity(1024);
+    let (start_i, goal_i) = (padded_index(start), padded_index(goal));
+    let s = stride as isize;
+    // (offset, the two cells a diagonal passes beside, step cost, dx, dy)
+    let moves: [(isize, isize, isize, f64, isize, isize); 8] = [
+        (1, 0, 0, 1.0, 1, 0),
+        (-1, 0, 0, 1.0, -1, 0),
+        (s, 0, 0, 1.0, 0, 1),
+        (-s, 0, 0, 1.0, 0, -1),
+        (1 + s, 1, s, SQRT2, 1, 1),
+        (1 - s, 1, -s, SQRT2, 1, -1),
+        (-1 + s, -1, s, SQRT2, -1, 1),
+        (-1 - s, -1, -s, SQRT2, -1, -1),
+    ];
+    let (goal_x, goal_y) = (goal.0 as isize, goal.1 as isize);
+    let heuristic = |x: isize, y: isize| {
+        let (dx, dy) = ((x - goal_x).abs() as f64, (y - goal_y).abs() as f64);
+        dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
+    };
+    cost[start_i] = 0.0;
+    heap.push(Reverse((heuristic(start.0 as isize, start.1 as isize).to_bits(), !0u32, start_i as u32)));
     let mut expansions = 0;
-    while let Some(Reverse((_, _, node))) = open.pop() {
+    while let Some(Reverse((_, _, node))) = heap.pop() {
         let node = node as usize;
         if closed[node] {
             continue;
         }
         closed[node] = true;
         expansions += 1;
-        let (x, y) = (node % width, node / width);
-        if (x, y) == goal {
-            let mut cells = vec![goal];
+        if node == goal_i {
+            let unpad = |i: usize| (i % stride - 1, i / stride - 1);
+            let mut cells = vec![unpad(node)];
             let mut at = node;
             while parent[at] != u32::MAX {
                 at = parent[at] as usize;
-                cells.push((at % width, at / width));
+                cells.push(unpad(at));
             }
             cells.reverse();
             return Some(GridPath { cells, cost_cells: cost[node], expansions });
         }
         let g = cost[node];
-        for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
-            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-            if nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
+        let (x, y) = ((node % stride) as isize - 1, (node / stride) as isize - 1);
+        for &(offset, side_a, side_b, step, dx, dy) in &moves {
+            let next = (node as isize + offset) as usize;
+            if !open_cell[next] || closed[next] {
                 continue;
             }
-            let next = ny as usize * width + nx as usize;
-            if !free[next] || closed[next] {
-                continue;
+            if side_a != 0
+                && !(open_cell[(node as isize + side_a) as usize] && open_cell[(node as isize + side_b) as usize])
+            {
+                continue; // a diagonal never cuts an occupied corner
             }
-            let diagonal = dx != 0 && dy != 0;
-            if diagonal && !(free[y * width + nx as usize] && free[ny as usize * width + x]) {
-                continue;
-            }
-            let candidate = g + if diagonal { SQRT2 } else { 1.0 };
+            let candidate = g + step;
             if candidate < cost[next] {
                 cost[next] = candidate;
                 parent[next] = node as u32;
-                let f = candidate + octile((nx as usize, ny as usize), goal);
-                open.push(Reverse((f.to_bits(), Reverse(candidate.to_bits()), next as u32)));
+                let f = candidate + heuristic(x + dx, y + dy);
+                // Ties in f go to the larger g, compared at f32 precision (the order of f is exact).
+                heap.push(Reverse((f.to_bits(), !(candidate as f32).to_bits(), next as u32)));
             }
         }
     }

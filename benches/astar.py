@@ -1,0 +1,154 @@
+"""A*: nonholo's core against pyastar2d (PyPI) and a plain-Python heapq A*, in one run.
+
+Seeded random grids (20 % blocked) of 100², 500² and 1000² cells, corner to corner, and the
+MovingAI maps' scenarios (every 10th line of each file). nonholo returns the optimal
+8-connected path without cutting occupied corners; pyastar2d solves an easier problem (it
+cuts corners and counts a diagonal move as 1), so its path length under our rule is reported
+beside its time. The plain-Python A* runs on the grids up to 500² only.
+
+    pip install pyastar2d && python benches/astar.py [--write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+import statistics
+import time
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+import pyastar2d
+
+import nonholo as nh
+from _report import machine, write_section
+
+MOVINGAI = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
+SQRT2 = math.sqrt(2.0)
+
+
+def python_astar(free: np.ndarray, start, goal) -> float | None:
+    """A plain-Python heapq A* with the same rule and octile heuristic ((column, row) cells)."""
+    h, w = free.shape
+    rows = free.tolist()
+
+    def octile(x, y):
+        dx, dy = abs(x - goal[0]), abs(y - goal[1])
+        return max(dx, dy) + (SQRT2 - 1) * min(dx, dy)
+
+    cost = {start: 0.0}
+    heap = [(octile(*start), start)]
+    closed = set()
+    while heap:
+        _, node = heapq.heappop(heap)
+        if node in closed:
+            continue
+        if node == goal:
+            return cost[node]
+        closed.add(node)
+        x, y = node
+        g = cost[node]
+        for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+            nx, ny = x + dx, y + dy
+            if 0 <= nx < w and 0 <= ny < h and rows[ny][nx] and (nx, ny) not in closed:
+                if dx and dy and not (rows[y][nx] and rows[ny][x]):
+                    continue
+                candidate = g + (SQRT2 if dx and dy else 1.0)
+                if candidate < cost.get((nx, ny), math.inf):
+                    cost[(nx, ny)] = candidate
+                    heapq.heappush(heap, (candidate + octile(nx, ny), (nx, ny)))
+    return None
+
+
+def length_under_our_rule(path: np.ndarray) -> float:
+    steps = np.abs(np.diff(path, axis=0)).sum(axis=1)
+    return float(np.sum(np.where(steps == 2, SQRT2, 1.0)))
+
+
+def timed(call, repeats: int) -> tuple[float, object]:
+    result = call()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def random_grid(n: int, seed: int) -> np.ndarray:
+    """A seeded grid, 20 % blocked, whose opposite corners are connected (the first such seed)."""
+    while True:
+        free = np.random.default_rng(seed).random((n, n)) > 0.2
+        free[0, 0] = free[-1, -1] = True
+        if nh._core.astar_cells(free, (0, 0), (n - 1, n - 1)) is not None:
+            return free
+        seed += 1
+
+
+def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, int]]], *, python: bool, repeats: int):
+    weights = np.where(free, 1.0, np.inf).astype(np.float32)
+    ours_time = peer_time = python_time = 0.0
+    expansions = 0
+    excess = []
+    for start, goal in queries:
+        t, found = timed(lambda: nh._core.astar_cells(free, start, goal), repeats)
+        if found is None:
+            continue
+        _, cost, count = found
+        ours_time += t
+        expansions += count
+        # pyastar2d takes (row, column).
+        t, path = timed(lambda: pyastar2d.astar_path(weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True), repeats)
+        peer_time += t
+        excess.append(length_under_our_rule(path[:, ::-1]) / cost - 1.0)
+        if python:
+            t, oracle = timed(lambda: python_astar(free, start, goal), 1)
+            python_time += t
+            assert abs(oracle - cost) < 1e-6
+    n = len(excess)
+    return n, ours_time / n, peer_time / n, (python_time / n if python else math.nan), expansions / n, max(excess), min(excess)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--write", action="store_true", help="write the table to docs/benchmarks.md")
+    args = parser.parse_args()
+    rows = []
+    for n in (100, 500, 1000):
+        free = random_grid(n, seed=n)
+        rows.append((f"random {n}² (20 % blocked)", *compare(free, [((0, 0), (n - 1, n - 1))], python=n <= 500, repeats=5)))
+    if MOVINGAI.is_dir():
+        for name in ["dao/arena2", "dao/den312d", "bg512/AR0011SR", "maze/maze512-1-0", "room/8room_000",
+                     "random/random512-10-0", "street/Berlin_0_512"]:
+            lines = (MOVINGAI / f"{name}.map").read_text().splitlines()
+            height, width = int(lines[1].split()[1]), int(lines[2].split()[1])
+            free = np.array([[ch in ".GS" for ch in row[:width]] for row in lines[4:4 + height]])
+            scen = [line.split() for line in (MOVINGAI / f"{name}.map.scen").read_text().splitlines()[1:]]
+            queries = [((int(f[4]), int(f[5])), (int(f[6]), int(f[7]))) for f in scen if len(f) >= 9][::10]
+            rows.append((f"MovingAI {name} ({len(queries)} scenarios)", *compare(free, queries, python=False, repeats=1)))
+    lines = [
+        "## A* against pyastar2d and plain Python",
+        "",
+        f"Per plan, median of 5 runs on the random grids, one run per MovingAI scenario (every 10th line). pyastar2d "
+        f"{version('pyastar2d')} from PyPI cuts corners and counts a diagonal as 1: its path's length under the "
+        f"benchmark's rule (diagonal √2, no corner cutting) is given as excess over the optimum. nonholo's time includes "
+        f"the call from Python and the copy of the grid. {machine()}. Reproduce: "
+        "`pip install pyastar2d && python benches/astar.py`.",
+        "",
+        "| grid | plans | nonholo [ms] | pyastar2d [ms] | plain Python [ms] | pyastar2d / nonholo | expansions | nonholo ns/expansion | pyastar2d length excess |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, n, ours, peer, python, expansions, worst, best in rows:
+        py = f"{1e3 * python:.1f}" if not math.isnan(python) else "—"
+        lines.append(f"| {name} | {n} | {1e3 * ours:.3f} | {1e3 * peer:.3f} | {py} | {peer / ours:.2f}× | {expansions:.0f} | "
+                     f"{1e9 * ours / expansions:.0f} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
+    table = "\n".join(lines)
+    print(table)
+    if args.write:
+        write_section("astar", table)
+
+
+if __name__ == "__main__":
+    main()
