@@ -122,3 +122,31 @@ def test_a_reference_of_the_wrong_kind_is_refused():
         nh.TrackThenPark(nh.PostureRegulator((0, 0, 0)), nh.PostureRegulator((0, 0, 0)))
     with pytest.raises(nh.InvalidInputError, match="^reference must be a nonholo.Trajectory, got str$"):
         nh.FlatnessTracker("not a trajectory")  # type: ignore[arg-type]
+
+
+def test_pure_pursuit_matches_the_arc_formula():
+    # On a straight reference the target is the reference point lookahead_time ahead (it is
+    # farther than the lookahead distance): κ = 2·y/ℓ² in the robot frame, V = V_d + kv·e_x.
+    reference = nh.line((0.0, 0.0, 0.0), length=20.0, speed=0.5)
+    pursuit = nh.PurePursuit(reference, lookahead=0.1, lookahead_time=2.0, kv=1.5)
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        t = rng.uniform(0, 8)
+        x, y, theta = rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)
+        v, omega = pursuit.command(t, (x, y, theta, 0.5))
+        c, s = math.cos(theta), math.sin(theta)
+        now, target = 0.5 * t, 0.5 * (t + 2.0)
+        ex = c * (now - x) + s * (0.0 - y)
+        tx, ty = c * (target - x) + s * (0.0 - y), -s * (target - x) + c * (0.0 - y)
+        expected_v = 0.5 + 1.5 * ex
+        assert v == pytest.approx(expected_v, abs=1e-12)
+        assert omega == pytest.approx(2 * ty / (tx**2 + ty**2) * expected_v, abs=1e-12)
+
+
+def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
+    from nonholo.suite import references
+
+    for ref_name, reference in references().items():
+        for name, tracker in nh.TRACKERS.items():
+            run = nh.simulate(tracker(reference), reference=reference, period=0.02)
+            assert run.metrics.max_position_error < 0.01, (ref_name, name, run.metrics.max_position_error)
