@@ -83,6 +83,42 @@ pub fn curve_rates(m: f64, m_rate: f64, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]
     }
 }
 
+/// The point at u of a regular curve (m = 1) from its derivatives `[z, ż, z̈, z⃛]` and the
+/// table of its continuous heading.
+pub fn curve_point(d: [[f64; 2]; 4], heading: &HeadingTable, u: f64) -> PathPoint {
+    let r = curve_rates(1.0, 0.0, d[1], d[2], d[3]);
+    PathPoint {
+        x: d[0][0],
+        y: d[0][1],
+        theta: heading.heading(u, d[1][1].atan2(d[1][0])),
+        ds_du: r.ds_du,
+        d2s_du2: r.d2s_du2,
+        dtheta_du: r.dtheta_du,
+        d2theta_du2: r.d2theta_du2,
+    }
+}
+
+/// The heading table of a regular curve given by its derivatives `[z, ż, z̈, z⃛](u)`, from
+/// `start` [rad]; its turn rate is bounded from `samples` uniform samples.
+pub fn curve_heading(
+    derivatives: &dyn Fn(f64) -> [[f64; 2]; 4],
+    domain: (f64, f64),
+    start: f64,
+    samples: usize,
+) -> HeadingTable {
+    let max_rate = uniform_knots(domain, samples)
+        .map(|u| {
+            let d = derivatives(u);
+            curve_rates(1.0, 0.0, d[1], d[2], d[3]).dtheta_du.abs()
+        })
+        .fold(0.0, f64::max);
+    let raw = |u: f64| {
+        let d = derivatives(u);
+        d[1][1].atan2(d[1][0])
+    };
+    HeadingTable::new(domain, start, &raw, max_rate)
+}
+
 /// The continuous branch of a heading given by atan2 over a domain: unwrapped values at
 /// uniform knots, close enough that the heading turns by less than π/4 between two.
 #[derive(Debug, Clone, PartialEq)]
@@ -143,13 +179,9 @@ impl FigureEight {
             duration: period * laps as f64,
             heading: HeadingTable { domain: (0.0, 1.0), knots: vec![0.0, 0.0] },
         };
-        let raw = |u: f64| {
-            let d = path.derivatives(u);
-            d[1][1].atan2(d[1][0])
-        };
-        let max_rate = uniform_knots((0.0, period), 512).map(|u| path.rates(u).dtheta_du.abs()).fold(0.0, f64::max);
-        let heading = HeadingTable::new((0.0, path.duration), raw(0.0), &raw, max_rate);
-        path.heading = heading;
+        let start = path.derivatives(0.0)[1];
+        path.heading =
+            curve_heading(&|u| path.derivatives(u), (0.0, path.duration), start[1].atan2(start[0]), 512 * laps);
         Ok(path)
     }
 
@@ -174,17 +206,7 @@ impl Path for FigureEight {
 
     fn point(&self, u: f64) -> PathPoint {
         let u = u.clamp(0.0, self.duration);
-        let d = self.derivatives(u);
-        let r = self.rates(u);
-        PathPoint {
-            x: d[0][0],
-            y: d[0][1],
-            theta: self.heading.heading(u, d[1][1].atan2(d[1][0])),
-            ds_du: r.ds_du,
-            d2s_du2: r.d2s_du2,
-            dtheta_du: r.dtheta_du,
-            d2theta_du2: r.d2theta_du2,
-        }
+        curve_point(self.derivatives(u), &self.heading, u)
     }
 
     fn rates(&self, u: f64) -> PathRates {

@@ -7,7 +7,7 @@
 use super::astar::GridPath;
 use super::grid::OccupancyGrid;
 use crate::error::{Error, Result};
-use crate::path::{curve_rates, HeadingTable, Path, PathPoint, PathRates};
+use crate::path::{curve_heading, curve_point, curve_rates, HeadingTable, Path, PathPoint, PathRates};
 use crate::quadrature::uniform_knots;
 
 /// A C² cubic spline through waypoints, parameterized by chord length u [m], with the
@@ -54,14 +54,7 @@ impl SplinePath {
             curvature,
             heading: HeadingTable::new((0.0, 1.0), start_heading, &|_| start_heading, 0.0),
         };
-        let domain = path.domain();
-        let max_rate =
-            uniform_knots(domain, 64 * path.points.len()).map(|u| path.rates(u).dtheta_du.abs()).fold(0.0, f64::max);
-        let raw = |u: f64| {
-            let d = path.derivatives(u);
-            d[1][1].atan2(d[1][0])
-        };
-        path.heading = HeadingTable::new(domain, start_heading, &raw, max_rate);
+        path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start_heading, 64 * path.points.len());
         Ok(path)
     }
 
@@ -129,17 +122,7 @@ impl Path for SplinePath {
     }
 
     fn point(&self, u: f64) -> PathPoint {
-        let d = self.derivatives(u);
-        let r = curve_rates(1.0, 0.0, d[1], d[2], d[3]);
-        PathPoint {
-            x: d[0][0],
-            y: d[0][1],
-            theta: self.heading.heading(u, d[1][1].atan2(d[1][0])),
-            ds_du: r.ds_du,
-            d2s_du2: r.d2s_du2,
-            dtheta_du: r.dtheta_du,
-            d2theta_du2: r.d2theta_du2,
-        }
+        curve_point(self.derivatives(u), &self.heading, u)
     }
 
     fn rates(&self, u: f64) -> PathRates {
