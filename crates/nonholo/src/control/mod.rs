@@ -2,7 +2,8 @@
 //! reference, the posture regulator, and the track-then-park switch.
 //!
 //! A controller maps the time and the measured state `[x, y, θ, V]` to the command `[V, ω]`.
-//! Its per-tick call allocates nothing, so a robot's control loop can call it directly. The
+//! Its per-tick call allocates nothing (tests/no_allocation.rs counts), so a robot's control
+//! loop can call it directly; the MPC's one allocation per tick is inside Clarabel's solve. The
 //! laws are pure functions of (state, reference, gains); saturation, noise and delay belong to
 //! the simulator.
 

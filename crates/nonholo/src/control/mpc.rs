@@ -5,8 +5,9 @@
 //! |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt is solved by Clarabel (Goulart & Chen 2024,
 //! an interior-point solver), and the first input is applied (receding horizon).
 //!
-//! The solver and its matrices are built once; each tick updates the data in place. Clarabel
-//! is an interior-point method and has no warm start; the data update is what is reused.
+//! The solver and its matrices are built once; each tick fills the condensed problem in
+//! preallocated matrices and updates the solver's data in place. Clarabel is an
+//! interior-point method and has no warm start; the data update is what is reused.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
@@ -64,6 +65,8 @@ pub struct MpcTracker {
     constraints: DMatrix<f64>,
     bounds: Vec<f64>,
     prediction: Vec<Matrix3xX<f64>>,
+    /// Q·G_k.
+    weighted: Matrix3xX<f64>,
     /// Buffers of the data handed to the solver.
     p_values: Vec<f64>,
     q_values: Vec<f64>,
@@ -147,6 +150,7 @@ impl MpcTracker {
             constraints,
             bounds,
             prediction: vec![Matrix3xX::zeros(n); settings.horizon],
+            weighted: Matrix3xX::zeros(n),
             p_values: Vec::new(),
             q_values: Vec::new(),
             a_values: Vec::new(),
@@ -178,14 +182,19 @@ impl MpcTracker {
         for k in 0..n {
             let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
             let (a, b) = error_dynamics(r.v, r.omega, dt);
-            let mut g = if k == 0 { Matrix3xX::zeros(2 * n) } else { a * &self.prediction[k - 1] };
+            // G_{k+1} = A_k G_k + [0 … B_k … 0], in place.
+            let (done, rest) = self.prediction.split_at_mut(k);
+            let g = &mut rest[0];
+            match done.last() {
+                Some(previous) => g.gemm(1.0, &a, previous, 0.0),
+                None => g.fill(0.0),
+            }
             g.view_mut((0, 2 * k), (3, 2)).copy_from(&b);
             phi = a * phi;
             let free = phi * e0;
-            let qg = q * &g;
-            self.hessian += g.transpose() * &qg;
-            self.gradient += qg.transpose() * free;
-            self.prediction[k] = g;
+            self.weighted.gemm(1.0, &q, g, 0.0);
+            self.hessian.gemm_tr(1.0, g, &self.weighted, 1.0);
+            self.gradient.gemv_tr(1.0, &self.weighted, &free, 1.0);
             // Bounds on u_k = u_d + δu_k, then the finite rate bounds against u_{k−1}.
             let ud = [r.v, r.omega];
             let before = if k == 0 {

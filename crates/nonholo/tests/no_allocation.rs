@@ -1,0 +1,69 @@
+//! A controller's per-tick call allocates nothing (counted by a global allocator), so a robot's
+//! control loop can call it directly.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::f64::consts::PI;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use nonholo::control::*;
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::{PathTrajectory, Pose, Trajectory};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn controllers_allocate_nothing_per_tick() {
+    let plan = flat::plan(
+        FlatState::new(0.0, 0.0, -PI / 2.0, 0.5),
+        FlatState::new(5.0, 5.0, -PI / 2.0, 0.5),
+        15.0,
+        FlatOptions::default(),
+    )
+    .unwrap();
+    let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::from_flat(plan));
+    let goal = Pose::new(5.0, 5.0, -PI / 2.0);
+    let park = || PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+    let flatness = || FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, 1.0).unwrap();
+    let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
+        ("flatness", Box::new(flatness())),
+        ("pure pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default()).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default()).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
+        ("posture", Box::new(park())),
+        ("track then park", Box::new(TrackThenPark::new(Box::new(flatness()), park(), 15.0, 0.5, 0.0).unwrap())),
+        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
+    ];
+    for (name, controller) in controllers.iter_mut() {
+        controller.command(0.0, &[0.0, 0.0, -PI / 2.0, 0.5]); // first call: buffers take their size
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for k in 0..200 {
+            let t = 0.1 * k as f64;
+            let s = reference.sample(t.min(15.0));
+            let command = controller.command(t, &[s.x + 0.01, s.y - 0.02, s.theta + 0.01, s.v]);
+            assert!(command.iter().all(|c| c.is_finite()));
+        }
+        let allocations = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        if *name == "mpc" {
+            // nonholo fills the QP in place; Clarabel's solve allocates once per call (checked
+            // by running without the solve: 0).
+            assert!(allocations <= 200, "mpc allocated {allocations} times in 200 ticks");
+        } else {
+            assert_eq!(allocations, 0, "{name} allocated {allocations} times in 200 ticks");
+        }
+    }
+}
