@@ -26,17 +26,24 @@ const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// The grid is copied into one with a blocked border, so that neighbours need no bounds
 /// checks; the open list is a binary heap with lazy deletion, ties broken toward the larger g.
 pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal: Cell) -> Option<GridPath> {
+    /// One cell's search state, 16 bytes: a neighbour test touches one cache line.
+    #[derive(Clone, Copy)]
+    struct Node {
+        cost: f64,
+        parent: u32,
+        free: bool,
+        closed: bool,
+    }
     let stride = width + 2;
     let padded_index = |c: Cell| (c.1 + 1) * stride + c.0 + 1;
-    let mut open_cell = vec![false; stride * (height + 2)];
+    let blocked = Node { cost: f64::INFINITY, parent: u32::MAX, free: false, closed: false };
+    let mut nodes = vec![blocked; stride * (height + 2)];
     for row in 0..height {
-        open_cell[(row + 1) * stride + 1..(row + 1) * stride + 1 + width]
-            .copy_from_slice(&free[row * width..(row + 1) * width]);
+        let line = &mut nodes[(row + 1) * stride + 1..(row + 1) * stride + 1 + width];
+        for (node, &f) in line.iter_mut().zip(&free[row * width..(row + 1) * width]) {
+            node.free = f;
+        }
     }
-    let n = open_cell.len();
-    let mut cost = vec![f64::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut closed = vec![false; n];
     let mut heap = BinaryHeap::with_capacity(1024);
     let (start_i, goal_i) = (padded_index(start), padded_index(goal));
     let s = stride as isize;
@@ -56,43 +63,44 @@ pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal
         let (dx, dy) = ((x - goal_x).abs() as f64, (y - goal_y).abs() as f64);
         dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
     };
-    cost[start_i] = 0.0;
+    nodes[start_i].cost = 0.0;
     heap.push(Reverse((heuristic(start.0 as isize, start.1 as isize).to_bits(), !0u32, start_i as u32)));
     let mut expansions = 0;
     while let Some(Reverse((_, _, node))) = heap.pop() {
         let node = node as usize;
-        if closed[node] {
+        if nodes[node].closed {
             continue;
         }
-        closed[node] = true;
+        nodes[node].closed = true;
         expansions += 1;
         if node == goal_i {
             let unpad = |i: usize| (i % stride - 1, i / stride - 1);
             let mut cells = vec![unpad(node)];
             let mut at = node;
-            while parent[at] != u32::MAX {
-                at = parent[at] as usize;
+            while nodes[at].parent != u32::MAX {
+                at = nodes[at].parent as usize;
                 cells.push(unpad(at));
             }
             cells.reverse();
-            return Some(GridPath { cells, cost_cells: cost[node], expansions });
+            return Some(GridPath { cells, cost_cells: nodes[node].cost, expansions });
         }
-        let g = cost[node];
+        let g = nodes[node].cost;
         let (x, y) = ((node % stride) as isize - 1, (node / stride) as isize - 1);
         for &(offset, side_a, side_b, step, dx, dy) in &moves {
             let next = (node as isize + offset) as usize;
-            if !open_cell[next] || closed[next] {
+            let n = nodes[next];
+            if !n.free || n.closed {
                 continue;
             }
             if side_a != 0
-                && !(open_cell[(node as isize + side_a) as usize] && open_cell[(node as isize + side_b) as usize])
+                && !(nodes[(node as isize + side_a) as usize].free && nodes[(node as isize + side_b) as usize].free)
             {
                 continue; // a diagonal never cuts an occupied corner
             }
             let candidate = g + step;
-            if candidate < cost[next] {
-                cost[next] = candidate;
-                parent[next] = node as u32;
+            if candidate < n.cost {
+                nodes[next].cost = candidate;
+                nodes[next].parent = node as u32;
                 let f = candidate + heuristic(x + dx, y + dy);
                 // Ties in f go to the larger g, compared at f32 precision (the order of f is exact).
                 heap.push(Reverse((f.to_bits(), !(candidate as f32).to_bits(), next as u32)));
