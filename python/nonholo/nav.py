@@ -49,24 +49,13 @@ class NavResult:
     status: str
     """'done' or 'failed'."""
     failure: str | None
+    summary: dict[str, float]
+    """The core's summary numbers (time, final errors, driven length, time per phase)."""
 
     def metrics(self) -> dict[str, float | int | str | None]:
-        """Summary numbers of the run."""
-        gx, gy, gtheta = self.scenario.goal
-        end = self.states[-1]
-        steps = np.diff(self.states[:, :2], axis=0)
-        return {
-            "status": self.status,
-            "failure": self.failure,
-            "time": float(self.t[-1]),
-            "final_position_error": float(np.hypot(end[0] - gx, end[1] - gy)),
-            "final_heading_error": float(abs(np.angle(np.exp(1j * (end[2] - gtheta))))),
-            "driven_length": float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
-            "plans": len(self.plans),
-            "replans": len(self.plans) - 1,
-            "time_tracking": float(self.modes.count("track") * self.scenario.period),
-            "time_parking": float(self.modes.count("park") * self.scenario.period),
-        }
+        """Summary numbers of the run, with its status and the number of plans."""
+        return {"status": self.status, "failure": self.failure, **self.summary, "plans": len(self.plans),
+                "replans": len(self.plans) - 1}
 
 
 def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | None = None) -> NavResult:
@@ -118,4 +107,5 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,
         failure=failure,
+        summary=dict(navigator.metrics()),
     )

@@ -82,8 +82,7 @@ def plot_closed_loop(
         ax_path.plot(run.states[:, 0], run.states[:, 1], lw=1.2, label=name)
         if run.reference is not None:
             ax_e.semilogy(run.t, np.maximum(run.position_error, 1e-6), lw=1, label=name)
-            heading = np.abs(np.angle(np.exp(1j * (run.states[:, 2] - run.reference.theta))))
-            ax_h.semilogy(run.t, np.maximum(heading, 1e-6), lw=1, label=name)
+            ax_h.semilogy(run.t, np.maximum(run.heading_error, 1e-6), lw=1, label=name)
         ax_u.plot(run.t, run.applied[:, 0], lw=1, label=f"V, {name}")
         ax_u.plot(run.t, run.applied[:, 1], lw=1, ls=":", label=f"ω, {name}")
     start, end = first.states[0], first.states[-1]

@@ -62,22 +62,24 @@ class SimResult:
     """Whether a bound clipped the command, (n,)."""
     reference: TrajectorySample | None
     """The reference at the same times (its final pose at rest after its end)."""
+    errors: NDArray[np.float64] | None
+    """(n, 2): distance [m] and |heading difference| [rad] to the reference."""
     metrics: Metrics
     stopped_at_goal: bool
 
     @property
     def position_error(self) -> NDArray[np.float64]:
         """Distance to the reference [m], (n,) (needs a reference)."""
-        if self.reference is None:
+        if self.errors is None:
             raise ValueError("this run has no reference")
-        return np.hypot(self.states[:, 0] - self.reference.x, self.states[:, 1] - self.reference.y)
+        return self.errors[:, 0]
 
-
-def _reference_samples(reference: Trajectory, t: NDArray[np.float64]) -> TrajectorySample:
-    inside = reference.sample(np.minimum(t, reference.duration))
-    moving = t <= reference.duration
-    rest = {f: np.where(moving, getattr(inside, f), 0.0) for f in ("v", "omega", "a", "xd", "yd", "xdd", "ydd")}
-    return TrajectorySample(t=t, x=inside.x, y=inside.y, theta=inside.theta, **rest)
+    @property
+    def heading_error(self) -> NDArray[np.float64]:
+        """|Wrapped heading difference| to the reference [rad], (n,) (needs a reference)."""
+        if self.errors is None:
+            raise ValueError("this run has no reference")
+        return self.errors[:, 1]
 
 
 def simulate(
@@ -119,7 +121,7 @@ def simulate(
             raise ValueError("duration is required without a reference")
         duration = reference.duration
     target = controller._native if isinstance(controller, Controller) else controller
-    steps, saturated, metrics, stopped = _core.simulate(
+    steps, saturated, metrics, stopped, tracked = _core.simulate(
         target,
         [float(v) for v in initial],
         reference=None if reference is None else reference._core,
@@ -143,7 +145,8 @@ def simulate(
         commands=steps[:, 9:11],
         applied=steps[:, 11:13],
         saturated=np.asarray(saturated, dtype=bool),
-        reference=None if reference is None else _reference_samples(reference, t),
+        reference=None if tracked is None else TrajectorySample.from_array(tracked[0]),
+        errors=None if tracked is None else tracked[1],
         metrics=Metrics(**dict(metrics)),
         stopped_at_goal=stopped,
     )

@@ -38,6 +38,15 @@ fn fixed<const N: usize>(name: &str, values: Vec<f64>, layout: &str) -> PyResult
 /// A 1-D and a 2-D array (times and states, values and coordinates).
 type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
+/// What `simulate` returns to Python.
+type SimulateOutput<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Vec<bool>,
+    Vec<(&'static str, f64)>,
+    bool,
+    Option<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)>,
+);
+
 fn samples_to_array<'py>(py: Python<'py>, samples: &[Sample]) -> Bound<'py, PyArray2<f64>> {
     let data: Vec<f64> = samples.iter().flat_map(|s| s.to_array()).collect();
     Array2::from_shape_vec((samples.len(), Sample::FIELDS), data).expect("rows of FIELDS values").into_pyarray(py)
@@ -530,10 +539,11 @@ impl control::Controller for PythonController {
 }
 
 /// Closed-loop run; returns (steps (n, 13): t, state[4], measured[4], command[2], applied[2];
-/// saturated (n,); metrics dict; stopped_at_goal).
+/// saturated (n,); metrics; stopped_at_goal; with a reference, its samples (n, 11) at the
+/// step times (its final pose at rest after its end) and the errors (n, 2): distance, heading).
 #[pyfunction]
 #[pyo3(signature = (controller, initial, *, reference, goal, period, duration, input_noise, measurement_noise, v_max, omega_max, a_max, delay, seed, stop_at_goal))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     controller: &Bound<'py, PyAny>,
@@ -550,7 +560,7 @@ fn simulate<'py>(
     delay: usize,
     seed: u64,
     stop_at_goal: Option<[f64; 2]>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<bool>, Vec<(&'static str, f64)>, bool)> {
+) -> PyResult<SimulateOutput<'py>> {
     let options = ClosedLoopOptions {
         period,
         duration,
@@ -605,7 +615,14 @@ fn simulate<'py>(
         ("saturated_fraction", m.saturated_fraction),
     ];
     let steps = Array2::from_shape_vec((n, 13), data).expect("n rows of 13");
-    Ok((steps.into_pyarray(py), run.steps.iter().map(|s| s.saturated).collect(), metrics, run.stopped_at_goal))
+    let tracked = reference.map(|r| {
+        let samples: Vec<Sample> = run.steps.iter().map(|s| control::reference_at(r, s.t)).collect();
+        let errors: Vec<f64> =
+            run.steps.iter().zip(&samples).flat_map(|(s, r)| nonholo::sim::tracking_errors(&s.state, r)).collect();
+        let errors = Array2::from_shape_vec((n, 2), errors).expect("n rows of 2").into_pyarray(py);
+        (samples_to_array(py, &samples), errors)
+    });
+    Ok((steps.into_pyarray(py), run.steps.iter().map(|s| s.saturated).collect(), metrics, run.stopped_at_goal, tracked))
 }
 
 /// An occupancy grid (row 0 = lowest y): 0 free, 1 occupied, 2 unknown.
@@ -966,6 +983,20 @@ impl Navigator {
                 (p.t, p.reason.clone(), points.into_pyarray(py), Trajectory { inner: (*p.reference).clone() })
             })
             .collect())
+    }
+
+    /// Summary numbers of the run: (name, value) pairs.
+    fn metrics(&self) -> PyResult<Vec<(&'static str, f64)>> {
+        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let m = navigator.metrics();
+        Ok(vec![
+            ("time", navigator.time()),
+            ("final_position_error", m.final_position_error),
+            ("final_heading_error", m.final_heading_error),
+            ("driven_length", m.driven_length),
+            ("time_tracking", m.time_tracking),
+            ("time_parking", m.time_parking),
+        ])
     }
 
     /// The map as it is now, with the obstacles that appeared.

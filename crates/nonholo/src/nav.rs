@@ -157,6 +157,21 @@ pub struct NavStep {
     pub mode: NavMode,
 }
 
+/// Summary numbers of a run, from the true states.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NavMetrics {
+    /// Final distance to the goal [m].
+    pub final_position_error: f64,
+    /// Final |wrapped heading error| [rad].
+    pub final_heading_error: f64,
+    /// Length of the driven path [m].
+    pub driven_length: f64,
+    /// Time spent tracking (planning ticks included) [s].
+    pub time_tracking: f64,
+    /// Time spent parking [s].
+    pub time_parking: f64,
+}
+
 /// The navigator: call [`Navigator::step`] (or [`Navigator::run_until`]) until it is done.
 pub struct Navigator {
     config: NavConfig,
@@ -256,6 +271,26 @@ impl Navigator {
     /// The record so far.
     pub fn steps(&self) -> &[NavStep] {
         &self.steps
+    }
+
+    /// Summary numbers of the run so far.
+    pub fn metrics(&self) -> NavMetrics {
+        let g = self.config.goal;
+        let Some(last) = self.steps.last() else { return NavMetrics::default() };
+        let time_in = |modes: &[NavMode]| {
+            self.steps.iter().filter(|s| modes.contains(&s.mode)).count() as f64 * self.config.period
+        };
+        NavMetrics {
+            final_position_error: (last.state[0] - g.x).hypot(last.state[1] - g.y),
+            final_heading_error: wrap_angle(last.state[2] - g.theta).abs(),
+            driven_length: self
+                .steps
+                .windows(2)
+                .map(|w| (w[1].state[0] - w[0].state[0]).hypot(w[1].state[1] - w[0].state[1]))
+                .sum(),
+            time_tracking: time_in(&[NavMode::Plan, NavMode::Track]),
+            time_parking: time_in(&[NavMode::Park]),
+        }
     }
 
     /// The map as it is now (with the obstacles that appeared).

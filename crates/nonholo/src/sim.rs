@@ -238,6 +238,12 @@ pub fn closed_loop(
     Ok(ClosedLoop { steps: record, metrics, stopped_at_goal: stopped })
 }
 
+/// The distance [m] and the |wrapped heading difference| [rad] from a state to a reference
+/// sample.
+pub fn tracking_errors(state: &ExtendedState, reference: &Sample) -> [f64; 2] {
+    [(state[0] - reference.x).hypot(state[1] - reference.y), wrap_angle(state[2] - reference.theta).abs()]
+}
+
 fn metrics(
     steps: &[Step],
     reference: Option<&dyn Trajectory>,
@@ -249,9 +255,7 @@ fn metrics(
     if let Some(reference) = reference {
         let (mut sum_p, mut sum_h) = (0.0, 0.0);
         for s in steps {
-            let r = reference_at(reference, s.t);
-            let e = (s.state[0] - r.x).hypot(s.state[1] - r.y);
-            let h = wrap_angle(s.state[2] - r.theta).abs();
+            let [e, h] = tracking_errors(&s.state, &reference_at(reference, s.t));
             sum_p += e * e;
             sum_h += h * h;
             m.max_position_error = m.max_position_error.max(e);
