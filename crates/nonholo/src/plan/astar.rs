@@ -46,18 +46,6 @@ pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal
     }
     let mut heap = BinaryHeap::with_capacity(1024);
     let (start_i, goal_i) = (padded_index(start), padded_index(goal));
-    let s = stride as isize;
-    // (offset, the two cells a diagonal passes beside, step cost, dx, dy)
-    let moves: [(isize, isize, isize, f64, isize, isize); 8] = [
-        (1, 0, 0, 1.0, 1, 0),
-        (-1, 0, 0, 1.0, -1, 0),
-        (s, 0, 0, 1.0, 0, 1),
-        (-s, 0, 0, 1.0, 0, -1),
-        (1 + s, 1, s, SQRT2, 1, 1),
-        (1 - s, 1, -s, SQRT2, 1, -1),
-        (-1 + s, -1, s, SQRT2, -1, 1),
-        (-1 - s, -1, -s, SQRT2, -1, -1),
-    ];
     let (goal_x, goal_y) = (goal.0 as isize, goal.1 as isize);
     let heuristic = |x: isize, y: isize| {
         let (dx, dy) = ((x - goal_x).abs() as f64, (y - goal_y).abs() as f64);
@@ -86,25 +74,35 @@ pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal
         }
         let g = nodes[node].cost;
         let (x, y) = ((node % stride) as isize - 1, (node / stride) as isize - 1);
-        for &(offset, side_a, side_b, step, dx, dy) in &moves {
-            let next = (node as isize + offset) as usize;
+        let straight =
+            [nodes[node + 1].free, nodes[node - 1].free, nodes[node + stride].free, nodes[node - stride].free];
+        let mut relax = |next: usize, step: f64, dx: isize, dy: isize| {
             let n = nodes[next];
-            if !n.free || n.closed {
-                continue;
-            }
-            if side_a != 0
-                && !(nodes[(node as isize + side_a) as usize].free && nodes[(node as isize + side_b) as usize].free)
-            {
-                continue; // a diagonal never cuts an occupied corner
-            }
             let candidate = g + step;
-            if candidate < n.cost {
+            if n.free && !n.closed && candidate < n.cost {
                 nodes[next].cost = candidate;
                 nodes[next].parent = node as u32;
                 let f = candidate + heuristic(x + dx, y + dy);
                 // Ties in f go to the larger g, compared at f32 precision (the order of f is exact).
                 heap.push(Reverse((f.to_bits(), !(candidate as f32).to_bits(), next as u32)));
             }
+        };
+        relax(node + 1, 1.0, 1, 0);
+        relax(node - 1, 1.0, -1, 0);
+        relax(node + stride, 1.0, 0, 1);
+        relax(node - stride, 1.0, 0, -1);
+        // A diagonal never cuts an occupied corner: both cells it passes beside must be free.
+        if straight[0] && straight[2] {
+            relax(node + stride + 1, SQRT2, 1, 1);
+        }
+        if straight[0] && straight[3] {
+            relax(node - stride + 1, SQRT2, 1, -1);
+        }
+        if straight[1] && straight[2] {
+            relax(node + stride - 1, SQRT2, -1, 1);
+        }
+        if straight[1] && straight[3] {
+            relax(node - stride - 1, SQRT2, -1, -1);
         }
     }
     None
