@@ -87,11 +87,6 @@ impl PhaseProfile {
     pub fn knot_times(&self) -> &[f64] {
         &self.t
     }
-
-    /// u̇_k at the knots.
-    pub fn knot_rates(&self) -> Vec<f64> {
-        self.rate2.iter().map(|x| x.sqrt()).collect()
-    }
 }
 
 impl TimingLaw for PhaseProfile {
