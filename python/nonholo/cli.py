@@ -15,6 +15,7 @@ import numpy as np
 
 from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
+from nonholo.model import wrap_angle
 from nonholo.nav import navigate
 from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
 from nonholo.scenario import default_scenario, load_scenario
@@ -45,7 +46,7 @@ def demo(args: argparse.Namespace) -> int:
     times, states = scaled.open_loop(args.dt)
     goal = scaled.sample(scaled.duration)
     end_error = math.hypot(states[-1, 0] - goal.x[0], states[-1, 1] - goal.y[0])
-    heading_error = abs(math.remainder(states[-1, 2] - goal.theta[0], 2 * math.pi))
+    heading_error = abs(wrap_angle(states[-1, 2] - goal.theta[0]))
 
     references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal to rest": optimal}
     figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, driven=states)
