@@ -4,7 +4,9 @@ Seeded random grids (20 % blocked) of 100², 500² and 1000² cells, corner to c
 MovingAI maps' scenarios (every 10th line of each file). nonholo returns the optimal
 8-connected path without cutting occupied corners; pyastar2d solves an easier problem (it
 cuts corners and counts a diagonal move as 1), so its path length under our rule is reported
-beside its time. The plain-Python A* runs on the grids up to 500² only.
+beside its time. The plain-Python A* (random grids only) also counts its expansions and how
+many of them have f < C*: every A* with the octile heuristic must expand those, which bounds
+what any optimal plain A* can do on the grid; nonholo expands jump points instead.
 
     pip install pyastar2d && python benches/astar.py [--write]
 """
@@ -29,8 +31,9 @@ MOVINGAI = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
 SQRT2 = math.sqrt(2.0)
 
 
-def python_astar(free: np.ndarray, start, goal) -> float | None:
-    """A plain-Python heapq A* with the same rule and octile heuristic ((column, row) cells)."""
+def python_astar(free: np.ndarray, start, goal, optimum: float) -> tuple[float, int, int] | None:
+    """A plain-Python heapq A* with the same rule and octile heuristic ((column, row) cells):
+    (cost, expansions, expansions with f below ``optimum``)."""
     h, w = free.shape
     rows = free.tolist()
 
@@ -41,12 +44,14 @@ def python_astar(free: np.ndarray, start, goal) -> float | None:
     cost = {start: 0.0}
     heap = [(octile(*start), start)]
     closed = set()
+    below = 0
     while heap:
-        _, node = heapq.heappop(heap)
+        f, node = heapq.heappop(heap)
         if node in closed:
             continue
+        below += f < optimum - 1e-9
         if node == goal:
-            return cost[node]
+            return cost[node], len(closed) + 1, below
         closed.add(node)
         x, y = node
         g = cost[node]
@@ -90,7 +95,7 @@ def random_grid(n: int, seed: int) -> np.ndarray:
 def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, int]]], *, python: bool, repeats: int):
     weights = np.where(free, 1.0, np.inf).astype(np.float32)
     ours_time = peer_time = python_time = 0.0
-    expansions = 0
+    expansions = python_expansions = python_below = 0
     excess = []
     for start, goal in queries:
         t, found = timed(lambda: nh._core.astar_cells(free, start, goal), repeats)
@@ -104,11 +109,15 @@ def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, in
         peer_time += t
         excess.append(length_under_our_rule(path[:, ::-1]) / cost - 1.0)
         if python:
-            t, oracle = timed(lambda: python_astar(free, start, goal), 1)
+            t, (oracle, count, below) = timed(lambda: python_astar(free, start, goal, cost), 1)
             python_time += t
+            python_expansions += count
+            python_below += below
             assert abs(oracle - cost) < 1e-6
     n = len(excess)
-    return n, ours_time / n, peer_time / n, (python_time / n if python else math.nan), expansions / n, max(excess), min(excess)
+    python_counts = (python_expansions / n, python_below / n) if python else None
+    return (n, ours_time / n, peer_time / n, (python_time / n if python else math.nan), expansions / n,
+            python_counts, max(excess), min(excess))
 
 
 def main() -> None:
@@ -118,7 +127,7 @@ def main() -> None:
     rows = []
     for n in (100, 500, 1000):
         free = random_grid(n, seed=n)
-        rows.append((f"random {n}² (20 % blocked)", *compare(free, [((0, 0), (n - 1, n - 1))], python=n <= 500, repeats=5)))
+        rows.append((f"random {n}² (20 % blocked)", *compare(free, [((0, 0), (n - 1, n - 1))], python=True, repeats=5)))
     if MOVINGAI.is_dir():
         for name in ["dao/arena2", "dao/den312d", "bg512/AR0011SR", "maze/maze512-1-0", "room/8room_000",
                      "random/random512-10-0", "street/Berlin_0_512"]:
@@ -131,19 +140,23 @@ def main() -> None:
     lines = [
         "## A* against pyastar2d and plain Python",
         "",
-        f"Per plan, median of 5 runs on the random grids, one run per MovingAI scenario (every 10th line). pyastar2d "
+        f"Per plan, median of 5 runs on the random grids, one run per MovingAI scenario (every 10th line). nonholo "
+        f"runs A* over jump points and counts the jump points it expands; the plain-Python A* expands cells, and "
+        f"the cells with f < C* among them must be expanded by any A* with the octile heuristic. pyastar2d "
         f"{version('pyastar2d')} from PyPI cuts corners and counts a diagonal as 1: its path's length under the "
         f"benchmark's rule (diagonal √2, no corner cutting) is given as excess over the optimum. nonholo's time includes "
         f"the call from Python and the copy of the grid. {machine()}. Reproduce: "
         "`pip install pyastar2d && python benches/astar.py`.",
         "",
-        "| grid | plans | nonholo [ms] | pyastar2d [ms] | plain Python [ms] | pyastar2d / nonholo | expansions | nonholo ns/expansion | pyastar2d length excess |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| grid | plans | nonholo [ms] | pyastar2d [ms] | plain Python [ms] | pyastar2d / nonholo | nonholo jump points | "
+        "ns per jump point | plain A* expansions (f < C*) | pyastar2d length excess |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for name, n, ours, peer, python, expansions, worst, best in rows:
+    for name, n, ours, peer, python, expansions, python_counts, worst, best in rows:
         py = f"{1e3 * python:.1f}" if not math.isnan(python) else "—"
+        plain = f"{python_counts[0]:.0f} ({python_counts[1]:.0f})" if python_counts else "—"
         lines.append(f"| {name} | {n} | {1e3 * ours:.3f} | {1e3 * peer:.3f} | {py} | {peer / ours:.2f}× | {expansions:.0f} | "
-                     f"{1e9 * ours / expansions:.0f} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
+                     f"{1e9 * ours / expansions:.0f} | {plain} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
     table = "\n".join(lines)
     print(table)
     if args.write:

@@ -14,6 +14,9 @@ from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 from nonholo.trajectory import Trajectory
 
+PLAN_COLOURS = ("tab:blue", "tab:purple", "tab:cyan", "tab:olive")
+"""The colours of successive plans in a navigation figure (the driven path is orange)."""
+
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], color: str, label: str) -> None:
     x, y, theta = pose[0], pose[1], pose[2]
@@ -121,7 +124,7 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
         ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 600))
         label = "" if k else "A* path"
         ax.plot(plan.grid_path[:, 0], plan.grid_path[:, 1], ":", color="tab:gray", lw=1, label=label)
-        ax.plot(ref.x, ref.y, "-", color="tab:blue", lw=1.2, alpha=0.9,
+        ax.plot(ref.x, ref.y, "-", color=PLAN_COLOURS[k % len(PLAN_COLOURS)], lw=1.2, alpha=0.9,
                 label=f"plan {k} at t = {plan.t:.1f} s ({plan.reason})")
     ax.plot(result.states[:, 0], result.states[:, 1], color="tab:orange", lw=1.6, label="driven")
     stride = max(1, int(round(footprint_every / s.period)))

@@ -1,9 +1,10 @@
-//! A controller's per-tick call allocates nothing (counted by a global allocator), so a robot's
-//! control loop can call it directly.
+//! A controller's per-tick call allocates nothing (counted by a global allocator, per thread so
+//! that the test harness's own threads do not count), so a robot's control loop can call it
+//! directly.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use nonholo::control::*;
@@ -11,11 +12,17 @@ use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::{PathTrajectory, Pose, Trajectory};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|count| count.set(count.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -50,14 +57,14 @@ fn controllers_allocate_nothing_per_tick() {
     ];
     for (name, controller) in controllers.iter_mut() {
         controller.command(0.0, &[0.0, 0.0, -PI / 2.0, 0.5]); // first call: buffers take their size
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for k in 0..200 {
             let t = 0.1 * k as f64;
             let s = reference.sample(t.min(15.0));
             let command = controller.command(t, &[s.x + 0.01, s.y - 0.02, s.theta + 0.01, s.v]);
             assert!(command.iter().all(|c| c.is_finite()));
         }
-        let allocations = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        let allocations = allocations() - before;
         if *name == "mpc" {
             // nonholo fills the QP in place; Clarabel's solve allocates once per call (checked
             // by running without the solve: 0).

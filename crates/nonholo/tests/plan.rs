@@ -49,8 +49,9 @@ fn dijkstra(free: &[bool], w: usize, h: usize, start: (usize, usize), goal: (usi
 fn astar_is_optimal_on_random_grids() {
     let mut rng = StdRng::seed_from_u64(9);
     let mut solved = 0;
-    for case in 0..300 {
-        let (w, h) = (rng.random_range(2..60), rng.random_range(2..60));
+    for case in 0..1200 {
+        // Sizes on both sides of the 64-cell words the search packs the grid in.
+        let (w, h) = (rng.random_range(1..140), rng.random_range(1..140));
         let density = [0.0, 0.1, 0.25, 0.4][case % 4];
         let free: Vec<bool> = (0..w * h).map(|_| !rng.random_bool(density)).collect();
         let pick = |rng: &mut StdRng| (rng.random_range(0..w), rng.random_range(0..h));
@@ -83,7 +84,24 @@ fn astar_is_optimal_on_random_grids() {
             other => panic!("case {case}: {other:?}"),
         }
     }
-    assert!(solved > 100);
+    assert!(solved > 600);
+}
+
+#[test]
+fn astar_on_open_grids_is_the_octile_distance_at_every_word_boundary() {
+    // The search packs rows and columns into 64-cell words; widths and heights around 62..66
+    // (64 with the border) put the first and last cells on every side of a boundary.
+    for (w, h) in [(1, 1), (1, 70), (70, 1), (62, 63), (63, 62), (64, 65), (65, 66), (66, 64), (127, 129)] {
+        let free = vec![true; w * h];
+        for (start, goal) in [((0, 0), (w - 1, h - 1)), ((w - 1, 0), (0, h - 1)), ((w / 2, h - 1), (w - 1, 0))] {
+            let path = astar_cells(&free, w, h, start, goal).unwrap();
+            let (dx, dy) = (start.0.abs_diff(goal.0) as f64, start.1.abs_diff(goal.1) as f64);
+            let octile = dx.max(dy) + (2f64.sqrt() - 1.0) * dx.min(dy);
+            assert!((path.cost_cells - octile).abs() < 1e-9, "{w}x{h} {start:?}->{goal:?}: {}", path.cost_cells);
+            assert_eq!((path.cells[0], *path.cells.last().unwrap()), (start, goal));
+            assert_eq!(path.cells.len(), dx.max(dy) as usize + 1, "one cell per move");
+        }
+    }
 }
 
 fn grid_from(rows: &[&str], resolution: f64, origin: Pose) -> OccupancyGrid {

@@ -1,9 +1,16 @@
 //! A* on an 8-connected grid: moves cost 1 and √2 cells, a diagonal move needs both cells it
 //! passes beside to be free (no cutting of occupied corners), the octile distance is the
 //! heuristic (consistent, so the path is optimal) (Hart, Nilsson & Raphael 1968).
+//!
+//! The search runs over jump points (Harabor & Grastien 2011, with the rules for grids without
+//! corner cutting of Harabor & Grastien 2014): of the many equally short orderings of straight
+//! and diagonal moves it follows one, diagonal first, and pushes a node only where an obstacle
+//! forces a turn. The grid is held as bit rows and bit columns, so that a straight run is
+//! scanned 64 cells at a time; the open list is a radix heap, as f never decreases.
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+
+use radix_heap::RadixHeapMap;
 
 use super::grid::{Cell, OccupancyGrid};
 use crate::error::{Error, Result};
@@ -11,110 +18,332 @@ use crate::error::{Error, Result};
 /// A grid path and how it was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridPath {
-    /// The cells from start to goal.
+    /// The cells from start to goal, each one move from the last.
     pub cells: Vec<Cell>,
     /// Cost in cells (1 per straight move, √2 per diagonal).
     pub cost_cells: f64,
-    /// Nodes expanded.
+    /// Jump points expanded (each stands for the runs scanned from it).
     pub expansions: usize,
 }
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
-/// A* from `start` to `goal` on cells where `free[row * width + col]`; `None` when no path.
-///
-/// The grid is copied into one with a blocked border, so that neighbours need no bounds
-/// checks; the open list is a binary heap with lazy deletion, ties broken toward the larger g.
-pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal: Cell) -> Option<GridPath> {
-    /// One cell's search state, 16 bytes: a neighbour test touches one cache line.
-    #[derive(Clone, Copy)]
-    struct Node {
-        cost: f64,
-        parent: u32,
-        free: bool,
-        closed: bool,
+/// Lines of free cells as bits, with a blocked border: bit `p` of line `l` is the cell at
+/// position `p − 1` of line `l − 1` (lines 0 and n + 1, positions 0 and len + 1 are blocked).
+struct BitLines {
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl BitLines {
+    #[inline(always)]
+    fn word(&self, line: usize, k: usize) -> u64 {
+        self.bits[line * self.words + k]
     }
-    let stride = width + 2;
-    let padded_index = |c: Cell| (c.1 + 1) * stride + c.0 + 1;
-    let blocked = Node { cost: f64::INFINITY, parent: u32::MAX, free: false, closed: false };
-    let mut nodes = vec![blocked; stride * (height + 2)];
-    for row in 0..height {
-        let line = &mut nodes[(row + 1) * stride + 1..(row + 1) * stride + 1 + width];
-        for (node, &f) in line.iter_mut().zip(&free[row * width..(row + 1) * width]) {
-            node.free = f;
+
+    #[inline(always)]
+    fn free(&self, line: usize, p: usize) -> bool {
+        (self.word(line, p / 64) >> (p % 64)) & 1 == 1
+    }
+
+    /// A straight run along `line` from position `p` (excluded): the first position where a
+    /// neighbour line is forced open (free beside it, blocked one step behind) or that is
+    /// `target`; `None` when a blocked cell comes first. `forward`: toward larger positions.
+    #[inline(always)]
+    fn jump(&self, line: usize, p: usize, forward: bool, target: usize) -> Option<usize> {
+        let target_bit = |k: usize| if target / 64 == k { 1u64 << (target % 64) } else { 0 };
+        if forward {
+            let (mut k, mut mask) = ((p + 1) / 64, !0u64 << ((p + 1) % 64));
+            loop {
+                let (here, above, below) = (self.word(line, k), self.word(line + 1, k), self.word(line - 1, k));
+                let carry = |l: usize| if k > 0 { self.word(l, k - 1) >> 63 } else { 0 };
+                let behind_above = (above << 1) | carry(line + 1);
+                let behind_below = (below << 1) | carry(line - 1);
+                let events = mask & (!here | (above & !behind_above) | (below & !behind_below) | target_bit(k));
+                if events != 0 {
+                    let q = 64 * k + events.trailing_zeros() as usize;
+                    return ((here >> (q % 64)) & 1 == 1).then_some(q);
+                }
+                (k, mask) = (k + 1, !0);
+            }
+        } else {
+            let (mut k, mut mask) = ((p - 1) / 64, !0u64 >> (63 - (p - 1) % 64));
+            loop {
+                let (here, above, below) = (self.word(line, k), self.word(line + 1, k), self.word(line - 1, k));
+                let carry = |l: usize| if k + 1 < self.words { self.word(l, k + 1) << 63 } else { 0 };
+                let behind_above = (above >> 1) | carry(line + 1);
+                let behind_below = (below >> 1) | carry(line - 1);
+                let events = mask & (!here | (above & !behind_above) | (below & !behind_below) | target_bit(k));
+                if events != 0 {
+                    let q = 64 * k + 63 - events.leading_zeros() as usize;
+                    return ((here >> (q % 64)) & 1 == 1).then_some(q);
+                }
+                (k, mask) = (k - 1, !0);
+            }
         }
     }
-    let mut heap = BinaryHeap::with_capacity(1024);
-    let (start_i, goal_i) = (padded_index(start), padded_index(goal));
-    let (goal_x, goal_y) = (goal.0 as isize, goal.1 as isize);
-    let heuristic = |x: isize, y: isize| {
-        let (dx, dy) = ((x - goal_x).abs() as f64, (y - goal_y).abs() as f64);
-        dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
-    };
-    nodes[start_i].cost = 0.0;
-    heap.push(Reverse((heuristic(start.0 as isize, start.1 as isize).to_bits(), !0u32, start_i as u32)));
-    let mut expansions = 0;
-    while let Some(Reverse((_, _, node))) = heap.pop() {
-        let node = node as usize;
-        if nodes[node].closed {
-            continue;
+}
+
+/// Bits 0..8 of the result are the eight flags (0 or 1 bytes) packed in `bytes`.
+fn pack8(bytes: u64) -> u64 {
+    bytes.wrapping_mul(0x0102_0408_1020_4080) >> 56
+}
+
+/// Transposes a 64 × 64 bit block in place: bit c of `a[r]` becomes bit r of `a[c]`
+/// (the recursive block swap of Warren, Hacker's Delight §7-3).
+fn transpose64(a: &mut [u64; 64]) {
+    let (mut j, mut m) = (32, 0x0000_0000_FFFF_FFFFu64);
+    while j != 0 {
+        let mut k = 0;
+        while k < 64 {
+            let t = ((a[k] >> j) ^ a[k + j]) & m;
+            a[k] ^= t << j;
+            a[k + j] ^= t;
+            k = (k + j + 1) & !j;
         }
-        nodes[node].closed = true;
-        expansions += 1;
-        if node == goal_i {
-            let unpad = |i: usize| (i % stride - 1, i / stride - 1);
-            let mut cells = vec![unpad(node)];
-            let mut at = node;
-            while nodes[at].parent != u32::MAX {
-                at = nodes[at].parent as usize;
-                cells.push(unpad(at));
+        j >>= 1;
+        m ^= m << j;
+    }
+}
+
+/// A grid prepared for searching: its free cells as bit rows and bit columns.
+pub struct SearchGrid {
+    width: usize,
+    height: usize,
+    rows: BitLines,
+    columns: BitLines,
+}
+
+impl SearchGrid {
+    /// The grid of `width` × `height` cells that are free where `free[row * width + col]`.
+    ///
+    /// # Panics
+    /// When `free.len() != width * height`.
+    pub fn new(free: &[bool], width: usize, height: usize) -> Self {
+        assert_eq!(free.len(), width * height, "free must hold width * height cells");
+        let row_words = (width + 2).div_ceil(64);
+        let mut rows = vec![0u64; row_words * (height + 2)];
+        for (y, line) in free.chunks_exact(width.max(1)).enumerate().take(height) {
+            let bits = &mut rows[(y + 1) * row_words..(y + 2) * row_words];
+            for (i, chunk) in line.chunks(8).enumerate() {
+                let bytes = chunk.iter().rev().fold(0u64, |acc, &f| (acc << 8) | u64::from(f));
+                // Cell x sits at bit x + 1.
+                let (at, packed) = (8 * i + 1, pack8(bytes));
+                bits[at / 64] |= packed << (at % 64);
+                let spill = if at % 64 > 56 { packed >> (64 - at % 64) } else { 0 };
+                if spill != 0 {
+                    bits[at / 64 + 1] |= spill;
+                }
             }
-            cells.reverse();
-            return Some(GridPath { cells, cost_cells: nodes[node].cost, expansions });
         }
-        let g = nodes[node].cost;
-        let (x, y) = ((node % stride) as isize - 1, (node / stride) as isize - 1);
-        let straight =
-            [nodes[node + 1].free, nodes[node - 1].free, nodes[node + stride].free, nodes[node - stride].free];
-        let mut relax = |next: usize, step: f64, dx: isize, dy: isize| {
-            let n = nodes[next];
-            let candidate = g + step;
-            if n.free && !n.closed && candidate < n.cost {
-                nodes[next].cost = candidate;
-                nodes[next].parent = node as u32;
-                let f = candidate + heuristic(x + dx, y + dy);
-                // Ties in f go to the larger g, compared at f32 precision (the order of f is exact).
-                heap.push(Reverse((f.to_bits(), !(candidate as f32).to_bits(), next as u32)));
+        let column_words = (height + 2).div_ceil(64);
+        let mut columns = vec![0u64; column_words * (width + 2)];
+        let mut block = [0u64; 64];
+        for i in 0..column_words {
+            for j in 0..row_words {
+                for (r, word) in block.iter_mut().enumerate() {
+                    let line = 64 * i + r;
+                    *word = if line < height + 2 { rows[line * row_words + j] } else { 0 };
+                }
+                transpose64(&mut block);
+                for (c, &word) in block.iter().enumerate() {
+                    let line = 64 * j + c;
+                    if line < width + 2 {
+                        columns[line * column_words + i] = word;
+                    }
+                }
             }
+        }
+        SearchGrid {
+            width,
+            height,
+            rows: BitLines { words: row_words, bits: rows },
+            columns: BitLines { words: column_words, bits: columns },
+        }
+    }
+
+    /// Whether the padded cell (x, y) is free.
+    #[inline(always)]
+    fn free(&self, x: usize, y: usize) -> bool {
+        self.rows.free(y, x)
+    }
+
+    /// The shortest path from `start` to `goal` ((column, row) cells, both free); `None` when
+    /// the goal cannot be reached.
+    pub fn shortest_path(&self, start: Cell, goal: Cell) -> Option<GridPath> {
+        /// A jump point's search state.
+        struct Node {
+            cost: f64,
+            x: usize,
+            y: usize,
+            parent: usize,
+            closed: bool,
+        }
+        const NONE: usize = usize::MAX;
+        let stride = self.width + 2;
+        let (gx, gy) = (goal.0 + 1, goal.1 + 1);
+        let heuristic = |x: usize, y: usize| {
+            let (dx, dy) = (x.abs_diff(gx) as f64, y.abs_diff(gy) as f64);
+            dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
         };
-        relax(node + 1, 1.0, 1, 0);
-        relax(node - 1, 1.0, -1, 0);
-        relax(node + stride, 1.0, 0, 1);
-        relax(node - stride, 1.0, 0, -1);
-        // A diagonal never cuts an occupied corner: both cells it passes beside must be free.
-        if straight[0] && straight[2] {
-            relax(node + stride + 1, SQRT2, 1, 1);
+        // Pool index + 1 of each padded cell's node, 0 when unseen (zeroed pages cost nothing
+        // until touched).
+        let mut seen = vec![0u32; stride * (self.height + 2)];
+        let mut nodes = Vec::with_capacity(256);
+        let mut open = RadixHeapMap::new();
+        let mut add = |nodes: &mut Vec<Node>,
+                       open: &mut RadixHeapMap<Reverse<u64>, u32>,
+                       x: usize,
+                       y: usize,
+                       cost: f64,
+                       parent| {
+            let slot = &mut seen[y * stride + x];
+            let k = match *slot as usize {
+                0 => {
+                    nodes.push(Node { cost, x, y, parent, closed: false });
+                    *slot = nodes.len() as u32;
+                    nodes.len() - 1
+                }
+                s => {
+                    let node = &mut nodes[s - 1];
+                    if node.closed || cost >= node.cost {
+                        return;
+                    }
+                    (node.cost, node.parent) = (cost, parent);
+                    s - 1
+                }
+            };
+            // f never decreases along the search (the heuristic is consistent), which the radix
+            // heap relies on; `max` absorbs a rounding step below the last f popped.
+            let f = (cost + heuristic(x, y)).to_bits();
+            open.push(Reverse(open.top().map_or(f, |top: Reverse<u64>| f.max(top.0))), k as u32);
+        };
+        add(&mut nodes, &mut open, start.0 + 1, start.1 + 1, 0.0, NONE);
+        let row_target = |y: usize| if y == gy { gx } else { NONE };
+        let column_target = |x: usize| if x == gx { gy } else { NONE };
+        let step = |p: usize, d: isize| p.wrapping_add_signed(d);
+        let mut expansions = 0;
+        while let Some((_, k)) = open.pop() {
+            let k = k as usize;
+            if nodes[k].closed {
+                continue;
+            }
+            nodes[k].closed = true;
+            expansions += 1;
+            let (x, y, cost) = (nodes[k].x, nodes[k].y, nodes[k].cost);
+            if (x, y) == (gx, gy) {
+                return Some(self.unfold(k, |k| (nodes[k].x, nodes[k].y, nodes[k].parent), cost, expansions));
+            }
+            // The directions to search from here: all eight from the start; after a diagonal
+            // move its two straight parts and itself; after a straight move, straight on and
+            // the turns an obstacle behind forces.
+            let mut directions = [(0isize, 0isize); 8];
+            let mut n = 0;
+            let mut push = |d: (isize, isize)| {
+                directions[n] = d;
+                n += 1;
+            };
+            match nodes[k].parent {
+                NONE => [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+                    .into_iter()
+                    .for_each(&mut push),
+                p => {
+                    let dx = (x as isize - nodes[p].x as isize).signum();
+                    let dy = (y as isize - nodes[p].y as isize).signum();
+                    if dx != 0 && dy != 0 {
+                        [(dx, 0), (0, dy), (dx, dy)].into_iter().for_each(&mut push);
+                    } else if dx != 0 {
+                        push((dx, 0));
+                        for side in [1, -1] {
+                            if self.free(x, step(y, side)) && !self.free(step(x, -dx), step(y, side)) {
+                                push((0, side));
+                                push((dx, side));
+                            }
+                        }
+                    } else {
+                        push((0, dy));
+                        for side in [1, -1] {
+                            if self.free(step(x, side), y) && !self.free(step(x, side), step(y, -dy)) {
+                                push((side, 0));
+                                push((side, dy));
+                            }
+                        }
+                    }
+                }
+            }
+            for &(dx, dy) in &directions[..n] {
+                let found = match (dx, dy) {
+                    (_, 0) => self.rows.jump(y, x, dx > 0, row_target(y)).map(|q| (q, y)),
+                    (0, _) => self.columns.jump(x, y, dy > 0, column_target(x)).map(|q| (x, q)),
+                    _ => self.diagonal_jump(x, y, dx, dy, (gx, gy)),
+                };
+                if let Some((jx, jy)) = found {
+                    let moves = jx.abs_diff(x).max(jy.abs_diff(y)) as f64;
+                    let length = if dx != 0 && dy != 0 { SQRT2 * moves } else { moves };
+                    add(&mut nodes, &mut open, jx, jy, cost + length, k);
+                }
+            }
         }
-        if straight[0] && straight[3] {
-            relax(node - stride + 1, SQRT2, 1, -1);
-        }
-        if straight[1] && straight[2] {
-            relax(node + stride - 1, SQRT2, -1, 1);
-        }
-        if straight[1] && straight[3] {
-            relax(node - stride - 1, SQRT2, -1, -1);
+        None
+    }
+
+    /// Diagonal moves from the padded cell (x, y) while they are free of corners: the first
+    /// cell that is the goal or from which a straight run finds a jump point.
+    fn diagonal_jump(&self, mut x: usize, mut y: usize, dx: isize, dy: isize, goal: Cell) -> Option<Cell> {
+        loop {
+            let (nx, ny) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
+            if !(self.free(nx, y) && self.free(x, ny) && self.free(nx, ny)) {
+                return None;
+            }
+            (x, y) = (nx, ny);
+            let row_target = if y == goal.1 { goal.0 } else { usize::MAX };
+            let column_target = if x == goal.0 { goal.1 } else { usize::MAX };
+            if (x, y) == goal
+                || self.rows.jump(y, x, dx > 0, row_target).is_some()
+                || self.columns.jump(x, y, dy > 0, column_target).is_some()
+            {
+                return Some((x, y));
+            }
         }
     }
-    None
+
+    /// The cell path to node `k`, moving one cell at a time between its jump points.
+    fn unfold(
+        &self,
+        k: usize,
+        node: impl Fn(usize) -> (usize, usize, usize),
+        cost_cells: f64,
+        expansions: usize,
+    ) -> GridPath {
+        let (mut x, mut y, mut parent) = node(k);
+        let mut cells = vec![(x - 1, y - 1)];
+        while parent != usize::MAX {
+            let (px, py, next) = node(parent);
+            let (dx, dy) = ((px as isize - x as isize).signum(), (py as isize - y as isize).signum());
+            while (x, y) != (px, py) {
+                (x, y) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
+                cells.push((x - 1, y - 1));
+            }
+            parent = next;
+        }
+        cells.reverse();
+        GridPath { cells, cost_cells, expansions }
+    }
+}
+
+/// A* from `start` to `goal` on cells where `free[row * width + col]`; `None` when no path.
+pub fn astar_cells(free: &[bool], width: usize, height: usize, start: Cell, goal: Cell) -> Option<GridPath> {
+    SearchGrid::new(free, width, height).shortest_path(start, goal)
 }
 
 /// A* for many (start, goal) pairs on one grid, in parallel: each pair's cost in cells (None
 /// when unreachable) and expansions.
 pub fn astar_many(free: &[bool], width: usize, height: usize, pairs: &[(Cell, Cell)]) -> Vec<(Option<f64>, usize)> {
     use rayon::prelude::*;
+    let grid = SearchGrid::new(free, width, height);
     pairs
         .par_iter()
-        .map(|&(start, goal)| match astar_cells(free, width, height, start, goal) {
+        .map(|&(start, goal)| match grid.shortest_path(start, goal) {
             Some(path) => (Some(path.cost_cells), path.expansions),
             None => (None, 0),
         })
