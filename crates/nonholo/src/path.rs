@@ -72,14 +72,15 @@ pub trait Path: Send + Sync {
 /// a = (ż·z̈)/V, ω = (ż × z̈)/V² of the unicycle.
 pub fn curve_rates(m: f64, m_rate: f64, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> PathRates {
     let norm2 = q[0] * q[0] + q[1] * q[1];
-    let norm = norm2.sqrt();
+    let (norm, inv_norm2) = (norm2.sqrt(), 1.0 / norm2);
     let cross = q[0] * qd[1] - q[1] * qd[0];
     let dot = q[0] * qd[0] + q[1] * qd[1];
+    let dtheta_du = cross * inv_norm2;
     PathRates {
         ds_du: m * norm,
-        d2s_du2: m_rate * norm + m * dot / norm,
-        dtheta_du: cross / norm2,
-        d2theta_du2: (q[0] * qdd[1] - q[1] * qdd[0]) / norm2 - 2.0 * cross * dot / (norm2 * norm2),
+        d2s_du2: m_rate * norm + m * dot * norm * inv_norm2,
+        dtheta_du,
+        d2theta_du2: ((q[0] * qdd[1] - q[1] * qdd[0]) - 2.0 * dtheta_du * dot) * inv_norm2,
     }
 }
 

@@ -110,7 +110,8 @@ pub struct TimeOptimal {
     pub law: PhaseProfile,
     /// The bound active at each knot.
     pub active: Vec<ActiveBound>,
-    /// Largest ratio |value|/bound between knots (at interval midpoints and far ends).
+    /// Largest ratio |value|/bound between knots (at interval midpoints and far ends); 0 when
+    /// not checked (`between_tolerance` infinite).
     pub between_ratio: f64,
     /// Rounds of local grid refinement.
     pub refinements: usize,
@@ -146,13 +147,10 @@ impl Knot {
 struct Stage {
     q: [f64; 4],
     reach: [f64; 4],
-    /// Per row, 1/g with g = 1 + q·step, and reach·step: x_b ∈ [g·x − R, g·x + R].
-    inv_g: [f64; 4],
-    reach_step: [f64; 4],
     kind: [ActiveBound; 4],
-    rows: usize,
+    rows: u8,
     /// Rows 0..near are knot a's, near..rows knot b's.
-    near: usize,
+    near: u8,
     /// x ≤ this, from the cap, the rows with no ü term, and each pair of rows together.
     x_max: f64,
     /// 2Δu: x_b = x_a + step·ü.
@@ -162,54 +160,22 @@ struct Stage {
 impl Stage {
     fn new(a: &Knot, b: &Knot, limits: &Limits, both_ends: bool) -> Stage {
         let step = 2.0 * (b.u - a.u);
-        let mut stage = Stage {
-            q: [0.0; 4],
-            reach: [0.0; 4],
-            inv_g: [0.0; 4],
-            reach_step: [0.0; 4],
-            kind: [ActiveBound::None; 4],
-            rows: 0,
-            near: 0,
-            x_max: a.cap,
-            step,
-        };
+        let mut stage =
+            Stage { q: [0.0; 4], reach: [0.0; 4], kind: [ActiveBound::None; 4], rows: 0, near: 0, x_max: a.cap, step };
         let (ra, rb) = (&a.rates, &b.rates);
         let (accel, turn) = (ActiveBound::Acceleration, ActiveBound::TurnAcceleration);
-        let near =
-            [(ra.ds_du, ra.d2s_du2, limits.a_max, accel), (ra.dtheta_du, ra.d2theta_du2, limits.omega_dot_max, turn)];
-        // At b, x_b = x_a + step·ü: (α_b + step·β_b)·ü + β_b·x_a.
-        let far = [
-            (rb.ds_du + step * rb.d2s_du2, rb.d2s_du2, limits.a_max, accel),
-            (rb.dtheta_du + step * rb.d2theta_du2, rb.d2theta_du2, limits.omega_dot_max, turn),
-        ];
-        for (k, &(alpha, beta, bound, kind)) in near.iter().chain(if both_ends { &far[..] } else { &[] }).enumerate() {
-            if k == near.len() {
-                stage.near = stage.rows;
-            }
-            if !bound.is_finite() {
-                continue;
-            }
-            if alpha == 0.0 {
-                if beta != 0.0 {
-                    stage.x_max = stage.x_max.min(bound / beta.abs());
-                }
-                continue;
-            }
-            let inv = 1.0 / alpha;
-            let (q, reach) = (-beta * inv, (bound * inv).abs());
-            stage.q[stage.rows] = q;
-            stage.reach[stage.rows] = reach;
-            stage.inv_g[stage.rows] = 1.0 / (1.0 + q * step);
-            stage.reach_step[stage.rows] = reach * step;
-            stage.kind[stage.rows] = kind;
-            stage.rows += 1;
-        }
-        if !both_ends {
-            stage.near = stage.rows;
+        stage.add_row(ra.ds_du, ra.d2s_du2, limits.a_max, accel);
+        stage.add_row(ra.dtheta_du, ra.d2theta_du2, limits.omega_dot_max, turn);
+        stage.near = stage.rows;
+        if both_ends {
+            // At b, x_b = x_a + step·ü: (α_b + step·β_b)·ü + β_b·x_a.
+            stage.add_row(rb.ds_du + step * rb.d2s_du2, rb.d2s_du2, limits.a_max, accel);
+            stage.add_row(rb.dtheta_du + step * rb.d2theta_du2, rb.d2theta_du2, limits.omega_dot_max, turn);
         }
         // Two rows' ü intervals overlap where |q_j − q_k|·x ≤ reach_j + reach_k.
-        for j in 0..stage.rows {
-            for k in j + 1..stage.rows {
+        let rows = stage.rows as usize;
+        for j in 0..rows {
+            for k in j + 1..rows {
                 let gap = (stage.q[j] - stage.q[k]).abs();
                 if gap > 0.0 {
                     stage.x_max = stage.x_max.min((stage.reach[j] + stage.reach[k]) / gap);
@@ -219,12 +185,32 @@ impl Stage {
         stage
     }
 
+    /// Adds the row |α·ü + β·x| ≤ bound (none when the bound is infinite; a cap on x when
+    /// α = 0).
+    #[inline(always)]
+    fn add_row(&mut self, alpha: f64, beta: f64, bound: f64, kind: ActiveBound) {
+        if !bound.is_finite() {
+            return;
+        }
+        if alpha == 0.0 {
+            if beta != 0.0 {
+                self.x_max = self.x_max.min(bound / beta.abs());
+            }
+            return;
+        }
+        let inv = 1.0 / alpha;
+        let k = self.rows as usize;
+        (self.q[k], self.reach[k], self.kind[k]) = (-beta * inv, (bound * inv).abs(), kind);
+        self.rows += 1;
+    }
+
     /// The x at knot a from which some ü keeps every row and reaches `next` at knot b: the
-    /// linear program in (x, ü), reduced per row to x_b ∈ [g·x − R, g·x + R] meeting `next`.
+    /// linear program in (x, ü), reduced per row to x_b ∈ [g·x − R, g·x + R] (g = 1 + q·step,
+    /// R = reach·step) meeting `next`.
     fn controllable(&self, next: Interval) -> Option<Interval> {
         let mut range = [0.0, self.x_max];
-        for k in 0..self.rows {
-            let (inv_g, reach) = (self.inv_g[k], self.reach_step[k]);
+        for k in 0..self.rows as usize {
+            let (inv_g, reach) = (1.0 / (1.0 + self.q[k] * self.step), self.reach[k] * self.step);
             let (lo, hi) = ((next[0] - reach) * inv_g, (next[1] + reach) * inv_g);
             // g = 0 gives inv_g = ±∞: the range is then all or nothing, as it should be.
             if inv_g > 0.0 {
@@ -245,7 +231,7 @@ impl Stage {
 
     /// The largest ü at x that keeps both rows and stays at most `next_hi` at knot b.
     fn greatest_accel(&self, x: f64, next_hi: f64) -> f64 {
-        (0..self.rows).map(|k| self.q[k] * x + self.reach[k]).fold((next_hi - x) / self.step, f64::min)
+        (0..self.rows as usize).map(|k| self.q[k] * x + self.reach[k]).fold((next_hi - x) / self.step, f64::min)
     }
 }
 
@@ -255,13 +241,14 @@ fn velocity_cap(p: &PathRates, limits: &Limits) -> (f64, ActiveBound) {
     let wheel = limits.drive.map_or(0.0, |d| {
         (p.ds_du.abs() + 0.5 * d.track_width() * p.dtheta_du.abs()) / (d.wheel_speed_max() * d.wheel_radius())
     });
-    let (ratio, bound) = [
-        (p.ds_du / limits.v_max, ActiveBound::Speed),
-        (p.dtheta_du / limits.omega_max, ActiveBound::TurnRate),
-        (wheel, ActiveBound::WheelSpeed),
-    ]
-    .into_iter()
-    .fold((0.0, ActiveBound::None), |m, (r, b)| if r.abs() > m.0 { (r.abs(), b) } else { m });
+    let (speed, turn) = ((p.ds_du / limits.v_max).abs(), (p.dtheta_du / limits.omega_max).abs());
+    let (mut ratio, mut bound) = if turn > speed { (turn, ActiveBound::TurnRate) } else { (speed, ActiveBound::Speed) };
+    if wheel > ratio {
+        (ratio, bound) = (wheel, ActiveBound::WheelSpeed);
+    }
+    if ratio == 0.0 {
+        bound = ActiveBound::None;
+    }
     (1.0 / (ratio * ratio), bound)
 }
 
@@ -366,7 +353,8 @@ fn solve_grid(
             }
             let j = i.min(n - 1);
             let stage = &stages[n - 1 - j];
-            let rows = if i < n { 0..stage.near } else { stage.near..stage.rows };
+            let (near, rows) = (stage.near as usize, stage.rows as usize);
+            let rows = if i < n { 0..near } else { near..rows };
             stage.active_row(x[j], (x[j + 1] - x[j]) / stage.step, rows).unwrap_or(ActiveBound::None)
         })
         .collect();
@@ -419,7 +407,8 @@ pub fn time_optimal(
             Vec::new()
         };
         let narrowest = MIN_WIDTH * (domain.1 - domain.0);
-        let split: Vec<bool> = (0..n)
+        let refining = check_between || refinements < options.switch_rounds;
+        let split: Vec<bool> = (0..if refining { n } else { 0 })
             .map(|i| {
                 knots[i + 1].u - knots[i].u > narrowest
                     && ((check_between && between[i] > 1.0 + options.between_tolerance)
