@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
+import time
 from importlib.metadata import version
 
 import numpy as np
 import toppra as ta
 
 import nonholo as nh
-from _report import machine, median_time, write_section
+from _report import machine, write_section
 
 V_MAX, OMEGA_MAX, A_MAX, OMEGA_DOT_MAX, V_END = 0.5, 1.0, 0.5, 2.0, 0.5
 BIG = 1e6
@@ -42,6 +44,20 @@ def toppra_solve(path, constraints, grid: int, rate_end: float) -> float:
     return float(trajectory.duration)
 
 
+def paired(toppra_call, native_call, repeats: int) -> tuple[float, float, float]:
+    """TOPP-RA's wall time and nonholo's native time [s], measured alternately so that both see
+    the same state of the shared machine: the median of each and of their ratio."""
+    toppra_call()
+    pairs = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        toppra_call()
+        elapsed = time.perf_counter() - start
+        pairs.append((elapsed, statistics.median(native_call() for _ in range(9))))
+    toppra, native = zip(*pairs)
+    return statistics.median(toppra), statistics.median(native), statistics.median(t / n for t, n in pairs)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--write", action="store_true", help="write the table to docs/benchmarks.md")
@@ -53,30 +69,30 @@ def main() -> None:
     bounds = dict(v_max=V_MAX, omega_max=OMEGA_MAX, a_max=A_MAX, omega_dot_max=OMEGA_DOT_MAX, v_start=V_END, v_end=V_END)
     rows = []
     for grid in (100, 1000, 10000):
-        repeats = 3 if grid == 10000 else 7
+        repeats = 5 if grid == 10000 else 15
         same = dict(bounds, grid=grid, between_tolerance=math.inf, switch_rounds=0)
         ours = nh.Trajectory.time_optimal(plan, **same)
-        native = np.median([nh.Trajectory.time_optimal(plan, **same).compute_time for _ in range(31)])
         refined = nh.Trajectory.time_optimal(plan, **dict(bounds, grid=grid))
         native_refined = np.median([nh.Trajectory.time_optimal(plan, **dict(bounds, grid=grid)).compute_time for _ in range(31)])
         duration_toppra = toppra_solve(path, constraints, grid, rate_end)
-        time_toppra = median_time(lambda: toppra_solve(path, constraints, grid, rate_end), repeats)
+        time_toppra, native, ratio = paired(lambda: toppra_solve(path, constraints, grid, rate_end),
+                                            lambda: nh.Trajectory.time_optimal(plan, **same).compute_time, repeats)
         rows.append((grid, duration_toppra, ours.duration, refined.duration, len(refined.knot_times) - 1,
-                     time_toppra, native, native_refined, refined.between_ratio))
+                     time_toppra, native, ratio, native_refined, refined.between_ratio))
     lines = [
         "## Time-optimal scaling against TOPP-RA",
         "",
         f"Lecture path, |V| ≤ {V_MAX} m/s, |ω| ≤ {OMEGA_MAX} rad/s, |a| ≤ {A_MAX} m/s², |ω̇| ≤ {OMEGA_DOT_MAX} rad/s², "
         f"{V_END} m/s at both ends. Median times; TOPP-RA {version('toppra')} from PyPI, nonholo's native time as the core "
-        f"reports it. {machine()}. Reproduce: `pip install toppra && python benches/time_optimal.py`.",
+        f"reports it; the two are timed alternately and the speed-up is the median of the paired ratios. {machine()}. Reproduce: `pip install toppra && python benches/time_optimal.py`.",
         "",
         "| grid | TOPP-RA T [s] | nonholo T, same grid [s] | ΔT | nonholo T, refined [s] (intervals) | TOPP-RA [ms] | nonholo same grid [ms] | ns/point | speed-up | nonholo refined [ms] | worst bound ratio between knots, refined |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for grid, t_ta, t_same, t_ref, n_ref, c_ta, c_same, c_ref, between in rows:
+    for grid, t_ta, t_same, t_ref, n_ref, c_ta, c_same, ratio, c_ref, between in rows:
         lines.append(
             f"| {grid} | {t_ta:.5f} | {t_same:.5f} | {100 * (t_same - t_ta) / t_ta:+.3f} % | {t_ref:.5f} ({n_ref}) | "
-            f"{1e3 * c_ta:.2f} | {1e3 * c_same:.4f} | {1e9 * c_same / grid:.0f} | {c_ta / c_same:.0f}× | {1e3 * c_ref:.3f} | {between:.4f} |"
+            f"{1e3 * c_ta:.2f} | {1e3 * c_same:.4f} | {1e9 * c_same / grid:.0f} | {ratio:.0f}× | {1e3 * c_ref:.3f} | {between:.4f} |"
         )
     table = "\n".join(lines)
     print(table)

@@ -208,25 +208,30 @@ impl Stage {
     /// linear program in (x, ü), reduced per row to x_b ∈ [g·x − R, g·x + R] (g = 1 + q·step,
     /// R = reach·step) meeting `next`.
     fn controllable(&self, next: Interval) -> Option<Interval> {
-        let mut range = [0.0, self.x_max];
+        let (mut low, mut high) = (0.0, self.x_max);
         for k in 0..self.rows as usize {
             let (inv_g, reach) = (1.0 / (1.0 + self.q[k] * self.step), self.reach[k] * self.step);
-            let (lo, hi) = ((next[0] - reach) * inv_g, (next[1] + reach) * inv_g);
-            // g = 0 gives inv_g = ±∞: the range is then all or nothing, as it should be.
-            if inv_g > 0.0 {
-                range[0] = range[0].max(lo);
-                range[1] = range[1].min(hi);
-            } else {
-                range[0] = range[0].max(hi);
-                range[1] = range[1].min(lo);
+            let (mut lo, mut hi) = ((next[0] - reach) * inv_g, (next[1] + reach) * inv_g);
+            if inv_g < 0.0 {
+                (lo, hi) = (hi, lo);
+            }
+            // g = 0 gives inv_g = ±∞ and maybe a NaN bound, which the comparisons skip: the
+            // range is then all or nothing, as it should be.
+            if lo > low {
+                low = lo;
+            }
+            if hi < high {
+                high = hi;
             }
         }
-        (range[0] <= range[1] * (1.0 + 1e-12) + 1e-300).then_some([range[0], range[1].max(range[0])])
+        (low <= high * (1.0 + 1e-12) + 1e-300).then_some([low, if high > low { high } else { low }])
     }
 
-    /// The acceleration row among `rows` that is at its bound for (x, ü), if any.
-    fn active_row(&self, x: f64, accel: f64, rows: std::ops::Range<usize>) -> Option<ActiveBound> {
-        rows.into_iter().find(|&k| (accel - self.q[k] * x).abs() >= (1.0 - 1e-6) * self.reach[k]).map(|k| self.kind[k])
+    /// The acceleration row among `rows` that is at its bound for (x, ü), or none.
+    fn active_row(&self, x: f64, accel: f64, rows: std::ops::Range<u8>) -> ActiveBound {
+        rows.map(usize::from)
+            .find(|&k| (accel - self.q[k] * x).abs() >= (1.0 - 1e-6) * self.reach[k])
+            .map_or(ActiveBound::None, |k| self.kind[k])
     }
 
     /// The largest ü at x that keeps both rows and stays at most `next_hi` at knot b.
@@ -338,26 +343,25 @@ fn solve_grid(
             sets[0][1].sqrt() * knots[0].rates.ds_du
         )));
     }
-    let mut x = Vec::with_capacity(n + 1);
+    // Forward, with the bound at each knot: a velocity cap, else an acceleration row at its
+    // limit (the last knot: the far rows of the last interval, in terms of that interval's
+    // start).
+    let (mut x, mut active) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+    let at_cap = |i: usize, x: f64| x >= knots[i].cap * (1.0 - 1e-6);
+    let mut xi = x0;
     x.push(x0);
     for (i, stage) in stages.iter().rev().enumerate() {
-        let accel = stage.greatest_accel(x[i], sets[i + 1][1]);
-        x.push((x[i] + stage.step * accel).clamp(sets[i + 1][0], sets[i + 1][1]));
+        let [lo, hi] = sets[i + 1];
+        let next = (xi + stage.step * stage.greatest_accel(xi, hi)).max(lo).min(hi);
+        let accel = (next - xi) / stage.step;
+        active.push(if at_cap(i, xi) { knots[i].cap_bound } else { stage.active_row(xi, accel, 0..stage.near) });
+        if i + 1 == n {
+            let far = stage.near..stage.rows;
+            active.push(if at_cap(n, next) { knots[n].cap_bound } else { stage.active_row(xi, accel, far) });
+        }
+        x.push(next);
+        xi = next;
     }
-    // The bound at each knot: a velocity cap, else an acceleration row at its limit (the
-    // last knot: the far rows of the last interval, in terms of that interval's start).
-    let active = (0..=n)
-        .map(|i| {
-            if x[i] >= knots[i].cap * (1.0 - 1e-6) {
-                return knots[i].cap_bound;
-            }
-            let j = i.min(n - 1);
-            let stage = &stages[n - 1 - j];
-            let (near, rows) = (stage.near as usize, stage.rows as usize);
-            let rows = if i < n { 0..near } else { near..rows };
-            stage.active_row(x[j], (x[j + 1] - x[j]) / stage.step, rows).unwrap_or(ActiveBound::None)
-        })
-        .collect();
     Ok((x, active))
 }
 
