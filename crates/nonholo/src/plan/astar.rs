@@ -169,7 +169,10 @@ impl SearchGrid {
     }
 
     /// The shortest path from `start` to `goal` ((column, row) cells, both free); `None` when
-    /// the goal cannot be reached.
+    /// the goal cannot be reached. [`astar`] checks the ends and says which is wrong.
+    ///
+    /// # Panics
+    /// When `start` or `goal` lies outside the grid.
     pub fn shortest_path(&self, start: Cell, goal: Cell) -> Option<GridPath> {
         /// A jump point's search state.
         struct Node {
