@@ -1,4 +1,5 @@
-"""Shared bits of the benchmarks: medians, machine line, writing a section of docs/benchmarks.md."""
+"""Shared bits of the benchmarks: median times, machine line, printing and writing a section of
+docs/benchmarks.md."""
 
 from __future__ import annotations
 
@@ -12,15 +13,16 @@ from pathlib import Path
 DOC = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 
 
-def median_time(call: Callable[[], object], repeats: int) -> float:
-    """Median wall time of ``call`` [s] over ``repeats`` runs (after one warm-up)."""
-    call()
+def timed(call: Callable[[], object], repeats: int) -> tuple[float, object]:
+    """Median wall time of ``call`` [s] over ``repeats`` runs after one warm-up, and the result
+    of the warm-up."""
+    result = call()
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         call()
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return statistics.median(times), result
 
 
 def machine() -> str:
@@ -38,3 +40,11 @@ def write_section(name: str, body: str) -> None:
     else:
         text = text.rstrip() + "\n\n" + block + "\n"
     DOC.write_text(text)
+
+
+def report(name: str, lines: list[str], *, write: bool) -> None:
+    """Prints the section's lines and, with ``write``, puts them into docs/benchmarks.md."""
+    table = "\n".join(lines)
+    print(table)
+    if write:
+        write_section(name, table)

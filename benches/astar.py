@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 import heapq
 import math
-import statistics
-import time
 from importlib.metadata import version
 from pathlib import Path
 
@@ -25,7 +23,7 @@ import numpy as np
 import pyastar2d
 
 import nonholo as nh
-from _report import machine, write_section
+from _report import machine, report, timed
 
 MOVINGAI = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
 SQRT2 = math.sqrt(2.0)
@@ -70,16 +68,6 @@ def python_astar(free: np.ndarray, start, goal, optimum: float) -> tuple[float, 
 def length_under_our_rule(path: np.ndarray) -> float:
     steps = np.abs(np.diff(path, axis=0)).sum(axis=1)
     return float(np.sum(np.where(steps == 2, SQRT2, 1.0)))
-
-
-def timed(call, repeats: int) -> tuple[float, object]:
-    result = call()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def random_grid(n: int, seed: int) -> np.ndarray:
@@ -157,10 +145,7 @@ def main() -> None:
         plain = f"{python_counts[0]:.0f} ({python_counts[1]:.0f})" if python_counts else "—"
         lines.append(f"| {name} | {n} | {1e3 * ours:.3f} | {1e3 * peer:.3f} | {py} | {peer / ours:.2f}× | {expansions:.0f} | "
                      f"{1e9 * ours / expansions:.0f} | {plain} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
-    table = "\n".join(lines)
-    print(table)
-    if args.write:
-        write_section("astar", table)
+    report("astar", lines, write=args.write)
 
 
 if __name__ == "__main__":

@@ -13,13 +13,12 @@ from __future__ import annotations
 import argparse
 import math
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
 
 import nonholo as nh
-from _report import machine, write_section
+from _report import machine, report, timed
 from nonholo.suite import references
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,13 +74,12 @@ class PythonFlatness(PythonKanayama):
 def per_call(command, calls: int = CALLS) -> float:
     states = [(0.01 * (k % 7), 0.02 * (k % 5), 0.1 * (k % 3), 0.4) for k in range(calls)]
     times = [15.0 * k / calls for k in range(calls)]
-    medians = []
-    for _ in range(5):
-        start = time.perf_counter()
+
+    def run() -> None:
         for t, state in zip(times, states):
             command(t, state)
-        medians.append((time.perf_counter() - start) / calls)
-    return float(np.median(medians))
+
+    return timed(run, 5)[0] / calls
 
 
 def native_table() -> dict[str, float]:
@@ -141,10 +139,7 @@ def main() -> None:
             cells.append(f"{100 * noisy.metrics.rms_position_error:.2f} / {100 * noisy.metrics.max_position_error:.2f} "
                          f"({100 * clean.metrics.max_position_error:.2f})")
         lines.append(f"| {ref_name} | " + " | ".join(cells) + " |")
-    table = "\n".join(lines)
-    print(table)
-    if args.write:
-        write_section("controllers", table)
+    report("controllers", lines, write=args.write)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ import numpy as np
 import toppra as ta
 
 import nonholo as nh
-from _report import machine, write_section
+from _report import machine, report
 
 V_MAX, OMEGA_MAX, A_MAX, OMEGA_DOT_MAX, V_END = 0.5, 1.0, 0.5, 2.0, 0.5
 BIG = 1e6
@@ -94,10 +94,7 @@ def main() -> None:
             f"| {grid} | {t_ta:.5f} | {t_same:.5f} | {100 * (t_same - t_ta) / t_ta:+.3f} % | {t_ref:.5f} ({n_ref}) | "
             f"{1e3 * c_ta:.2f} | {1e3 * c_same:.4f} | {1e9 * c_same / grid:.0f} | {ratio:.0f}× | {1e3 * c_ref:.3f} | {between:.4f} |"
         )
-    table = "\n".join(lines)
-    print(table)
-    if args.write:
-        write_section("time-optimal", table)
+    report("time-optimal", lines, write=args.write)
 
 
 if __name__ == "__main__":

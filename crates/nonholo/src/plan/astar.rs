@@ -222,8 +222,6 @@ impl SearchGrid {
             open.push(Reverse(open.top().map_or(f, |top: Reverse<u64>| f.max(top.0))), k as u32);
         };
         add(&mut nodes, &mut open, start.0 + 1, start.1 + 1, 0.0, NONE);
-        let row_target = |y: usize| if y == gy { gx } else { NONE };
-        let column_target = |x: usize| if x == gx { gy } else { NONE };
         let step = |p: usize, d: isize| p.wrapping_add_signed(d);
         let mut expansions = 0;
         while let Some((_, k)) = open.pop() {
@@ -275,10 +273,10 @@ impl SearchGrid {
                 }
             }
             for &(dx, dy) in &directions[..n] {
-                let found = match (dx, dy) {
-                    (_, 0) => self.rows.jump(y, x, dx > 0, row_target(y)).map(|q| (q, y)),
-                    (0, _) => self.columns.jump(x, y, dy > 0, column_target(x)).map(|q| (x, q)),
-                    _ => self.diagonal_jump(x, y, dx, dy, (gx, gy)),
+                let found = if dx != 0 && dy != 0 {
+                    self.diagonal_jump(x, y, dx, dy, (gx, gy))
+                } else {
+                    self.straight_jump(x, y, dx, dy, (gx, gy))
                 };
                 if let Some((jx, jy)) = found {
                     let moves = jx.abs_diff(x).max(jy.abs_diff(y)) as f64;
@@ -290,6 +288,19 @@ impl SearchGrid {
         None
     }
 
+    /// The straight run from the padded cell (x, y) along (dx, 0) or (0, dy): the first cell that
+    /// is the goal or has a forced neighbour; `None` when the run meets a blocked cell first.
+    #[inline(always)]
+    fn straight_jump(&self, x: usize, y: usize, dx: isize, dy: isize, goal: Cell) -> Option<Cell> {
+        if dy == 0 {
+            let target = if y == goal.1 { goal.0 } else { usize::MAX };
+            self.rows.jump(y, x, dx > 0, target).map(|q| (q, y))
+        } else {
+            let target = if x == goal.0 { goal.1 } else { usize::MAX };
+            self.columns.jump(x, y, dy > 0, target).map(|q| (x, q))
+        }
+    }
+
     /// Diagonal moves from the padded cell (x, y) while they are free of corners: the first
     /// cell that is the goal or from which a straight run finds a jump point.
     fn diagonal_jump(&self, mut x: usize, mut y: usize, dx: isize, dy: isize, goal: Cell) -> Option<Cell> {
@@ -299,11 +310,9 @@ impl SearchGrid {
                 return None;
             }
             (x, y) = (nx, ny);
-            let row_target = if y == goal.1 { goal.0 } else { usize::MAX };
-            let column_target = if x == goal.0 { goal.1 } else { usize::MAX };
             if (x, y) == goal
-                || self.rows.jump(y, x, dx > 0, row_target).is_some()
-                || self.columns.jump(x, y, dy > 0, column_target).is_some()
+                || self.straight_jump(x, y, dx, 0, goal).is_some()
+                || self.straight_jump(x, y, 0, dy, goal).is_some()
             {
                 return Some((x, y));
             }
