@@ -81,6 +81,11 @@ impl Poly {
         self.0.iter().rev().fold(0.0, |acc, c| acc * t + c)
     }
 
+    /// Both polynomials of a planar pair at t, in one Horner pass (the two chains side by side).
+    fn eval_pair(pair: &[Poly; 2], t: f64) -> [f64; 2] {
+        (0..COEFFICIENTS).rev().fold([0.0; 2], |acc, k| [acc[0] * t + pair[0].0[k], acc[1] * t + pair[1].0[k]])
+    }
+
     fn derivative(&self) -> Poly {
         Poly(std::array::from_fn(|k| if k + 1 < COEFFICIENTS { (k + 1) as f64 * self.0[k + 1] } else { 0.0 }))
     }
@@ -222,14 +227,8 @@ impl FlatTrajectory {
 
     /// Flat outputs and their first two derivatives at t: `[x, y, ẋ, ẏ, ẍ, ÿ]`.
     pub fn flat_outputs(&self, t: f64) -> [f64; 6] {
-        [
-            self.z[0].eval(t),
-            self.z[1].eval(t),
-            self.zd[0].eval(t),
-            self.zd[1].eval(t),
-            self.zdd[0].eval(t),
-            self.zdd[1].eval(t),
-        ]
+        let [[x, y], [xd, yd], [xdd, ydd]] = [&self.z, &self.zd, &self.zdd].map(|pair| Poly::eval_pair(pair, t));
+        [x, y, xd, yd, xdd, ydd]
     }
 
     /// m(t) and ṁ(t) of the factorization ż = m·q.
@@ -291,9 +290,7 @@ impl Path for FlatTrajectory {
     /// With u = t: ds/du = V = m|q|, d²s/du² = a, dθ/du = ω = (q × q̇)/|q|², d²θ/du² = ω̇.
     fn rates(&self, t: f64) -> PathRates {
         let (m, m_rate) = self.rest_factor(t);
-        let q = [self.q[0].eval(t), self.q[1].eval(t)];
-        let qd = [self.qd[0].eval(t), self.qd[1].eval(t)];
-        let qdd = [self.qdd[0].eval(t), self.qdd[1].eval(t)];
+        let [q, qd, qdd] = [&self.q, &self.qd, &self.qdd].map(|pair| Poly::eval_pair(pair, t));
         curve_rates(m, m_rate, q, qd, qdd)
     }
 }
