@@ -139,83 +139,79 @@ impl Knot {
     }
 }
 
-/// The acceleration rows of an interval: |α·ü + β·x| ≤ bound for (α, β) = (σ, σ′) [a] and
-/// (θ′, θ″) [ω̇] at its first knot a, solved for ü as q·x − reach ≤ ü ≤ q·x + reach. The end
-/// intervals also carry the rows of their far knot b: the last because no interval follows
-/// its end, the first because at a rest end (σ = 0) the near rows do not bound ü at all.
+/// The acceleration rows of an interval [a, b] of width Δu in discrete form. With ü constant,
+/// x_b = x_a + 2Δu·ü, and a row |α·ü + β·x| ≤ bound (α, β = σ, σ′ for a; θ′, θ″ for ω̇)
+/// becomes c·x_b = e·x_a ± 2Δu·bound, that is x_b ∈ [g·x_a − R, g·x_a + R]. Rows 0 and 1 are
+/// a's (a, ω̇); an end interval (N = 4) also carries b's as rows 2 and 3: the last because no
+/// interval follows its end, the first because at a rest end (σ = 0) a's rows do not bound ü.
+/// A row that does not involve x_b (c = 0) caps x_a; a row with no bound is vacuous (g = 1,
+/// R = ∞).
 #[derive(Clone, Copy)]
-struct Stage {
-    q: [f64; 4],
-    reach: [f64; 4],
-    kind: [ActiveBound; 4],
-    rows: u8,
-    /// Rows 0..near are knot a's, near..rows knot b's.
-    near: u8,
-    /// x ≤ this, from the cap, the rows with no ü term, and each pair of rows together.
+struct Stage<const N: usize> {
+    gain: [f64; N],
+    inv_gain: [f64; N],
+    span: [f64; N],
+    /// x_a ≤ this, from the cap, the rows with c = 0, and each pair of rows together.
     x_max: f64,
-    /// 2Δu: x_b = x_a + step·ü.
-    step: f64,
 }
 
-impl Stage {
-    fn new(a: &Knot, b: &Knot, limits: &Limits, both_ends: bool) -> Stage {
+impl<const N: usize> Stage<N> {
+    fn new(a: &Knot, b: &Knot, limits: &Limits) -> Self {
         let step = 2.0 * (b.u - a.u);
-        let mut stage =
-            Stage { q: [0.0; 4], reach: [0.0; 4], kind: [ActiveBound::None; 4], rows: 0, near: 0, x_max: a.cap, step };
+        let mut stage = Stage { gain: [1.0; N], inv_gain: [1.0; N], span: [f64::INFINITY; N], x_max: a.cap };
+        let bounds = [limits.a_max * step, limits.omega_dot_max * step];
         let (ra, rb) = (&a.rates, &b.rates);
-        let (accel, turn) = (ActiveBound::Acceleration, ActiveBound::TurnAcceleration);
-        stage.add_row(ra.ds_du, ra.d2s_du2, limits.a_max, accel);
-        stage.add_row(ra.dtheta_du, ra.d2theta_du2, limits.omega_dot_max, turn);
-        stage.near = stage.rows;
-        if both_ends {
-            // At b, x_b = x_a + step·ü: (α_b + step·β_b)·ü + β_b·x_a.
-            stage.add_row(rb.ds_du + step * rb.d2s_du2, rb.d2s_du2, limits.a_max, accel);
-            stage.add_row(rb.dtheta_du + step * rb.d2theta_du2, rb.d2theta_du2, limits.omega_dot_max, turn);
+        let rows = [
+            (ra.ds_du, ra.d2s_du2, rb.ds_du, rb.d2s_du2),
+            (ra.dtheta_du, ra.d2theta_du2, rb.dtheta_du, rb.d2theta_du2),
+        ];
+        for (k, (alpha_a, beta_a, alpha_b, beta_b)) in rows.into_iter().enumerate() {
+            // a: α_a·(x_b − x_a) + β_a·2Δu·x_a; b: α_b·(x_b − x_a) + β_b·2Δu·x_b.
+            stage.set_row(k, alpha_a, alpha_a - beta_a * step, bounds[k]);
+            if N == 4 {
+                stage.set_row(k + 2, alpha_b + beta_b * step, alpha_b, bounds[k]);
+            }
         }
-        // Two rows' ü intervals overlap where |q_j − q_k|·x ≤ reach_j + reach_k.
-        let rows = stage.rows as usize;
-        for j in 0..rows {
-            for k in j + 1..rows {
-                let gap = (stage.q[j] - stage.q[k]).abs();
+        // Two rows' ranges of x_b overlap where |g_j − g_k|·x_a ≤ R_j + R_k.
+        for j in 0..N {
+            for k in j + 1..N {
+                let gap = (stage.gain[j] - stage.gain[k]).abs();
                 if gap > 0.0 {
-                    stage.x_max = stage.x_max.min((stage.reach[j] + stage.reach[k]) / gap);
+                    stage.x_max = stage.x_max.min((stage.span[j] + stage.span[k]) / gap);
                 }
             }
         }
         stage
     }
 
-    /// Adds the row |α·ü + β·x| ≤ bound (none when the bound is infinite; a cap on x when
-    /// α = 0).
+    /// Sets row k to c·x_b = e·x_a ± bound (`bound` = 2Δu times the bound; none if infinite).
     #[inline(always)]
-    fn add_row(&mut self, alpha: f64, beta: f64, bound: f64, kind: ActiveBound) {
+    fn set_row(&mut self, k: usize, c: f64, e: f64, bound: f64) {
         if !bound.is_finite() {
             return;
         }
-        if alpha == 0.0 {
-            if beta != 0.0 {
-                self.x_max = self.x_max.min(bound / beta.abs());
+        if c == 0.0 {
+            if e != 0.0 {
+                self.x_max = self.x_max.min(bound / e.abs());
             }
             return;
         }
-        let inv = 1.0 / alpha;
-        let k = self.rows as usize;
-        (self.q[k], self.reach[k], self.kind[k]) = (-beta * inv, (bound * inv).abs(), kind);
-        self.rows += 1;
+        let inv_c = 1.0 / c;
+        (self.gain[k], self.inv_gain[k], self.span[k]) = (e * inv_c, c / e, bound * inv_c.abs());
     }
 
     /// The x at knot a from which some ü keeps every row and reaches `next` at knot b: the
-    /// linear program in (x, ü), reduced per row to x_b ∈ [g·x − R, g·x + R] (g = 1 + q·step,
-    /// R = reach·step) meeting `next`.
+    /// linear program in (x_a, x_b), per row x_a ∈ [(next_lo − R)/g, (next_hi + R)/g].
+    #[inline(always)]
     fn controllable(&self, next: Interval) -> Option<Interval> {
         let (mut low, mut high) = (0.0, self.x_max);
-        for k in 0..self.rows as usize {
-            let (inv_g, reach) = (1.0 / (1.0 + self.q[k] * self.step), self.reach[k] * self.step);
-            let (mut lo, mut hi) = ((next[0] - reach) * inv_g, (next[1] + reach) * inv_g);
-            if inv_g < 0.0 {
+        for k in 0..N {
+            let inv_gain = self.inv_gain[k];
+            let (mut lo, mut hi) = ((next[0] - self.span[k]) * inv_gain, (next[1] + self.span[k]) * inv_gain);
+            if inv_gain < 0.0 {
                 (lo, hi) = (hi, lo);
             }
-            // g = 0 gives inv_g = ±∞ and maybe a NaN bound, which the comparisons skip: the
+            // g = 0 gives 1/g = ±∞ and maybe a NaN bound, which the comparisons skip: the
             // range is then all or nothing, as it should be.
             if lo > low {
                 low = lo;
@@ -227,16 +223,25 @@ impl Stage {
         (low <= high * (1.0 + 1e-12) + 1e-300).then_some([low, if high > low { high } else { low }])
     }
 
-    /// The acceleration row among `rows` that is at its bound for (x, ü), or none.
-    fn active_row(&self, x: f64, accel: f64, rows: std::ops::Range<u8>) -> ActiveBound {
-        rows.map(usize::from)
-            .find(|&k| (accel - self.q[k] * x).abs() >= (1.0 - 1e-6) * self.reach[k])
-            .map_or(ActiveBound::None, |k| self.kind[k])
+    /// The largest x_b that every row allows from x_a, within `next`.
+    #[inline(always)]
+    fn reach(&self, x: f64, next: Interval) -> f64 {
+        let mut best = next[1];
+        for k in 0..N {
+            let top = self.gain[k] * x + self.span[k];
+            if top < best {
+                best = top;
+            }
+        }
+        best.max(next[0])
     }
 
-    /// The largest ü at x that keeps both rows and stays at most `next_hi` at knot b.
-    fn greatest_accel(&self, x: f64, next_hi: f64) -> f64 {
-        (0..self.rows as usize).map(|k| self.q[k] * x + self.reach[k]).fold((next_hi - x) / self.step, f64::min)
+    /// The acceleration row among `rows` at its bound from x_a to x_b, or none.
+    fn active_row(&self, x_a: f64, x_b: f64, rows: std::ops::Range<usize>) -> ActiveBound {
+        const KINDS: [ActiveBound; 2] = [ActiveBound::Acceleration, ActiveBound::TurnAcceleration];
+        rows.into_iter()
+            .find(|&k| (x_b - self.gain[k] * x_a).abs() >= (1.0 - 1e-6) * self.span[k])
+            .map_or(ActiveBound::None, |k| KINDS[k % 2])
     }
 }
 
@@ -308,18 +313,23 @@ fn solve_grid(
     sets.clear();
     sets.resize(n + 1, [0.0; 2]);
     sets[n] = last;
-    // Backward pass; the stages are kept, last first, for the forward pass.
-    let mut stages = Vec::with_capacity(n);
-    for i in (0..n).rev() {
-        let stage = Stage::new(&knots[i], &knots[i + 1], limits, i == 0 || i + 1 == n);
-        sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| {
-            Error::Infeasible(format!(
-                "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
-                knots[i].u, v_ends[1]
-            ))
-        })?;
-        stages.push(stage);
+    // Backward pass; the interior stages are kept, last first, for the forward pass.
+    let unreachable = |i: usize| {
+        Error::Infeasible(format!(
+            "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
+            knots[i].u, v_ends[1]
+        ))
+    };
+    let last_stage = Stage::<4>::new(&knots[n - 1], &knots[n], limits);
+    sets[n - 1] = last_stage.controllable(sets[n]).ok_or_else(|| unreachable(n - 1))?;
+    let mut interior = Vec::with_capacity(n - 2);
+    for i in (1..n - 1).rev() {
+        let stage = Stage::<2>::new(&knots[i], &knots[i + 1], limits);
+        sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| unreachable(i))?;
+        interior.push(stage);
     }
+    let first_stage = Stage::<4>::new(&knots[0], &knots[1], limits);
+    sets[0] = first_stage.controllable(sets[1]).ok_or_else(|| unreachable(0))?;
     let x0 = match ends[0] {
         Some(x) => x,
         None if sets[0][1].is_finite() => sets[0][1],
@@ -344,24 +354,24 @@ fn solve_grid(
         )));
     }
     // Forward, with the bound at each knot: a velocity cap, else an acceleration row at its
-    // limit (the last knot: the far rows of the last interval, in terms of that interval's
-    // start).
+    // limit (the last knot: the far rows of the last interval).
     let (mut x, mut active) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
-    let at_cap = |i: usize, x: f64| x >= knots[i].cap * (1.0 - 1e-6);
-    let mut xi = x0;
+    let bound_at = |i: usize, x: f64, row| if x >= knots[i].cap * (1.0 - 1e-6) { knots[i].cap_bound } else { row };
     x.push(x0);
-    for (i, stage) in stages.iter().rev().enumerate() {
-        let [lo, hi] = sets[i + 1];
-        let next = (xi + stage.step * stage.greatest_accel(xi, hi)).max(lo).min(hi);
-        let accel = (next - xi) / stage.step;
-        active.push(if at_cap(i, xi) { knots[i].cap_bound } else { stage.active_row(xi, accel, 0..stage.near) });
-        if i + 1 == n {
-            let far = stage.near..stage.rows;
-            active.push(if at_cap(n, next) { knots[n].cap_bound } else { stage.active_row(xi, accel, far) });
-        }
+    let mut advance = |i: usize, x_a: f64, next: f64, row| {
+        active.push(bound_at(i, x_a, row));
         x.push(next);
-        xi = next;
+        next
+    };
+    let next = first_stage.reach(x0, sets[1]);
+    let mut xi = advance(0, x0, next, first_stage.active_row(x0, next, 0..2));
+    for (i, stage) in (1..n - 1).zip(interior.iter().rev()) {
+        let next = stage.reach(xi, sets[i + 1]);
+        xi = advance(i, xi, next, stage.active_row(xi, next, 0..2));
     }
+    let next = last_stage.reach(xi, sets[n]);
+    advance(n - 1, xi, next, last_stage.active_row(xi, next, 0..2));
+    active.push(bound_at(n, next, last_stage.active_row(xi, next, 2..4)));
     Ok((x, active))
 }
 
