@@ -132,9 +132,9 @@ struct Knot {
 }
 
 impl Knot {
-    fn new(path: &dyn Path, u: f64, limits: &Limits) -> Knot {
+    fn new(path: &dyn Path, u: f64, caps: &VelocityCaps) -> Knot {
         let rates = path.rates(u);
-        let (cap, cap_bound) = velocity_cap(&rates, limits);
+        let (cap, cap_bound) = caps.at(&rates);
         Knot { u, rates, cap, cap_bound }
     }
 }
@@ -156,6 +156,7 @@ struct Stage<const N: usize> {
 }
 
 impl<const N: usize> Stage<N> {
+    #[inline(always)]
     fn new(a: &Knot, b: &Knot, limits: &Limits) -> Self {
         let step = 2.0 * (b.u - a.u);
         let mut stage = Stage { gain: [1.0; N], inv_gain: [1.0; N], span: [f64::INFINITY; N], x_max: a.cap };
@@ -245,21 +246,40 @@ impl<const N: usize> Stage<N> {
     }
 }
 
-/// Velocity cap on x at a path point, and the bound that sets it: x ≤ 1/max((σ/v_max)²,
-/// (θ′/ω_max)², ((|σ| + b|θ′|/2)/(r·w_max))²).
-fn velocity_cap(p: &PathRates, limits: &Limits) -> (f64, ActiveBound) {
-    let wheel = limits.drive.map_or(0.0, |d| {
-        (p.ds_du.abs() + 0.5 * d.track_width() * p.dtheta_du.abs()) / (d.wheel_speed_max() * d.wheel_radius())
-    });
-    let (speed, turn) = ((p.ds_du / limits.v_max).abs(), (p.dtheta_du / limits.omega_max).abs());
-    let (mut ratio, mut bound) = if turn > speed { (turn, ActiveBound::TurnRate) } else { (speed, ActiveBound::Speed) };
-    if wheel > ratio {
-        (ratio, bound) = (wheel, ActiveBound::WheelSpeed);
+/// The velocity bounds per unit of u̇: a point's cap on x is 1/max((σ/v_max)², (θ′/ω_max)²,
+/// ((|σ| + b|θ′|/2)/(r·w_max))²).
+#[derive(Clone, Copy)]
+struct VelocityCaps {
+    per_speed: f64,
+    per_turn: f64,
+    /// The wheel's ratio per |σ| and per |θ′| (zero without a drive limit).
+    per_wheel: [f64; 2],
+}
+
+impl VelocityCaps {
+    fn new(limits: &Limits) -> Self {
+        let per_wheel = limits.drive.map_or([0.0; 2], |d| {
+            let per_speed = 1.0 / (d.wheel_speed_max() * d.wheel_radius());
+            [per_speed, 0.5 * d.track_width() * per_speed]
+        });
+        VelocityCaps { per_speed: 1.0 / limits.v_max, per_turn: 1.0 / limits.omega_max, per_wheel }
     }
-    if ratio == 0.0 {
-        bound = ActiveBound::None;
+
+    /// The cap on x at a path point, and the bound that sets it.
+    fn at(&self, p: &PathRates) -> (f64, ActiveBound) {
+        let (speed, turn) = (p.ds_du.abs(), p.dtheta_du.abs());
+        let wheel = self.per_wheel[0] * speed + self.per_wheel[1] * turn;
+        let (speed, turn) = (speed * self.per_speed, turn * self.per_turn);
+        let (mut ratio, mut bound) =
+            if turn > speed { (turn, ActiveBound::TurnRate) } else { (speed, ActiveBound::Speed) };
+        if wheel > ratio {
+            (ratio, bound) = (wheel, ActiveBound::WheelSpeed);
+        }
+        if ratio == 0.0 {
+            bound = ActiveBound::None;
+        }
+        (1.0 / (ratio * ratio), bound)
     }
-    (1.0 / (ratio * ratio), bound)
 }
 
 /// The largest ratio |value|/bound at a point with x = u̇² and ü, and its bound.
@@ -399,7 +419,8 @@ pub fn time_optimal(
         end_condition(&path.rates(domain.1), v_end, "v_end")?,
     ];
     let check_between = options.between_tolerance.is_finite();
-    let mut knots: Vec<Knot> = uniform_knots(domain, options.grid).map(|u| Knot::new(path, u, limits)).collect();
+    let caps = VelocityCaps::new(limits);
+    let mut knots: Vec<Knot> = uniform_knots(domain, options.grid).map(|u| Knot::new(path, u, &caps)).collect();
     let midpoint = |a: &Knot, b: &Knot| path.rates(0.5 * (a.u + b.u));
     let mut mids: Vec<PathRates> =
         if check_between { knots.windows(2).map(|w| midpoint(&w[0], &w[1])).collect() } else { Vec::new() };
@@ -446,7 +467,7 @@ pub fn time_optimal(
                 }
                 continue;
             }
-            new_knots.extend((1..SPLIT).map(|k| Knot::new(path, a.u + (b.u - a.u) * k as f64 / SPLIT as f64, limits)));
+            new_knots.extend((1..SPLIT).map(|k| Knot::new(path, a.u + (b.u - a.u) * k as f64 / SPLIT as f64, &caps)));
             if check_between {
                 let pieces: Vec<Knot> = new_knots[start..].iter().copied().chain([b]).collect();
                 new_mids.extend(pieces.windows(2).map(|w| midpoint(&w[0], &w[1])));
