@@ -81,9 +81,15 @@ impl Poly {
         self.0.iter().rev().fold(0.0, |acc, c| acc * t + c)
     }
 
-    /// Both polynomials of a planar pair at t, in one Horner pass (the two chains side by side).
+    /// Both polynomials of a planar pair at t, by Estrin's scheme (c₀ + c₁t) + t²·((c₂ + c₃t) +
+    /// t²·(c₄ + c₅t)): half the dependent steps of Horner's, the two polynomials side by side.
     fn eval_pair(pair: &[Poly; 2], t: f64) -> [f64; 2] {
-        (0..COEFFICIENTS).rev().fold([0.0; 2], |acc, k| [acc[0] * t + pair[0].0[k], acc[1] * t + pair[1].0[k]])
+        const { assert!(COEFFICIENTS == 6) };
+        let t2 = t * t;
+        pair.map(|Poly(c)| {
+            let [low, mid, high] = [c[0] + c[1] * t, c[2] + c[3] * t, c[4] + c[5] * t];
+            low + t2 * (mid + t2 * high)
+        })
     }
 
     fn derivative(&self) -> Poly {

@@ -131,11 +131,13 @@ struct Knot {
     cap_bound: ActiveBound,
 }
 
-impl Knot {
-    fn new(path: &dyn Path, u: f64, caps: &VelocityCaps) -> Knot {
-        let rates = path.rates(u);
-        let (cap, cap_bound) = caps.at(&rates);
-        Knot { u, rates, cap, cap_bound }
+/// Appends the knots at `us` to `knots`: the path's rates first, then all their caps (two
+/// passes, so that the caps' divisions overlap instead of waiting on each point's rates).
+fn push_knots(knots: &mut Vec<Knot>, path: &dyn Path, us: impl Iterator<Item = f64>, caps: &VelocityCaps) {
+    let start = knots.len();
+    knots.extend(us.map(|u| Knot { u, rates: path.rates(u), cap: 0.0, cap_bound: ActiveBound::None }));
+    for knot in &mut knots[start..] {
+        (knot.cap, knot.cap_bound) = caps.at(&knot.rates);
     }
 }
 
@@ -234,7 +236,11 @@ impl<const N: usize> Stage<N> {
                 best = top;
             }
         }
-        best.max(next[0])
+        if best > next[0] {
+            best
+        } else {
+            next[0]
+        }
     }
 
     /// The acceleration row among `rows` at its bound from x_a to x_b, or none.
@@ -420,7 +426,8 @@ pub fn time_optimal(
     ];
     let check_between = options.between_tolerance.is_finite();
     let caps = VelocityCaps::new(limits);
-    let mut knots: Vec<Knot> = uniform_knots(domain, options.grid).map(|u| Knot::new(path, u, &caps)).collect();
+    let mut knots = Vec::with_capacity(options.grid + 1);
+    push_knots(&mut knots, path, uniform_knots(domain, options.grid), &caps);
     let midpoint = |a: &Knot, b: &Knot| path.rates(0.5 * (a.u + b.u));
     let mut mids: Vec<PathRates> =
         if check_between { knots.windows(2).map(|w| midpoint(&w[0], &w[1])).collect() } else { Vec::new() };
@@ -467,7 +474,8 @@ pub fn time_optimal(
                 }
                 continue;
             }
-            new_knots.extend((1..SPLIT).map(|k| Knot::new(path, a.u + (b.u - a.u) * k as f64 / SPLIT as f64, &caps)));
+            let inside = (1..SPLIT).map(|k| a.u + (b.u - a.u) * k as f64 / SPLIT as f64);
+            push_knots(&mut new_knots, path, inside, &caps);
             if check_between {
                 let pieces: Vec<Knot> = new_knots[start..].iter().copied().chain([b]).collect();
                 new_mids.extend(pieces.windows(2).map(|w| midpoint(&w[0], &w[1])));
