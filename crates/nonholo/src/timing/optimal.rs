@@ -179,8 +179,9 @@ impl<const N: usize> Stage<N> {
         for j in 0..N {
             for k in j + 1..N {
                 let gap = (stage.gain[j] - stage.gain[k]).abs();
-                if gap > 0.0 {
-                    stage.x_max = stage.x_max.min((stage.span[j] + stage.span[k]) / gap);
+                let overlap = (stage.span[j] + stage.span[k]) / gap;
+                if overlap < stage.x_max {
+                    stage.x_max = overlap;
                 }
             }
         }
