@@ -131,14 +131,15 @@ struct Knot {
     cap_bound: ActiveBound,
 }
 
-/// Appends the knots at `us` to `knots`: the path's rates first, then all their caps (two
-/// passes, so that the caps' divisions overlap instead of waiting on each point's rates).
+/// Appends the knots at `us` to `knots`.
 fn push_knots(knots: &mut Vec<Knot>, path: &dyn Path, us: impl Iterator<Item = f64>, caps: &VelocityCaps) {
-    let start = knots.len();
-    knots.extend(us.map(|u| Knot { u, rates: path.rates(u), cap: 0.0, cap_bound: ActiveBound::None }));
-    for knot in &mut knots[start..] {
-        (knot.cap, knot.cap_bound) = caps.at(&knot.rates);
-    }
+    let us: Vec<f64> = us.collect();
+    let mut rates = Vec::with_capacity(us.len());
+    path.extend_rates(&us, &mut rates);
+    knots.extend(us.into_iter().zip(rates).map(|(u, rates)| {
+        let (cap, cap_bound) = caps.at(&rates);
+        Knot { u, rates, cap, cap_bound }
+    }));
 }
 
 /// The acceleration rows of an interval [a, b] of width Δu in discrete form. With ü constant,
