@@ -2,7 +2,6 @@
 
 from pathlib import Path
 
-import nonholo as nh
 from nonholo.nav import navigate
 from nonholo.scenario import load_scenario
 

@@ -67,6 +67,24 @@ def test_an_obstacle_on_the_plan_makes_it_replan_around():
     assert replan.t == pytest.approx(obstacle.t, abs=scenario.period)
 
 
+def test_the_lecture_rescaling_is_the_navigators_other_timing():
+    """With timing = "lecture" every plan keeps 0.9·v_max and 0.9·omega_max at every sample but
+    ends moving (the lecture's law does not bound a); the robot still parks."""
+    scenario = dataclasses.replace(default_scenario(), timing="lecture")
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done" and m["timing"] == "lecture", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0
+    for plan in result.plans:
+        ref = plan.reference.sample(np.linspace(0.0, plan.reference.duration, 4000))
+        assert np.max(np.abs(ref.v)) <= 0.9 * scenario.robot["v_max"] * (1 + 1e-9)
+        assert np.max(np.abs(ref.omega)) <= 0.9 * scenario.robot["omega_max"] * (1 + 1e-9)
+        assert ref.v[-1] > 0.05
+    optimal = navigate(default_scenario()).plans[0].reference
+    assert optimal.sample(np.array([optimal.duration])).v[0] == pytest.approx(0.0, abs=1e-9)
+
+
 BASE = 'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n'
 
 
@@ -77,7 +95,8 @@ BASE = 'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n'
          "s.toml: missing field 'map' (a built-in map 'office', 'maze', 'parking' or a map_server YAML path)"),
         ('map = "office"\nstart = [1.0, 1.0, 0.0]\n', "s.toml: missing field 'goal' (expected [x, y, theta])"),
         (BASE + "robto = 1\n", "s.toml: unknown field 'robto'; allowed: controller, goal, map, max_time, noise, obstacles, "
-                               "park, period, replan, robot, seed, start, tolerance"),
+                               "park, period, replan, robot, seed, start, timing, tolerance"),
+        (BASE + 'timing = "fast"\n', "s.toml: timing='fast' must be one of 'optimal', 'lecture'"),
         (BASE + "[robot]\nv_max = \"fast\"\n", "s.toml: robot.v_max='fast' must be a number"),
         (BASE + "[robot]\nradiuss = 0.2\n", "s.toml: unknown field 'robot.radiuss'; allowed: a_max, margin, omega_dot_max, "
                                             "omega_max, radius, v_max"),

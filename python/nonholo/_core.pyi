@@ -158,6 +158,7 @@ class Navigator:
         omega_max: float,
         a_max: float,
         omega_dot_max: float,
+        timing: str,
         controller: str,
         gains: dict[str, object],
         park: list[float],

@@ -129,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
     result = navigate(scenario, progress=progress)
     metrics = result.metrics()
     print(f"scenario {scenario.source} on map '{scenario.map_name}', tracker {scenario.controller}, "
+          f"timing {scenario.timing}, "
           f"{time.monotonic() - started:.2f} s of compute")
     print(f"{'t [s]':>8}  plan (reason)")
     for plan in result.plans:

@@ -26,7 +26,7 @@ class Plan:
     grid_path: NDArray[np.float64]
     """The A* path, (n, 2) cell centres [m]."""
     reference: Trajectory
-    """The time-optimal reference on the smooth path (its time starts at ``t``)."""
+    """The reference on the smooth path, timed as the scenario says (its time starts at ``t``)."""
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,9 @@ class NavResult:
     """The core's summary numbers (time, final errors, driven length, time per phase)."""
 
     def metrics(self) -> dict[str, float | int | str | None]:
-        """Summary numbers of the run, with its status and the number of plans."""
-        return {"status": self.status, "failure": self.failure, **self.summary, "plans": len(self.plans),
-                "replans": len(self.plans) - 1}
+        """Summary numbers of the run, with its status, the timing law and the number of plans."""
+        return {"status": self.status, "failure": self.failure, "timing": self.scenario.timing, **self.summary,
+                "plans": len(self.plans), "replans": len(self.plans) - 1}
 
 
 def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | None = None) -> NavResult:
@@ -71,6 +71,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         omega_max=s.robot["omega_max"],
         a_max=s.robot["a_max"],
         omega_dot_max=s.robot["omega_dot_max"],
+        timing=s.timing,
         controller=s.controller,
         gains=dict(s.gains),
         park=[s.park["k1"], s.park["k2"], s.park["k3"]],

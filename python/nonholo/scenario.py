@@ -6,6 +6,7 @@
     seed = 0
     period = 0.02                   # control period [s]
     max_time = 120.0                # [s]
+    timing = "optimal"              # "optimal" (time-optimal, ends at rest) | "lecture" (the lecture's rescaling)
     [robot]    radius, margin [m], v_max [m/s], omega_max [rad/s], a_max [m/s²], omega_dot_max [rad/s²]
     [controller] kind = "flatness" | "pure_pursuit" | "lqr" | "kanayama" | "mpc", and its gains
     [park]     k1, k2, k3           # Aicardi gains
@@ -29,8 +30,9 @@ from nonholo.maps import BUILTIN, Map, builtin_map, load_map
 
 ROBOT = {"radius": 0.2, "margin": 0.05, "v_max": 0.5, "omega_max": 1.0, "a_max": 0.5, "omega_dot_max": 2.0}
 PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
-TOP = {"map", "start", "goal", "seed", "period", "max_time", "robot", "controller", "park", "noise", "replan",
-       "tolerance", "obstacles"}
+TIMINGS = ("optimal", "lecture")
+TOP = {"map", "start", "goal", "seed", "period", "max_time", "timing", "robot", "controller", "park", "noise",
+       "replan", "tolerance", "obstacles"}
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,8 @@ class Scenario:
     start: tuple[float, float, float]
     goal: tuple[float, float, float]
     robot: dict[str, float] = field(default_factory=lambda: dict(ROBOT))
+    timing: str = "optimal"
+    """How plans are timed: 'optimal' (time-optimal under all four bounds) or 'lecture'."""
     controller: str = "flatness"
     gains: dict[str, Any] = field(default_factory=dict)
     park: dict[str, float] = field(default_factory=lambda: dict(PARK))
@@ -138,6 +142,9 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     robot_table = r.table("robot")
     r.keys(robot_table, set(ROBOT), "robot")
     robot = {k: r.number(robot_table, k, "robot.", default) for k, default in ROBOT.items()}
+    timing = data.get("timing", "optimal")
+    if timing not in TIMINGS:
+        raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
     controller = r.table("controller")
     kind = controller.get("kind", "flatness")
     if kind not in TRACKERS:
@@ -167,6 +174,7 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
         start=r.vector(data, "start", 3, "[x, y, theta]"),
         goal=r.vector(data, "goal", 3, "[x, y, theta]"),
         robot=robot,
+        timing=timing,
         controller=kind,
         gains={k: v for k, v in controller.items() if k != "kind"},
         park={k: r.number(park_table, k, "park.", default) for k, default in PARK.items()},

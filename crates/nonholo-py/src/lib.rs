@@ -900,7 +900,7 @@ fn tracker_spec(kind: &str, gains: &Bound<'_, pyo3::types::PyDict>, period: f64)
 #[pymethods]
 impl Navigator {
     #[new]
-    #[pyo3(signature = (map, *, start, goal, radius, margin, v_max, omega_max, a_max, omega_dot_max, controller, gains, park, period, input_noise, measurement_noise, seed, replan_deviation, goal_tolerance, max_time, obstacles))]
+    #[pyo3(signature = (map, *, start, goal, radius, margin, v_max, omega_max, a_max, omega_dot_max, timing, controller, gains, park, period, input_noise, measurement_noise, seed, replan_deviation, goal_tolerance, max_time, obstacles))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         map: &OccupancyGrid,
@@ -912,6 +912,7 @@ impl Navigator {
         omega_max: f64,
         a_max: f64,
         omega_dot_max: f64,
+        timing: &str,
         controller: &str,
         gains: &Bound<'_, pyo3::types::PyDict>,
         park: [f64; 3],
@@ -931,6 +932,11 @@ impl Navigator {
             radius,
             margin,
             limits,
+            timing: match timing {
+                "optimal" => nav::Timing::TimeOptimal,
+                "lecture" => nav::Timing::LectureRescaling,
+                other => return Err(invalid(format!("timing='{other}' must be one of 'optimal', 'lecture'"))),
+            },
             tracker: tracker_spec(controller, gains, period)?,
             park: control::AicardiGains { k1: park[0], k2: park[1], k3: park[2] },
             period,

@@ -1,5 +1,6 @@
 //! The see-think-act loop on a map: plan (A* on the inflated map), smooth, time-scale
-//! (time-optimal within [`HEADROOM`] of the bounds, ending at rest), track, park; with a noisy
+//! (by default time-optimal within [`HEADROOM`] of the bounds, ending at rest; or the
+//! lecture's rescaling), track, park; with a noisy
 //! state estimate at the control rate, replanning when the robot strays from its plan or an
 //! obstacle appears on it. Parking is the Aicardi law until the estimate is within the
 //! position tolerance, then a turn to the goal heading; the run is done once the estimated
@@ -17,8 +18,9 @@ use crate::control::{
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::geometry::{wrap_angle, Pose};
 use crate::model::{unicycle_step_exact, ExtendedState};
+use crate::path::Path;
 use crate::plan::{astar, smooth_path, OccupancyGrid, SplinePath};
-use crate::timing::{time_optimal, Limits, OptimalOptions};
+use crate::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, PhaseProfile, TimingLaw};
 use crate::trajectory::{PathTrajectory, Trajectory};
 
 /// The plan uses this fraction of each bound; the rest is the tracker's headroom to correct.
@@ -51,6 +53,28 @@ impl TrackerSpec {
     }
 }
 
+/// How the navigator times its plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Timing {
+    /// The time-optimal law under all four bounds, ending at rest.
+    #[default]
+    TimeOptimal,
+    /// The lecture's rescaling of the constant-speed law u̇ = v_max (the spline's parameter is
+    /// its chord length) to |V| ≤ v_max and |ω| ≤ omega_max; accelerations are not bounded, and
+    /// the reference ends moving: the posture regulator brings the robot to rest.
+    LectureRescaling,
+}
+
+impl Timing {
+    /// The name a scenario uses: `"optimal"` or `"lecture"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Timing::TimeOptimal => "optimal",
+            Timing::LectureRescaling => "lecture",
+        }
+    }
+}
+
 /// An obstacle (a disc) that appears at time `t` [s].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Obstacle {
@@ -75,8 +99,10 @@ pub struct NavConfig {
     pub radius: f64,
     /// Clearance kept beyond the radius [m].
     pub margin: f64,
-    /// Bounds of the time-optimal law; the actuators saturate at v_max, omega_max and a_max.
+    /// Bounds of the plans' timing; the actuators saturate at v_max, omega_max and a_max.
     pub limits: Limits,
+    /// How plans are timed.
+    pub timing: Timing,
     /// The tracker.
     pub tracker: TrackerSpec,
     /// Gains of the posture regulator.
@@ -138,7 +164,7 @@ pub struct NavPlan {
     pub grid_path: Vec<[f64; 2]>,
     /// The smooth path.
     pub path: Arc<SplinePath>,
-    /// The time-optimal reference on it.
+    /// The reference on it, timed by [`NavConfig::timing`].
     pub reference: Arc<PathTrajectory>,
 }
 
@@ -326,9 +352,24 @@ impl Navigator {
             omega_dot_max: HEADROOM * l.omega_dot_max,
             drive: l.drive,
         };
-        let v_start = estimate[3].clamp(0.0, planned.v_max);
-        let law = time_optimal(path.as_ref(), &planned, v_start, 0.0, OptimalOptions::default())?.law;
-        let reference = Arc::new(PathTrajectory::new(path.clone(), Arc::new(law)));
+        let law: Arc<dyn TimingLaw> = match self.config.timing {
+            Timing::TimeOptimal => {
+                let v_start = estimate[3].clamp(0.0, planned.v_max);
+                Arc::new(time_optimal(path.as_ref(), &planned, v_start, 0.0, OptimalOptions::default())?.law)
+            }
+            Timing::LectureRescaling => {
+                let domain = path.domain();
+                let nominal = PhaseProfile::new(vec![domain.0, domain.1], &[planned.v_max; 2])?;
+                Arc::new(LectureRescaling::new(
+                    path.clone(),
+                    Arc::new(nominal),
+                    planned.v_max,
+                    planned.omega_max,
+                    1000,
+                )?)
+            }
+        };
+        let reference = Arc::new(PathTrajectory::new(path.clone(), law));
         let tracker = self.config.tracker.build(reference.clone(), l.v_max)?;
         let park = PostureRegulator::new(self.config.goal, self.config.park)?;
         let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
