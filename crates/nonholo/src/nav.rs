@@ -37,18 +37,27 @@ pub enum TrackerSpec {
     Lqr(LqrWeights),
     /// Kanayama's law.
     Kanayama(KanayamaGains),
-    /// Linear time-varying MPC.
+    /// Linear time-varying MPC; its input bounds are replaced by the robot's.
     Mpc(MpcSettings),
 }
 
 impl TrackerSpec {
-    fn build(&self, reference: Arc<dyn Trajectory>, v_max: f64) -> Result<Box<dyn Controller>> {
+    /// The tracker of `reference` for a robot with `limits` (the actuators' bounds).
+    fn build(&self, reference: Arc<dyn Trajectory>, limits: &Limits) -> Result<Box<dyn Controller>> {
         Ok(match *self {
-            TrackerSpec::Flatness(gains, v_min) => Box::new(FlatnessTracker::new(reference, gains, v_min, v_max)?),
+            TrackerSpec::Flatness(gains, v_min) => {
+                Box::new(FlatnessTracker::new(reference, gains, v_min, limits.v_max)?)
+            }
             TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings)?),
             TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights)?),
             TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains)?),
-            TrackerSpec::Mpc(settings) => Box::new(MpcTracker::new(reference, settings)?),
+            TrackerSpec::Mpc(settings) => {
+                let Limits { v_max, omega_max, a_max, omega_dot_max, .. } = *limits;
+                Box::new(MpcTracker::new(
+                    reference,
+                    MpcSettings { v_max, omega_max, a_max, omega_dot_max, ..settings },
+                )?)
+            }
         })
     }
 }
@@ -370,7 +379,7 @@ impl Navigator {
             }
         };
         let reference = Arc::new(PathTrajectory::new(path.clone(), law));
-        let tracker = self.config.tracker.build(reference.clone(), l.v_max)?;
+        let tracker = self.config.tracker.build(reference.clone(), &l)?;
         let park = PostureRegulator::new(self.config.goal, self.config.park)?;
         let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
         self.controller = Some((switch, self.t));
@@ -487,5 +496,28 @@ impl Navigator {
             self.step();
         }
         self.mode
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::Segment;
+
+    /// The navigator's MPC commands within the robot's bounds, not the settings' defaults:
+    /// far behind a 0.8 m/s reference it asks for the robot's 0.3 m/s, not MpcSettings' 1.0.
+    #[test]
+    fn the_mpc_tracker_takes_the_robots_bounds() {
+        let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 10.0).unwrap());
+        let law = PhaseProfile::new(vec![0.0, 10.0], &[0.8, 0.8]).unwrap();
+        let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(path, Arc::new(law)));
+        let limits =
+            Limits { v_max: 0.3, omega_max: 0.5, a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, drive: None };
+        let defaults = MpcSettings::default();
+        assert!(defaults.v_max > 0.8, "the test needs a default above the reference speed");
+        let mut tracker = TrackerSpec::Mpc(defaults).build(reference, &limits).unwrap();
+        let [v, omega] = tracker.command(1.0, &[-1.0, 0.2, 0.0, 0.3]);
+        assert!((v - 0.3).abs() < 1e-6, "V = {v}");
+        assert!(omega.abs() <= 0.5 + 1e-6, "ω = {omega}");
     }
 }
