@@ -16,13 +16,13 @@ from __future__ import annotations
 import argparse
 import heapq
 import math
+from functools import partial
 from importlib.metadata import version
 from pathlib import Path
 
+import nonholo as nh
 import numpy as np
 import pyastar2d
-
-import nonholo as nh
 from _report import machine, report, timed
 
 MOVINGAI = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
@@ -86,18 +86,19 @@ def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, in
     expansions = python_expansions = python_below = 0
     excess = []
     for start, goal in queries:
-        t, found = timed(lambda: nh._core.astar_cells(free, start, goal), repeats)
+        t, found = timed(partial(nh._core.astar_cells, free, start, goal), repeats)
         if found is None:
             continue
         _, cost, count = found
         ours_time += t
         expansions += count
         # pyastar2d takes (row, column).
-        t, path = timed(lambda: pyastar2d.astar_path(weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True), repeats)
+        peer = partial(pyastar2d.astar_path, weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True)
+        t, path = timed(peer, repeats)
         peer_time += t
         excess.append(length_under_our_rule(path[:, ::-1]) / cost - 1.0)
         if python:
-            t, (oracle, count, below) = timed(lambda: python_astar(free, start, goal, cost), 1)
+            t, (oracle, count, below) = timed(partial(python_astar, free, start, goal, cost), 1)
             python_time += t
             python_expansions += count
             python_below += below

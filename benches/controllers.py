@@ -15,9 +15,8 @@ import math
 import subprocess
 from pathlib import Path
 
-import numpy as np
-
 import nonholo as nh
+import numpy as np
 from _report import machine, report, timed
 from nonholo.suite import references
 
@@ -76,7 +75,7 @@ def per_call(command, calls: int = CALLS) -> float:
     times = [15.0 * k / calls for k in range(calls)]
 
     def run() -> None:
-        for t, state in zip(times, states):
+        for t, state in zip(times, states, strict=True):
             command(t, state)
 
     return timed(run, 5)[0] / calls
@@ -133,7 +132,7 @@ def main() -> None:
     ]
     for ref_name, reference in references().items():
         cells = []
-        for name, tracker in nh.TRACKERS.items():
+        for tracker in nh.TRACKERS.values():
             noisy = nh.simulate(tracker(reference), reference=reference, period=0.02, input_noise=(0.02, 0.05), seed=0)
             clean = nh.simulate(tracker(reference), reference=reference, period=0.02)
             cells.append(f"{100 * noisy.metrics.rms_position_error:.2f} / {100 * noisy.metrics.max_position_error:.2f} "

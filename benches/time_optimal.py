@@ -15,12 +15,12 @@ import argparse
 import math
 import statistics
 import time
+from functools import partial
 from importlib.metadata import version
 
+import nonholo as nh
 import numpy as np
 import toppra as ta
-
-import nonholo as nh
 from _report import machine, report
 
 V_MAX, OMEGA_MAX, A_MAX, OMEGA_DOT_MAX, V_END = 0.5, 1.0, 0.5, 2.0, 0.5
@@ -44,6 +44,11 @@ def toppra_solve(path, constraints, grid: int, rate_end: float) -> float:
     return float(trajectory.duration)
 
 
+def native_time(plan: nh.Trajectory, options: dict) -> float:
+    """The core's own compute time [s] of one time-optimal solve."""
+    return nh.Trajectory.time_optimal(plan, **options).compute_time
+
+
 def paired(toppra_call, native_call, repeats: int) -> tuple[float, float, float]:
     """TOPP-RA's wall time and nonholo's native time [s], measured alternately so that both see
     the same state of the shared machine: the median of each and of their ratio."""
@@ -54,7 +59,7 @@ def paired(toppra_call, native_call, repeats: int) -> tuple[float, float, float]
         toppra_call()
         elapsed = time.perf_counter() - start
         pairs.append((elapsed, statistics.median(native_call() for _ in range(9))))
-    toppra, native = zip(*pairs)
+    toppra, native = zip(*pairs, strict=True)
     return statistics.median(toppra), statistics.median(native), statistics.median(t / n for t, n in pairs)
 
 
@@ -75,8 +80,8 @@ def main() -> None:
         refined = nh.Trajectory.time_optimal(plan, **dict(bounds, grid=grid))
         native_refined = np.median([nh.Trajectory.time_optimal(plan, **dict(bounds, grid=grid)).compute_time for _ in range(31)])
         duration_toppra = toppra_solve(path, constraints, grid, rate_end)
-        time_toppra, native, ratio = paired(lambda: toppra_solve(path, constraints, grid, rate_end),
-                                            lambda: nh.Trajectory.time_optimal(plan, **same).compute_time, repeats)
+        time_toppra, native, ratio = paired(partial(toppra_solve, path, constraints, grid, rate_end),
+                                            partial(native_time, plan, same), repeats)
         rows.append((grid, duration_toppra, ours.duration, refined.duration, len(refined.knot_times) - 1,
                      time_toppra, native, ratio, native_refined, refined.between_ratio))
     lines = [
@@ -84,15 +89,18 @@ def main() -> None:
         "",
         f"Lecture path, |V| ≤ {V_MAX} m/s, |ω| ≤ {OMEGA_MAX} rad/s, |a| ≤ {A_MAX} m/s², |ω̇| ≤ {OMEGA_DOT_MAX} rad/s², "
         f"{V_END} m/s at both ends. Median times; TOPP-RA {version('toppra')} from PyPI, nonholo's native time as the core "
-        f"reports it; the two are timed alternately and the speed-up is the median of the paired ratios. {machine()}. Reproduce: `pip install toppra && python benches/time_optimal.py`.",
+        f"reports it; the two are timed alternately and the speed-up is the median of the paired ratios. {machine()}. "
+        "Reproduce: `pip install toppra && python benches/time_optimal.py`.",
         "",
-        "| grid | TOPP-RA T [s] | nonholo T, same grid [s] | ΔT | nonholo T, refined [s] (intervals) | TOPP-RA [ms] | nonholo same grid [ms] | ns/point | speed-up | nonholo refined [ms] | worst bound ratio between knots, refined |",
+        "| grid | TOPP-RA T [s] | nonholo T, same grid [s] | ΔT | nonholo T, refined [s] (intervals) | TOPP-RA [ms] "
+        "| nonholo same grid [ms] | ns/point | speed-up | nonholo refined [ms] | worst bound ratio between knots, refined |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for grid, t_ta, t_same, t_ref, n_ref, c_ta, c_same, ratio, c_ref, between in rows:
         lines.append(
             f"| {grid} | {t_ta:.5f} | {t_same:.5f} | {100 * (t_same - t_ta) / t_ta:+.3f} % | {t_ref:.5f} ({n_ref}) | "
-            f"{1e3 * c_ta:.2f} | {1e3 * c_same:.4f} | {1e9 * c_same / grid:.0f} | {ratio:.0f}× | {1e3 * c_ref:.3f} | {between:.4f} |"
+            f"{1e3 * c_ta:.2f} | {1e3 * c_same:.4f} | {1e9 * c_same / grid:.0f} | {ratio:.0f}× | {1e3 * c_ref:.3f} | "
+            f"{between:.4f} |"
         )
     report("time-optimal", lines, write=args.write)
 

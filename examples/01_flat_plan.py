@@ -2,13 +2,12 @@
 
 import math
 
-import numpy as np
-
 import nonholo as nh
+import numpy as np
 
 plan = nh.plan_flat(nh.State(0.0, 0.0, math.pi / 2, 0.0), nh.State(3.0, 2.0, 0.0, 0.0), tf=8.0)
 s = plan.sample(np.linspace(0.0, plan.duration, 9))
 print(plan)
 print(" t [s]   x [m]   y [m]  θ [rad]  V [m/s]  ω [rad/s]")
-for row in zip(s.t, s.x, s.y, s.theta, s.v, s.omega):
+for row in zip(s.t, s.x, s.y, s.theta, s.v, s.omega, strict=True):
     print("".join(f"{v:8.3f}" for v in row))

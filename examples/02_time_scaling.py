@@ -2,9 +2,8 @@
 
 import math
 
-import numpy as np
-
 import nonholo as nh
+import numpy as np
 
 plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), tf=15.0)
 scaled = plan.rescaled(v_max=0.5, omega_max=1.0)

@@ -5,10 +5,9 @@ import subprocess
 import sys
 
 import matplotlib.image
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 from conftest import ROOT
 
 

@@ -3,10 +3,9 @@ switch, and pinned errors."""
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 
 BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
 
@@ -108,7 +107,8 @@ def test_track_then_park_under_noise_ends_at_the_goal(optimal):
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, period=0.0), "period=0.0 must be > 0 [s]"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, period=100.0, duration=50.0),
          "period=100.0 must be <= duration=50.0 [s]"),
-        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, initial=(0, 0, float("nan"), 0)), "initial[2]=NaN must be finite"),
+        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, initial=(0, 0, float("nan"), 0)),
+         "initial[2]=NaN must be finite"),
     ],
 )
 def test_bad_settings_are_refused(optimal, build, message):

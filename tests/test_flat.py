@@ -3,10 +3,9 @@ problem, and the pinned errors of the API edge."""
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 
 LECTURE = dict(start=(0.0, 0.0, -math.pi / 2, 0.5), goal=(5.0, 5.0, -math.pi / 2, 0.5), tf=15.0)
 

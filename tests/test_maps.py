@@ -3,13 +3,12 @@ MovingAI benchmarks against their published optimal lengths."""
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-from PIL import Image
-
-import nonholo as nh
 from conftest import SHARED_DATA
 from nonholo.maps import builtin_map, load_map
+from PIL import Image
 
 MAPS = SHARED_DATA / "maps"
 MOVINGAI = SHARED_DATA / "movingai"

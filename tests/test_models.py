@@ -2,10 +2,9 @@
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 
 
 def test_unicycle_exact_step_is_the_arc(rng):

@@ -6,10 +6,9 @@ import json
 import subprocess
 import sys
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 from conftest import ROOT
 from nonholo.nav import navigate
 from nonholo.scenario import default_scenario, load_scenario, parse_scenario

@@ -2,10 +2,9 @@
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 
 BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
 
@@ -41,7 +40,7 @@ def test_wheel_speed_limit_of_a_drive():
     drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=11.0)
     result = lecture_plan().time_optimal(**BOUNDS, drive=drive)
     s = result.trajectory.sample(result.knot_times)
-    wheels = np.array([drive.wheel_speeds(v, w) for v, w in zip(s.v, s.omega)])
+    wheels = np.array([drive.wheel_speeds(v, w) for v, w in zip(s.v, s.omega, strict=True)])
     assert np.abs(wheels).max() <= 11.0 * (1 + 1e-9)
     assert "wheel_speed_max" in result.active
 

@@ -2,10 +2,9 @@
 
 import math
 
+import nonholo as nh
 import numpy as np
 import pytest
-
-import nonholo as nh
 
 
 def lecture_plan():

@@ -77,7 +77,8 @@ class PurePursuit(Controller):
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
     def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.1, kv: float = 2.0) -> None:
-        self.reference, self.settings = _checked_reference(reference), dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
+        self.reference = _checked_reference(reference)
+        self.settings = dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
         super().__init__()
 
     def _build(self) -> _core.Controller:

@@ -43,7 +43,7 @@ def plot_time_scaling(
     grid = fig.add_gridspec(2, 2)
     ax_path = fig.add_subplot(grid[:, 0])
     ax_v, ax_w = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
-    for (name, reference), style in zip(references.items(), ["--", "-", ":", "-."]):
+    for (name, reference), style in zip(references.items(), ["--", "-", ":", "-."], strict=False):
         s = reference.sample(np.linspace(0.0, reference.duration, samples))
         label = f"{name} (T = {reference.duration:.2f} s)"
         ax_path.plot(s.x, s.y, style, label=name)
