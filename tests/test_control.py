@@ -1,11 +1,13 @@
 """Controllers and the simulator from Python: a user's controller, independent oracles, the
 switch, and pinned errors."""
 
+import inspect
 import math
 
 import nonholo as nh
 import numpy as np
 import pytest
+from nonholo.scenario import PARK
 
 BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
 
@@ -150,3 +152,22 @@ def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
         for name, tracker in nh.TRACKERS.items():
             run = nh.simulate(tracker(reference), reference=reference, period=0.02)
             assert run.metrics.max_position_error < 0.01, (ref_name, name, run.metrics.max_position_error)
+
+
+@pytest.mark.parametrize(
+    ("controller", "kind"),
+    [(nh.FlatnessTracker, "flatness"), (nh.PurePursuit, "pure_pursuit"), (nh.LqrTracker, "lqr"),
+     (nh.KanayamaTracker, "kanayama"), (nh.MpcTracker, "mpc"), (nh.PostureRegulator, "posture")],
+)
+def test_python_defaults_are_the_cores(controller, kind):
+    """Each class's keyword defaults equal the core's `Default` settings (the signatures show
+    the numbers; this keeps them from drifting apart)."""
+    core = nh._core.controller_defaults()[kind]
+    parameters = inspect.signature(controller.__init__).parameters
+    for name, value in core.items():
+        default = parameters[name].default
+        if isinstance(value, list):
+            default, value = tuple(default), tuple(value)
+        assert default == value, name
+    if kind == "posture":
+        assert PARK == core

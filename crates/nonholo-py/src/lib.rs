@@ -386,6 +386,58 @@ fn flatness_tracker(
     Ok(Controller::wrap(control::FlatnessTracker::new(reference_of(reference), gains, v_min, v_max).map_err(to_py)?))
 }
 
+/// The core's default settings of each controller, by kind: {kind: {setting: value}}.
+#[pyfunction]
+fn controller_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
+    use pyo3::types::PyDict;
+    let all = PyDict::new(py);
+    let (f, p, l) =
+        (control::FlatnessGains::default(), control::PursuitSettings::default(), control::LqrWeights::default());
+    let (k, m, a) =
+        (control::KanayamaGains::default(), control::MpcSettings::default(), control::AicardiGains::default());
+    let flatness = PyDict::new(py);
+    for (name, value) in [("kpx", f.kpx), ("kdx", f.kdx), ("kpy", f.kpy), ("kdy", f.kdy)] {
+        flatness.set_item(name, value)?;
+    }
+    flatness.set_item("v_min", control::FlatnessTracker::DEFAULT_V_MIN)?;
+    all.set_item("flatness", flatness)?;
+    let pursuit = PyDict::new(py);
+    for (name, value) in [("lookahead", p.lookahead), ("lookahead_time", p.lookahead_time), ("kv", p.kv)] {
+        pursuit.set_item(name, value)?;
+    }
+    all.set_item("pure_pursuit", pursuit)?;
+    let lqr = PyDict::new(py);
+    lqr.set_item("q", l.q.to_vec())?;
+    lqr.set_item("r", l.r.to_vec())?;
+    lqr.set_item("period", l.period)?;
+    all.set_item("lqr", lqr)?;
+    let kanayama = PyDict::new(py);
+    for (name, value) in [("kx", k.kx), ("ky", k.ky), ("ktheta", k.ktheta)] {
+        kanayama.set_item(name, value)?;
+    }
+    all.set_item("kanayama", kanayama)?;
+    let mpc = PyDict::new(py);
+    mpc.set_item("horizon", m.horizon)?;
+    mpc.set_item("q", m.q.to_vec())?;
+    mpc.set_item("r", m.r.to_vec())?;
+    for (name, value) in [
+        ("period", m.period),
+        ("v_max", m.v_max),
+        ("omega_max", m.omega_max),
+        ("a_max", m.a_max),
+        ("omega_dot_max", m.omega_dot_max),
+    ] {
+        mpc.set_item(name, value)?;
+    }
+    all.set_item("mpc", mpc)?;
+    let posture = PyDict::new(py);
+    for (name, value) in [("k1", a.k1), ("k2", a.k2), ("k3", a.k3)] {
+        posture.set_item(name, value)?;
+    }
+    all.set_item("posture", posture)?;
+    Ok(all)
+}
+
 /// (kp, kd) for damping ratio ζ and natural frequency ω_n [rad/s].
 #[pyfunction]
 #[pyo3(signature = (*, zeta, omega_n))]
@@ -864,7 +916,7 @@ fn tracker_spec(kind: &str, gains: &Bound<'_, pyo3::types::PyDict>, period: f64)
                 kpy: get("kpy", d.kpy)?,
                 kdy: get("kdy", d.kdy)?,
             };
-            nav::TrackerSpec::Flatness(g, get("v_min", 0.05)?)
+            nav::TrackerSpec::Flatness(g, get("v_min", control::FlatnessTracker::DEFAULT_V_MIN)?)
         }
         "pure_pursuit" => {
             let d = control::PursuitSettings::default();
@@ -1035,6 +1087,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     for f in [
         wrap_pyfunction!(flatness_tracker, m)?,
         wrap_pyfunction!(flatness_gains_from_damping, m)?,
+        wrap_pyfunction!(controller_defaults, m)?,
         wrap_pyfunction!(pure_pursuit, m)?,
         wrap_pyfunction!(lqr_tracker, m)?,
         wrap_pyfunction!(kanayama_tracker, m)?,

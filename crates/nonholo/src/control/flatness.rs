@@ -65,6 +65,9 @@ pub struct FlatnessTracker {
 }
 
 impl FlatnessTracker {
+    /// The default v_min [m/s].
+    pub const DEFAULT_V_MIN: f64 = 0.05;
+
     /// A tracker of `reference` with `gains`; `v_min` [m/s] > 0 and `v_max` [m/s] > v_min
     /// (or inf) as above.
     pub fn new(reference: Reference, gains: FlatnessGains, v_min: f64, v_max: f64) -> Result<Self> {
