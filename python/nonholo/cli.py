@@ -44,9 +44,9 @@ def demo(args: argparse.Namespace) -> int:
     ).trajectory  # the robot parks at the goal: the fastest law that ends at rest
     scaled = optimal if args.timing == "optimal" else lecture
     times, states = scaled.open_loop(args.dt)
-    goal = scaled.sample(scaled.duration)
-    end_error = math.hypot(states[-1, 0] - goal.x[0], states[-1, 1] - goal.y[0])
-    heading_error = abs(wrap_angle(states[-1, 2] - goal.theta[0]))
+    end = scaled.sample(scaled.duration)
+    end_error = math.hypot(states[-1, 0] - end.x[0], states[-1, 1] - end.y[0])
+    heading_error = abs(wrap_angle(states[-1, 2] - end.theta[0]))
 
     references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal to rest": optimal}
     figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, driven=states)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -125,8 +126,8 @@ class MpcTracker(Controller):
         omega_dot_max: float = math.inf,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.settings = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r), v_max=v_max, omega_max=omega_max,
-                             a_max=a_max, omega_dot_max=omega_dot_max)
+        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r), v_max=v_max,
+                                             omega_max=omega_max, a_max=a_max, omega_dot_max=omega_dot_max)
         super().__init__()
 
     def _build(self) -> _core.Controller:
@@ -168,18 +169,19 @@ class TrackThenPark(Controller):
 
     def __init__(self, tracker: Controller, park: PostureRegulator, *, handover_time: float = 0.5,
                  handover_radius: float = 0.0) -> None:
-        if not isinstance(getattr(tracker, "reference", None), Trajectory):
+        reference = getattr(tracker, "reference", None)
+        if not isinstance(reference, Trajectory):
             raise InvalidInputError(f"tracker must be one of nonholo's trackers {sorted(TRACKERS)}, got {type(tracker).__name__}")
         if not isinstance(park, PostureRegulator):
             raise InvalidInputError(f"park must be a nonholo.PostureRegulator, got {type(park).__name__}")
-        self.tracker, self.park = tracker, park
+        self.tracker, self.park, self.reference_end = tracker, park, reference.duration
         self.handover_time, self.handover_radius = handover_time, handover_radius
         super().__init__()
 
     def _build(self) -> _core.Controller:
         return _core.track_then_park(
             self.tracker._build(), list(self.park.goal), **{k: float(v) for k, v in self.park.gains.items()},
-            reference_end=self.tracker.reference.duration, handover_time=float(self.handover_time),
+            reference_end=self.reference_end, handover_time=float(self.handover_time),
             handover_radius=float(self.handover_radius),
         )
 

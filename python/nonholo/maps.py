@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -58,7 +59,7 @@ class Map:
         return cell is not None and self.cells()[cell[1], cell[0]] == 0
 
 
-def _field(meta: dict, name: str, source: str, kind: type | tuple[type, ...], allowed: str) -> object:
+def _field(meta: dict[str, Any], name: str, source: str, kind: type | tuple[type, ...], allowed: str) -> Any:
     if name not in meta:
         raise InvalidInputError(f"{source}: missing field '{name}' ({allowed})")
     value = meta[name]

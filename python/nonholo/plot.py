@@ -138,10 +138,10 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
                     va="bottom")
     _pose_arrow(ax, s.start, "tab:green", "start")
     _pose_arrow(ax, s.goal, "tab:red", "goal")
-    m = result.metrics()
+    m = result.summary
     ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
-           title=f"{s.map_name}: {m['status']} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
-                 f"{m['final_heading_error']:.3f} rad, {m['replans']} replan(s); tracker {s.controller}")
+           title=f"{s.map_name}: {result.status} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
+                 f"{m['final_heading_error']:.3f} rad, {len(result.plans) - 1} replan(s); tracker {s.controller}")
     ax.legend(loc="upper left", fontsize="small", framealpha=0.9)
     return fig
 
@@ -157,7 +157,8 @@ def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: fl
     _draw_map(ax, result.final_map)
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]")
     trail, = ax.plot([], [], color="tab:orange", lw=1.5)
-    body = ax.add_patch(Circle((0, 0), s.robot["radius"], color="tab:orange", alpha=0.8))
+    body = Circle((0, 0), s.robot["radius"], color="tab:orange", alpha=0.8)
+    ax.add_patch(body)
     nose, = ax.plot([], [], color="k", lw=1.5)
     title = ax.set_title("")
     _pose_arrow(ax, s.goal, "tab:red", "goal")

@@ -1,13 +1,14 @@
 """The fixed suite of references on which the trackers are compared (``nonholo compare``,
-``benches/tracking.py``)."""
+``benches/controllers.py``)."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from nonholo.trajectory import Trajectory, circle, figure_eight, line, plan_flat
 
-LIMITS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
+LIMITS: dict[str, Any] = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
 """Bounds of the time-optimal references of the suite."""
 
 
