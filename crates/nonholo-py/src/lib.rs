@@ -60,19 +60,19 @@ struct Trajectory {
 
 #[pymethods]
 impl Trajectory {
-    /// Duration [s].
+    /// Duration \[s\].
     #[getter]
     fn duration(&self) -> f64 {
         self.inner.duration()
     }
 
-    /// Length of the geometric path [m].
+    /// Length of the geometric path \[m\].
     #[getter]
     fn length(&self) -> f64 {
         ArcLength::new(self.inner.path().as_ref()).length()
     }
 
-    /// Samples at the times `t` [s] (each in [0, duration]): array (n, 11) with columns
+    /// Samples at the times `t` \[s\] (each in [0, duration]): array (n, 11) with columns
     /// t, x, y, θ, V, ω, a, ẋ, ẏ, ẍ, ÿ.
     fn sample<'py>(&self, py: Python<'py>, t: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let times = t.as_slice().map_err(|_| invalid("t must be a contiguous 1-D float64 array".into()))?;
@@ -96,9 +96,9 @@ impl Trajectory {
 
     /// The time-optimal law on the same path under |V| ≤ v_max, |ω| ≤ omega_max,
     /// |a| ≤ a_max, |ω̇| ≤ omega_dot_max and the drive's wheel-speed limit, from v_start to
-    /// v_end [m/s]. Returns (trajectory, knot times [s], arc length at the knots [m], active
+    /// v_end [m/s]. Returns (trajectory, knot times \[s\], arc length at the knots \[m\], active
     /// bound names per knot, largest bound ratio between knots, refinement rounds, compute
-    /// time [s]).
+    /// time \[s\]).
     #[pyo3(signature = (*, v_max, omega_max, a_max, omega_dot_max, drive, v_start, v_end, grid, between_tolerance, switch_rounds))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn time_optimal<'py>(
@@ -174,7 +174,7 @@ impl Trajectory {
     }
 }
 
-/// Plans a flat trajectory from `start` to `goal` ([x, y, θ, V] each) arriving at `tf` [s].
+/// Plans a flat trajectory from `start` to `goal` ([x, y, θ, V] each) arriving at `tf` \[s\].
 #[pyfunction]
 #[pyo3(signature = (start, goal, tf, *, basis = "auto", rest_acceleration = None))]
 fn plan_flat(
@@ -206,7 +206,7 @@ fn constant_speed(path: impl nonholo::Path + 'static, speed: f64) -> PyResult<Tr
     Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
 }
 
-/// A straight line from (x, y) along θ, `length` [m] at `speed` [m/s].
+/// A straight line from (x, y) along θ, `length` \[m\] at `speed` [m/s].
 #[pyfunction]
 #[pyo3(signature = (x, y, theta, *, length, speed))]
 fn line(x: f64, y: f64, theta: f64, length: f64, speed: f64) -> PyResult<Trajectory> {
@@ -222,7 +222,7 @@ fn circle(cx: f64, cy: f64, radius: f64, speed: f64, laps: f64) -> PyResult<Traj
     constant_speed(arc, speed)
 }
 
-/// A figure eight of half-width `size` [m] about (cx, cy), one lap in `period` [s].
+/// A figure eight of half-width `size` \[m\] about (cx, cy), one lap in `period` \[s\].
 #[pyfunction]
 #[pyo3(signature = (cx, cy, *, size, period, laps))]
 fn figure_eight(cx: f64, cy: f64, size: f64, period: f64, laps: usize) -> PyResult<Trajectory> {
@@ -241,7 +241,7 @@ fn checked_step(dt: f64, state: &[f64], input: &[f64]) -> PyResult<()> {
     Ok(())
 }
 
-/// One unicycle step of `dt` [s] from [x, y, θ] under constant [V, ω]; method 'exact' or 'rk4'.
+/// One unicycle step of `dt` \[s\] from [x, y, θ] under constant [V, ω]; method 'exact' or 'rk4'.
 #[pyfunction]
 #[pyo3(signature = (state, input, dt, *, method = "exact"))]
 fn unicycle_step(state: Vec<f64>, input: Vec<f64>, dt: f64, method: &str) -> PyResult<[f64; 3]> {
@@ -255,7 +255,7 @@ fn unicycle_step(state: Vec<f64>, input: Vec<f64>, dt: f64, method: &str) -> PyR
     }
 }
 
-/// One extended-unicycle step of `dt` [s] from [x, y, θ, V] under constant [a, ω].
+/// One extended-unicycle step of `dt` \[s\] from [x, y, θ, V] under constant [a, ω].
 #[pyfunction]
 #[pyo3(signature = (state, input, dt, *, method = "exact"))]
 fn extended_step(state: Vec<f64>, input: Vec<f64>, dt: f64, method: &str) -> PyResult<[f64; 4]> {
@@ -269,7 +269,7 @@ fn extended_step(state: Vec<f64>, input: Vec<f64>, dt: f64, method: &str) -> PyR
     }
 }
 
-/// A differential drive: wheel radius [m], track width [m], wheel-speed limit [rad/s].
+/// A differential drive: wheel radius \[m\], track width \[m\], wheel-speed limit [rad/s].
 #[pyclass(module = "nonholo._core", frozen)]
 struct DiffDrive {
     inner: nonholo::DiffDrive,
@@ -354,7 +354,7 @@ impl Controller {
 
 #[pymethods]
 impl Controller {
-    /// The command (V [m/s], ω [rad/s]) at time t [s] for the measured [x, y, θ, V].
+    /// The command (V [m/s], ω [rad/s]) at time t \[s\] for the measured [x, y, θ, V].
     fn command(&self, t: f64, state: [f64; 4]) -> PyResult<[f64; 2]> {
         self.with(|c| c.command(t, &state))
     }
@@ -446,7 +446,7 @@ fn flatness_gains_from_damping(zeta: f64, omega_n: f64) -> PyResult<(f64, f64)> 
     Ok((g.kpx, g.kdx))
 }
 
-/// Pure pursuit with a lookahead distance [m] and time [s].
+/// Pure pursuit with a lookahead distance \[m\] and time \[s\].
 #[pyfunction]
 #[pyo3(signature = (reference, *, lookahead, lookahead_time, kv))]
 fn pure_pursuit(reference: &Trajectory, lookahead: f64, lookahead_time: f64, kv: f64) -> PyResult<Controller> {
@@ -757,7 +757,7 @@ impl OccupancyGrid {
         Array2::from_shape_vec((g.height(), g.width()), codes).expect("height rows of width").into_pyarray(py)
     }
 
-    /// The grid with cells within `radius` [m] of a blocked cell blocked.
+    /// The grid with cells within `radius` \[m\] of a blocked cell blocked.
     fn inflated(&self, radius: f64) -> PyResult<OccupancyGrid> {
         Ok(OccupancyGrid { inner: self.inner.inflated(radius).map_err(to_py)? })
     }
@@ -779,7 +779,7 @@ impl OccupancyGrid {
         Ok(self.inner.centre_of((column, row)))
     }
 
-    /// A* between world points: (points (n, 2) [m], cost [m], expansions).
+    /// A* between world points: (points (n, 2) \[m\], cost \[m\], expansions).
     fn astar<'py>(
         &self,
         py: Python<'py>,
@@ -1004,14 +1004,14 @@ impl Navigator {
         Ok(Navigator { inner: Mutex::new(navigator) })
     }
 
-    /// Steps until time t [s] or the end; returns the mode's name.
+    /// Steps until time t \[s\] or the end; returns the mode's name.
     fn run_until(&self, py: Python<'_>, t: f64) -> PyResult<&'static str> {
         let mut navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
         let navigator: &mut nav::Navigator = &mut navigator;
         Ok(py.detach(|| navigator.run_until(t)).name())
     }
 
-    /// (mode name, time [s], failure reason or None).
+    /// (mode name, time \[s\], failure reason or None).
     fn status(&self) -> PyResult<(&'static str, f64, Option<String>)> {
         let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
         Ok((navigator.mode().name(), navigator.time(), navigator.failure().map(str::to_owned)))
@@ -1027,7 +1027,7 @@ impl Navigator {
         Ok((array, steps.iter().map(|s| s.mode.name()).collect()))
     }
 
-    /// The plans: (time [s], reason, A* points (n, 2), reference) each.
+    /// The plans: (time \[s\], reason, A* points (n, 2), reference) each.
     #[allow(clippy::type_complexity)]
     fn plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<(f64, String, Bound<'py, PyArray2<f64>>, Trajectory)>> {
         let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;

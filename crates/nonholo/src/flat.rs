@@ -12,14 +12,14 @@
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::path::{curve_rates, HeadingTable, Path, PathPoint, PathRates};
 
-/// A boundary state of the extended unicycle: position [m], heading [rad], speed [m/s].
+/// A boundary state of the extended unicycle: position \[m\], heading \[rad\], speed [m/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FlatState {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad].
+    /// Heading \[rad\].
     pub theta: f64,
     /// Forward speed [m/s], ≥ 0 (flat trajectories drive forward).
     pub v: f64,
@@ -157,7 +157,7 @@ pub struct FlatTrajectory {
     heading: Option<HeadingTable>,
 }
 
-/// Plans the flat trajectory from `start` to `goal` arriving at `tf` [s].
+/// Plans the flat trajectory from `start` to `goal` arriving at `tf` \[s\].
 pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) -> Result<FlatTrajectory> {
     start.validate("start")?;
     goal.validate("goal")?;
@@ -221,7 +221,7 @@ impl FlatTrajectory {
         self.goal
     }
 
-    /// Final time t_f [s].
+    /// Final time t_f \[s\].
     pub fn tf(&self) -> f64 {
         self.tf
     }
@@ -267,7 +267,7 @@ impl FlatTrajectory {
         Ok(HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak))
     }
 
-    /// The continuous heading θ(t) [rad], θ(0) = start.θ.
+    /// The continuous heading θ(t) \[rad\], θ(0) = start.θ.
     pub fn heading(&self, t: f64) -> f64 {
         let raw = self.raw_heading(t);
         self.heading.as_ref().map_or(raw, |table| table.heading(t, raw))

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-/// Wraps an angle to [-π, π) [rad].
+/// Wraps an angle to [-π, π) \[rad\].
 pub fn wrap_angle(angle: f64) -> f64 {
     let wrapped = angle - 2.0 * PI * ((angle + PI) / (2.0 * PI)).floor();
     // Rounding can land exactly on +π; keep the half-open interval.
@@ -13,19 +13,19 @@ pub fn wrap_angle(angle: f64) -> f64 {
     }
 }
 
-/// The representative of `angle` (mod 2π) nearest to `reference` [rad]: unwrapping.
+/// The representative of `angle` (mod 2π) nearest to `reference` \[rad\]: unwrapping.
 pub fn unwrap_near(angle: f64, reference: f64) -> f64 {
     reference + wrap_angle(angle - reference)
 }
 
-/// A planar pose: position [m] and heading θ [rad].
+/// A planar pose: position \[m\] and heading θ \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad], counter-clockwise from +x.
+    /// Heading \[rad\], counter-clockwise from +x.
     pub theta: f64,
 }
 

@@ -64,26 +64,26 @@ fn exact_displacement(theta0: f64, v0: f64, a: f64, omega: f64, h: f64) -> [f64;
     [c * local[0] - s * local[1], s * local[0] + c * local[1]]
 }
 
-/// Exact unicycle step over h [s] for constant input `[V, ω]`.
+/// Exact unicycle step over h \[s\] for constant input `[V, ω]`.
 pub fn unicycle_step_exact(state: &UnicycleState, input: [f64; 2], h: f64) -> UnicycleState {
     let [v, omega] = input;
     let d = exact_displacement(state[2], v, 0.0, omega, h);
     [state[0] + d[0], state[1] + d[1], state[2] + omega * h]
 }
 
-/// RK4 unicycle step over h [s] for constant input `[V, ω]`.
+/// RK4 unicycle step over h \[s\] for constant input `[V, ω]`.
 pub fn unicycle_step_rk4(state: &UnicycleState, input: [f64; 2], h: f64) -> UnicycleState {
     rk4_step(|_, x| unicycle_rate(x, input), 0.0, state, h)
 }
 
-/// Exact extended-unicycle step over h [s] for constant input `[a, ω]`.
+/// Exact extended-unicycle step over h \[s\] for constant input `[a, ω]`.
 pub fn extended_step_exact(state: &ExtendedState, input: [f64; 2], h: f64) -> ExtendedState {
     let [a, omega] = input;
     let d = exact_displacement(state[2], state[3], a, omega, h);
     [state[0] + d[0], state[1] + d[1], state[2] + omega * h, state[3] + a * h]
 }
 
-/// RK4 extended-unicycle step over h [s] for constant input `[a, ω]`.
+/// RK4 extended-unicycle step over h \[s\] for constant input `[a, ω]`.
 pub fn extended_step_rk4(state: &ExtendedState, input: [f64; 2], h: f64) -> ExtendedState {
     rk4_step(|_, x| extended_rate(x, input), 0.0, state, h)
 }
@@ -99,7 +99,7 @@ pub struct DiffDrive {
 }
 
 impl DiffDrive {
-    /// Wheel radius [m], track width [m], wheel-speed limit [rad/s] (inf for none).
+    /// Wheel radius \[m\], track width \[m\], wheel-speed limit [rad/s] (inf for none).
     pub fn new(wheel_radius: f64, track_width: f64, wheel_speed_max: f64) -> Result<Self> {
         Ok(DiffDrive {
             wheel_radius: positive("wheel_radius", wheel_radius, "m")?,
@@ -108,12 +108,12 @@ impl DiffDrive {
         })
     }
 
-    /// Wheel radius [m].
+    /// Wheel radius \[m\].
     pub fn wheel_radius(&self) -> f64 {
         self.wheel_radius
     }
 
-    /// Track width [m].
+    /// Track width \[m\].
     pub fn track_width(&self) -> f64 {
         self.track_width
     }

@@ -84,16 +84,16 @@ impl Timing {
     }
 }
 
-/// An obstacle (a disc) that appears at time `t` [s].
+/// An obstacle (a disc) that appears at time `t` \[s\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Obstacle {
-    /// When it appears [s].
+    /// When it appears \[s\].
     pub t: f64,
-    /// Centre x [m].
+    /// Centre x \[m\].
     pub x: f64,
-    /// Centre y [m].
+    /// Centre y \[m\].
     pub y: f64,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
 }
 
@@ -104,9 +104,9 @@ pub struct NavConfig {
     pub start: Pose,
     /// Goal pose.
     pub goal: Pose,
-    /// Robot radius [m]; obstacles are inflated by radius + margin.
+    /// Robot radius \[m\]; obstacles are inflated by radius + margin.
     pub radius: f64,
-    /// Clearance kept beyond the radius [m].
+    /// Clearance kept beyond the radius \[m\].
     pub margin: f64,
     /// Bounds of the plans' timing; the actuators saturate at v_max, omega_max and a_max.
     pub limits: Limits,
@@ -116,19 +116,19 @@ pub struct NavConfig {
     pub tracker: TrackerSpec,
     /// Gains of the posture regulator.
     pub park: AicardiGains,
-    /// Control period [s].
+    /// Control period \[s\].
     pub period: f64,
     /// Input noise (σ_V [m/s], σ_ω [rad/s]).
     pub input_noise: [f64; 2],
-    /// Noise of the state estimate (σ_x, σ_y [m], σ_θ [rad], σ_V [m/s]).
+    /// Noise of the state estimate (σ_x, σ_y \[m\], σ_θ \[rad\], σ_V [m/s]).
     pub measurement_noise: [f64; 4],
     /// Seed of the noise.
     pub seed: u64,
-    /// Replan when the estimate strays this far from the plan [m].
+    /// Replan when the estimate strays this far from the plan \[m\].
     pub replan_deviation: f64,
-    /// Done within (position [m], heading [rad]) of the goal, at rest.
+    /// Done within (position \[m\], heading \[rad\]) of the goal, at rest.
     pub goal_tolerance: [f64; 2],
-    /// Give up after this long [s].
+    /// Give up after this long \[s\].
     pub max_time: f64,
     /// Obstacles that appear during the run.
     pub obstacles: Vec<Obstacle>,
@@ -165,7 +165,7 @@ impl NavMode {
 /// A plan the navigator made.
 #[derive(Clone)]
 pub struct NavPlan {
-    /// When it was made [s].
+    /// When it was made \[s\].
     pub t: f64,
     /// Why: "start", "strayed 0.31 m from the plan", "obstacle on the plan".
     pub reason: String,
@@ -180,7 +180,7 @@ pub struct NavPlan {
 /// One control period of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NavStep {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// True state.
     pub state: ExtendedState,
@@ -195,15 +195,15 @@ pub struct NavStep {
 /// Summary numbers of a run, from the true states.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NavMetrics {
-    /// Final distance to the goal [m].
+    /// Final distance to the goal \[m\].
     pub final_position_error: f64,
-    /// Final |wrapped heading error| [rad].
+    /// Final |wrapped heading error| \[rad\].
     pub final_heading_error: f64,
-    /// Length of the driven path [m].
+    /// Length of the driven path \[m\].
     pub driven_length: f64,
-    /// Time spent tracking (planning ticks included) [s].
+    /// Time spent tracking (planning ticks included) \[s\].
     pub time_tracking: f64,
-    /// Time spent parking [s].
+    /// Time spent parking \[s\].
     pub time_parking: f64,
 }
 
@@ -288,7 +288,7 @@ impl Navigator {
         self.mode
     }
 
-    /// The time [s].
+    /// The time \[s\].
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -490,7 +490,7 @@ impl Navigator {
         self.mode
     }
 
-    /// Steps until time `t` [s] or the end of the run; returns the mode.
+    /// Steps until time `t` \[s\] or the end of the run; returns the mode.
     pub fn run_until(&mut self, t: f64) -> NavMode {
         while self.t < t && !matches!(self.mode, NavMode::Done | NavMode::Failed) {
             self.step();

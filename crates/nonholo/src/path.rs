@@ -12,11 +12,11 @@ use crate::quadrature::{uniform_knots, Cumulative};
 /// A point of a path with the derivatives a timing law needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PathPoint {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading θ [rad], continuous along the path.
+    /// Heading θ \[rad\], continuous along the path.
     pub theta: f64,
     /// ds/du, s the arc length [m per unit of u].
     pub ds_du: f64,
@@ -104,7 +104,7 @@ pub fn curve_point(d: [[f64; 2]; 4], heading: &HeadingTable, u: f64) -> PathPoin
 }
 
 /// The heading table of a regular curve given by its derivatives `[z, ż, z̈, z⃛](u)`, from
-/// `start` [rad]; its turn rate is bounded from `samples` uniform samples.
+/// `start` \[rad\]; its turn rate is bounded from `samples` uniform samples.
 pub fn curve_heading(
     derivatives: &dyn Fn(f64) -> [[f64; 2]; 4],
     domain: (f64, f64),
@@ -133,7 +133,7 @@ pub struct HeadingTable {
 }
 
 impl HeadingTable {
-    /// The table of `raw(u)` (an atan2 in (−π, π]) unwrapped from `start` [rad] at u0;
+    /// The table of `raw(u)` (an atan2 in (−π, π]) unwrapped from `start` \[rad\] at u0;
     /// `max_rate` bounds |dθ/du| on the domain.
     pub fn new(domain: (f64, f64), start: f64, raw: &dyn Fn(f64) -> f64, max_rate: f64) -> Self {
         let span = domain.1 - domain.0;
@@ -147,7 +147,7 @@ impl HeadingTable {
         HeadingTable { domain, knots }
     }
 
-    /// The continuous heading at u whose atan2 value is `raw` [rad].
+    /// The continuous heading at u whose atan2 value is `raw` \[rad\].
     pub fn heading(&self, u: f64, raw: f64) -> f64 {
         let n = self.knots.len() - 1;
         let position = ((u - self.domain.0) / (self.domain.1 - self.domain.0) * n as f64).clamp(0.0, n as f64);
@@ -169,7 +169,7 @@ pub struct FigureEight {
 }
 
 impl FigureEight {
-    /// A figure eight of half-width `size` [m] > 0 run in `period` [s] > 0, `laps` ≥ 1 times.
+    /// A figure eight of half-width `size` \[m\] > 0 run in `period` \[s\] > 0, `laps` ≥ 1 times.
     pub fn new(centre: [f64; 2], size: f64, period: f64, laps: usize) -> Result<Self> {
         positive("size", size, "m")?;
         positive("period", period, "s")?;
@@ -220,7 +220,7 @@ impl Path for FigureEight {
     }
 }
 
-/// A straight segment by arc length, from (x, y) along heading θ for `length` [m].
+/// A straight segment by arc length, from (x, y) along heading θ for `length` \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     x: f64,
@@ -230,7 +230,7 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// A segment of `length` [m] > 0 from (x, y) [m] along θ [rad].
+    /// A segment of `length` \[m\] > 0 from (x, y) \[m\] along θ \[rad\].
     pub fn new(x: f64, y: f64, theta: f64, length: f64) -> Result<Self> {
         Ok(Segment { x, y, theta, length: positive("length", length, "m")? })
     }
@@ -248,8 +248,8 @@ impl Path for Segment {
     }
 }
 
-/// A circular arc by arc length: centre, radius [m], start angle on the circle [rad] and
-/// signed swept angle [rad] (> 0 counter-clockwise).
+/// A circular arc by arc length: centre, radius \[m\], start angle on the circle \[rad\] and
+/// signed swept angle \[rad\] (> 0 counter-clockwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CircularArc {
     centre: [f64; 2],
@@ -259,7 +259,7 @@ pub struct CircularArc {
 }
 
 impl CircularArc {
-    /// An arc of `radius` > 0 [m] sweeping `sweep` ≠ 0 [rad] from `start_angle` [rad].
+    /// An arc of `radius` > 0 \[m\] sweeping `sweep` ≠ 0 \[rad\] from `start_angle` \[rad\].
     pub fn new(centre: [f64; 2], radius: f64, start_angle: f64, sweep: f64) -> Result<Self> {
         positive("radius", radius, "m")?;
         if !(sweep.is_finite() && sweep != 0.0) {
@@ -306,17 +306,17 @@ impl ArcLength {
         ArcLength { table: Cumulative::new(&|u| path.rates(u).ds_du, path.domain(), Self::INTERVALS) }
     }
 
-    /// Total length L [m].
+    /// Total length L \[m\].
     pub fn length(&self) -> f64 {
         self.table.total()
     }
 
-    /// s(u) [m].
+    /// s(u) \[m\].
     pub fn s_at(&self, path: &dyn Path, u: f64) -> f64 {
         self.table.at(&|u| path.rates(u).ds_du, u)
     }
 
-    /// u(s): the parameter at arc length s [m].
+    /// u(s): the parameter at arc length s \[m\].
     pub fn u_at(&self, path: &dyn Path, s: f64) -> f64 {
         self.table.inverse(&|u| path.rates(u).ds_du, s)
     }

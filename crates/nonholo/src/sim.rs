@@ -54,14 +54,14 @@ pub fn open_loop_extended(reference: &dyn Trajectory, dt: f64) -> Result<(Vec<f6
 /// infinite.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoopOptions {
-    /// Control period [s]: the command is held (zero-order hold) for one period, during which
+    /// Control period \[s\]: the command is held (zero-order hold) for one period, during which
     /// the unicycle is integrated exactly; the last period ends at `duration`.
     pub period: f64,
-    /// Length of the run [s].
+    /// Length of the run \[s\].
     pub duration: f64,
     /// Standard deviation of the noise added to the applied (V [m/s], ω [rad/s]).
     pub input_noise: [f64; 2],
-    /// Standard deviation of the noise on the measured (x, y [m], θ [rad], V [m/s]).
+    /// Standard deviation of the noise on the measured (x, y \[m\], θ \[rad\], V [m/s]).
     pub measurement_noise: [f64; 4],
     /// |V| ≤ v_max [m/s] of the actuators.
     pub v_max: f64,
@@ -74,7 +74,7 @@ pub struct ClosedLoopOptions {
     pub delay: usize,
     /// Seed of the noise.
     pub seed: u64,
-    /// Stop once within (position [m], heading [rad]) of the goal at a speed below
+    /// Stop once within (position \[m\], heading \[rad\]) of the goal at a speed below
     /// 0.01 m/s and 0.01 rad/s, if set.
     pub stop_at_goal: Option<[f64; 2]>,
 }
@@ -99,7 +99,7 @@ impl Default for ClosedLoopOptions {
 /// One period of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
-    /// Time at the start of the period [s].
+    /// Time at the start of the period \[s\].
     pub t: f64,
     /// True state `[x, y, θ, V]` (V: the speed applied in the previous period).
     pub state: ExtendedState,
@@ -116,19 +116,19 @@ pub struct Step {
 /// Metrics of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
-    /// RMS of the distance to the reference [m] (to its final pose after its end).
+    /// RMS of the distance to the reference \[m\] (to its final pose after its end).
     pub rms_position_error: f64,
-    /// Largest distance to the reference [m].
+    /// Largest distance to the reference \[m\].
     pub max_position_error: f64,
-    /// RMS of the wrapped heading error [rad].
+    /// RMS of the wrapped heading error \[rad\].
     pub rms_heading_error: f64,
-    /// Largest |heading error| [rad].
+    /// Largest |heading error| \[rad\].
     pub max_heading_error: f64,
-    /// Distance from the final position to the goal [m].
+    /// Distance from the final position to the goal \[m\].
     pub final_position_error: f64,
-    /// |wrapped final heading − goal heading| [rad].
+    /// |wrapped final heading − goal heading| \[rad\].
     pub final_heading_error: f64,
-    /// First time from which the robot stays within the goal tolerance [s]; NaN if never.
+    /// First time from which the robot stays within the goal tolerance \[s\]; NaN if never.
     pub time_to_goal: f64,
     /// ∫ (V² + ω²) dt of the applied command [m²/s, rad²/s].
     pub control_effort: f64,
@@ -238,7 +238,7 @@ pub fn closed_loop(
     Ok(ClosedLoop { steps: record, metrics, stopped_at_goal: stopped })
 }
 
-/// The distance [m] and the |wrapped heading difference| [rad] from a state to a reference
+/// The distance \[m\] and the |wrapped heading difference| \[rad\] from a state to a reference
 /// sample.
 pub fn tracking_errors(state: &ExtendedState, reference: &Sample) -> [f64; 2] {
     [(state[0] - reference.x).hypot(state[1] - reference.y), wrap_angle(state[2] - reference.theta).abs()]

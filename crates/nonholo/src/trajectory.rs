@@ -10,13 +10,13 @@ use crate::timing::{PhaseProfile, TimingLaw};
 /// A reference sample: pose, inputs and flat-output derivatives at time t.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad], continuous.
+    /// Heading \[rad\], continuous.
     pub theta: f64,
     /// Forward speed V [m/s].
     pub v: f64,
@@ -67,9 +67,9 @@ impl Sample {
 
 /// A time-parameterized reference on [0, duration].
 pub trait Trajectory: Send + Sync {
-    /// Duration [s].
+    /// Duration \[s\].
     fn duration(&self) -> f64;
-    /// The sample at t [s], t clamped to [0, duration].
+    /// The sample at t \[s\], t clamped to [0, duration].
     fn sample(&self, t: f64) -> Sample;
 
     /// The samples at `times`, each of which must be finite and in [0, duration].

@@ -12,7 +12,7 @@ use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::{positive, Result};
 use crate::model::ExtendedState;
 
-/// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` [s] (explicit Euler) along
+/// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` \[s\] (explicit Euler) along
 /// a reference moving at V_d [m/s], ω_d [rad/s].
 pub fn error_dynamics(v_d: f64, omega_d: f64, dt: f64) -> (Matrix3<f64>, Matrix3x2<f64>) {
     let a = Matrix3::new(1.0, omega_d * dt, 0.0, -omega_d * dt, 1.0, v_d * dt, 0.0, 0.0, 1.0);
@@ -29,11 +29,11 @@ pub fn tracking_error(reference: &crate::trajectory::Sample, state: &ExtendedSta
 /// Weights of the quadratic cost Σ eᵀQe + δuᵀRδu (diagonal), and the control period.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LqrWeights {
-    /// Q diagonal on (e_x [m], e_y [m], e_θ [rad]).
+    /// Q diagonal on (e_x \[m\], e_y \[m\], e_θ \[rad\]).
     pub q: [f64; 3],
     /// R diagonal on (δV [m/s], δω [rad/s]).
     pub r: [f64; 2],
-    /// Control period [s] at which the gains are scheduled.
+    /// Control period \[s\] at which the gains are scheduled.
     pub period: f64,
 }
 
@@ -51,7 +51,7 @@ pub struct LqrTracker {
 }
 
 impl LqrTracker {
-    /// Computes the gain schedule along `reference` (weights > 0, period > 0 [s]).
+    /// Computes the gain schedule along `reference` (weights > 0, period > 0 \[s\]).
     pub fn new(reference: Reference, weights: LqrWeights) -> Result<Self> {
         for (i, &q) in weights.q.iter().enumerate() {
             gain(&format!("q[{i}]"), q)?;
@@ -78,7 +78,7 @@ impl LqrTracker {
         Ok(LqrTracker { reference, period, gains })
     }
 
-    /// The gain K at time t [s].
+    /// The gain K at time t \[s\].
     pub fn gain_at(&self, t: f64) -> Matrix2x3<f64> {
         let k = ((t.max(0.0) / self.period) as usize).min(self.gains.len() - 1);
         self.gains[k]

@@ -32,7 +32,7 @@ pub use switch::{Mode, TrackThenPark};
 
 /// The controller protocol.
 pub trait Controller: Send {
-    /// The command `[V [m/s], ω [rad/s]]` at time t [s] for the measured state
+    /// The command `[V [m/s], ω [rad/s]]` at time t \[s\] for the measured state
     /// `[x, y, θ, V]`.
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2];
     /// Forgets any internal state (integrators, previous commands, the switch's mode).

@@ -23,9 +23,9 @@ use crate::model::ExtendedState;
 pub struct MpcSettings {
     /// Horizon N ≥ 1 [control periods].
     pub horizon: usize,
-    /// Control period = prediction step [s].
+    /// Control period = prediction step \[s\].
     pub period: f64,
-    /// Q diagonal on (e_x [m], e_y [m], e_θ [rad]).
+    /// Q diagonal on (e_x \[m\], e_y \[m\], e_θ \[rad\]).
     pub q: [f64; 3],
     /// R diagonal on (δV, δω).
     pub r: [f64; 2],

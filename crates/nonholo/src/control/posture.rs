@@ -39,7 +39,7 @@ fn sinc(alpha: f64) -> f64 {
     }
 }
 
-/// The polar coordinates (ρ [m], α [rad], δ [rad]) of a pose with respect to `goal`.
+/// The polar coordinates (ρ \[m\], α \[rad\], δ \[rad\]) of a pose with respect to `goal`.
 pub fn polar(state: &ExtendedState, goal: &Pose) -> [f64; 3] {
     let p = pose_of_state(state).relative_to(goal);
     let rho = p.x.hypot(p.y);

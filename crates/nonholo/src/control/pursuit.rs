@@ -10,9 +10,9 @@ use crate::model::ExtendedState;
 /// Settings of pure pursuit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PursuitSettings {
-    /// Smallest distance [m] from the robot to the target point.
+    /// Smallest distance \[m\] from the robot to the target point.
     pub lookahead: f64,
-    /// The target is at least this far ahead in time of the reference point [s].
+    /// The target is at least this far ahead in time of the reference point \[s\].
     pub lookahead_time: f64,
     /// Gain on the longitudinal error [1/s].
     pub kv: f64,
@@ -30,11 +30,11 @@ pub struct PurePursuit {
     settings: PursuitSettings,
 }
 
-/// Steps of the forward search for the target point, over the reference's time [s].
+/// Steps of the forward search for the target point, over the reference's time \[s\].
 const SEARCH_STEP: f64 = 0.02;
 
 impl PurePursuit {
-    /// A tracker of `reference`; lookahead > 0 [m], lookahead_time ≥ 0 [s], kv > 0 [1/s].
+    /// A tracker of `reference`; lookahead > 0 \[m\], lookahead_time ≥ 0 \[s\], kv > 0 [1/s].
     pub fn new(reference: Reference, settings: PursuitSettings) -> Result<Self> {
         gain("lookahead", settings.lookahead)?;
         non_negative("lookahead_time", settings.lookahead_time, "s")?;

@@ -25,8 +25,8 @@ pub struct TrackThenPark {
 }
 
 impl TrackThenPark {
-    /// Hands over from `tracker` to `park` at t ≥ reference_end − handover_time [s] or when
-    /// the robot is within handover_radius [m] of the goal (0 switches that test off).
+    /// Hands over from `tracker` to `park` at t ≥ reference_end − handover_time \[s\] or when
+    /// the robot is within handover_radius \[m\] of the goal (0 switches that test off).
     pub fn new(
         tracker: Box<dyn Controller>,
         park: PostureRegulator,

@@ -48,8 +48,8 @@ pub struct OccupancyGrid {
 }
 
 impl OccupancyGrid {
-    /// A grid of `width` × `height` cells (row-major, row 0 the lowest y), `resolution` [m]
-    /// per cell, its cell (0, 0) corner at `origin` (x [m], y [m], yaw [rad]).
+    /// A grid of `width` × `height` cells (row-major, row 0 the lowest y), `resolution` \[m\]
+    /// per cell, its cell (0, 0) corner at `origin` (x \[m\], y \[m\], yaw \[rad\]).
     pub fn new(width: usize, height: usize, resolution: f64, origin: Pose, cells: Vec<Occupancy>) -> Result<Self> {
         if width == 0 || height == 0 {
             return Err(Error::InvalidInput {
@@ -121,12 +121,12 @@ impl OccupancyGrid {
         OccupancyGrid::new(width, height, resolution, origin, cells)
     }
 
-    /// Width [cells].
+    /// Width \[cells\].
     pub fn width(&self) -> usize {
         self.width
     }
 
-    /// Height [cells].
+    /// Height \[cells\].
     pub fn height(&self) -> usize {
         self.height
     }
@@ -180,7 +180,7 @@ impl OccupancyGrid {
         self.cell_of(x, y).is_some_and(|cell| self.is_free(cell))
     }
 
-    /// The grid with every cell within `radius` [m] of a blocked cell's centre blocked
+    /// The grid with every cell within `radius` \[m\] of a blocked cell's centre blocked
     /// (occupied and unknown cells grow; cells beyond the map edge count as blocked too).
     pub fn inflated(&self, radius: f64) -> Result<Self> {
         crate::error::non_negative("radius", radius, "m")?;
@@ -213,7 +213,7 @@ impl OccupancyGrid {
         OccupancyGrid::new(self.width, self.height, self.resolution, self.origin, cells)
     }
 
-    /// The grid with a disc of `radius` [m] about (x, y) marked occupied (an obstacle that
+    /// The grid with a disc of `radius` \[m\] about (x, y) marked occupied (an obstacle that
     /// appears).
     pub fn with_disc(&self, x: f64, y: f64, radius: f64) -> Self {
         let mut grid = self.clone();

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::path::{curve_heading, curve_point, curve_rates, HeadingTable, Path, PathPoint, PathRates};
 use crate::quadrature::uniform_knots;
 
-/// A C² cubic spline through waypoints, parameterized by chord length u [m], with the
+/// A C² cubic spline through waypoints, parameterized by chord length u \[m\], with the
 /// tangent at each end given by a heading (a clamped spline).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SplinePath {
@@ -23,7 +23,7 @@ pub struct SplinePath {
 
 impl SplinePath {
     /// The clamped spline through `points` (≥ 2, consecutive ones distinct) leaving along
-    /// `start_heading` and arriving along `goal_heading` [rad].
+    /// `start_heading` and arriving along `goal_heading` \[rad\].
     pub fn new(points: Vec<[f64; 2]>, start_heading: f64, goal_heading: f64) -> Result<Self> {
         if points.len() < 2 {
             return Err(Error::invalid("points", points.len() as f64, ">= 2 waypoints"));

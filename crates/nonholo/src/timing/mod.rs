@@ -15,9 +15,9 @@ use crate::quadrature::{uniform_knots, Cumulative};
 
 /// A monotone timing law t ↦ u(t) on [0, duration].
 pub trait TimingLaw: Send + Sync {
-    /// Duration T [s].
+    /// Duration T \[s\].
     fn duration(&self) -> f64;
-    /// `[u, u̇, ü]` at time t [s], t clamped to [0, T].
+    /// `[u, u̇, ü]` at time t \[s\], t clamped to [0, T].
     fn at_time(&self, t: f64) -> [f64; 3];
     /// `[u̇, ü]` as functions of the path parameter u (the phase-plane profile).
     fn phase_at(&self, u: f64) -> [f64; 2];
@@ -83,7 +83,7 @@ impl PhaseProfile {
         &self.u
     }
 
-    /// Times t_k at the knots [s].
+    /// Times t_k at the knots \[s\].
     pub fn knot_times(&self) -> &[f64] {
         &self.t
     }
@@ -122,7 +122,7 @@ pub struct UniformLaw {
 }
 
 impl UniformLaw {
-    /// The uniform law over `duration` [s]. Refused on a path whose parameterization comes to
+    /// The uniform law over `duration` \[s\]. Refused on a path whose parameterization comes to
     /// rest (ds/du = 0), where a constant speed needs an unbounded ω.
     pub fn new(path: Arc<dyn Path>, duration: f64) -> Result<Self> {
         positive("duration", duration, "s")?;
