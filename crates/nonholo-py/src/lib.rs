@@ -909,7 +909,8 @@ fn tracker_spec(kind: &str, gains: &Bound<'_, pyo3::types::PyDict>, period: f64)
     };
     Ok(match kind {
         "flatness" => {
-            let d = control::FlatnessGains::from_damping(1.0, 1.5).map_err(to_py)?;
+            let (zeta, omega_n) = nav::FLATNESS_DAMPING;
+            let d = control::FlatnessGains::from_damping(zeta, omega_n).map_err(to_py)?;
             let g = control::FlatnessGains {
                 kpx: get("kpx", d.kpx)?,
                 kdx: get("kdx", d.kdx)?,

@@ -26,6 +26,10 @@ use crate::trajectory::{PathTrajectory, Trajectory};
 /// The plan uses this fraction of each bound; the rest is the tracker's headroom to correct.
 pub const HEADROOM: f64 = 0.9;
 
+/// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
+/// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
+pub const FLATNESS_DAMPING: (f64, f64) = (1.0, 1.5);
+
 /// Which tracker follows the plan, with its settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TrackerSpec {
