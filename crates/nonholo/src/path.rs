@@ -63,6 +63,7 @@ pub trait Path: Send + Sync {
     fn rates(&self, u: f64) -> PathRates {
         self.point(u).rates()
     }
+
     /// The derivatives at each parameter of `u`, appended to `out` (one dynamic call for all).
     fn extend_rates(&self, u: &[f64], out: &mut Vec<PathRates>) {
         out.extend(u.iter().map(|&u| self.rates(u)));

@@ -145,10 +145,10 @@ fn push_knots(knots: &mut Vec<Knot>, path: &dyn Path, us: impl Iterator<Item = f
 /// The acceleration rows of an interval [a, b] of width Δu in discrete form. With ü constant,
 /// x_b = x_a + 2Δu·ü, and a row |α·ü + β·x| ≤ bound (α, β = σ, σ′ for a; θ′, θ″ for ω̇)
 /// becomes c·x_b = e·x_a ± 2Δu·bound, that is x_b ∈ [g·x_a − R, g·x_a + R]. Rows 0 and 1 are
-/// a's (a, ω̇); an end interval (N = 4) also carries b's as rows 2 and 3: the last because no
-/// interval follows its end, the first because at a rest end (σ = 0) a's rows do not bound ü.
-/// A row that does not involve x_b (c = 0) caps x_a; a row with no bound is vacuous (g = 1,
-/// R = ∞).
+/// knot a's (acceleration, turn acceleration); an end interval (N = 4) also carries b's as
+/// rows 2 and 3: the last because no interval follows its end, the first because at a rest
+/// end (σ = 0) a's rows do not bound ü. A row that does not involve x_b (c = 0) caps x_a; a
+/// row with no bound is vacuous (g = 1, R = ∞).
 #[derive(Clone, Copy)]
 struct Stage<const N: usize> {
     gain: [f64; N],
