@@ -395,46 +395,39 @@ fn controller_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict
         (control::FlatnessGains::default(), control::PursuitSettings::default(), control::LqrWeights::default());
     let (k, m, a) =
         (control::KanayamaGains::default(), control::MpcSettings::default(), control::AicardiGains::default());
-    let flatness = PyDict::new(py);
-    for (name, value) in [("kpx", f.kpx), ("kdx", f.kdx), ("kpy", f.kpy), ("kdy", f.kdy)] {
-        flatness.set_item(name, value)?;
-    }
-    flatness.set_item("v_min", control::FlatnessTracker::DEFAULT_V_MIN)?;
-    all.set_item("flatness", flatness)?;
-    let pursuit = PyDict::new(py);
-    for (name, value) in [("lookahead", p.lookahead), ("lookahead_time", p.lookahead_time), ("kv", p.kv)] {
-        pursuit.set_item(name, value)?;
-    }
-    all.set_item("pure_pursuit", pursuit)?;
-    let lqr = PyDict::new(py);
+    let table = |pairs: &[(&str, f64)]| -> PyResult<Bound<'_, PyDict>> {
+        let dict = PyDict::new(py);
+        for &(name, value) in pairs {
+            dict.set_item(name, value)?;
+        }
+        Ok(dict)
+    };
+    let v_min = control::FlatnessTracker::DEFAULT_V_MIN;
+    all.set_item(
+        "flatness",
+        table(&[("kpx", f.kpx), ("kdx", f.kdx), ("kpy", f.kpy), ("kdy", f.kdy), ("v_min", v_min)])?,
+    )?;
+    all.set_item(
+        "pure_pursuit",
+        table(&[("lookahead", p.lookahead), ("lookahead_time", p.lookahead_time), ("kv", p.kv)])?,
+    )?;
+    let lqr = table(&[("period", l.period)])?;
     lqr.set_item("q", l.q.to_vec())?;
     lqr.set_item("r", l.r.to_vec())?;
-    lqr.set_item("period", l.period)?;
     all.set_item("lqr", lqr)?;
-    let kanayama = PyDict::new(py);
-    for (name, value) in [("kx", k.kx), ("ky", k.ky), ("ktheta", k.ktheta)] {
-        kanayama.set_item(name, value)?;
-    }
-    all.set_item("kanayama", kanayama)?;
-    let mpc = PyDict::new(py);
-    mpc.set_item("horizon", m.horizon)?;
-    mpc.set_item("q", m.q.to_vec())?;
-    mpc.set_item("r", m.r.to_vec())?;
-    for (name, value) in [
+    all.set_item("kanayama", table(&[("kx", k.kx), ("ky", k.ky), ("ktheta", k.ktheta)])?)?;
+    let mpc = table(&[
         ("period", m.period),
         ("v_max", m.v_max),
         ("omega_max", m.omega_max),
         ("a_max", m.a_max),
         ("omega_dot_max", m.omega_dot_max),
-    ] {
-        mpc.set_item(name, value)?;
-    }
+    ])?;
+    mpc.set_item("horizon", m.horizon)?;
+    mpc.set_item("q", m.q.to_vec())?;
+    mpc.set_item("r", m.r.to_vec())?;
     all.set_item("mpc", mpc)?;
-    let posture = PyDict::new(py);
-    for (name, value) in [("k1", a.k1), ("k2", a.k2), ("k3", a.k3)] {
-        posture.set_item(name, value)?;
-    }
-    all.set_item("posture", posture)?;
+    all.set_item("posture", table(&[("k1", a.k1), ("k2", a.k2), ("k3", a.k3)])?)?;
     Ok(all)
 }
 
