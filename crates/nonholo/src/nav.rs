@@ -41,7 +41,8 @@ pub enum TrackerSpec {
     Lqr(LqrWeights),
     /// Kanayama's law.
     Kanayama(KanayamaGains),
-    /// Linear time-varying MPC; its input bounds are replaced by the robot's.
+    /// Linear time-varying MPC; its input bounds are replaced by the robot's, its prediction step
+    /// is its own.
     Mpc(MpcSettings),
 }
 

@@ -23,7 +23,8 @@ use crate::model::ExtendedState;
 pub struct MpcSettings {
     /// Horizon N ≥ 1 [control periods].
     pub horizon: usize,
-    /// Control period = prediction step \[s\].
+    /// Prediction step \[s\]; the rate bounds hold per step. Best equal to the period the
+    /// tracker runs at (the navigator keeps this, longer, step for a longer preview).
     pub period: f64,
     /// Q diagonal on (e_x \[m\], e_y \[m\], e_θ \[rad\]).
     pub q: [f64; 3],
