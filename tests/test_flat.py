@@ -2,6 +2,7 @@
 problem, and the pinned errors of the API edge."""
 
 import math
+import os
 
 import nonholo as nh
 import numpy as np
@@ -77,6 +78,7 @@ def test_westward_has_no_jump_and_velocity_agrees_with_heading():
         (dict(LECTURE, goal=(5, 5, 0, -0.5)), "goal.v=-0.5 must be >= 0 [m/s]"),
         (dict(LECTURE, tf=0.0), "tf=0.0 must be > 0 [s]"),
         (dict(LECTURE, tf=-3.0), "tf=-3.0 must be > 0 [s]"),
+        (dict(LECTURE, tf=1e-300), "tf=1e-300 must be a time at which the plan is computable in double precision [s]"),
         (dict(LECTURE, start=(0, 0, 0)), "start has 3 values, expected 4: [x, y, theta, v]"),
         (dict(LECTURE, basis="septic"), "basis='septic' must be one of 'auto', 'cubic', 'quintic'"),
         (dict(LECTURE, rest_acceleration=0.0), "rest_acceleration=0.0 must be > 0 [m/s^2]"),
@@ -101,6 +103,12 @@ def test_bad_sample_times_and_shapes():
         plan.sample(np.zeros((2, 2)))
     with pytest.raises(nh.InvalidInputError, match=r"^dt=0\.0 must be > 0 \[s\]$"):
         plan.table(0.0)
+    # Steps so short that the run or the table would not fit in memory are refused, not allocated.
+    too_many = "dt=1e-300 must be >= 1.500e-6 [s] (15.0 s in at most 10000000 steps)"
+    for call in (plan.table, plan.open_loop, lambda dt: plan.to_csv(os.devnull, dt)):
+        with pytest.raises(nh.InvalidInputError) as info:
+            call(1e-300)
+        assert str(info.value) == too_many
 
 
 def test_cubic_at_rest_and_turning_in_place_are_refused():

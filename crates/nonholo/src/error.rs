@@ -4,6 +4,8 @@
 //! is allowed (`v_max=-1.0 must be > 0 [m/s]`). A well-posed problem without an answer is
 //! [`Error::Infeasible`], with the reason.
 
+use std::ops::{Bound, RangeBounds};
+
 /// Every fallible call of the core returns this error.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
@@ -59,14 +61,31 @@ pub fn non_negative(name: &str, value: f64, unit: &str) -> Result<f64> {
     }
 }
 
-/// A count must be at least `minimum`; `what` follows the bound in the message (`(intervals)`).
-pub fn at_least(name: &str, value: usize, minimum: usize, what: &str) -> Result<usize> {
-    if value >= minimum {
-        Ok(value)
+/// The most steps a run, a table or a gain schedule may hold: 10⁷ (a few hundred MB).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// The number of steps of at most `step` \[s\] that cover `span` \[s\], at least one: `step`
+/// must be > 0 and long enough that they are at most [`MAX_STEPS`].
+pub fn steps(name: &str, step: f64, span: f64) -> Result<usize> {
+    positive(name, step, "s")?;
+    let steps = (span / step - 1e-9).ceil().max(1.0);
+    if steps <= MAX_STEPS as f64 {
+        Ok(steps as usize)
     } else {
-        let allowed = format!(">= {minimum} {what}").trim_end().to_string();
-        Err(Error::InvalidInput { name: name.into(), value: value.to_string(), allowed })
+        let shortest = span / MAX_STEPS as f64;
+        Err(Error::invalid(name, step, format!(">= {shortest:.3e} [s] ({span:?} s in at most {MAX_STEPS} steps)")))
     }
+}
+
+/// A count must lie in `allowed`; `what` follows the bound in the message (`(intervals)`).
+pub fn count_in(name: &str, value: usize, allowed: impl RangeBounds<usize>, what: &str) -> Result<usize> {
+    let bound = match (allowed.start_bound(), allowed.end_bound()) {
+        (Bound::Included(&minimum), _) if value < minimum => format!(">= {minimum}"),
+        (_, Bound::Included(&maximum)) if value > maximum => format!("<= {maximum}"),
+        _ => return Ok(value),
+    };
+    let allowed = format!("{bound} {what}").trim_end().to_string();
+    Err(Error::InvalidInput { name: name.into(), value: value.to_string(), allowed })
 }
 
 /// `value` must be > 0 or +inf (a bound that may be switched off); NaN is refused.

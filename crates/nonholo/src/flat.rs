@@ -214,7 +214,18 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     let mut trajectory =
         FlatTrajectory { start, goal, tf, basis, z, zd, zdd, q, qd, qdd, rest_start, rest_goal, heading: None };
     trajectory.heading = Some(trajectory.heading_table()?);
+    // At extreme scales the polynomials lose their boundary conditions to rounding.
+    let end = trajectory.flat_outputs(tf);
+    let missed = (end[0] - goal.x).hypot(end[1] - goal.y);
+    if missed.is_nan() || missed > 1e-6 * (1.0 + distance) {
+        return Err(out_of_precision(tf));
+    }
     Ok(trajectory)
+}
+
+/// The refusal of a final time at which the plan cannot be computed in double precision.
+fn out_of_precision(tf: f64) -> Error {
+    Error::invalid("tf", tf, "a time at which the plan is computable in double precision [s]")
 }
 
 impl FlatTrajectory {
@@ -263,6 +274,10 @@ impl FlatTrajectory {
         let n = MIN_HEADING_KNOTS;
         let times = (0..=n).map(|k| self.tf * k as f64 / n as f64);
         let norms: Vec<f64> = times.clone().map(|t| self.q[0].eval(t).hypot(self.q[1].eval(t))).collect();
+        let omegas: Vec<f64> = times.clone().map(|t| self.rates(t).dtheta_du.abs()).collect();
+        if !norms.iter().chain(&omegas).all(|v| v.is_finite()) {
+            return Err(out_of_precision(self.tf));
+        }
         let peak = norms.iter().cloned().fold(0.0, f64::max);
         if let Some(k) = norms.iter().position(|&q| q <= 1e-9 * peak) {
             return Err(Error::Infeasible(format!(
@@ -270,7 +285,7 @@ impl FlatTrajectory {
                 self.tf * k as f64 / n as f64
             )));
         }
-        let omega_peak = times.map(|t| self.rates(t).dtheta_du.abs()).fold(0.0, f64::max);
+        let omega_peak = omegas.into_iter().fold(0.0, f64::max);
         Ok(HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak))
     }
 

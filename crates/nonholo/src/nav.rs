@@ -19,6 +19,7 @@ use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::geometry::{wrap_angle, Pose};
 use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::path::{Path, Segment};
+use crate::plan::smooth::first_collision;
 use crate::plan::{astar, smooth_path, OccupancyGrid, SplinePath};
 use crate::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, PhaseProfile, TimingLaw};
 use crate::trajectory::{PathTrajectory, Trajectory};
@@ -417,13 +418,8 @@ impl Navigator {
     /// Whether the rest of the current plan crosses a blocked cell of the inflated map.
     fn plan_blocked(&self) -> bool {
         let (Some((_, t0)), Some(plan)) = (&self.controller, self.plans.last()) else { return false };
-        let reference = plan.reference.as_ref();
-        let (from, to) = ((self.t - t0).max(0.0), reference.duration());
-        let steps = (((to - from) * self.config.limits.v_max) / (0.5 * self.map.resolution())).ceil().max(1.0) as usize;
-        (0..=steps).any(|k| {
-            let s = reference.sample(from + (to - from) * k as f64 / steps as f64);
-            !self.inflated.is_free_at(s.x, s.y)
-        })
+        let u_now = plan.reference.law().at_time(self.t - t0)[0];
+        first_collision(&self.inflated, &plan.path, (u_now, plan.path.domain().1)).is_some()
     }
 
     /// One control period.

@@ -5,7 +5,7 @@
 //! the form time scaling needs: along a timing law u(t), V = (ds/du)·u̇ and ω = (dθ/du)·u̇,
 //! regular even where the path's parameterization comes to rest (ds/du = 0).
 
-use crate::error::{at_least, positive, Error, Result};
+use crate::error::{count_in, positive, Error, Result};
 use crate::geometry::unwrap_near;
 use crate::quadrature::{uniform_knots, Cumulative};
 
@@ -105,24 +105,25 @@ pub fn curve_point(d: [[f64; 2]; 4], heading: &HeadingTable, u: f64) -> PathPoin
 }
 
 /// The heading table of a regular curve given by its derivatives `[z, ż, z̈, z⃛](u)`, from
-/// `start` \[rad\]; its turn rate is bounded from `samples` uniform samples.
+/// `start` \[rad\]; its turn rate is bounded from `samples` uniform samples. `None` when a
+/// sampled turn rate is not finite (a scale beyond double precision).
 pub fn curve_heading(
     derivatives: &dyn Fn(f64) -> [[f64; 2]; 4],
     domain: (f64, f64),
     start: f64,
     samples: usize,
-) -> HeadingTable {
+) -> Option<HeadingTable> {
     let max_rate = uniform_knots(domain, samples)
         .map(|u| {
             let d = derivatives(u);
             curve_rates(1.0, 0.0, d[1], d[2], d[3]).dtheta_du.abs()
         })
-        .fold(0.0, f64::max);
+        .try_fold(0.0, |peak: f64, rate| rate.is_finite().then(|| peak.max(rate)))?;
     let raw = |u: f64| {
         let d = derivatives(u);
         d[1][1].atan2(d[1][0])
     };
-    HeadingTable::new(domain, start, &raw, max_rate)
+    Some(HeadingTable::new(domain, start, &raw, max_rate))
 }
 
 /// The continuous branch of a heading given by atan2 over a domain: unwrapped values at
@@ -159,12 +160,13 @@ impl HeadingTable {
 }
 
 /// A figure eight (a Lissajous curve 1:2) parameterized by time u ∈ [0, laps·period]:
-/// x = cx + a sin(2πu/T), y = cy + (a/2) sin(4πu/T).
+/// x = cx + a sin(2πu/T), y = cy + (a/2) sin(4πu/T). It turns as much left as right in a lap,
+/// so its heading repeats each lap and is tabulated over one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureEight {
     centre: [f64; 2],
     size: f64,
-    frequency: f64,
+    period: f64,
     duration: f64,
     heading: HeadingTable,
 }
@@ -174,24 +176,27 @@ impl FigureEight {
     pub fn new(centre: [f64; 2], size: f64, period: f64, laps: usize) -> Result<Self> {
         positive("size", size, "m")?;
         positive("period", period, "s")?;
-        at_least("laps", laps, 1, "")?;
-        let frequency = 2.0 * std::f64::consts::PI / period;
+        count_in("laps", laps, 1.., "")?;
         let mut path = FigureEight {
             centre,
             size,
-            frequency,
+            period,
             duration: period * laps as f64,
             heading: HeadingTable { domain: (0.0, 1.0), knots: vec![0.0, 0.0] },
         };
         let start = path.derivatives(0.0)[1];
-        path.heading =
-            curve_heading(&|u| path.derivatives(u), (0.0, path.duration), start[1].atan2(start[0]), 512 * laps);
+        path.heading = curve_heading(&|u| path.derivatives(u), (0.0, period), start[1].atan2(start[0]), 512)
+            .ok_or_else(|| {
+                Error::Infeasible(format!(
+                    "a figure eight of size={size:?} m in period={period:?} s turns at rates beyond double precision"
+                ))
+            })?;
         Ok(path)
     }
 
     /// z, ż, z̈, z⃛ at u.
     fn derivatives(&self, u: f64) -> [[f64; 2]; 4] {
-        let (w, a) = (self.frequency, self.size);
+        let (w, a) = (2.0 * std::f64::consts::PI / self.period, self.size);
         let (s1, c1) = (w * u).sin_cos();
         let (s2, c2) = (2.0 * w * u).sin_cos();
         [
@@ -210,7 +215,7 @@ impl Path for FigureEight {
 
     fn point(&self, u: f64) -> PathPoint {
         let u = u.clamp(0.0, self.duration);
-        curve_point(self.derivatives(u), &self.heading, u)
+        curve_point(self.derivatives(u), &self.heading, u % self.period)
     }
 
     fn rates(&self, u: f64) -> PathRates {

@@ -20,9 +20,8 @@ fn integrate<const N: usize>(
     initial: [f64; N],
     rate: impl Fn(&Sample, &[f64; N]) -> [f64; N],
 ) -> Result<(Vec<f64>, Vec<[f64; N]>)> {
-    positive("dt", dt, "s")?;
     let duration = reference.duration();
-    let steps = (duration / dt - 1e-9).ceil().max(1.0) as usize;
+    let steps = crate::error::steps("dt", dt, duration)?;
     let h = duration / steps as f64;
     let (mut times, mut states) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
     let mut state = initial;
@@ -158,9 +157,10 @@ pub(crate) fn check_noise(input: &[f64; 2], measurement: &[f64; 4]) -> Result<()
     Ok(())
 }
 
-fn validate(options: &ClosedLoopOptions) -> Result<()> {
-    positive("period", options.period, "s")?;
+/// Checks `options`; returns the number of control periods.
+fn validate(options: &ClosedLoopOptions) -> Result<usize> {
     positive("duration", options.duration, "s")?;
+    let steps = crate::error::steps("period", options.period, options.duration)?;
     if options.period > options.duration {
         return Err(crate::Error::invalid("period", options.period, format!("<= duration={:?} [s]", options.duration)));
     }
@@ -172,7 +172,7 @@ fn validate(options: &ClosedLoopOptions) -> Result<()> {
         positive("stop_at_goal[0]", p, "m")?;
         positive("stop_at_goal[1]", h, "rad")?;
     }
-    Ok(())
+    Ok(steps)
 }
 
 /// Runs `controller` in closed loop on the unicycle from `initial` `[x, y, θ, V]`; errors are
@@ -184,14 +184,13 @@ pub fn closed_loop(
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
 ) -> Result<ClosedLoop> {
-    validate(options)?;
+    let steps = validate(options)?;
     for (i, &v) in initial.iter().enumerate() {
         crate::error::finite(&format!("initial[{i}]"), v)?;
     }
     let mut rng = StdRng::seed_from_u64(options.seed);
     let normal =
         |rng: &mut StdRng, sigma: f64| if sigma > 0.0 { sigma * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };
-    let steps = (options.duration / options.period - 1e-9).ceil() as usize;
     let mut queue: VecDeque<[f64; 2]> = std::iter::repeat_n([0.0; 2], options.delay).collect();
     let mut record = Vec::with_capacity(steps + 1);
     let mut state = initial;

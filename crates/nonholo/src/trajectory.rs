@@ -91,9 +91,8 @@ pub trait Trajectory: Send + Sync {
 
     /// Samples at 0, dt, 2dt, … and at the final time.
     fn table(&self, dt: f64) -> Result<Vec<Sample>> {
-        crate::error::positive("dt", dt, "s")?;
         let duration = self.duration();
-        let steps = (duration / dt - 1e-9).ceil().max(1.0) as usize;
+        let steps = crate::error::steps("dt", dt, duration)?;
         Ok((0..=steps).map(|k| self.sample((k as f64 * dt).min(duration))).collect())
     }
 }

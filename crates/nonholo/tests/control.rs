@@ -357,14 +357,27 @@ fn bad_settings_name_the_parameter() {
         message(MpcTracker::new(reference.clone(), horizon).map(|_| ())),
         "horizon=0 must be >= 1 [control periods]"
     );
+    let horizon = MpcSettings { horizon: 1001, ..Default::default() };
+    assert_eq!(
+        message(MpcTracker::new(reference.clone(), horizon).map(|_| ())),
+        "horizon=1001 must be <= 1000 [control periods]"
+    );
     assert_eq!(
         message(LqrTracker::new(reference.clone(), LqrWeights { period: 0.0, ..Default::default() }).map(|_| ())),
         "period=0.0 must be > 0 [s]"
+    );
+    assert_eq!(
+        message(LqrTracker::new(reference.clone(), LqrWeights { period: 1e-9, ..Default::default() }).map(|_| ())),
+        "period=1e-9 must be >= 2.011e-6 [s] (20.110452482536566 s in at most 10000000 steps)"
     );
     let mut park = PostureRegulator::new(Pose::default(), AicardiGains::default()).unwrap();
     let mut run =
         |options: ClosedLoopOptions| closed_loop(&mut park, [1.0, 0.0, 0.0, 0.0], None, None, &options).map(|_| ());
     assert_eq!(message(run(ClosedLoopOptions { period: 0.0, ..Default::default() })), "period=0.0 must be > 0 [s]");
+    assert_eq!(
+        message(run(ClosedLoopOptions { duration: 1e300, ..Default::default() })),
+        "period=0.02 must be >= 1.000e293 [s] (1e300 s in at most 10000000 steps)"
+    );
     assert_eq!(
         message(run(ClosedLoopOptions { period: 2.0, duration: 1.0, ..Default::default() })),
         "period=2.0 must be <= duration=1.0 [s]"

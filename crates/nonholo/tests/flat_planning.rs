@@ -156,6 +156,19 @@ fn bad_inputs_name_the_parameter() {
         (ok, FlatState { v: -1.0, ..ok }, 5.0, "goal.v=-1.0 must be >= 0 [m/s]"),
         (ok, FlatState { x: 3.0, ..ok }, 0.0, "tf=0.0 must be > 0 [s]"),
         (ok, FlatState { x: 3.0, ..ok }, f64::NAN, "tf=NaN must be > 0 [s]"),
+        // Overflow (the coefficients scale as 1/tf³) and underflow: refused, never NaN samples.
+        (
+            ok,
+            FlatState { x: 3.0, ..ok },
+            1e-300,
+            "tf=1e-300 must be a time at which the plan is computable in double precision [s]",
+        ),
+        (
+            ok,
+            FlatState { x: 3.0, ..ok },
+            1e300,
+            "tf=1e300 must be a time at which the plan is computable in double precision [s]",
+        ),
     ];
     for (start, goal, tf, message) in cases {
         assert_eq!(flat::plan(start, goal, tf, FlatOptions::default()).unwrap_err().to_string(), message);

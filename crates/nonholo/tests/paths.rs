@@ -59,4 +59,27 @@ fn derivatives_match_finite_differences() {
 fn figure_eight_refuses_bad_sizes() {
     assert_eq!(FigureEight::new([0.0, 0.0], -1.0, 10.0, 1).unwrap_err().to_string(), "size=-1.0 must be > 0 [m]");
     assert_eq!(FigureEight::new([0.0, 0.0], 1.0, 10.0, 0).unwrap_err().to_string(), "laps=0 must be >= 1");
+    for (size, period) in [(1e300, 10.0), (1e-300, 10.0), (1.0, 1e-300)] {
+        let message = FigureEight::new([0.0, 0.0], size, period, 1).unwrap_err().to_string();
+        assert_eq!(
+            message,
+            format!("a figure eight of size={size:?} m in period={period:?} s turns at rates beyond double precision")
+        );
+    }
+}
+
+#[test]
+fn figure_eight_heading_repeats_each_lap() {
+    // A million laps: the heading is tabulated over one, so this is as quick as one lap.
+    let (period, laps) = (10.0, 1_000_000);
+    let eight = FigureEight::new([0.0, 0.0], 1.0, period, laps).unwrap();
+    assert_eq!(eight.domain(), (0.0, period * laps as f64));
+    for k in 0..=100 {
+        let u = period * k as f64 / 100.0;
+        for lap in [1, 7, laps - 1] {
+            let (first, later) = (eight.point(u), eight.point(u + period * lap as f64));
+            assert!((first.theta - later.theta).abs() < 1e-6, "heading at u = {u}, lap {lap}");
+            assert!((first.x - later.x).abs() < 1e-6 && (first.y - later.y).abs() < 1e-6);
+        }
+    }
 }

@@ -173,10 +173,15 @@ fn bad_inputs_of_timing() {
     assert_eq!(message(-1.0, 1.0, 100), "v_max=-1.0 must be > 0 [m/s]");
     assert_eq!(message(1.0, f64::NAN, 100), "omega_max=NaN must be > 0 [rad/s]");
     assert_eq!(message(1.0, 1.0, 1), "grid=1 must be >= 2 (intervals)");
+    assert_eq!(message(1.0, 1.0, 10_000_001), "grid=10000001 must be <= 10000000 (intervals)");
     let err = reference.sample_checked(&[0.0, 15.5]).unwrap_err();
     assert_eq!(err.to_string(), "t[1]=15.5 must be in [0, 15.0] [s]");
     assert_eq!(reference.sample_checked(&[f64::NAN]).unwrap_err().to_string(), "t[0]=NaN must be finite");
     assert_eq!(reference.table(0.0).unwrap_err().to_string(), "dt=0.0 must be > 0 [s]");
+    assert_eq!(
+        reference.table(1e-300).unwrap_err().to_string(),
+        "dt=1e-300 must be >= 1.500e-6 [s] (15.0 s in at most 10000000 steps)"
+    );
     let table = reference.table(0.4).unwrap();
     assert_eq!(table.len(), 39);
     assert_eq!(table.last().unwrap().t, 15.0);

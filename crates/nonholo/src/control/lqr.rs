@@ -9,7 +9,7 @@
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
 
 use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
-use crate::error::{positive, Result};
+use crate::error::Result;
 use crate::model::ExtendedState;
 
 /// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` \[s\] (explicit Euler) along
@@ -59,10 +59,10 @@ impl LqrTracker {
         for (i, &r) in weights.r.iter().enumerate() {
             gain(&format!("r[{i}]"), r)?;
         }
-        let period = positive("period", weights.period, "s")?;
+        let period = weights.period;
         let q = Matrix3::from_diagonal(&Vector3::from(weights.q));
         let r = Matrix2::new(weights.r[0], 0.0, 0.0, weights.r[1]);
-        let steps = (reference.duration() / period).ceil() as usize + 1;
+        let steps = crate::error::steps("period", period, reference.duration())? + 1;
         let mut gains = vec![Matrix2x3::zeros(); steps];
         let mut p = q;
         for k in (0..steps).rev() {

@@ -15,13 +15,17 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX};
 
 use super::lqr::{error_dynamics, tracking_error};
 use super::{gain, reference_at, Controller, Reference};
-use crate::error::{at_least, positive, Error, Result};
+use crate::error::{count_in, positive, Error, Result};
 use crate::model::ExtendedState;
+
+/// The longest horizon \[control periods\]: the condensed QP is dense (its matrices grow as
+/// N², tens of MB at the limit) and is solved at every tick.
+pub const MAX_HORIZON: usize = 1000;
 
 /// Settings of the MPC tracker.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MpcSettings {
-    /// Horizon N ≥ 1 [control periods].
+    /// Horizon N in 1..=[`MAX_HORIZON`] [control periods].
     pub horizon: usize,
     /// Prediction step \[s\]; the rate bounds hold per step. Best equal to the period the
     /// tracker runs at (the navigator keeps this, longer, step for a longer preview).
@@ -107,7 +111,7 @@ fn dense_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
 impl MpcTracker {
     /// An MPC tracker of `reference`.
     pub fn new(reference: Reference, settings: MpcSettings) -> Result<Self> {
-        at_least("horizon", settings.horizon, 1, "[control periods]")?;
+        count_in("horizon", settings.horizon, 1..=MAX_HORIZON, "[control periods]")?;
         positive("period", settings.period, "s")?;
         for (i, &q) in settings.q.iter().enumerate() {
             gain(&format!("q[{i}]"), q)?;

@@ -6,7 +6,7 @@
 
 use super::astar::GridPath;
 use super::grid::OccupancyGrid;
-use crate::error::{at_least, Error, Result};
+use crate::error::{count_in, Error, Result};
 use crate::path::{curve_heading, curve_point, curve_rates, HeadingTable, Path, PathPoint, PathRates};
 use crate::quadrature::uniform_knots;
 
@@ -25,7 +25,7 @@ impl SplinePath {
     /// The clamped spline through `points` (≥ 2, consecutive ones distinct) leaving along
     /// `start_heading` and arriving along `goal_heading` \[rad\].
     pub fn new(points: Vec<[f64; 2]>, start_heading: f64, goal_heading: f64) -> Result<Self> {
-        at_least("points", points.len(), 2, "waypoints")?;
+        count_in("points", points.len(), 2.., "waypoints")?;
         let mut knots = vec![0.0];
         for w in points.windows(2) {
             let chord = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
@@ -52,7 +52,8 @@ impl SplinePath {
             curvature,
             heading: HeadingTable::new((0.0, 1.0), start_heading, &|_| start_heading, 0.0),
         };
-        path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start_heading, 64 * path.points.len());
+        path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start_heading, 64 * path.points.len())
+            .ok_or_else(|| Error::Infeasible("the spline through the waypoints stops or turns in place".into()))?;
         Ok(path)
     }
 
@@ -138,9 +139,9 @@ fn line_of_sight(grid: &OccupancyGrid, a: [f64; 2], b: [f64; 2]) -> bool {
     })
 }
 
-/// The u of the first sample of `path` (every quarter cell) in a blocked cell, if any.
-fn first_collision(grid: &OccupancyGrid, path: &SplinePath) -> Option<f64> {
-    let (u0, u1) = path.domain();
+/// The u of the first sample of `path` on `(u0, u1)` (every quarter cell) in a blocked cell,
+/// if any.
+pub(crate) fn first_collision(grid: &OccupancyGrid, path: &SplinePath, (u0, u1): (f64, f64)) -> Option<f64> {
     let steps = ((u1 - u0) / (0.25 * grid.resolution())).ceil().max(1.0) as usize;
     uniform_knots((u0, u1), steps).find(|&u| {
         let p = path.derivatives(u)[0];
@@ -170,7 +171,7 @@ pub fn smooth_path(grid: &OccupancyGrid, grid_path: &GridPath, start: [f64; 3], 
     loop {
         let points: Vec<[f64; 2]> = keep.iter().map(|&i| dense[i]).collect();
         let spline = SplinePath::new(points, start[2], goal[2])?;
-        let Some(u) = first_collision(grid, &spline) else { return Ok(spline) };
+        let Some(u) = first_collision(grid, &spline, spline.domain()) else { return Ok(spline) };
         // Smooth less where it hits: put back the dense waypoint halfway along that stretch.
         let stretch = spline.knots.partition_point(|&k| k <= u).clamp(1, keep.len() - 1) - 1;
         let (a, b) = (keep[stretch], keep[stretch + 1]);

@@ -9,7 +9,7 @@ pub mod optimal;
 
 pub use optimal::{time_optimal, ActiveBound, Limits, OptimalOptions, TimeOptimal};
 
-use crate::error::{at_least, positive, Error, Result};
+use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
 use crate::path::{ArcLength, Path};
 use crate::quadrature::{uniform_knots, Cumulative};
 
@@ -188,7 +188,7 @@ impl LectureRescaling {
     ) -> Result<Self> {
         positive("v_max", v_max, "m/s")?;
         positive("omega_max", omega_max, "rad/s")?;
-        at_least("grid", grid, 2, "(intervals)")?;
+        count_in("grid", grid, 2..=MAX_STEPS, "(intervals)")?;
         let (u0, u1) = path.domain();
         if let Some(u) =
             uniform_knots((u0, u1), grid).find(|&u| nominal.phase_at(u)[0].is_nan() || nominal.phase_at(u)[0] <= 0.0)

@@ -15,7 +15,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::error::{at_least, non_negative, positive, positive_or_inf, Error, Result};
+use crate::error::{count_in, non_negative, positive, positive_or_inf, Error, Result, MAX_STEPS};
 use crate::model::DiffDrive;
 use crate::path::{Path, PathRates};
 use crate::quadrature::uniform_knots;
@@ -418,7 +418,7 @@ pub fn time_optimal(
     limits.validate()?;
     non_negative("v_start", v_start, "m/s")?;
     non_negative("v_end", v_end, "m/s")?;
-    at_least("grid", options.grid, 2, "(intervals)")?;
+    count_in("grid", options.grid, 2..=MAX_STEPS, "(intervals)")?;
     positive_or_inf("between_tolerance", options.between_tolerance, "")?;
     let domain = path.domain();
     let ends = [
