@@ -66,6 +66,25 @@ def test_an_obstacle_on_the_plan_makes_it_replan_around():
     assert replan.t == pytest.approx(obstacle.t, abs=scenario.period)
 
 
+def test_a_fast_robot_replans_in_motion_onto_paths_it_must_enter_slower():
+    """At v_max = 1.5 m/s the robot strays and replans at speeds the new path's start does not
+    allow (its curvature there caps V at omega_max/κ): the plan starts at the fastest speed the
+    bounds allow and the tracker brakes to it, instead of the navigator failing."""
+    base = default_scenario()
+    scenario = dataclasses.replace(base, robot={**base.robot, "v_max": 1.5})
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0
+    entered_slower = []
+    for plan in result.plans[1:]:
+        speed_then = result.estimates[np.argmin(np.abs(result.t - plan.t)), 3]
+        entry = plan.reference.sample(np.array([0.0])).v[0]
+        entered_slower.append(entry < min(speed_then, 0.9 * 1.5) - 1e-6)
+    assert any(entered_slower), "no replan had to start slower than the robot drove"
+
+
 def test_the_lecture_rescaling_is_the_navigators_other_timing():
     """With timing = "lecture" every plan keeps 0.9·v_max and 0.9·omega_max at every sample but
     ends moving (the lecture's law does not bound a); the robot still parks."""
@@ -119,7 +138,7 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
     [
         (BASE + "[robot]\nv_max = 0.0\n", "s.toml: robot.v_max=0.0 must be > 0 [m/s]"),
         (BASE + "[robot]\nv_max = 0.01\n", "s.toml: robot.v_max=0.01 must be > v_min=0.05 [m/s] (inf for no bound)"),
-        (BASE + 'timing = "lecture"\n[robot]\nomega_max = inf\n', "s.toml: robot.omega_max=inf must be > 0 [rad/s]"),
+        (BASE + 'timing = "lecture"\n[robot]\nomega_max = inf\n', "s.toml: robot.omega_max=inf must be finite [rad/s]"),
         (BASE + '[controller]\nkind = "lqr"\nq = [nan, 1.0, 1.0]\n', "s.toml: controller.q[0]=NaN must be finite and > 0"),
         (BASE + '[controller]\nkind = "lqr"\nq = [1.0, 1.0]\n', "s.toml: controller.q=[1.0, 1.0] must be a list of 3 numbers"),
         (BASE + '[controller]\nkind = "kanayama"\nkx = "a"\n', "s.toml: controller.kx='a' must be a number"),
@@ -130,6 +149,8 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
         (BASE + "[replan]\ndeviation = 0.0\n", "s.toml: replan.deviation=0.0 must be > 0 [m]"),
         (BASE + "tolerance = [0.0, 0.1]\n", "s.toml: tolerance[0]=0.0 must be > 0 [m]"),
         (BASE + "period = 1000.0\n", "s.toml: period=1000.0 must be <= max_time=120.0 [s]"),
+        (BASE + "period = 1e-300\n", "s.toml: period=1e-300 must be >= 1.200e-5 [s] (120.0 s in at most 10000000 steps)"),
+        (BASE + "[[obstacles]]\nt = 1.0\nx = nan\ny = 2.0\nradius = 0.3\n", "s.toml: obstacles[0].x=NaN must be finite"),
     ],
 )
 def test_bad_values_are_refused_before_the_run_naming_the_file_and_the_field(text, message, tmp_path):

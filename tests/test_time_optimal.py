@@ -55,11 +55,18 @@ def test_wheel_speed_limit_of_a_drive():
     assert "wheel_speed_max" in result.active
 
 
+def test_a_slow_start_begins_at_the_fastest_speed_the_bounds_allow():
+    # Replanning in motion at 0.8 m/s onto a path bounded by v_max = 0.5 m/s: start at 0.5.
+    result = lecture_plan().time_optimal(**BOUNDS, v_start=0.8, slow_start=True)
+    assert result.speed[0] == pytest.approx(0.5, abs=1e-9)
+    assert result.duration == pytest.approx(lecture_plan().time_optimal(**BOUNDS, v_start=0.5).duration, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
         (dict(BOUNDS, v_start=0.8), nh.InfeasibleError, "v_start=0.8 m/s exceeds the bound v_max at the start of the path"),
-        (dict(BOUNDS, v_max=float("inf")), nh.InvalidInputError, "v_max=inf must be > 0 [m/s]"),
+        (dict(BOUNDS, v_max=float("inf")), nh.InvalidInputError, "v_max=inf must be finite [m/s]"),
         (dict(BOUNDS, a_max=0.0), nh.InvalidInputError, "a_max=0.0 must be > 0 [m/s^2] (inf for no bound)"),
         (dict(BOUNDS, v_end=-1.0), nh.InvalidInputError, "v_end=-1.0 must be >= 0 [m/s]"),
         (dict(BOUNDS, grid=1), nh.InvalidInputError, "grid=1 must be >= 2 (intervals)"),

@@ -68,7 +68,7 @@ def test_uniform_law_has_constant_speed():
         (dict(v_max=-1.0, omega_max=1.0), "v_max=-1.0 must be > 0 [m/s]"),
         (dict(v_max=0.0, omega_max=1.0), "v_max=0.0 must be > 0 [m/s]"),
         (dict(v_max=1.0, omega_max=float("nan")), "omega_max=NaN must be > 0 [rad/s]"),
-        (dict(v_max=1.0, omega_max=float("inf")), "omega_max=inf must be > 0 [rad/s]"),
+        (dict(v_max=1.0, omega_max=float("inf")), "omega_max=inf must be finite [rad/s]"),
         (dict(v_max=1.0, omega_max=1.0, grid=1), "grid=1 must be >= 2 (intervals)"),
         (dict(v_max=1.0, omega_max=1.0, grid=-5), "grid=-5 must be an integer >= 0"),
         (dict(v_max=1.0, omega_max=1.0, grid=100.5), "grid=100.5 must be an integer >= 0"),

@@ -28,6 +28,7 @@ class Trajectory:
         grid: int,
         between_tolerance: float,
         switch_rounds: int,
+        slow_start: bool,
     ) -> tuple[Trajectory, NDArray[np.float64], NDArray[np.float64], list[str], float | None, int, float]: ...
     def open_loop(self, dt: float, *, model: str = "unicycle") -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 

@@ -126,13 +126,16 @@ class Trajectory:
         grid: int = 1000,
         between_tolerance: float = 0.01,
         switch_rounds: int = 1,
+        slow_start: bool = False,
     ) -> TimeOptimalResult:
         """The fastest timing law on the same path with |V| ≤ v_max [m/s], |ω| ≤ omega_max
         [rad/s], |a| ≤ a_max [m/s²], |ω̇| ≤ omega_dot_max [rad/s²] and, given a ``drive``, its
         wheel-speed limit (TOPP-RA reachability analysis on ``grid`` intervals, refined where
         the active bound switches and where a bound is exceeded between knots by more than
         ``between_tolerance``). ``v_start``/``v_end`` [m/s] default to this reference's speeds
-        at its ends. A bound that cannot be met raises :class:`InfeasibleError`.
+        at its ends; with ``slow_start`` the law may start slower than ``v_start``, at the fastest
+        speed the bounds allow there (replanning in motion). A bound that cannot be met raises
+        :class:`InfeasibleError`.
         """
         ends = self.sample([0.0, self.duration]).v
         trajectory, times, arc_length, active, between, refinements, elapsed = self._core.time_optimal(
@@ -146,6 +149,7 @@ class Trajectory:
             grid=grid,
             between_tolerance=float(between_tolerance),
             switch_rounds=switch_rounds,
+            slow_start=bool(slow_start),
         )
         result = Trajectory(trajectory)
         return TimeOptimalResult(

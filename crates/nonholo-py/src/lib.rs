@@ -117,10 +117,10 @@ impl Trajectory {
 
     /// The time-optimal law on the same path under |V| ≤ v_max, |ω| ≤ omega_max,
     /// |a| ≤ a_max, |ω̇| ≤ omega_dot_max and the drive's wheel-speed limit, from v_start to
-    /// v_end [m/s]. Returns (trajectory, knot times \[s\], arc length at the knots \[m\], active
+    /// v_end [m/s] (slow_start: or slower at the start, where the bounds do not allow v_start). Returns (trajectory, knot times \[s\], arc length at the knots \[m\], active
     /// bound names per knot, largest bound ratio between knots or None when unchecked,
     /// refinement rounds, compute time \[s\]).
-    #[pyo3(signature = (*, v_max, omega_max, a_max, omega_dot_max, drive, v_start, v_end, grid, between_tolerance, switch_rounds))]
+    #[pyo3(signature = (*, v_max, omega_max, a_max, omega_dot_max, drive, v_start, v_end, grid, between_tolerance, switch_rounds, slow_start))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn time_optimal<'py>(
         &self,
@@ -135,6 +135,7 @@ impl Trajectory {
         grid: &Bound<'py, PyAny>,
         between_tolerance: f64,
         switch_rounds: &Bound<'py, PyAny>,
+        slow_start: bool,
     ) -> PyResult<(
         Trajectory,
         Bound<'py, PyArray1<f64>>,
@@ -146,7 +147,7 @@ impl Trajectory {
     )> {
         let limits = Limits { v_max, omega_max, a_max, omega_dot_max, drive: drive.map(|d| d.inner) };
         let (grid, switch_rounds) = (count("grid", grid)?, count("switch_rounds", switch_rounds)?);
-        let options = OptimalOptions { grid, between_tolerance, switch_rounds, ..Default::default() };
+        let options = OptimalOptions { grid, between_tolerance, switch_rounds, slow_start, ..Default::default() };
         let path = self.inner.path().clone();
         let (result, arc) = py
             .detach(|| {

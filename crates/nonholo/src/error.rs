@@ -47,6 +47,8 @@ pub fn finite(name: &str, value: f64) -> Result<f64> {
 pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
+    } else if value == f64::INFINITY {
+        Err(Error::invalid(name, value, format!("finite [{unit}]")))
     } else {
         Err(Error::invalid(name, value, format!("> 0 [{unit}]")))
     }

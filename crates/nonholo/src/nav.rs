@@ -15,7 +15,7 @@ use crate::control::{
     reference_at, AicardiGains, Controller, FlatnessGains, FlatnessTracker, KanayamaGains, KanayamaTracker, LqrTracker,
     LqrWeights, Mode, MpcSettings, MpcTracker, PostureRegulator, PurePursuit, PursuitSettings, TrackThenPark,
 };
-use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::error::{finite, non_negative, positive, steps, Error, Result};
 use crate::geometry::{wrap_angle, Pose};
 use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::path::{Path, Segment};
@@ -252,11 +252,11 @@ impl Navigator {
         }
         positive("radius", config.radius, "m")?;
         non_negative("margin", config.margin, "m")?;
-        positive("period", config.period, "s")?;
         positive("replan_deviation", config.replan_deviation, "m")?;
         positive("goal_tolerance[0]", config.goal_tolerance[0], "m")?;
         positive("goal_tolerance[1]", config.goal_tolerance[1], "rad")?;
         positive("max_time", config.max_time, "s")?;
+        steps("period", config.period, config.max_time)?;
         if config.period > config.max_time {
             return Err(Error::invalid("period", config.period, format!("<= max_time={:?} [s]", config.max_time)));
         }
@@ -269,6 +269,8 @@ impl Navigator {
         PostureRegulator::new(config.goal, config.park)?;
         for (i, o) in config.obstacles.iter().enumerate() {
             non_negative(&format!("obstacles[{i}].t"), o.t, "s")?;
+            finite(&format!("obstacles[{i}].x"), o.x)?;
+            finite(&format!("obstacles[{i}].y"), o.y)?;
             positive(&format!("obstacles[{i}].radius"), o.radius, "m")?;
         }
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -391,7 +393,8 @@ impl Navigator {
         let law: Arc<dyn TimingLaw> = match self.config.timing {
             Timing::TimeOptimal => {
                 let v_start = estimate[3].clamp(0.0, planned.v_max);
-                Arc::new(time_optimal(path.as_ref(), &planned, v_start, 0.0, OptimalOptions::default())?.law)
+                let options = OptimalOptions { slow_start: true, ..Default::default() };
+                Arc::new(time_optimal(path.as_ref(), &planned, v_start, 0.0, options)?.law)
             }
             Timing::LectureRescaling => {
                 let domain = path.domain();

@@ -178,28 +178,58 @@ fn image_classification_follows_map_server() {
 #[test]
 fn inflation_blocks_exactly_the_cells_within_the_radius() {
     let mut rng = StdRng::seed_from_u64(2);
-    let (w, h, res) = (30, 20, 0.1);
-    let cells: Vec<Occupancy> =
-        (0..w * h).map(|_| if rng.random_bool(0.03) { Occupancy::Occupied } else { Occupancy::Free }).collect();
-    let grid = OccupancyGrid::new(w, h, res, Pose::default(), cells).unwrap();
-    let radius = 0.25;
-    let inflated = grid.inflated(radius).unwrap();
-    for row in 0..h {
-        for col in 0..w {
-            let [x, y] = grid.centre_of((col, row));
-            let near_obstacle = (0..h).any(|r| {
-                (0..w).any(|c| {
-                    grid.at((c, r)) != Occupancy::Free && {
-                        let [ox, oy] = grid.centre_of((c, r));
-                        (x - ox).hypot(y - oy) <= radius
-                    }
-                })
-            });
-            let reach = (radius / res).floor() as usize;
-            let near_edge = col < reach || row < reach || col + reach >= w || row + reach >= h;
-            assert_eq!(!inflated.is_free((col, row)), near_obstacle || near_edge, "cell ({col}, {row})");
+    for case in 0..40 {
+        let (w, h, res) = (rng.random_range(1..40), rng.random_range(1..30), 0.1);
+        let density = rng.random_range(0.0..0.3);
+        let cells: Vec<Occupancy> = (0..w * h)
+            .map(|_| match rng.random_range(0.0..1.0) {
+                p if p < density => Occupancy::Occupied,
+                p if p < 1.5 * density => Occupancy::Unknown,
+                _ => Occupancy::Free,
+            })
+            .collect();
+        let grid = OccupancyGrid::new(w, h, res, Pose::default(), cells).unwrap();
+        // Each cell's distance to the nearest blocked cell's centre, and to the nearest cell
+        // beyond the edge (one cell past the nearest border) [m].
+        let clearance: Vec<(f64, f64)> = (0..w * h)
+            .map(|k| {
+                let (col, row) = (k % w, k / w);
+                let [x, y] = grid.centre_of((col, row));
+                let to_obstacle = (0..w * h)
+                    .filter(|&j| grid.at((j % w, j / w)) != Occupancy::Free)
+                    .map(|j| {
+                        let [ox, oy] = grid.centre_of((j % w, j / w));
+                        (x - ox).hypot(y - oy)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                (to_obstacle, (col.min(row).min(w - 1 - col).min(h - 1 - row) + 1) as f64 * res)
+            })
+            .collect();
+        // Radii between the ties of √k · res, one of them beyond the whole map.
+        for radius in [0.0, 0.05, 0.15, 0.25, 0.35, 0.55, 1.05, 100.0] {
+            let inflated = grid.inflated(radius).unwrap();
+            for (k, &(to_obstacle, to_edge)) in clearance.iter().enumerate() {
+                let cell = (k % w, k / w);
+                let expected = match grid.at(cell) {
+                    Occupancy::Free if to_obstacle <= radius || to_edge <= radius => Occupancy::Occupied,
+                    other => other,
+                };
+                assert_eq!(inflated.at(cell), expected, "case {case}, radius {radius}, cell {cell:?}");
+            }
         }
     }
+}
+
+#[test]
+fn inflating_by_a_radius_beyond_the_map_blocks_every_free_cell() {
+    let grid = OccupancyGrid::new(2000, 1500, 0.01, Pose::default(), vec![Occupancy::Free; 2000 * 1500]).unwrap();
+    let inflated = grid.inflated(1e300).unwrap();
+    assert!(inflated.cells().iter().all(|&c| c == Occupancy::Occupied));
+    // One cell in from the edge is free once the radius is below the distance to it.
+    let inflated = grid.inflated(0.0099).unwrap();
+    assert_eq!(inflated.cells().iter().filter(|&&c| c == Occupancy::Free).count(), 2000 * 1500);
+    let inflated = grid.inflated(0.0101).unwrap();
+    assert_eq!(inflated.cells().iter().filter(|&&c| c == Occupancy::Free).count(), 1998 * 1498);
 }
 
 #[test]

@@ -173,10 +173,37 @@ fn infeasible_ends_and_bad_limits_say_why() {
     let prefix = "v_start=0.5 m/s cannot be brought within the bounds in time: the path allows at most ";
     let allowed: f64 = text.strip_prefix(prefix).and_then(|t| t.strip_suffix(" m/s there")).unwrap().parse().unwrap();
     assert!((allowed - 0.2f64.sqrt()).abs() < 1e-12, "{text}");
-    assert_eq!(message(0.0, 0.0, &limits(INF, 1.0, 1.0, 1.0)), (false, "v_max=inf must be > 0 [m/s]".into()));
+    assert_eq!(message(0.0, 0.0, &limits(INF, 1.0, 1.0, 1.0)), (false, "v_max=inf must be finite [m/s]".into()));
     assert_eq!(
         message(0.0, 0.0, &limits(1.0, 1.0, -1.0, 1.0)),
         (false, "a_max=-1.0 must be > 0 [m/s^2] (inf for no bound)".into())
     );
     assert_eq!(message(-0.1, 0.0, &l), (false, "v_start=-0.1 must be >= 0 [m/s]".into()));
+}
+
+#[test]
+fn a_slow_start_starts_at_the_fastest_admissible_speed_below_v_start() {
+    use nonholo::TimingLaw;
+    let slow = OptimalOptions { slow_start: true, ..Default::default() };
+    let start_speed = |law: &nonholo::PhaseProfile, path: &dyn Path| law.at_time(0.0)[1] * path.rates(0.0).ds_du;
+    // R = 0.2 m and ω_max = 1 rad/s cap V at 0.2 m/s, a at min(a_max, ω̇_max·R) = 0.4 m/s².
+    let arc = CircularArc::new([0.0, 0.0], 0.2, 0.0, PI).unwrap();
+    let l = limits(1.0, 1.0, 0.5, 2.0);
+    let refused = time_optimal(&arc, &l, 0.8, 0.0, OptimalOptions::default()).unwrap_err();
+    assert_eq!(refused.to_string(), "v_start=0.8 m/s exceeds the bound omega_max at the start of the path");
+    let law = time_optimal(&arc, &l, 0.8, 0.0, slow).unwrap().law;
+    assert!((start_speed(&law, &arc) - 0.2).abs() < 1e-9, "{}", start_speed(&law, &arc));
+    let expected = (0.2 * PI - 0.05) / 0.2 + 0.5; // cruise at 0.2, brake over 0.05 m in 0.5 s
+    assert!((law.duration() - expected).abs() < 1e-6 * expected, "{} vs {expected}", law.duration());
+    // Braking-limited: 1 m at 0.1 m/s² to rest allows √0.2 m/s, a uniform deceleration.
+    let segment = Segment::new(0.0, 0.0, 0.0, 1.0).unwrap();
+    let l = limits(0.5, 1.0, 0.1, 1.0);
+    let law = time_optimal(&segment, &l, 0.5, 0.0, slow).unwrap().law;
+    assert!((start_speed(&law, &segment) - 0.2f64.sqrt()).abs() < 1e-9);
+    assert!((law.duration() - 2.0 / 0.2f64.sqrt()).abs() < 1e-6, "{}", law.duration());
+    // An admissible v_start is kept: the same law as without the option.
+    let kept = time_optimal(&segment, &l, 0.3, 0.0, slow).unwrap().law;
+    let exact = time_optimal(&segment, &l, 0.3, 0.0, OptimalOptions::default()).unwrap().law;
+    assert_eq!(kept.duration(), exact.duration());
+    assert!((start_speed(&kept, &segment) - 0.3).abs() < 1e-12);
 }

@@ -184,33 +184,71 @@ impl OccupancyGrid {
     /// (occupied and unknown cells grow; cells beyond the map edge count as blocked too).
     pub fn inflated(&self, radius: f64) -> Result<Self> {
         crate::error::non_negative("radius", radius, "m")?;
-        let reach = (radius / self.resolution).floor() as isize;
-        let offsets: Vec<(isize, isize)> = (-reach..=reach)
-            .flat_map(|dy| (-reach..=reach).map(move |dx| (dx, dy)))
-            .filter(|&(dx, dy)| ((dx * dx + dy * dy) as f64).sqrt() * self.resolution <= radius)
+        let cells = (self.cells.iter().zip(self.squared_clearance()))
+            .map(|(&cell, d2)| {
+                let within = (d2 as f64).sqrt() * self.resolution <= radius;
+                if cell == Occupancy::Free && within {
+                    Occupancy::Occupied
+                } else {
+                    cell
+                }
+            })
             .collect();
-        let mut cells = self.cells.clone();
-        let (w, h) = (self.width as isize, self.height as isize);
-        for row in 0..h {
-            for col in 0..w {
-                let blocked = self.cells[(row * w + col) as usize] != Occupancy::Free;
-                let near_edge = col < reach || row < reach || col >= w - reach || row >= h - reach;
-                if !blocked && !near_edge {
-                    continue;
-                }
-                for &(dx, dy) in &offsets {
-                    let (c, r) = (col + dx, row + dy);
-                    if blocked {
-                        if c >= 0 && r >= 0 && c < w && r < h && cells[(r * w + c) as usize] == Occupancy::Free {
-                            cells[(r * w + c) as usize] = Occupancy::Occupied;
-                        }
-                    } else if c < 0 || r < 0 || c >= w || r >= h {
-                        cells[(row * w + col) as usize] = Occupancy::Occupied; // the robot would leave the map
-                    }
-                }
+        OccupancyGrid::new(self.width, self.height, self.resolution, self.origin, cells)
+    }
+
+    /// Each cell's squared distance \[cells²\] from its centre to the nearest blocked cell's
+    /// centre, the ring of cells around the map counting as blocked: the exact Euclidean
+    /// distance transform, a pass along the columns and one along the rows over the lower
+    /// envelope of parabolas (Felzenszwalb & Huttenlocher 2012), in time linear in the cells
+    /// whatever the distances.
+    fn squared_clearance(&self) -> Vec<u64> {
+        let (w, h) = (self.width, self.height);
+        let blocked = |col: usize, row: usize| self.cells[row * w + col] != Occupancy::Free;
+        let mut distance = vec![0u64; w * h];
+        for col in 0..w {
+            // Up the column from the ring below it, then down from the ring above.
+            let mut d = 0;
+            for row in 0..h {
+                d = if blocked(col, row) { 0 } else { d + 1 };
+                distance[row * w + col] = d;
+            }
+            d = 0;
+            for row in (0..h).rev() {
+                d = if blocked(col, row) { 0 } else { d + 1 };
+                let k = row * w + col;
+                distance[k] = distance[k].min(d).pow(2);
             }
         }
-        OccupancyGrid::new(self.width, self.height, self.resolution, self.origin, cells)
+        // Along each row: f(q) is the column distance² at position q (the ring, at 0 and
+        // w + 1, is blocked); the row's distance² at q is min over p of (q − p)² + f(p).
+        let n = w + 2;
+        let (mut f, mut apex, mut from) = (vec![0u64; n], vec![0usize; n], vec![0f64; n + 1]);
+        let key = |f: &[u64], p: usize| (f[p] + (p * p) as u64) as f64;
+        for row in 0..h {
+            f[1..=w].copy_from_slice(&distance[row * w..(row + 1) * w]);
+            let mut k = 0;
+            (apex[0], from[0], from[1]) = (0, f64::NEG_INFINITY, f64::INFINITY);
+            for q in 1..n {
+                // Where the parabola from q overtakes the envelope's last one.
+                let mut s = (key(&f, q) - key(&f, apex[k])) / (2 * (q - apex[k])) as f64;
+                while s <= from[k] {
+                    k -= 1;
+                    s = (key(&f, q) - key(&f, apex[k])) / (2 * (q - apex[k])) as f64;
+                }
+                k += 1;
+                (apex[k], from[k], from[k + 1]) = (q, s, f64::INFINITY);
+            }
+            k = 0;
+            for q in 1..=w {
+                while from[k + 1] < q as f64 {
+                    k += 1;
+                }
+                let p = apex[k];
+                distance[row * w + q - 1] = (q.abs_diff(p) as u64).pow(2) + f[p];
+            }
+        }
+        distance
     }
 
     /// The grid with a disc of `radius` \[m\] about (x, y) marked occupied (an obstacle that
@@ -226,5 +264,41 @@ impl OccupancyGrid {
             }
         }
         grid
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Occupancy, OccupancyGrid};
+    use crate::geometry::Pose;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    #[test]
+    fn squared_clearance_is_the_distance_to_the_nearest_blocked_cell_or_the_ring() {
+        let mut rng = StdRng::seed_from_u64(5);
+        for case in 0..300 {
+            let (w, h) = (rng.random_range(1..25), rng.random_range(1..25));
+            let density = rng.random_range(0.0..0.4);
+            let cells: Vec<Occupancy> = (0..w * h)
+                .map(|_| if rng.random_bool(density) { Occupancy::Occupied } else { Occupancy::Free })
+                .collect();
+            let grid = OccupancyGrid::new(w, h, 1.0, Pose::default(), cells).unwrap();
+            let clearance = grid.squared_clearance();
+            for row in 0..h as i64 {
+                for col in 0..w as i64 {
+                    // Every blocked cell, and every cell of the ring around the map.
+                    let blocked =
+                        (-1..=h as i64).flat_map(|r| (-1..=w as i64).map(move |c| (c, r))).filter(|&(c, r)| {
+                            c < 0
+                                || r < 0
+                                || c == w as i64
+                                || r == h as i64
+                                || grid.at((c as usize, r as usize)) != Occupancy::Free
+                        });
+                    let nearest = blocked.map(|(c, r)| ((c - col).pow(2) + (r - row).pow(2)) as u64).min().unwrap();
+                    assert_eq!(clearance[row as usize * w + col as usize], nearest, "case {case}, cell ({col}, {row})");
+                }
+            }
+        }
     }
 }

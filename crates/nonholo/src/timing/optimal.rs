@@ -96,11 +96,15 @@ pub struct OptimalOptions {
     pub switch_rounds: usize,
     /// Largest number of grid intervals the refinement may reach.
     pub max_grid: usize,
+    /// `v_start` is the speed the robot has, and the law may start slower: where the bounds do
+    /// not allow `v_start` at the start of the path, the law starts at the fastest speed they
+    /// allow there (replanning in motion, the tracker brakes to it) instead of failing.
+    pub slow_start: bool,
 }
 
 impl Default for OptimalOptions {
     fn default() -> Self {
-        OptimalOptions { grid: 1000, between_tolerance: 0.01, switch_rounds: 1, max_grid: 1_000_000 }
+        OptimalOptions { grid: 1000, between_tolerance: 0.01, switch_rounds: 1, max_grid: 1_000_000, slow_start: false }
     }
 }
 
@@ -328,6 +332,7 @@ fn solve_grid(
     limits: &Limits,
     ends: [Option<f64>; 2],
     v_ends: [f64; 2],
+    slow_start: bool,
     sets: &mut Vec<Interval>,
 ) -> Result<(Vec<f64>, Vec<ActiveBound>)> {
     let n = knots.len() - 1;
@@ -360,6 +365,7 @@ fn solve_grid(
     let first_stage = Stage::<4>::new(&knots[0], &knots[1], limits);
     sets[0] = first_stage.controllable(sets[1]).ok_or_else(|| unreachable(0))?;
     let x0 = match ends[0] {
+        Some(x) if slow_start => x.min(sets[0][1]).min(knots[0].cap),
         Some(x) => x,
         None if sets[0][1].is_finite() => sets[0][1],
         None => {
@@ -435,7 +441,7 @@ pub fn time_optimal(
     let mut sets = Vec::with_capacity(knots.len());
     let mut refinements = 0;
     loop {
-        let (x, active) = solve_grid(&knots, limits, ends, [v_start, v_end], &mut sets)?;
+        let (x, active) = solve_grid(&knots, limits, ends, [v_start, v_end], options.slow_start, &mut sets)?;
         let n = knots.len() - 1;
         // Between knots: at each interval's midpoint and at its far end, with its own ü.
         let between: Vec<f64> = if check_between {
