@@ -72,6 +72,16 @@ def test_written_files_negate_and_rotated_origin(tmp_path, suffix):
     assert rotated.grid.cell_of(x, y) == (0, 1) and not rotated.is_free(x, y)
 
 
+def test_numbers_in_exponent_form_are_numbers_as_in_map_server(tmp_path):
+    """YAML 1.2 (map_server's reader) takes 5e-2 and 1.0e1 as numbers; YAML 1.1 as strings."""
+    pixels = np.array([[0, 255, 255], [255, 205, 255]], dtype=np.uint8)
+    Image.fromarray(pixels).save(tmp_path / "e.pgm")
+    (tmp_path / "e.yaml").write_text("image: e.pgm\nresolution: 5e-2\norigin: [1.0e1, -2E0, 0]\nfree_thresh: 1.96e-1\n")
+    grid = load_map(tmp_path / "e.yaml")
+    assert grid.resolution == 0.05 and grid.origin == (10.0, -2.0, 0.0)
+    np.testing.assert_array_equal(grid.cells(), write_map(tmp_path, pixels, suffix="pgm").cells())
+
+
 def test_bad_map_files_say_what_is_wrong(tmp_path):
     with pytest.raises(nh.InvalidInputError, match=r"^map file '.*nope.yaml' does not exist$"):
         load_map(tmp_path / "nope.yaml")
@@ -99,6 +109,9 @@ def test_bad_map_files_say_what_is_wrong(tmp_path):
         (tmp_path / "g.yaml").write_text(good + extra)
         with pytest.raises(nh.InvalidInputError, match=message):
             load_map(tmp_path / "g.yaml")
+    (tmp_path / "o.yaml").write_text("image: g.pgm\nresolution: 0.05\norigin: [true, 0, 0]\n")
+    with pytest.raises(nh.InvalidInputError, match=r"o.yaml: origin=\[True, 0, 0\] must be \[x, y, yaw\]$"):
+        load_map(tmp_path / "o.yaml")
     (tmp_path / "n.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes([254, 0, 254, 254]))
     (tmp_path / "n.yaml").write_text("image: n.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n")
     with pytest.raises(nh.InvalidInputError, match=r"n.yaml: resolution=-0.05 must be > 0 \[m\]$"):

@@ -147,6 +147,8 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
         (BASE + "[park]\nk1 = -1.0\n", "s.toml: park.k1=-1.0 must be finite and > 0"),
         (BASE + "[noise]\ninput = [-0.1, 0.0]\n", "s.toml: noise.input[0]=-0.1 must be >= 0 [m/s, rad/s]"),
         (BASE + "[replan]\ndeviation = 0.0\n", "s.toml: replan.deviation=0.0 must be > 0 [m]"),
+        (BASE + "[robot]\nmargin = inf\n", "s.toml: robot.margin=inf must be finite [m]"),
+        (BASE + "max_time = inf\n", "s.toml: max_time=inf must be finite [s]"),
         (BASE + "tolerance = [0.0, 0.1]\n", "s.toml: tolerance[0]=0.0 must be > 0 [m]"),
         (BASE + "period = 1000.0\n", "s.toml: period=1000.0 must be <= max_time=120.0 [s]"),
         (BASE + "period = 1e-300\n", "s.toml: period=1e-300 must be >= 1.200e-5 [s] (120.0 s in at most 10000000 steps)"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -19,6 +20,16 @@ BUILTIN = ("office", "maze", "parking")
 """Names of the maps shipped with the package."""
 
 _REQUIRED = ("image", "resolution", "origin")
+
+
+class _MapYamlLoader(yaml.SafeLoader):
+    """PyYAML reads YAML 1.1, where 1e-3 and 5.0e2 are strings; map_server's YAML 1.2 reader
+    takes them as numbers, and so does this loader."""
+
+
+_MapYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+$"), list("-+.0123456789")
+)
 
 
 @dataclass(frozen=True)
@@ -81,7 +92,7 @@ def load_map(path: str | Path) -> Map:
     if not path.is_file():
         raise InvalidInputError(f"map file '{path}' does not exist")
     try:
-        meta = yaml.safe_load(path.read_text())
+        meta = yaml.load(path.read_text(), Loader=_MapYamlLoader)
     except yaml.YAMLError as error:
         raise InvalidInputError(f"{path}: not valid YAML ({error})") from None
     if not isinstance(meta, dict):
@@ -89,7 +100,7 @@ def load_map(path: str | Path) -> Map:
     image_name = _field(meta, "image", str(path), str, "an image file name")
     resolution = float(_field(meta, "resolution", str(path), (int, float), "a number of metres per cell"))
     origin = _field(meta, "origin", str(path), list, "[x, y, yaw]")
-    if len(origin) != 3 or not all(isinstance(v, (int, float)) for v in origin):
+    if len(origin) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin):
         raise InvalidInputError(f"{path}: origin={origin!r} must be [x, y, yaw]")
     mode = meta.get("mode", "trinary")
     if mode != "trinary":

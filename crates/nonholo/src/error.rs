@@ -45,21 +45,21 @@ pub fn finite(name: &str, value: f64) -> Result<f64> {
 
 /// `value` must be finite and > 0; `unit` is shown in the message (`m/s`).
 pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else if value == f64::INFINITY {
-        Err(Error::invalid(name, value, format!("finite [{unit}]")))
-    } else {
-        Err(Error::invalid(name, value, format!("> 0 [{unit}]")))
-    }
+    finite_from(name, value, value > 0.0, "> 0", unit)
 }
 
 /// `value` must be finite and ≥ 0.
 pub fn non_negative(name: &str, value: f64, unit: &str) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::invalid(name, value, format!(">= 0 [{unit}]")))
+    finite_from(name, value, value >= 0.0, ">= 0", unit)
+}
+
+/// `value` when it is finite and `in_range`; the message names the bound it misses, or that
+/// it must be finite when it is +inf.
+fn finite_from(name: &str, value: f64, in_range: bool, bound: &str, unit: &str) -> Result<f64> {
+    match value {
+        v if v.is_finite() && in_range => Ok(v),
+        f64::INFINITY => Err(Error::invalid(name, value, format!("finite [{unit}]"))),
+        _ => Err(Error::invalid(name, value, format!("{bound} [{unit}]"))),
     }
 }
 
