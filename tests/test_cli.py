@@ -41,6 +41,14 @@ def test_demo_reports_bad_input_and_exits_2(tmp_path):
     assert run.stderr.strip() == "nonholo demo: v_max=-1.0 must be > 0 [m/s]"
 
 
+def test_an_output_folder_that_cannot_be_made_is_reported_and_exits_2(tmp_path):
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "out"
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "demo", "--out", str(out)], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert run.stderr.strip() == f"nonholo demo: cannot write '{out}': Not a directory"
+
+
 @pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("[0-9][0-9]_*.py")), ids=lambda p: p.name)
 def test_example_runs_and_its_checks_hold(example, tmp_path):
     """Each example asserts what it shows (boundary states, bounds, parking); a failed check fails here."""

@@ -208,6 +208,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InvalidInputError, InfeasibleError) as error:
         print(f"nonholo {args.command}: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # an output folder or file that cannot be written
+        print(f"nonholo {args.command}: cannot write '{error.filename}': {error.strerror}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
