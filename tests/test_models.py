@@ -53,6 +53,9 @@ def test_diff_drive_mapping():
          "wheel_right=inf must be finite"),
         (lambda: nh.DiffDrive(wheel_radius=0.05, track_width=0.3).saturate(0.1, float("-inf")), "omega=-inf must be finite"),
         (lambda: nh.wrap_angle(float("nan")), "angle=NaN must be finite"),
+        (lambda: nh.circle((float("nan"), 0.0), radius=1.0, speed=1.0), "centre[0]=NaN must be finite"),
+        (lambda: nh.line((0.0, 0.0, float("inf")), length=1.0, speed=1.0), "start[2]=inf must be finite"),
+        (lambda: nh.figure_eight((0.0, float("-inf")), size=1.0, period=10.0), "centre[1]=-inf must be finite"),
     ],
 )
 def test_bad_model_inputs(call, message):

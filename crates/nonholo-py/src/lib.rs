@@ -31,7 +31,11 @@ fn invalid(message: String) -> PyErr {
 
 /// A count or an index: a Python integer ≥ 0, or an error naming the parameter.
 fn count(name: &str, value: &Bound<'_, PyAny>) -> PyResult<usize> {
-    value.extract::<usize>().map_err(|_| invalid(format!("{name}={value:?} must be an integer >= 0")))
+    value.extract::<usize>().map_err(|_| {
+        let too_large = value.is_instance_of::<pyo3::types::PyInt>() && value.gt(0).unwrap_or(false);
+        let allowed = if too_large { format!("<= {}", usize::MAX) } else { "an integer >= 0".into() };
+        invalid(format!("{name}={value:?} must be {allowed}"))
+    })
 }
 
 /// A grid cell: (column, row) integers ≥ 0, or an error naming the parameter.
@@ -46,13 +50,26 @@ fn finite<const N: usize>(values: [(&str, f64); N]) -> PyResult<()> {
 
 /// The elements of `values` must be finite; the error names `name[i]`.
 fn finite_each(name: &str, values: &[f64]) -> PyResult<()> {
-    values.iter().enumerate().try_for_each(|(i, &v)| finite([(&format!("{name}[{i}]"), v)]))
+    nonholo::error::finite_each(name, values).map_err(to_py)
 }
 
 /// A fixed-size vector from a sequence, or an error naming the parameter and the layout.
 fn fixed<const N: usize>(name: &str, values: Vec<f64>, layout: &str) -> PyResult<[f64; N]> {
     let count = values.len();
-    values.try_into().map_err(|_| invalid(format!("{name} has {count} values, expected {N}: {layout}")))
+    let noun = if count == 1 { "value" } else { "values" };
+    values.try_into().map_err(|_| invalid(format!("{name} has {count} {noun}, expected {N}: {layout}")))
+}
+
+/// The layouts of the LQR and MPC weights.
+const Q_LAYOUT: &str = "[q_x, q_y, q_theta]";
+const R_LAYOUT: &str = "[r_v, r_omega]";
+
+/// The input and measurement noise deviations from sequences of 2 and 4.
+fn noises(input: Vec<f64>, measurement: Vec<f64>) -> PyResult<([f64; 2], [f64; 4])> {
+    Ok((
+        fixed("input_noise", input, "[sigma_v, sigma_omega]")?,
+        fixed("measurement_noise", measurement, "[sigma_x, sigma_y, sigma_theta, sigma_v]")?,
+    ))
 }
 
 /// A 1-D and a 2-D array (times and states, values and coordinates).
@@ -482,7 +499,8 @@ fn pure_pursuit(reference: &Trajectory, lookahead: f64, lookahead_time: f64, kv:
 /// Time-varying LQR on the linearized error dynamics.
 #[pyfunction]
 #[pyo3(signature = (reference, *, q, r, period))]
-fn lqr_tracker(reference: &Trajectory, q: [f64; 3], r: [f64; 2], period: f64) -> PyResult<Controller> {
+fn lqr_tracker(reference: &Trajectory, q: Vec<f64>, r: Vec<f64>, period: f64) -> PyResult<Controller> {
+    let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
     let weights = control::LqrWeights { q, r, period };
     Ok(Controller::wrap(control::LqrTracker::new(reference_of(reference), weights).map_err(to_py)?))
 }
@@ -503,27 +521,30 @@ fn mpc_tracker(
     reference: &Trajectory,
     horizon: &Bound<'_, PyAny>,
     period: f64,
-    q: [f64; 3],
-    r: [f64; 2],
+    q: Vec<f64>,
+    r: Vec<f64>,
     v_max: f64,
     omega_max: f64,
     a_max: f64,
     omega_dot_max: f64,
 ) -> PyResult<Controller> {
     let horizon = count("horizon", horizon)?;
+    let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
     let settings = control::MpcSettings { horizon, period, q, r, v_max, omega_max, a_max, omega_dot_max };
     Ok(Controller::wrap(control::MpcTracker::new(reference_of(reference), settings).map_err(to_py)?))
 }
 
-fn pose(values: [f64; 3], name: &str) -> PyResult<Pose> {
-    finite_each(name, &values)?;
-    Ok(Pose::new(values[0], values[1], values[2]))
+/// A pose [x, y, θ] from a sequence of three finite numbers, or an error naming it.
+fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
+    let [x, y, theta] = fixed(name, values, "[x, y, theta]")?;
+    finite_each(name, &[x, y, theta])?;
+    Ok(Pose::new(x, y, theta))
 }
 
 /// Aicardi et al. (1995) posture regulator to goal [x, y, θ].
 #[pyfunction]
 #[pyo3(signature = (goal, *, k1, k2, k3))]
-fn posture_regulator(goal: [f64; 3], k1: f64, k2: f64, k3: f64) -> PyResult<Controller> {
+fn posture_regulator(goal: Vec<f64>, k1: f64, k2: f64, k3: f64) -> PyResult<Controller> {
     let gains = control::AicardiGains { k1, k2, k3 };
     Ok(Controller::wrap(control::PostureRegulator::new(pose(goal, "goal")?, gains).map_err(to_py)?))
 }
@@ -534,7 +555,7 @@ fn posture_regulator(goal: [f64; 3], k1: f64, k2: f64, k3: f64) -> PyResult<Cont
 #[pyo3(signature = (goal, states, *, k1, k2, k3))]
 fn posture_lyapunov<'py>(
     py: Python<'py>,
-    goal: [f64; 3],
+    goal: Vec<f64>,
     states: numpy::PyReadonlyArray2<'py, f64>,
     k1: f64,
     k2: f64,
@@ -563,7 +584,7 @@ fn posture_lyapunov<'py>(
 #[allow(clippy::too_many_arguments)]
 fn track_then_park(
     tracker: &Controller,
-    park_goal: [f64; 3],
+    park_goal: Vec<f64>,
     k1: f64,
     k2: f64,
     k3: f64,
@@ -623,21 +644,24 @@ impl control::Controller for PythonController {
 fn simulate<'py>(
     py: Python<'py>,
     controller: &Bound<'py, PyAny>,
-    initial: [f64; 4],
+    initial: Vec<f64>,
     reference: Option<&Trajectory>,
-    goal: Option<[f64; 3]>,
+    goal: Option<Vec<f64>>,
     period: f64,
     duration: f64,
-    input_noise: [f64; 2],
-    measurement_noise: [f64; 4],
+    input_noise: Vec<f64>,
+    measurement_noise: Vec<f64>,
     v_max: f64,
     omega_max: f64,
     a_max: f64,
     delay: &Bound<'py, PyAny>,
     seed: &Bound<'py, PyAny>,
-    stop_at_goal: Option<[f64; 2]>,
+    stop_at_goal: Option<Vec<f64>>,
 ) -> PyResult<SimulateOutput<'py>> {
     let (delay, seed) = (count("delay", delay)?, count("seed", seed)? as u64);
+    let initial: [f64; 4] = fixed("initial", initial, "[x, y, theta, v]")?;
+    let (input_noise, measurement_noise) = noises(input_noise, measurement_noise)?;
+    let stop_at_goal = stop_at_goal.map(|s| fixed("stop_at_goal", s, "[position, heading]")).transpose()?;
     let options = ClosedLoopOptions {
         period,
         duration,
@@ -713,7 +737,7 @@ impl OccupancyGrid {
     /// From cell codes (height, width) u8 (0 free, 1 occupied, 2 unknown), row 0 the lowest.
     #[new]
     #[pyo3(signature = (cells, *, resolution, origin))]
-    fn new(cells: numpy::PyReadonlyArray2<'_, u8>, resolution: f64, origin: [f64; 3]) -> PyResult<Self> {
+    fn new(cells: numpy::PyReadonlyArray2<'_, u8>, resolution: f64, origin: Vec<f64>) -> PyResult<Self> {
         let array = cells.as_array();
         let (height, width) = (array.nrows(), array.ncols());
         let mut values = Vec::with_capacity(width * height);
@@ -742,7 +766,7 @@ impl OccupancyGrid {
     fn from_image(
         image: numpy::PyReadonlyArray3<'_, u8>,
         resolution: f64,
-        origin: [f64; 3],
+        origin: Vec<f64>,
         occupied_thresh: f64,
         free_thresh: f64,
         negate: bool,
@@ -809,9 +833,10 @@ impl OccupancyGrid {
     fn astar<'py>(
         &self,
         py: Python<'py>,
-        start: [f64; 2],
-        goal: [f64; 2],
+        start: Vec<f64>,
+        goal: Vec<f64>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, usize)> {
+        let (start, goal) = (fixed("start", start, "[x, y]")?, fixed("goal", goal, "[x, y]")?);
         let path = py.detach(|| nonholo::plan::astar(&self.inner, start, goal)).map_err(to_py)?;
         let points: Vec<f64> = path.cells.iter().flat_map(|&c| self.inner.centre_of(c)).collect();
         let n = path.cells.len();
@@ -977,8 +1002,8 @@ impl Navigator {
     #[allow(clippy::too_many_arguments)]
     fn new(
         map: &OccupancyGrid,
-        start: [f64; 3],
-        goal: [f64; 3],
+        start: Vec<f64>,
+        goal: Vec<f64>,
         radius: f64,
         margin: f64,
         v_max: f64,
@@ -988,17 +1013,20 @@ impl Navigator {
         timing: &str,
         controller: &str,
         gains: &Bound<'_, pyo3::types::PyDict>,
-        park: [f64; 3],
+        park: Vec<f64>,
         period: f64,
-        input_noise: [f64; 2],
-        measurement_noise: [f64; 4],
+        input_noise: Vec<f64>,
+        measurement_noise: Vec<f64>,
         seed: &Bound<'_, PyAny>,
         replan_deviation: f64,
-        goal_tolerance: [f64; 2],
+        goal_tolerance: Vec<f64>,
         max_time: f64,
         obstacles: Vec<[f64; 4]>,
     ) -> PyResult<Self> {
         let limits = Limits { v_max, omega_max, a_max, omega_dot_max, drive: None };
+        let [k1, k2, k3] = fixed("park", park, "[k1, k2, k3]")?;
+        let (input_noise, measurement_noise) = noises(input_noise, measurement_noise)?;
+        let goal_tolerance = fixed("goal_tolerance", goal_tolerance, "[position, heading]")?;
         let config = nav::NavConfig {
             start: pose(start, "start")?,
             goal: pose(goal, "goal")?,
@@ -1010,7 +1038,7 @@ impl Navigator {
                 invalid(format!("timing='{timing}' must be one of {}", names.join(", ")))
             })?,
             tracker: tracker_spec(controller, gains, period)?,
-            park: control::AicardiGains { k1: park[0], k2: park[1], k3: park[2] },
+            park: control::AicardiGains { k1, k2, k3 },
             period,
             input_noise,
             measurement_noise,

@@ -43,6 +43,11 @@ pub fn finite(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// The elements of `values` must be finite; the error names `name[i]`.
+pub fn finite_each(name: &str, values: &[f64]) -> Result<()> {
+    values.iter().enumerate().try_for_each(|(i, &v)| finite(&format!("{name}[{i}]"), v).map(drop))
+}
+
 /// `value` must be finite and > 0; `unit` is shown in the message (`m/s`).
 pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
     finite_from(name, value, value > 0.0, "> 0", unit)

@@ -164,6 +164,7 @@ fn validate(options: &ClosedLoopOptions) -> Result<usize> {
     if options.period > options.duration {
         return Err(crate::Error::invalid("period", options.period, format!("<= duration={:?} [s]", options.duration)));
     }
+    crate::error::count_in("delay", options.delay, 0..=steps, "[control periods] (the run's)")?;
     check_noise(&options.input_noise, &options.measurement_noise)?;
     crate::error::positive_or_inf("v_max", options.v_max, "m/s")?;
     crate::error::positive_or_inf("omega_max", options.omega_max, "rad/s")?;
@@ -185,9 +186,7 @@ pub fn closed_loop(
     options: &ClosedLoopOptions,
 ) -> Result<ClosedLoop> {
     let steps = validate(options)?;
-    for (i, &v) in initial.iter().enumerate() {
-        crate::error::finite(&format!("initial[{i}]"), v)?;
-    }
+    crate::error::finite_each("initial", &initial)?;
     let mut rng = StdRng::seed_from_u64(options.seed);
     let normal =
         |rng: &mut StdRng, sigma: f64| if sigma > 0.0 { sigma * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };

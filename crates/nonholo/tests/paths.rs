@@ -3,7 +3,7 @@
 use std::f64::consts::PI;
 
 use nonholo::flat::{self, FlatOptions, FlatState};
-use nonholo::path::{CircularArc, FigureEight};
+use nonholo::path::{CircularArc, FigureEight, Segment};
 use nonholo::Path;
 
 /// ds/du, dθ/du and their derivatives match central differences of the path itself.
@@ -56,9 +56,23 @@ fn derivatives_match_finite_differences() {
 }
 
 #[test]
+fn paths_refuse_a_non_finite_placement() {
+    let arc = |centre, start_angle| CircularArc::new(centre, 1.0, start_angle, PI).unwrap_err().to_string();
+    assert_eq!(arc([f64::NAN, 0.0], 0.0), "centre[0]=NaN must be finite");
+    assert_eq!(arc([0.0, 0.0], f64::INFINITY), "start_angle=inf must be finite");
+    let segment = |x, theta| Segment::new(x, 0.0, theta, 1.0).unwrap_err().to_string();
+    assert_eq!(segment(f64::NEG_INFINITY, 0.0), "start[0]=-inf must be finite");
+    assert_eq!(segment(0.0, f64::NAN), "start[2]=NaN must be finite");
+}
+
+#[test]
 fn figure_eight_refuses_bad_sizes() {
     assert_eq!(FigureEight::new([0.0, 0.0], -1.0, 10.0, 1).unwrap_err().to_string(), "size=-1.0 must be > 0 [m]");
     assert_eq!(FigureEight::new([0.0, 0.0], 1.0, 10.0, 0).unwrap_err().to_string(), "laps=0 must be >= 1");
+    assert_eq!(
+        FigureEight::new([0.0, f64::NAN], 1.0, 10.0, 1).unwrap_err().to_string(),
+        "centre[1]=NaN must be finite"
+    );
     for (size, period) in [(1e300, 10.0), (1e-300, 10.0), (1.0, 1e-300)] {
         let message = FigureEight::new([0.0, 0.0], size, period, 1).unwrap_err().to_string();
         assert_eq!(
