@@ -10,6 +10,7 @@ import nonholo as nh
 import numpy as np
 import pytest
 from conftest import ROOT
+from nonholo.maps import Map, builtin_map
 from nonholo.nav import navigate
 from nonholo.scenario import default_scenario, load_scenario, parse_scenario
 
@@ -67,11 +68,12 @@ def test_an_obstacle_on_the_plan_makes_it_replan_around():
 
 
 def test_a_fast_robot_replans_in_motion_onto_paths_it_must_enter_slower():
-    """At v_max = 1.5 m/s the robot strays and replans at speeds the new path's start does not
+    """At v_max = 2 m/s the robot strays and replans at speeds the new path's start does not
     allow (its curvature there caps V at omega_max/κ): the plan starts at the fastest speed the
-    bounds allow and the tracker brakes to it, instead of the navigator failing."""
+    bounds allow and the tracker brakes to it, instead of the navigator failing; the collision
+    monitor brakes where the robot could not stop short of a wall."""
     base = default_scenario()
-    scenario = dataclasses.replace(base, robot={**base.robot, "v_max": 1.5})
+    scenario = dataclasses.replace(base, robot={**base.robot, "v_max": 2.0})
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done", m
@@ -81,8 +83,45 @@ def test_a_fast_robot_replans_in_motion_onto_paths_it_must_enter_slower():
     for plan in result.plans[1:]:
         speed_then = result.estimates[np.argmin(np.abs(result.t - plan.t)), 3]
         entry = plan.reference.sample(np.array([0.0])).v[0]
-        entered_slower.append(entry < min(speed_then, 0.9 * 1.5) - 1e-6)
+        entered_slower.append(entry < min(speed_then, 0.9 * 2.0) - 1e-6)
     assert any(entered_slower), "no replan had to start slower than the robot drove"
+    assert "obstacle ahead" in [p.reason for p in result.plans]
+
+
+def random_free_pose(rng, grid):
+    """A pose whose cell is free on ``grid`` (the map inflated by the robot's radius + margin)."""
+    x0, x1, y0, y1 = grid.extent()
+    while True:
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        cell = grid.grid.cell_of(x, y)
+        if cell is not None and grid.cells()[cell[1], cell[0]] == 0:
+            return x, y, rng.uniform(-np.pi, np.pi)
+
+
+def test_random_tasks_on_the_built_in_maps_park_without_touching_them():
+    """Seeded random start and goal poses (any heading: a start facing away from its path turns
+    in place first, instead of being tracked in reverse), every tracker, 0.2 to 1.2 m/s, with
+    and without noise."""
+    rng = np.random.default_rng(7)
+    base = default_scenario()
+    maps = {name: builtin_map(name) for name in ("office", "maze", "parking")}
+    turned = 0
+    for case in range(30):
+        name = str(rng.choice(list(maps)))
+        free = Map(grid=maps[name].grid.inflated(0.25), source=name)
+        noisy = case % 2 == 0
+        scenario = dataclasses.replace(
+            base, map_name=name, map=maps[name], start=random_free_pose(rng, free), goal=random_free_pose(rng, free),
+            controller=str(rng.choice(list(nh.TRACKERS))), gains={}, obstacles=(), max_time=300.0,
+            robot={**base.robot, "v_max": float(rng.uniform(0.2, 1.2))},
+            input_noise=(0.02, 0.05) if noisy else (0.0, 0.0), measurement_noise=(0.01,) * 4 if noisy else (0.0,) * 4)
+        result = navigate(scenario)
+        m = result.metrics()
+        assert result.status == "done", (case, scenario.controller, m)
+        assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, (case, m)
+        assert clearance(result) > 0.0, (case, scenario.controller, "the robot's disc touched an obstacle")
+        turned += "turn" in result.modes
+    assert turned >= 5, "starts facing away from their path turn in place"
 
 
 def test_the_lecture_rescaling_is_the_navigators_other_timing():

@@ -23,7 +23,7 @@ class Plan:
     t: float
     """When [s]."""
     reason: str
-    """Why: 'start', 'strayed … m from the plan', 'obstacle on the plan'."""
+    """Why: 'start', 'strayed … m from the plan', 'obstacle on the plan', 'obstacle ahead' (the collision monitor)."""
     grid_path: NDArray[np.float64]
     """The A* path, (n, 2) cell centres [m]."""
     reference: Trajectory
@@ -43,7 +43,7 @@ class NavResult:
     applied: NDArray[np.float64]
     """Commands applied (n, 2)."""
     modes: tuple[str, ...]
-    """Mode per period: plan, track, park, done, failed."""
+    """Mode per period: plan, turn (in place, before a plan made at rest), track, park, done, failed."""
     plans: tuple[Plan, ...]
     final_map: Map
     """The map with the obstacles that appeared."""

@@ -2,7 +2,12 @@
 //! (by default time-optimal within [`HEADROOM`] of the bounds, ending at rest; or the
 //! lecture's rescaling), track, park; with a noisy
 //! state estimate at the control rate, replanning when the robot strays from its plan or an
-//! obstacle appears on it. Parking is the Aicardi law until the estimate is within the
+//! obstacle appears on it. A collision monitor brakes (and replans) when the motion commanded,
+//! held for as long as stopping takes, would put the robot's disc on an obstacle: the posture
+//! regulator and a tracker off its plan know nothing of the map. A plan made at rest
+//! facing away from its path (more than [`TURN_ANGLE`]) starts with a turn in place to the
+//! path's direction: a forward plan that starts behind the robot is otherwise tracked in
+//! reverse. Parking is the Aicardi law until the estimate is within the
 //! position tolerance, then a turn to the goal heading; the run is done once the estimated
 //! heading is within half the heading tolerance and the robot is at rest.
 
@@ -26,6 +31,22 @@ use crate::trajectory::{PathTrajectory, Trajectory};
 
 /// The plan uses this fraction of each bound; the rest is the tracker's headroom to correct.
 pub const HEADROOM: f64 = 0.9;
+
+/// After a plan, the collision monitor brakes for this long without asking for another \[s\].
+const REPLAN_HOLD: f64 = 1.0;
+
+/// A plan made at rest turns the robot in place first when its path leaves more than this
+/// far from the robot's heading \[rad\].
+pub const TURN_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Below this speed \[m/s\] the robot counts as at rest for the turn in place.
+const AT_REST: f64 = 0.05;
+
+/// The path's direction at its start is taken toward the A* path's point this far ahead \[m\].
+const LEAD: f64 = 0.5;
+
+/// The turn in place ends within this of the path's direction \[rad\].
+const TURN_TOLERANCE: f64 = 0.05;
 
 /// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
 /// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
@@ -156,6 +177,8 @@ pub struct NavConfig {
 pub enum NavMode {
     /// Planning (a tick where a plan is made).
     Plan,
+    /// Turning in place to the direction of a plan made at rest, before tracking it.
+    Turn,
     /// Tracking the plan.
     Track,
     /// Parking at the goal.
@@ -171,6 +194,7 @@ impl NavMode {
     pub fn name(&self) -> &'static str {
         match self {
             NavMode::Plan => "plan",
+            NavMode::Turn => "turn",
             NavMode::Track => "track",
             NavMode::Park => "park",
             NavMode::Done => "done",
@@ -184,7 +208,7 @@ impl NavMode {
 pub struct NavPlan {
     /// When it was made \[s\].
     pub t: f64,
-    /// Why: "start", "strayed 0.31 m from the plan", "obstacle on the plan".
+    /// Why: "start", "strayed 0.31 m from the plan", "obstacle on the plan", "obstacle ahead".
     pub reason: String,
     /// The A* path (world points).
     pub grid_path: Vec<[f64; 2]>,
@@ -192,6 +216,12 @@ pub struct NavPlan {
     pub path: Arc<SplinePath>,
     /// The reference on it, timed by [`NavConfig::timing`].
     pub reference: Arc<PathTrajectory>,
+}
+
+/// The direction \[rad\] from `end` toward the first of `points` at least [`LEAD`] from it.
+fn lead_direction(end: [f64; 2], mut points: impl Iterator<Item = [f64; 2]>) -> Option<f64> {
+    let p = points.find(|p| (p[0] - end[0]).hypot(p[1] - end[1]) >= LEAD)?;
+    Some((p[1] - end[1]).atan2(p[0] - end[0]))
 }
 
 /// One control period of a run.
@@ -218,7 +248,7 @@ pub struct NavMetrics {
     pub final_heading_error: f64,
     /// Length of the driven path \[m\].
     pub driven_length: f64,
-    /// Time spent tracking (planning ticks included) \[s\].
+    /// Time spent tracking (planning ticks and turns in place included) \[s\].
     pub time_tracking: f64,
     /// Time spent parking \[s\].
     pub time_parking: f64,
@@ -229,10 +259,14 @@ pub struct Navigator {
     config: NavConfig,
     map: OccupancyGrid,
     inflated: OccupancyGrid,
+    /// The map inflated by the radius alone: where the robot's centre puts its disc on an obstacle.
+    footprint: OccupancyGrid,
     state: ExtendedState,
     t: f64,
     rng: StdRng,
     controller: Option<(TrackThenPark, f64)>,
+    /// The heading to turn to in place before the plan's reference starts.
+    turn: Option<f64>,
     pending: Option<String>,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
@@ -275,6 +309,7 @@ impl Navigator {
         }
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
         let inflated = map.inflated(config.radius + config.margin)?;
+        let footprint = map.inflated(config.radius)?;
         for (name, p) in [("start", config.start), ("goal", config.goal)] {
             if map.cell_of(p.x, p.y).is_none() {
                 return Err(Error::InvalidInput {
@@ -300,9 +335,11 @@ impl Navigator {
             config,
             map,
             inflated,
+            footprint,
             state,
             t: 0.0,
             controller: None,
+            turn: None,
             pending: Some("start".into()),
             next_obstacle: 0,
             plans: Vec::new(),
@@ -352,7 +389,7 @@ impl Navigator {
                 .windows(2)
                 .map(|w| (w[1].state[0] - w[0].state[0]).hypot(w[1].state[1] - w[0].state[1]))
                 .sum(),
-            time_tracking: time_in(&[NavMode::Plan, NavMode::Track]),
+            time_tracking: time_in(&[NavMode::Plan, NavMode::Turn, NavMode::Track]),
             time_parking: time_in(&[NavMode::Park]),
         }
     }
@@ -375,13 +412,22 @@ impl Navigator {
         let start = [estimate[0], estimate[1], estimate[2]];
         let goal = [self.config.goal.x, self.config.goal.y, self.config.goal.theta];
         // Near an obstacle (after a disturbance), plan on the map inflated by the radius only.
-        let grid = if self.inflated.is_free_at(start[0], start[1]) {
-            self.inflated.clone()
-        } else {
-            self.map.inflated(self.config.radius)?
-        };
+        let grid = if self.inflated.is_free_at(start[0], start[1]) { &self.inflated } else { &self.footprint }.clone();
         let grid_path = astar(&grid, [start[0], start[1]], [goal[0], goal[1]])?;
-        let path = Arc::new(smooth_path(&grid, &grid_path, start, goal)?);
+        let cells = || grid_path.cells.iter().map(|&c| grid.centre_of(c));
+        let leaving = lead_direction([start[0], start[1]], cells());
+        self.turn = leaving.filter(|&d| estimate[3].abs() < AT_REST && wrap_angle(d - start[2]).abs() > TURN_ANGLE);
+        let start = [start[0], start[1], self.turn.unwrap_or(start[2])];
+        // Where no spline arrives along the goal heading (a goal facing a wall), arrive along the
+        // A* path: parking turns the robot to the goal heading.
+        let path =
+            match (smooth_path(&grid, &grid_path, start, goal), lead_direction([goal[0], goal[1]], cells().rev())) {
+                (Err(Error::Infeasible(_)), Some(back)) => {
+                    smooth_path(&grid, &grid_path, start, [goal[0], goal[1], back + std::f64::consts::PI])?
+                }
+                (path, _) => path?,
+            };
+        let path = Arc::new(path);
         let l = self.config.limits;
         let planned = Limits {
             v_max: HEADROOM * l.v_max,
@@ -425,6 +471,26 @@ impl Navigator {
         first_collision(&self.inflated, &plan.path, (u_now, plan.path.domain().1)).is_some()
     }
 
+    /// Whether driving `motion` [V, ω] from the pose of `estimate` for one period and then for
+    /// as long as braking at a_max takes would put the robot's disc on an obstacle (checked every
+    /// half cell along the arc). From a pose already touching one it does not say: the next plan
+    /// starts there on the footprint map.
+    fn heads_into_obstacle(&self, estimate: &ExtendedState, motion: [f64; 2]) -> bool {
+        let pose = [estimate[0], estimate[1], estimate[2]];
+        let (speed, a_max) = (motion[0].abs(), self.config.limits.a_max);
+        if speed == 0.0 || !self.footprint.is_free_at(pose[0], pose[1]) {
+            return false;
+        }
+        let braking = if a_max.is_finite() { speed * speed / (2.0 * a_max) } else { 0.0 };
+        let diagonal = self.map.resolution() * (self.map.width() as f64).hypot(self.map.height() as f64);
+        let reach = (speed * self.config.period + braking).min(diagonal);
+        let samples = (reach / (0.5 * self.map.resolution())).ceil() as usize;
+        (1..=samples).any(|k| {
+            let p = unicycle_step_exact(&pose, motion, reach * k as f64 / samples as f64 / speed);
+            !self.footprint.is_free_at(p[0], p[1])
+        })
+    }
+
     /// One control period.
     pub fn step(&mut self) -> NavMode {
         if matches!(self.mode, NavMode::Done | NavMode::Failed) {
@@ -436,9 +502,9 @@ impl Navigator {
             }
             self.next_obstacle += 1;
             self.map = self.map.with_disc(o.x, o.y, o.radius);
-            match self.map.inflated(self.config.radius + self.config.margin) {
-                Ok(grid) => self.inflated = grid,
-                Err(e) => return self.fail(e.to_string()),
+            match (self.map.inflated(self.config.radius + self.config.margin), self.map.inflated(self.config.radius)) {
+                (Ok(inflated), Ok(footprint)) => (self.inflated, self.footprint) = (inflated, footprint),
+                (Err(e), _) | (_, Err(e)) => return self.fail(e.to_string()),
             }
             if self.plan_blocked() {
                 self.pending = Some("obstacle on the plan".into());
@@ -457,11 +523,25 @@ impl Navigator {
             mode = NavMode::Plan;
         }
         let Some((controller, t0)) = self.controller.as_mut() else { return self.fail("no plan".into()) };
+        if let Some(heading) = self.turn {
+            if wrap_angle(heading - estimate[2]).abs() <= TURN_TOLERANCE {
+                (self.turn, *t0) = (None, self.t);
+            }
+        }
         let local = self.t - *t0;
-        let mut command = controller.command(local, &estimate);
-        let parking = controller.mode() == Mode::Park;
+        let (mut command, parking) = match self.turn {
+            Some(heading) => {
+                *t0 = self.t; // the reference waits for the turn
+                ([0.0, self.config.park.k2 * wrap_angle(heading - estimate[2])], false)
+            }
+            None => (controller.command(local, &estimate), controller.mode() == Mode::Park),
+        };
         if mode != NavMode::Plan {
-            mode = if parking { NavMode::Park } else { NavMode::Track };
+            mode = match (self.turn, parking) {
+                (Some(_), _) => NavMode::Turn,
+                (None, true) => NavMode::Park,
+                (None, false) => NavMode::Track,
+            };
         }
         // Within the position tolerance the estimate's polar angles are dominated by its noise:
         // stop translating and turn to the goal heading (ω = k2·θ error).
@@ -482,6 +562,13 @@ impl Navigator {
         }
         let l = self.config.limits;
         let dv = l.a_max * self.config.period;
+        if self.heads_into_obstacle(&estimate, [command[0].clamp(self.state[3] - dv, self.state[3] + dv), command[1]]) {
+            command[0] = 0.0;
+            let last_plan = self.plans.last().map_or(f64::NEG_INFINITY, |p| p.t);
+            if self.pending.is_none() && self.t - last_plan >= REPLAN_HOLD {
+                self.pending = Some("obstacle ahead".into());
+            }
+        }
         let v = command[0].clamp(self.state[3] - dv, self.state[3] + dv);
         let sigma = self.config.input_noise;
         let applied = [
