@@ -416,8 +416,8 @@ impl Navigator {
         let grid_path = astar(&grid, [start[0], start[1]], [goal[0], goal[1]])?;
         let cells = || grid_path.cells.iter().map(|&c| grid.centre_of(c));
         let leaving = lead_direction([start[0], start[1]], cells());
-        self.turn = leaving.filter(|&d| estimate[3].abs() < AT_REST && wrap_angle(d - start[2]).abs() > TURN_ANGLE);
-        let start = [start[0], start[1], self.turn.unwrap_or(start[2])];
+        let turn = leaving.filter(|&d| estimate[3].abs() < AT_REST && wrap_angle(d - start[2]).abs() > TURN_ANGLE);
+        let start = [start[0], start[1], turn.unwrap_or(start[2])];
         // Where no spline arrives along the goal heading (a goal facing a wall), arrive along the
         // A* path: parking turns the robot to the goal heading.
         let path =
@@ -458,7 +458,7 @@ impl Navigator {
         let tracker = self.config.tracker.build(reference.clone(), &l)?;
         let park = PostureRegulator::new(self.config.goal, self.config.park)?;
         let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
-        self.controller = Some((switch, self.t));
+        (self.controller, self.turn) = (Some((switch, self.t)), turn);
         let grid_path = grid_path.cells.iter().map(|&c| grid.centre_of(c)).collect();
         self.plans.push(NavPlan { t: self.t, reason, grid_path, path, reference });
         Ok(())
