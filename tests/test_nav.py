@@ -88,6 +88,25 @@ def test_a_fast_robot_replans_in_motion_onto_paths_it_must_enter_slower():
     assert "obstacle ahead" in [p.reason for p in result.plans]
 
 
+def test_a_goal_that_no_spline_reaches_along_its_heading_is_reached_along_the_a_star_path():
+    """0.35 m below the maze's top edge, facing down, reached from below: a spline arriving
+    along that heading loops over the goal into the edge's margin. The plan arrives along the A*
+    path instead (heading up) and parking turns the robot about."""
+    base = default_scenario()
+    scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"), start=(5.7447, 6.1727, -2.8776),
+                                   goal=(5.0655, 9.6476, -1.2808), controller="lqr", gains={}, obstacles=(),
+                                   input_noise=(0.0, 0.0), measurement_noise=(0.0,) * 4)
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0
+    first = result.plans[0].reference
+    arrival = first.sample(np.array([first.duration])).theta[0]
+    assert abs(nh.wrap_angle(arrival - scenario.goal[2])) > 1.0, "the first plan arrives along the A* path"
+    assert "park" in result.modes
+
+
 def random_free_pose(rng, grid):
     """A pose whose cell is free on ``grid`` (the map inflated by the robot's radius + margin)."""
     x0, x1, y0, y1 = grid.extent()
