@@ -107,6 +107,22 @@ def test_a_goal_that_no_spline_reaches_along_its_heading_is_reached_along_the_a_
     assert "park" in result.modes
 
 
+def test_a_replan_half_a_metre_short_of_the_goal_arrives_along_the_a_star_path():
+    """Replanning at 1 m/s heading north 0.5 m below a goal facing back south-west: no spline
+    makes that U-turn clear of the maze's walls, and the A* path is shorter than the lead used
+    for its arrival direction, so it arrives toward the goal along the whole of it."""
+    base = default_scenario()
+    scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"), start=(8.509, 1.6899, 1.8216),
+                                   goal=(9.6436, 6.2369, -2.8017), controller="pure_pursuit", gains={},
+                                   timing="lecture", robot={**base.robot, "v_max": 1.1706}, obstacles=(),
+                                   input_noise=(0.0, 0.0), measurement_noise=(0.0,) * 4)
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert len(result.plans) > 1
+
+
 def random_free_pose(rng, grid):
     """A pose whose cell is free on ``grid`` (the map inflated by the robot's radius + margin)."""
     x0, x1, y0, y1 = grid.extent()

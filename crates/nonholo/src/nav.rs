@@ -218,10 +218,17 @@ pub struct NavPlan {
     pub reference: Arc<PathTrajectory>,
 }
 
-/// The direction \[rad\] from `end` toward the first of `points` at least [`LEAD`] from it.
-fn lead_direction(end: [f64; 2], mut points: impl Iterator<Item = [f64; 2]>) -> Option<f64> {
-    let p = points.find(|p| (p[0] - end[0]).hypot(p[1] - end[1]) >= LEAD)?;
-    Some((p[1] - end[1]).atan2(p[0] - end[0]))
+/// The direction \[rad\] from `end` toward the first of `points` at least [`LEAD`] from it, or
+/// toward the last one when none is that far (a short path).
+fn lead_direction(end: [f64; 2], points: impl Iterator<Item = [f64; 2]>) -> Option<f64> {
+    let mut toward = None;
+    for p in points.filter(|p| p != &end) {
+        toward = Some(p);
+        if (p[0] - end[0]).hypot(p[1] - end[1]) >= LEAD {
+            break;
+        }
+    }
+    toward.map(|p| (p[1] - end[1]).atan2(p[0] - end[0]))
 }
 
 /// One control period of a run.
