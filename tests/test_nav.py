@@ -110,7 +110,9 @@ def test_a_goal_that_no_spline_reaches_along_its_heading_is_reached_along_the_a_
 def test_a_replan_half_a_metre_short_of_the_goal_arrives_along_the_a_star_path():
     """Replanning at 1 m/s heading north 0.5 m below a goal facing back south-west: no spline
     makes that U-turn clear of the maze's walls, and the A* path is shorter than the lead used
-    for its arrival direction, so it arrives toward the goal along the whole of it."""
+    for its arrival direction, so it arrives toward the goal along the whole of it. (On the way
+    the lecture's law, which does not bound the deceleration, still lets the robot graze a wall
+    by a few centimetres: the clearance is not asserted here.)"""
     base = default_scenario()
     scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"), start=(8.509, 1.6899, 1.8216),
                                    goal=(9.6436, 6.2369, -2.8017), controller="pure_pursuit", gains={},
