@@ -52,6 +52,20 @@ def test_every_scenario_parks_without_touching_the_map(path, noise):
     assert result.modes[0] == "plan" and result.modes[-1] == "done" and "track" in result.modes
 
 
+@pytest.mark.parametrize("timing", ["optimal", "lecture"])
+@pytest.mark.parametrize("controller", list(nh.TRACKERS))
+def test_the_default_scenario_parks_with_every_tracker_and_timing_under_noise(controller, timing):
+    """Parking stops translating once the noisy estimate is within 0.6 of the position tolerance
+    and goes on until it leaves the tolerance: one estimate just inside the tolerance no longer
+    ends a run whose true position is outside it."""
+    scenario = dataclasses.replace(default_scenario(), controller=controller, gains={}, timing=timing)
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done", m
+    assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0
+
+
 def test_an_obstacle_on_the_plan_makes_it_replan_around():
     scenario = load_scenario(ROOT / "examples" / "05_replan.toml")
     result = navigate(scenario)

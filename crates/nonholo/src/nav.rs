@@ -7,7 +7,7 @@
 //! regulator and a tracker off its plan know nothing of the map. A plan made at rest
 //! facing away from its path (more than [`TURN_ANGLE`]) starts with a turn in place to the
 //! path's direction: a forward plan that starts behind the robot is otherwise tracked in
-//! reverse. Parking is the Aicardi law until the estimate is within the
+//! reverse. Parking is the Aicardi law until the estimate is within [`HOLD`] of the
 //! position tolerance, then a turn to the goal heading; the run is done once the estimated
 //! heading is within half the heading tolerance and the robot is at rest.
 
@@ -47,6 +47,10 @@ const LEAD: f64 = 0.5;
 
 /// The turn in place ends within this of the path's direction \[rad\].
 const TURN_TOLERANCE: f64 = 0.05;
+
+/// Parking stops translating once the estimate is within this fraction of the position
+/// tolerance, and translates again only when it leaves the tolerance.
+pub const HOLD: f64 = 0.6;
 
 /// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
 /// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
@@ -274,6 +278,8 @@ pub struct Navigator {
     controller: Option<(TrackThenPark, f64)>,
     /// The heading to turn to in place before the plan's reference starts.
     turn: Option<f64>,
+    /// Parking has come close enough to stop translating (see [`HOLD`]).
+    holding: bool,
     pending: Option<String>,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
@@ -347,6 +353,7 @@ impl Navigator {
             t: 0.0,
             controller: None,
             turn: None,
+            holding: false,
             pending: Some("start".into()),
             next_obstacle: 0,
             plans: Vec::new(),
@@ -550,11 +557,16 @@ impl Navigator {
                 (None, false) => NavMode::Track,
             };
         }
-        // Within the position tolerance the estimate's polar angles are dominated by its noise:
-        // stop translating and turn to the goal heading (ω = k2·θ error).
+        // Close to the goal the estimate's polar angles are dominated by its noise: stop
+        // translating and turn to the goal heading (ω = k2·θ error), from within HOLD of the
+        // position tolerance until the estimate leaves the tolerance (a hysteresis, so that its
+        // noise does not flip the robot between translating and turning).
         let g = self.config.goal;
         let heading_error = wrap_angle(g.theta - estimate[2]);
-        let near = (estimate[0] - g.x).hypot(estimate[1] - g.y) <= self.config.goal_tolerance[0];
+        let distance = (estimate[0] - g.x).hypot(estimate[1] - g.y);
+        let tolerance = self.config.goal_tolerance[0];
+        self.holding = parking && distance <= if self.holding { tolerance } else { HOLD * tolerance };
+        let near = self.holding;
         if parking && near {
             command = [0.0, self.config.park.k2 * heading_error];
         }
