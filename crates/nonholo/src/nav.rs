@@ -321,8 +321,7 @@ impl Navigator {
             positive(&format!("obstacles[{i}].radius"), o.radius, "m")?;
         }
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
-        let inflated = map.inflated(config.radius + config.margin)?;
-        let footprint = map.inflated(config.radius)?;
+        let [inflated, footprint] = map.inflations([config.radius + config.margin, config.radius])?;
         for (name, p) in [("start", config.start), ("goal", config.goal)] {
             if map.cell_of(p.x, p.y).is_none() {
                 return Err(Error::InvalidInput {
@@ -516,9 +515,9 @@ impl Navigator {
             }
             self.next_obstacle += 1;
             self.map = self.map.with_disc(o.x, o.y, o.radius);
-            match (self.map.inflated(self.config.radius + self.config.margin), self.map.inflated(self.config.radius)) {
-                (Ok(inflated), Ok(footprint)) => (self.inflated, self.footprint) = (inflated, footprint),
-                (Err(e), _) | (_, Err(e)) => return self.fail(e.to_string()),
+            match self.map.inflations([self.config.radius + self.config.margin, self.config.radius]) {
+                Ok([inflated, footprint]) => (self.inflated, self.footprint) = (inflated, footprint),
+                Err(e) => return self.fail(e.to_string()),
             }
             if self.plan_blocked() {
                 self.pending = Some("obstacle on the plan".into());

@@ -183,18 +183,31 @@ impl OccupancyGrid {
     /// The grid with every cell within `radius` \[m\] of a blocked cell's centre blocked
     /// (occupied and unknown cells grow; cells beyond the map edge count as blocked too).
     pub fn inflated(&self, radius: f64) -> Result<Self> {
-        crate::error::non_negative("radius", radius, "m")?;
-        let cells = (self.cells.iter().zip(self.squared_clearance()))
-            .map(|(&cell, d2)| {
-                let within = (d2 as f64).sqrt() * self.resolution <= radius;
-                if cell == Occupancy::Free && within {
-                    Occupancy::Occupied
-                } else {
-                    cell
-                }
-            })
-            .collect();
-        OccupancyGrid::new(self.width, self.height, self.resolution, self.origin, cells)
+        let [grid] = self.inflations([radius])?;
+        Ok(grid)
+    }
+
+    /// The grid inflated by each of `radii` \[m\] (as [`OccupancyGrid::inflated`]), from one
+    /// distance transform.
+    pub fn inflations<const N: usize>(&self, radii: [f64; N]) -> Result<[Self; N]> {
+        for radius in radii {
+            crate::error::non_negative("radius", radius, "m")?;
+        }
+        let clearance: Vec<f64> =
+            self.squared_clearance().into_iter().map(|d2| (d2 as f64).sqrt() * self.resolution).collect();
+        let inflate = |radius: f64| {
+            let cells = (self.cells.iter().zip(&clearance))
+                .map(|(&cell, &d)| if cell == Occupancy::Free && d <= radius { Occupancy::Occupied } else { cell })
+                .collect();
+            OccupancyGrid {
+                width: self.width,
+                height: self.height,
+                resolution: self.resolution,
+                origin: self.origin,
+                cells,
+            }
+        };
+        Ok(radii.map(inflate))
     }
 
     /// Each cell's squared distance \[cells²\] from its centre to the nearest blocked cell's
