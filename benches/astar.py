@@ -6,7 +6,8 @@ MovingAI maps' scenarios (every 10th line of each file). nonholo returns the opt
 cuts corners and counts a diagonal move as 1), so its path length under our rule is reported
 beside its time. The plain-Python A* (random grids only) also counts its expansions and how
 many of them have f < C*: every A* with the octile heuristic must expand those, which bounds
-what any optimal plain A* can do on the grid; nonholo expands jump points instead.
+what any optimal plain A* can do on the grid; nonholo expands jump points instead, and on a
+long search labels move counts to the goal for a sharper heuristic.
 
     pip install pyastar2d && python benches/astar.py [--write]
 """
@@ -110,7 +111,7 @@ def random_grid(n: int, seed: int) -> np.ndarray:
 def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, int]]], *, python: bool, repeats: int):
     weights = np.where(free, 1.0, np.inf).astype(np.float32)
     ours_time = peer_time = python_time = 0.0
-    expansions = python_expansions = python_below = peer_expansions = 0
+    expansions = labelled = python_expansions = python_below = peer_expansions = 0
     excess = []
     for start, goal in queries:
         # pyastar2d takes (row, column).
@@ -118,10 +119,11 @@ def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, in
         ours, theirs, found, path = timed_alternately(partial(nh._core.astar_cells, free, start, goal), peer, repeats)
         if found is None:
             continue
-        _, cost, count = found
+        _, cost, count, labels = found
         ours_time += ours
         peer_time += theirs
         expansions += count
+        labelled += labels
         excess.append(length_under_our_rule(path[:, ::-1]) / cost - 1.0)
         if python:
             t, (oracle, count, below) = timed(partial(python_astar, free, start, goal, cost), 1)
@@ -133,7 +135,7 @@ def compare(free: np.ndarray, queries: list[tuple[tuple[int, int], tuple[int, in
     n = len(excess)
     python_counts = (python_expansions / n, python_below / n, peer_expansions / n) if python else None
     return (n, ours_time / n, peer_time / n, (python_time / n if python else math.nan), expansions / n,
-            python_counts, max(excess), min(excess))
+            labelled / n, python_counts, max(excess), min(excess))
 
 
 def main() -> None:
@@ -158,7 +160,9 @@ def main() -> None:
         "",
         f"Per plan, median of 9 runs on the random grids, one run per MovingAI scenario (every 10th line), nonholo "
         f"and pyastar2d in turn. nonholo "
-        f"runs A* over jump points and counts the jump points it expands; the plain-Python A* expands cells, and "
+        f"runs A* over jump points and counts the jump points it expands; where it predicts a long search it labels "
+        f"cells with their move count to the goal for a sharper heuristic (cells labelled, per plan, when it does); "
+        f"the plain-Python A* expands cells, and "
         f"the cells with f < C* among them must be expanded by any A* with the octile heuristic. pyastar2d "
         f"{version('pyastar2d')} from PyPI cuts corners and counts a diagonal as 1: its path's length under the "
         f"benchmark's rule (diagonal √2, no corner cutting) is given as excess over the optimum. nonholo's time includes "
@@ -168,15 +172,15 @@ def main() -> None:
         "`pip install pyastar2d && python benches/astar.py`.",
         "",
         "| grid | plans | nonholo [ms] | pyastar2d [ms] | plain Python [ms] | pyastar2d / nonholo | nonholo jump points | "
-        "ns per jump point | plain A* expansions (f < C*) | pyastar2d expansions (ns each) | pyastar2d length excess |",
+        "nonholo cells labelled | plain A* expansions (f < C*) | pyastar2d expansions (ns each) | pyastar2d length excess |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for name, n, ours, peer, python, expansions, python_counts, worst, best in rows:
+    for name, n, ours, peer, python, expansions, labelled, python_counts, worst, best in rows:
         py = f"{1e3 * python:.1f}" if not math.isnan(python) else "—"
         plain = f"{python_counts[0]:.0f} ({python_counts[1]:.0f})" if python_counts else "—"
         theirs = f"{python_counts[2]:.0f} ({1e9 * peer / python_counts[2]:.0f})" if python_counts else "—"
         lines.append(f"| {name} | {n} | {1e3 * ours:.3f} | {1e3 * peer:.3f} | {py} | {peer / ours:.2f}× | {expansions:.0f} | "
-                     f"{1e9 * ours / expansions:.0f} | {plain} | {theirs} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
+                     f"{labelled:.0f} | {plain} | {theirs} | {100 * best:+.1f} % … {100 * worst:+.1f} % |")
     report("astar", lines, write=args.write)
 
 

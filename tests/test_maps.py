@@ -173,7 +173,7 @@ def test_astar_matches_an_independent_dijkstra_on_random_grids(rng):
         if expected is None:
             assert found is None
             continue
-        path, cost, _ = found
+        path, cost, _, _ = found
         assert cost == pytest.approx(expected, abs=1e-9)
         assert all(free[r, c] for c, r in path)
 
@@ -204,5 +204,5 @@ def test_astar_cost_is_the_published_optimum_on_every_scenario(name):
     assert np.all(np.abs(costs - optimal) <= tolerance), f"{rows[worst]}: {costs[worst]}"
     assert len(rows) > 100 and np.all(expansions > 0)
     # The single-query path agrees with the batch.
-    path, cost, _ = nh._core.astar_cells(free, tuple(map(int, queries[-1, :2])), tuple(map(int, queries[-1, 2:])))
+    path, cost, _, _ = nh._core.astar_cells(free, tuple(map(int, queries[-1, :2])), tuple(map(int, queries[-1, 2:])))
     assert cost == costs[-1]

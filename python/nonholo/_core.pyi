@@ -144,7 +144,7 @@ class OccupancyGrid:
 
 def astar_cells(
     free: NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
-) -> tuple[NDArray[np.uint64], float, int] | None: ...
+) -> tuple[NDArray[np.uint64], float, int, int] | None: ...
 
 def astar_cells_many(
     free: NDArray[np.bool_], queries: NDArray[np.uint64]

@@ -846,7 +846,8 @@ impl OccupancyGrid {
 }
 
 /// A* on a boolean grid (height, width) of free cells, between (column, row) cells: (cells
-/// (n, 2) as (column, row), cost in cells, expansions), or None when unreachable.
+/// (n, 2) as (column, row), cost in cells, jump points expanded, cells labelled with their move
+/// count to the goal), or None when unreachable.
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 fn astar_cells<'py>(
@@ -854,7 +855,7 @@ fn astar_cells<'py>(
     free: numpy::PyReadonlyArray2<'py, bool>,
     start: &Bound<'py, PyAny>,
     goal: &Bound<'py, PyAny>,
-) -> PyResult<Option<(Bound<'py, numpy::PyArray2<u64>>, f64, usize)>> {
+) -> PyResult<Option<(Bound<'py, numpy::PyArray2<u64>>, f64, usize, usize)>> {
     let (start, goal) = (cell("start", start)?, cell("goal", goal)?);
     let array = free.as_array();
     let (height, width) = (array.nrows(), array.ncols());
@@ -874,7 +875,8 @@ fn astar_cells<'py>(
     Ok(found.map(|p| {
         let flat: Vec<u64> = p.cells.iter().flat_map(|&(c, r)| [c as u64, r as u64]).collect();
         let n = p.cells.len();
-        (Array2::from_shape_vec((n, 2), flat).expect("n rows of 2").into_pyarray(py), p.cost_cells, p.expansions)
+        let cells = Array2::from_shape_vec((n, 2), flat).expect("n rows of 2").into_pyarray(py);
+        (cells, p.cost_cells, p.expansions, p.labelled)
     }))
 }
 

@@ -48,11 +48,12 @@ fn dijkstra(free: &[bool], w: usize, h: usize, start: (usize, usize), goal: (usi
 #[test]
 fn astar_is_optimal_on_random_grids() {
     let mut rng = StdRng::seed_from_u64(9);
-    let mut solved = 0;
-    for case in 0..1200 {
-        // Sizes on both sides of the 64-cell words the search packs the grid in.
+    let (mut solved, mut relabelled) = (0, 0);
+    for case in 0..1500 {
+        // Sizes on both sides of the 64-cell words the search packs the grid in; the cluttered
+        // ones make the search switch to the move-count heuristic.
         let (w, h) = (rng.random_range(1..140), rng.random_range(1..140));
-        let density = [0.0, 0.1, 0.25, 0.4][case % 4];
+        let density = [0.0, 0.1, 0.25, 0.4, 0.3][case % 5];
         let free: Vec<bool> = (0..w * h).map(|_| !rng.random_bool(density)).collect();
         let pick = |rng: &mut StdRng| (rng.random_range(0..w), rng.random_range(0..h));
         let (start, goal) = (pick(&mut rng), pick(&mut rng));
@@ -64,6 +65,7 @@ fn astar_is_optimal_on_random_grids() {
         match (expected, found) {
             (None, None) => {}
             (Some(cost), Some(path)) => {
+                relabelled += usize::from(path.labelled > 0);
                 assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
                 assert_eq!(path.cells.first(), Some(&start));
                 assert_eq!(path.cells.last(), Some(&goal));
@@ -84,7 +86,92 @@ fn astar_is_optimal_on_random_grids() {
             other => panic!("case {case}: {other:?}"),
         }
     }
-    assert!(solved > 600);
+    assert!(solved > 700 && relabelled > 100, "{solved} solved, {relabelled} after labelling move counts");
+}
+
+/// A maze of (2k + 1)² cells carved by a seeded depth-first walk: corridors one cell wide.
+fn maze(k: usize, rng: &mut StdRng) -> Vec<bool> {
+    let n = 2 * k + 1;
+    let mut free = vec![false; n * n];
+    let mut stack = vec![(0usize, 0usize)];
+    free[n + 1] = true;
+    while let Some(&(i, j)) = stack.last() {
+        let next: Vec<(usize, usize)> = [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)]
+            .iter()
+            .map(|&(di, dj)| (i.wrapping_add_signed(di), j.wrapping_add_signed(dj)))
+            .filter(|&(a, b)| a < k && b < k && !free[(2 * b + 1) * n + 2 * a + 1])
+            .collect();
+        if next.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let (a, b) = next[rng.random_range(0..next.len())];
+        free[(2 * b + 1) * n + 2 * a + 1] = true;
+        free[(b + j + 1) * n + a + i + 1] = true;
+        stack.push((a, b));
+    }
+    free
+}
+
+#[test]
+fn astar_stays_optimal_after_switching_to_move_counts() {
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut relabelled = 0;
+    // Mazes (a few shortcuts knocked through) and large cluttered grids, where the octile
+    // distance is far below the cost and the search labels move counts.
+    for case in 0..16 {
+        let (w, mut free) = if case % 2 == 0 {
+            let k = rng.random_range(20..60);
+            (2 * k + 1, maze(k, &mut rng))
+        } else {
+            let w = rng.random_range(200..320);
+            (w, (0..w * w).map(|_| !rng.random_bool(0.3)).collect())
+        };
+        if case % 4 == 0 {
+            for _ in 0..w {
+                free[rng.random_range(0..w * w)] = true;
+            }
+        }
+        let cells: Vec<usize> = (0..w * w).filter(|&i| free[i]).collect();
+        for _ in 0..4 {
+            let pick = |rng: &mut StdRng| {
+                let i = cells[rng.random_range(0..cells.len())];
+                (i % w, i / w)
+            };
+            let (start, goal) = (pick(&mut rng), pick(&mut rng));
+            let expected = dijkstra(&free, w, w, start, goal);
+            let found = astar_cells(&free, w, w, start, goal);
+            match (expected, found) {
+                (None, None) => {}
+                (Some(cost), Some(path)) => {
+                    assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
+                    assert_eq!((path.cells[0], *path.cells.last().unwrap()), (start, goal));
+                    relabelled += usize::from(path.labelled > 0);
+                }
+                other => panic!("case {case}: {other:?}"),
+            }
+        }
+    }
+    assert!(relabelled >= 20, "{relabelled} searches labelled move counts");
+}
+
+#[test]
+fn astar_finds_an_enclosed_goal_unreachable_after_labelling() {
+    // The goal sits in a pocket walled off from a large cluttered grid: the search from the
+    // start explores until it labels move counts, which cover the pocket only.
+    let mut rng = StdRng::seed_from_u64(5);
+    let w = 240;
+    let mut free: Vec<bool> = (0..w * w).map(|_| !rng.random_bool(0.25)).collect();
+    let goal = (200, 200);
+    for y in 197..=203 {
+        for x in 197..=203 {
+            let ring = x == 197 || x == 203 || y == 197 || y == 203;
+            free[y * w + x] = !ring;
+        }
+    }
+    free[0] = true;
+    assert_eq!(dijkstra(&free, w, w, (0, 0), goal), None);
+    assert_eq!(astar_cells(&free, w, w, (0, 0), goal), None);
 }
 
 #[test]

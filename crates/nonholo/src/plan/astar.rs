@@ -12,6 +12,17 @@
 //! generated with its parent's f is expanded at once instead of passing through the heap
 //! (immediate expansion, evaluated by Bu, Stern, Felner & Holte 2014): it has the least f there
 //! is, so its cost is already optimal.
+//!
+//! Where obstacles force long detours (random clutter, mazes), the octile distance is far below
+//! the cost and A* must expand most of the grid. The search therefore predicts its own work: once
+//! it has expanded 1/128 of the free cells, the region it has explored reaches a fraction p/D of
+//! the octile distance D to the goal, and as that region grows with the square of its reach, about
+//! (D/p)² times as many expansions lie ahead. When that exceeds what labelling every free cell
+//! would cost, it labels the cells breadth-first from the goal with the fewest moves m to it and
+//! continues with a heuristic that counts them: a path of m or more moves, d of them diagonal,
+//! covering |dx| + |dy| ≤ m + d, costs at least m + (√2 − 1) max(0, |dx| + |dy| − m). It is
+//! consistent and never below the octile distance, so the open list is re-keyed and the search
+//! goes on, still optimal, usually with a small fraction of the expansions left.
 
 use std::cmp::Reverse;
 
@@ -29,9 +40,18 @@ pub struct GridPath {
     pub cost_cells: f64,
     /// Jump points expanded (each stands for the runs scanned from it).
     pub expansions: usize,
+    /// Cells labelled with their move count to the goal (0 when the search did not need it).
+    pub labelled: usize,
 }
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
+
+/// The search predicts its work once it has expanded 1 / `LABEL_CHECK` of the free cells.
+const LABEL_CHECK: usize = 128;
+
+/// Labelling this many cells with their move count costs about as much as expanding one jump
+/// point (measured on random grids: about 9 ns a cell against 120–250 ns a jump point).
+const CELLS_PER_JUMP_POINT: f64 = 16.0;
 
 /// Lines of free cells as bits, with a blocked border: bit `p` of line `l` is the cell at
 /// position `p − 1` of line `l − 1` (lines 0 and n + 1, positions 0 and len + 1 are blocked).
@@ -165,6 +185,21 @@ fn pack8(bytes: u64) -> u64 {
     bytes.wrapping_mul(0x0102_0408_1020_4080) >> 56
 }
 
+/// Up to 64 flags as the bits of a word, flag i at bit i.
+fn pack64(flags: &[bool]) -> u64 {
+    let mut eights = flags.chunks_exact(8);
+    let mut word = 0;
+    for (j, eight) in eights.by_ref().enumerate() {
+        let eight: [bool; 8] = eight.try_into().expect("chunks of 8");
+        word |= pack8(u64::from_le_bytes(eight.map(u8::from))) << (8 * j);
+    }
+    let at = flags.len() - eights.remainder().len();
+    for (j, &flag) in eights.remainder().iter().enumerate() {
+        word |= u64::from(flag) << (at + j);
+    }
+    word
+}
+
 /// Transposes a 64 × 64 bit block in place: bit c of `a[r]` becomes bit r of `a[c]`
 /// (the recursive block swap of Warren, Hacker's Delight §7-3).
 fn transpose64(a: &mut [u64; 64]) {
@@ -182,10 +217,42 @@ fn transpose64(a: &mut [u64; 64]) {
     }
 }
 
+/// The least cost, as (a, b) for a + √2 b cells, of a path of at least `moves` moves (at least
+/// max(dx, dy)) that covers (dx, dy): with d of them diagonal it covers dx + dy ≤ moves + d, so it
+/// costs at least moves + (√2 − 1) max(0, dx + dy − moves). With moves = max(dx, dy) it is the
+/// octile distance.
+fn least_cost(moves: u32, dx: u32, dy: u32) -> (u32, u32) {
+    let covered = (dx + dy).max(moves);
+    (2 * moves - covered, covered - moves)
+}
+
+/// Move counts to the goal, labelled breadth-first from it ([`SearchGrid::moves_to`]).
+struct MoveCounts {
+    /// 1 + the fewest moves from each padded cell to the goal; 0 where not labelled.
+    table: Vec<u32>,
+    /// The moves that every unlabelled cell needs at least; `None` when the labelling reached
+    /// every cell connected to the goal, so that an unlabelled cell cannot reach it.
+    beyond: Option<u32>,
+    /// How many cells were labelled.
+    labelled: usize,
+}
+
+impl MoveCounts {
+    /// A lower bound on the moves from padded cell `k` to the goal (exact where labelled);
+    /// `None` when the goal cannot be reached from it.
+    fn least_moves(&self, k: usize) -> Option<u32> {
+        match self.table[k] {
+            0 => self.beyond,
+            label => Some(label - 1),
+        }
+    }
+}
+
 /// A grid prepared for searching: its free cells as bit rows and bit columns.
 pub struct SearchGrid {
     width: usize,
     height: usize,
+    free_cells: usize,
     rows: BitLines,
     columns: BitLines,
 }
@@ -201,14 +268,12 @@ impl SearchGrid {
         let mut rows = vec![0u64; row_words * (height + 2)];
         for (y, line) in free.chunks_exact(width.max(1)).enumerate().take(height) {
             let bits = &mut rows[(y + 1) * row_words..(y + 2) * row_words];
-            for (i, chunk) in line.chunks(8).enumerate() {
-                let bytes = chunk.iter().rev().fold(0u64, |acc, &f| (acc << 8) | u64::from(f));
+            for (k, chunk) in line.chunks(64).enumerate() {
                 // Cell x sits at bit x + 1.
-                let (at, packed) = (8 * i + 1, pack8(bytes));
-                bits[at / 64] |= packed << (at % 64);
-                let spill = if at % 64 > 56 { packed >> (64 - at % 64) } else { 0 };
-                if spill != 0 {
-                    bits[at / 64 + 1] |= spill;
+                let word = pack64(chunk);
+                bits[k] |= word << 1;
+                if let Some(next) = bits.get_mut(k + 1) {
+                    *next |= word >> 63;
                 }
             }
         }
@@ -233,6 +298,7 @@ impl SearchGrid {
         SearchGrid {
             width,
             height,
+            free_cells: rows.iter().map(|w| w.count_ones() as usize).sum(),
             rows: BitLines { words: row_words, bits: rows },
             columns: BitLines { words: column_words, bits: columns },
         }
@@ -264,17 +330,32 @@ impl SearchGrid {
         const NONE: u32 = u32::MAX;
         let stride = self.width + 2;
         let (gx, gy) = (goal.0 + 1, goal.1 + 1);
-        // f = a + √2 b as the integers (a, b): the moves so far plus the octile distance's, so
-        // that equal f are found equal.
-        let exact_f = |x: usize, y: usize, straight: u32, diagonal: u32| {
+        let (sx, sy) = (start.0 + 1, start.1 + 1);
+        // The move counts to the goal, once the search has labelled them.
+        let mut counts: Option<MoveCounts> = None;
+        // f = a + √2 b as the integers (a, b): the moves so far plus the heuristic's (the octile
+        // distance, or the bound from the move count m), so that equal f are found equal; None
+        // when the goal cannot be reached from (x, y).
+        let exact_f = |counts: &Option<MoveCounts>, x: usize, y: usize, straight: u32, diagonal: u32| {
             let (dx, dy) = (x.abs_diff(gx) as u32, y.abs_diff(gy) as u32);
-            (straight + dx.max(dy) - dx.min(dy), diagonal + dx.min(dy))
+            let moves = match counts {
+                None => dx.max(dy),
+                Some(counts) => counts.least_moves(y * stride + x)?.max(dx.max(dy)),
+            };
+            let (a, b) = least_cost(moves, dx, dy);
+            Some((straight + a, diagonal + b))
         };
+        let octile = |x: usize, y: usize| {
+            let (dx, dy) = (x.abs_diff(gx) as f64, y.abs_diff(gy) as f64);
+            dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
+        };
+        // The octile distance from the start to the goal, and the least from an expanded node.
+        let (span, mut closest) = (octile(sx, sy), f64::INFINITY);
+        let mut check_at = (self.free_cells / LABEL_CHECK).max(1);
         let value = |(a, b): (u32, u32)| f64::from(a) + SQRT2 * f64::from(b);
         // Pool index + 1 of each padded cell's node, 0 when unseen (zeroed pages cost nothing
         // until touched).
         let mut seen = vec![0u32; stride * (self.height + 2)];
-        let (sx, sy) = (start.0 + 1, start.1 + 1);
         let start_node = Node {
             straight: 0,
             diagonal: 0,
@@ -292,6 +373,30 @@ impl SearchGrid {
         let mut expansions = 0;
         while let Some(k) = level.pop().or_else(|| open.pop().map(|(_, k)| k)) {
             let k = k as usize;
+            if expansions == check_at {
+                check_at = usize::MAX;
+                // Expansions grow with the square of the reach toward the goal: predicted in
+                // all, expansions (span / reach)², against the labelling's cost.
+                let reach = span - closest;
+                if CELLS_PER_JUMP_POINT * expansions as f64 * span * span > self.free_cells as f64 * reach * reach {
+                    let labelled = self.moves_to((gx, gy), (sx, sy));
+                    let pending: Vec<u32> = std::iter::once(k as u32)
+                        .chain(level.drain(..))
+                        .chain(std::iter::from_fn(|| open.pop().map(|(_, k)| k)))
+                        .collect();
+                    counts = Some(labelled);
+                    open.clear();
+                    for j in pending {
+                        let n = &nodes[j as usize];
+                        if let (false, Some(f)) =
+                            (n.closed, exact_f(&counts, n.x as usize, n.y as usize, n.straight, n.diagonal))
+                        {
+                            open.push(Reverse(value(f).to_bits()), j);
+                        }
+                    }
+                    continue;
+                }
+            }
             let node = &mut nodes[k];
             if node.closed {
                 continue;
@@ -302,9 +407,15 @@ impl SearchGrid {
             if (x, y) == (gx, gy) {
                 let cost = value((straight, diagonal));
                 let link = |k: usize| (nodes[k].x as usize, nodes[k].y as usize, nodes[k].parent);
-                return Some(self.unfold(k, link, cost, expansions));
+                let labelled = counts.map_or(0, |c| c.labelled);
+                return Some(self.unfold(
+                    k,
+                    link,
+                    GridPath { cells: Vec::new(), cost_cells: cost, expansions, labelled },
+                ));
             }
-            let f_now = exact_f(x, y, straight, diagonal);
+            let Some(f_now) = exact_f(&counts, x, y, straight, diagonal) else { continue };
+            closest = closest.min(octile(x, y));
             let neighbourhood = self.rows.three(y - 1, x) | self.rows.three(y, x) << 3 | self.rows.three(y + 1, x) << 6;
             let mut directions = SUCCESSORS[usize::from(node.arrival)][neighbourhood];
             while directions != 0 {
@@ -338,7 +449,7 @@ impl SearchGrid {
                         s as usize - 1
                     }
                 };
-                let f = exact_f(jx, jy, cost.0, cost.1);
+                let Some(f) = exact_f(&counts, jx, jy, cost.0, cost.1) else { continue };
                 if f == f_now {
                     level.push(j as u32);
                 } else {
@@ -383,14 +494,9 @@ impl SearchGrid {
         }
     }
 
-    /// The cell path to node `k`, moving one cell at a time between its jump points.
-    fn unfold(
-        &self,
-        k: usize,
-        node: impl Fn(usize) -> (usize, usize, u32),
-        cost_cells: f64,
-        expansions: usize,
-    ) -> GridPath {
+    /// `found` with its cells: the path to node `k`, moving one cell at a time between its
+    /// jump points.
+    fn unfold(&self, k: usize, node: impl Fn(usize) -> (usize, usize, u32), found: GridPath) -> GridPath {
         let (mut x, mut y, mut parent) = node(k);
         let mut cells = vec![(x - 1, y - 1)];
         while parent != u32::MAX {
@@ -403,7 +509,71 @@ impl SearchGrid {
             parent = next;
         }
         cells.reverse();
-        GridPath { cells, cost_cells, expansions }
+        GridPath { cells, ..found }
+    }
+
+    /// The fewest moves from each padded cell to the padded `goal`, labelled breadth-first (8
+    /// moves, no corner cutting) until `start` is labelled: past that, cells are left unlabelled.
+    fn moves_to(&self, goal: Cell, start: Cell) -> MoveCounts {
+        const BLOCKED: u32 = u32::MAX;
+        let s = self.width + 2;
+        let mut table = vec![BLOCKED; s * (self.height + 2)];
+        for (y, line) in table.chunks_exact_mut(s).enumerate() {
+            for (k, chunk) in line.chunks_mut(64).enumerate() {
+                let word = self.rows.word(y, k);
+                for (i, v) in chunk.iter_mut().enumerate() {
+                    *v = if (word >> i) & 1 == 1 { 0 } else { BLOCKED };
+                }
+            }
+        }
+        let (goal, start) = (goal.1 * s + goal.0, start.1 * s + start.0);
+        table[goal] = 1;
+        // The layer being expanded is layer[..size]; each of its cells adds at most 8 to the next.
+        let (mut layer, mut next) = (vec![goal as u32], Vec::new());
+        let (mut size, mut label, mut labelled) = (1, 1, 1);
+        while size > 0 {
+            label += 1;
+            if next.len() < 8 * size {
+                next.resize(8 * size, 0);
+            }
+            let mut tail = 0;
+            let (cells, out) = (table.as_mut_ptr(), next.as_mut_ptr());
+            for &c in &layer[..size] {
+                let c = c as usize;
+                debug_assert!(c > s && c + s + 1 < table.len());
+                // SAFETY: a layer holds the goal and cells labelled 0 before, which are free;
+                // free cells and the goal are off the blocked border, so c ± 1, c ± s and
+                // c ± s ± 1 lie inside `table`. `next` holds 8 slots per cell of the layer and
+                // `tail` grows by at most 8 per cell. The writes are branch-free: every
+                // neighbour is written (with its own value unless newly labelled) and every
+                // candidate stored at `tail`, which only advances past new cells.
+                unsafe {
+                    let free = |k: usize| *cells.add(k) != BLOCKED;
+                    let (east, west, south, north) = (free(c + 1), free(c - 1), free(c + s), free(c - s));
+                    let mut visit = |k: usize, allowed: bool| {
+                        let v = *cells.add(k);
+                        let fresh = allowed & (v == 0);
+                        *cells.add(k) = if fresh { label } else { v };
+                        *out.add(tail) = k as u32;
+                        tail += usize::from(fresh);
+                    };
+                    visit(c + 1, true);
+                    visit(c - 1, true);
+                    visit(c + s, true);
+                    visit(c - s, true);
+                    visit(c + s + 1, east & south);
+                    visit(c + s - 1, west & south);
+                    visit(c - s + 1, east & north);
+                    visit(c - s - 1, west & north);
+                }
+            }
+            std::mem::swap(&mut layer, &mut next);
+            (size, labelled) = (tail, labelled + tail);
+            if table[start] != 0 {
+                return MoveCounts { table, beyond: Some(label), labelled };
+            }
+        }
+        MoveCounts { table, beyond: None, labelled }
     }
 }
 
@@ -467,7 +637,98 @@ pub fn astar(grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<Gr
 
 #[cfg(test)]
 mod tests {
-    use super::{FROM_START, MOVES, SUCCESSORS};
+    use super::{least_cost, SearchGrid, FROM_START, MOVES, SQRT2, SUCCESSORS};
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    fn value((a, b): (u32, u32)) -> f64 {
+        f64::from(a) + SQRT2 * f64::from(b)
+    }
+
+    #[test]
+    fn least_cost_of_the_fewest_moves_is_the_octile_distance() {
+        for (dx, dy) in [(0, 0), (3, 0), (0, 5), (4, 4), (7, 2), (2, 9), (1000, 999)] {
+            let octile = f64::from(dx.max(dy)) + (SQRT2 - 1.0) * f64::from(dx.min(dy));
+            assert!((value(least_cost(dx.max(dy), dx, dy)) - octile).abs() < 1e-9, "({dx}, {dy})");
+        }
+        // More moves than the octile path needs: straight ones replace diagonals, then every
+        // move is straight.
+        assert_eq!(least_cost(5, 4, 2), (4, 1));
+        assert_eq!(least_cost(6, 4, 2), (6, 0));
+        assert_eq!(least_cost(9, 4, 2), (9, 0));
+    }
+
+    /// Every padded cell's cost to `goal` by Dijkstra with the move rule, written out again.
+    fn costs_to(free: &dyn Fn(usize, usize) -> bool, s: usize, lines: usize, goal: (usize, usize)) -> Vec<f64> {
+        let mut cost = vec![f64::INFINITY; s * lines];
+        let mut heap = std::collections::BinaryHeap::new();
+        cost[goal.1 * s + goal.0] = 0.0;
+        heap.push((std::cmp::Reverse(0u64), goal));
+        while let Some((std::cmp::Reverse(bits), (x, y))) = heap.pop() {
+            let c = f64::from_bits(bits);
+            if c > cost[y * s + x] {
+                continue;
+            }
+            for (dx, dy) in MOVES {
+                let (nx, ny) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
+                let diagonal = dx != 0 && dy != 0;
+                if !free(nx, ny) || (diagonal && !(free(nx, y) && free(x, ny))) {
+                    continue;
+                }
+                let next = c + if diagonal { SQRT2 } else { 1.0 };
+                if next < cost[ny * s + nx] {
+                    cost[ny * s + nx] = next;
+                    heap.push((std::cmp::Reverse(next.to_bits()), (nx, ny)));
+                }
+            }
+        }
+        cost
+    }
+
+    #[test]
+    fn move_count_bound_is_admissible_and_consistent() {
+        let mut rng = StdRng::seed_from_u64(4);
+        let mut unlabelled_bounds = 0;
+        for case in 0..60 {
+            let (w, h) = (rng.random_range(1..70), rng.random_range(1..70));
+            let density = [0.1, 0.3, 0.45][case % 3];
+            let cells: Vec<bool> = (0..w * h).map(|_| !rng.random_bool(density)).collect();
+            let grid = SearchGrid::new(&cells, w, h);
+            let (s, lines) = (w + 2, h + 2);
+            let free = |x: usize, y: usize| grid.free(x, y);
+            let pick = |rng: &mut StdRng| (rng.random_range(1..=w), rng.random_range(1..=h));
+            let (goal, start) = (pick(&mut rng), pick(&mut rng));
+            if !free(goal.0, goal.1) {
+                continue;
+            }
+            let counts = grid.moves_to(goal, start);
+            let cost = costs_to(&free, s, lines, goal);
+            let bound = |x: usize, y: usize| {
+                let (dx, dy) = (x.abs_diff(goal.0) as u32, y.abs_diff(goal.1) as u32);
+                counts.least_moves(y * s + x).map(|m| value(least_cost(m.max(dx.max(dy)), dx, dy)))
+            };
+            for y in 1..=h {
+                for x in (1..=w).filter(|&x| free(x, y)) {
+                    let Some(here) = bound(x, y) else {
+                        assert!(cost[y * s + x].is_infinite(), "case {case}: ({x}, {y}) reaches the goal");
+                        continue;
+                    };
+                    unlabelled_bounds += usize::from(counts.table[y * s + x] == 0);
+                    assert!(here <= cost[y * s + x] + 1e-9, "case {case}: ({x}, {y}) {here} > {}", cost[y * s + x]);
+                    for (dx, dy) in MOVES {
+                        let (nx, ny) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
+                        let diagonal = dx != 0 && dy != 0;
+                        if !free(nx, ny) || (diagonal && !(free(nx, y) && free(x, ny))) {
+                            continue;
+                        }
+                        let step = if diagonal { SQRT2 } else { 1.0 };
+                        let there = bound(nx, ny).expect("a neighbour reaches the goal too");
+                        assert!(here <= step + there + 1e-9, "case {case}: inconsistent at ({x}, {y})");
+                    }
+                }
+            }
+        }
+        assert!(unlabelled_bounds > 1000, "the labelling stops at the start: {unlabelled_bounds}");
+    }
 
     /// The neighbourhood code with every cell free but `blocked`.
     fn code(blocked: &[(isize, isize)]) -> usize {
