@@ -32,6 +32,19 @@ def test_demo_writes_figure_csv_and_summary(tmp_path):
     assert len(data) == int(np.ceil(data["t"][-1] / 0.01)) + 1
 
 
+def test_demo_under_absurd_noise_reports_a_wrapped_heading_error(tmp_path):
+    # Input noise of 1e300 rad/s turns the robot through about 1e298 rad: wrapping that angle
+    # used to leave an "error" of 7e283 rad, which overflowed the figure's log axis.
+    run = subprocess.run(
+        [sys.executable, "-m", "nonholo.cli", "demo", "--input-noise", "1e300", "1e300", "--out", str(tmp_path)],
+        capture_output=True, text=True, check=True,
+    )
+    closed_loop = next(line for line in run.stdout.splitlines() if line.startswith("closed loop"))
+    assert "not parked" in closed_loop
+    assert 0.0 <= float(closed_loop.split()[-2]) <= math.pi
+    assert (tmp_path / "tracking.png").is_file()
+
+
 def test_demo_reports_bad_input_and_exits_2(tmp_path):
     run = subprocess.run(
         [sys.executable, "-m", "nonholo.cli", "demo", "--v-max", "-1", "--out", str(tmp_path)],

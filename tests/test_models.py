@@ -7,6 +7,19 @@ import numpy as np
 import pytest
 
 
+def test_wrap_angle_is_the_exact_remainder_at_any_magnitude(rng):
+    # IEEE remainder by the same float 2π, computed exactly by the math library, in [-π, π].
+    angles = np.concatenate([rng.uniform(-10, 10, 200), rng.uniform(-1e6, 1e6, 200),
+                             10.0 ** rng.uniform(10, 300, 200) * rng.choice([-1, 1], 200),
+                             [0.0, math.pi, -math.pi, 3 * math.pi, 1e298, -7e283, 2 * math.pi]])
+    for a in angles:
+        wrapped = nh.wrap_angle(float(a))
+        expected = math.remainder(float(a), 2 * math.pi)
+        expected = -math.pi if expected == math.pi else expected
+        assert -math.pi <= wrapped < math.pi
+        assert wrapped == pytest.approx(expected, abs=1e-15), a
+
+
 def test_unicycle_exact_step_is_the_arc(rng):
     for _ in range(200):
         x, y, th = rng.uniform(-3, 3, 3)

@@ -2,14 +2,18 @@
 
 use std::f64::consts::PI;
 
-/// Wraps an angle to [-π, π) \[rad\].
+/// Wraps an angle to [-π, π) \[rad\]. The remainder by 2π is exact at any magnitude (a run
+/// under huge noise can turn the robot through 1e298 rad; subtracting a rounded multiple of 2π
+/// there left garbage of that size).
 pub fn wrap_angle(angle: f64) -> f64 {
-    let wrapped = angle - 2.0 * PI * ((angle + PI) / (2.0 * PI)).floor();
-    // Rounding can land exactly on +π; keep the half-open interval.
-    if wrapped >= PI {
-        wrapped - 2.0 * PI
+    let turn = 2.0 * PI;
+    let r = angle % turn;
+    if r >= PI {
+        r - turn
+    } else if r < -PI {
+        r + turn
     } else {
-        wrapped
+        r
     }
 }
 
