@@ -156,6 +156,12 @@ fn astar_stays_optimal_after_switching_to_move_counts() {
 }
 
 #[test]
+#[should_panic(expected = "goal (3, 1) outside the 3x2 grid")]
+fn astar_cells_panics_on_a_goal_outside_the_grid() {
+    astar_cells(&[true; 6], 3, 2, (0, 0), (3, 1));
+}
+
+#[test]
 fn astar_finds_an_enclosed_goal_unreachable_after_labelling() {
     // The goal sits in a pocket walled off from a large cluttered grid: the search from the
     // start explores until it labels move counts, which cover the pocket only.

@@ -316,6 +316,14 @@ impl SearchGrid {
     /// # Panics
     /// When `start` or `goal` lies outside the grid.
     pub fn shortest_path(&self, start: Cell, goal: Cell) -> Option<GridPath> {
+        for (name, (x, y)) in [("start", start), ("goal", goal)] {
+            assert!(
+                x < self.width && y < self.height,
+                "{name} ({x}, {y}) outside the {}x{} grid",
+                self.width,
+                self.height
+            );
+        }
         /// A jump point's search state; its cost is `straight + √2 diagonal` moves, held exactly.
         struct Node {
             straight: u32,
@@ -542,7 +550,7 @@ impl SearchGrid {
                 let c = c as usize;
                 debug_assert!(c > s && c + s + 1 < table.len());
                 // SAFETY: a layer holds the goal and cells labelled 0 before, which are free;
-                // free cells and the goal are off the blocked border, so c ± 1, c ± s and
+                // free cells and the goal (checked inside the grid) are off the blocked border, so c ± 1, c ± s and
                 // c ± s ± 1 lie inside `table`. `next` holds 8 slots per cell of the layer and
                 // `tail` grows by at most 8 per cell. The writes are branch-free: every
                 // neighbour is written (with its own value unless newly labelled) and every
