@@ -353,14 +353,14 @@ impl SearchGrid {
             let (a, b) = least_cost(moves, dx, dy);
             Some((straight + a, diagonal + b))
         };
+        let value = |(a, b): (u32, u32)| f64::from(a) + SQRT2 * f64::from(b);
         let octile = |x: usize, y: usize| {
-            let (dx, dy) = (x.abs_diff(gx) as f64, y.abs_diff(gy) as f64);
-            dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
+            let (dx, dy) = (x.abs_diff(gx) as u32, y.abs_diff(gy) as u32);
+            value(least_cost(dx.max(dy), dx, dy))
         };
         // The octile distance from the start to the goal, and the least from an expanded node.
         let (span, mut closest) = (octile(sx, sy), f64::INFINITY);
         let mut check_at = (self.free_cells / LABEL_CHECK).max(1);
-        let value = |(a, b): (u32, u32)| f64::from(a) + SQRT2 * f64::from(b);
         // Pool index + 1 of each padded cell's node, 0 when unseen (zeroed pages cost nothing
         // until touched).
         let mut seen = vec![0u32; stride * (self.height + 2)];
