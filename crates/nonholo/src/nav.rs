@@ -472,7 +472,7 @@ impl Navigator {
         let park = PostureRegulator::new(self.config.goal, self.config.park)?;
         let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
         (self.controller, self.turn) = (Some((switch, self.t)), turn);
-        let grid_path = grid_path.cells.iter().map(|&c| grid.centre_of(c)).collect();
+        let grid_path = cells().collect();
         self.plans.push(NavPlan { t: self.t, reason, grid_path, path, reference });
         Ok(())
     }
@@ -542,10 +542,12 @@ impl Navigator {
             }
         }
         let local = self.t - *t0;
+        // Turning in place to a heading: ω = k2·(heading error), no translation.
+        let turn_to = |heading: f64| [0.0, self.config.park.k2 * wrap_angle(heading - estimate[2])];
         let (mut command, parking) = match self.turn {
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
-                ([0.0, self.config.park.k2 * wrap_angle(heading - estimate[2])], false)
+                (turn_to(heading), false)
             }
             None => (controller.command(local, &estimate), controller.mode() == Mode::Park),
         };
@@ -561,13 +563,11 @@ impl Navigator {
         // position tolerance until the estimate leaves the tolerance (a hysteresis, so that its
         // noise does not flip the robot between translating and turning).
         let g = self.config.goal;
-        let heading_error = wrap_angle(g.theta - estimate[2]);
         let distance = (estimate[0] - g.x).hypot(estimate[1] - g.y);
         let tolerance = self.config.goal_tolerance[0];
         self.holding = parking && distance <= if self.holding { tolerance } else { HOLD * tolerance };
-        let near = self.holding;
-        if parking && near {
-            command = [0.0, self.config.park.k2 * heading_error];
+        if self.holding {
+            command = turn_to(g.theta);
         }
         if mode == NavMode::Track {
             if let Some(plan) = self.plans.last() {
@@ -593,8 +593,9 @@ impl Navigator {
             (v + self.noise(sigma[0])).clamp(-l.v_max, l.v_max),
             (command[1] + self.noise(sigma[1])).clamp(-l.omega_max, l.omega_max),
         ];
+        let heading_error = wrap_angle(g.theta - estimate[2]);
         let parked =
-            parking && near && heading_error.abs() <= 0.5 * self.config.goal_tolerance[1] && self.state[3].abs() < 0.01;
+            self.holding && heading_error.abs() <= 0.5 * self.config.goal_tolerance[1] && self.state[3].abs() < 0.01;
         if parked {
             mode = NavMode::Done;
         }

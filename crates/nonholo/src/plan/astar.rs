@@ -387,12 +387,12 @@ impl SearchGrid {
                 // all, expansions (span / reach)², against the labelling's cost.
                 let reach = span - closest;
                 if CELLS_PER_JUMP_POINT * expansions as f64 * span * span > self.free_cells as f64 * reach * reach {
-                    let labelled = self.moves_to((gx, gy), (sx, sy));
+                    let labels = self.moves_to((gx, gy), (sx, sy));
                     let pending: Vec<u32> = std::iter::once(k as u32)
                         .chain(level.drain(..))
                         .chain(std::iter::from_fn(|| open.pop().map(|(_, k)| k)))
                         .collect();
-                    counts = Some(labelled);
+                    counts = Some(labels);
                     open.clear();
                     for j in pending {
                         let n = &nodes[j as usize];
