@@ -23,6 +23,13 @@
 //! covering |dx| + |dy| ≤ m + d, costs at least m + (√2 − 1) max(0, |dx| + |dy| − m). It is
 //! consistent and never below the octile distance, so the open list is re-keyed and the search
 //! goes on, still optimal, usually with a small fraction of the expansions left.
+//!
+//! Only cells whose octile distances to start and goal add up to at most an estimate of the
+//! cost are labelled (an ellipse in the octile metric, about half the grid for a random grid's
+//! diagonal): the detour so far, cost per octile distance covered by the node nearest the goal,
+//! carried on to the goal, with a margin. A path that leaves the region costs more than its
+//! bound, so the heuristic takes the lesser of the count inside and the bound minus the octile
+//! distance from the start: consistent whether or not the estimate holds, only weaker past it.
 
 use std::cmp::Reverse;
 
@@ -52,6 +59,16 @@ const LABEL_CHECK: usize = 128;
 /// Labelling this many cells with their move count costs about as much as expanding one jump
 /// point (measured on random grids: about 9 ns a cell against 120–250 ns a jump point).
 const CELLS_PER_JUMP_POINT: f64 = 16.0;
+
+/// The labelled region's bound exceeds the estimated cost by this fraction of the estimated
+/// detour, and 2 cells. A larger margin labels more cells; with a smaller one the estimate falls
+/// short more often, which costs expansions near the start (0.1 did best of 0.05, 0.1 and 0.25
+/// on random grids and the MovingAI random map).
+const BOUND_MARGIN: f64 = 0.1;
+
+/// Past this detour (cost per octile distance) the clutter is maze-like, the detour so far says
+/// little about the rest, and the whole grid is labelled.
+const MAX_DETOUR: f64 = 1.5;
 
 /// Lines of free cells as bits, with a blocked border: bit `p` of line `l` is the cell at
 /// position `p − 1` of line `l − 1` (lines 0 and n + 1, positions 0 and len + 1 are blocked).
@@ -226,25 +243,70 @@ fn least_cost(moves: u32, dx: u32, dy: u32) -> (u32, u32) {
     (2 * moves - covered, covered - moves)
 }
 
-/// Move counts to the goal, labelled breadth-first from it ([`SearchGrid::moves_to`]).
+/// The octile distance between two cells, as (a, b) for a + √2 b cells.
+fn octile(from: Cell, to: Cell) -> (u32, u32) {
+    let (dx, dy) = (from.0.abs_diff(to.0) as u32, from.1.abs_diff(to.1) as u32);
+    least_cost(dx.max(dy), dx, dy)
+}
+
+/// a + √2 b.
+fn value((a, b): (i64, i64)) -> f64 {
+    a as f64 + SQRT2 * b as f64
+}
+
+fn wide((a, b): (u32, u32)) -> (i64, i64) {
+    (i64::from(a), i64::from(b))
+}
+
+/// Entries of a [`MoveCounts`] table: a blocked cell, a free cell outside the labelled region, a
+/// free cell inside it not (yet) labelled; from `LABEL` on, `LABEL` + the cell's move count.
+const BLOCKED: u32 = 0;
+const OUTSIDE: u32 = 1;
+const UNLABELLED: u32 = 2;
+const LABEL: u32 = 3;
+
+/// Move counts to the goal, labelled breadth-first from it ([`SearchGrid::moves_to`]) over the
+/// whole grid or over a region: the cells whose octile distances to start and goal add up to
+/// at most a bound, so that a path leaving it costs more than the bound.
 struct MoveCounts {
-    /// 1 + the fewest moves from each padded cell to the goal; 0 where not labelled.
+    /// An entry per padded cell.
     table: Vec<u32>,
-    /// The moves that every unlabelled cell needs at least; `None` when the labelling reached
-    /// every cell connected to the goal, so that an unlabelled cell cannot reach it.
+    /// The moves that every unlabelled cell of the region needs at least; `None` when the
+    /// labelling reached every cell of the region connected to the goal.
     beyond: Option<u32>,
+    /// The region's bound as (a, b) for a + √2 b cells; `None` for the whole grid.
+    bound: Option<(u32, u32)>,
     /// How many cells were labelled.
     labelled: usize,
 }
 
 impl MoveCounts {
-    /// A lower bound on the moves from padded cell `k` to the goal (exact where labelled);
-    /// `None` when the goal cannot be reached from it.
-    fn least_moves(&self, k: usize) -> Option<u32> {
-        match self.table[k] {
-            0 => self.beyond,
-            label => Some(label - 1),
-        }
+    /// A lower bound, as (a, b) for a + √2 b cells, on the cost from padded cell `cell` to
+    /// `goal`, consistent from cell to cell; `None` when the goal cannot be reached from it.
+    ///
+    /// Over the whole grid, the bound of [`least_cost`] from the cell's move count m. Over a
+    /// region, m holds for the paths that stay inside it and any other path costs more than the
+    /// region's bound − the octile distance from `start`: the lesser of the two bounds (still
+    /// consistent, as a cell outside the region has its octile distance to the goal above the
+    /// second), and never less than the octile distance to the goal.
+    fn least_cost(&self, cell: Cell, start: Cell, goal: Cell, stride: usize) -> Option<(i64, i64)> {
+        let (dx, dy) = (cell.0.abs_diff(goal.0) as u32, cell.1.abs_diff(goal.1) as u32);
+        let to_goal = wide(least_cost(dx.max(dy), dx, dy));
+        // The moves counted inside the region; None when there are none.
+        let moves = match self.table[cell.1 * stride + cell.0] {
+            BLOCKED | OUTSIDE => return Some(to_goal),
+            UNLABELLED => self.beyond,
+            label => Some(label - LABEL),
+        };
+        let counted = moves.map(|m| wide(least_cost(m.max(dx.max(dy)), dx, dy)));
+        let Some(bound) = self.bound else { return counted };
+        let (bound, from_start) = (wide(bound), wide(octile(start, cell)));
+        let leaving = (bound.0 - from_start.0, bound.1 - from_start.1);
+        let least = match counted {
+            Some(counted) if value(counted) <= value(leaving) => counted,
+            _ => leaving,
+        };
+        Some(if value(least) > value(to_goal) { least } else { to_goal })
     }
 }
 
@@ -339,27 +401,23 @@ impl SearchGrid {
         let stride = self.width + 2;
         let (gx, gy) = (goal.0 + 1, goal.1 + 1);
         let (sx, sy) = (start.0 + 1, start.1 + 1);
+        let (goal, start) = ((gx, gy), (sx, sy));
         // The move counts to the goal, once the search has labelled them.
         let mut counts: Option<MoveCounts> = None;
         // f = a + √2 b as the integers (a, b): the moves so far plus the heuristic's (the octile
-        // distance, or the bound from the move count m), so that equal f are found equal; None
-        // when the goal cannot be reached from (x, y).
-        let exact_f = |counts: &Option<MoveCounts>, x: usize, y: usize, straight: u32, diagonal: u32| {
-            let (dx, dy) = (x.abs_diff(gx) as u32, y.abs_diff(gy) as u32);
-            let moves = match counts {
-                None => dx.max(dy),
-                Some(counts) => counts.least_moves(y * stride + x)?.max(dx.max(dy)),
+        // distance, or the bound from the move counts), so that equal f are found equal; None
+        // when the goal cannot be reached from `cell`.
+        let exact_f = |counts: &Option<MoveCounts>, cell: Cell, straight: u32, diagonal: u32| {
+            let (a, b) = match counts {
+                None => wide(octile(cell, goal)),
+                Some(counts) => counts.least_cost(cell, start, goal, stride)?,
             };
-            let (a, b) = least_cost(moves, dx, dy);
-            Some((straight + a, diagonal + b))
+            Some((i64::from(straight) + a, i64::from(diagonal) + b))
         };
-        let value = |(a, b): (u32, u32)| f64::from(a) + SQRT2 * f64::from(b);
-        let octile = |x: usize, y: usize| {
-            let (dx, dy) = (x.abs_diff(gx) as u32, y.abs_diff(gy) as u32);
-            value(least_cost(dx.max(dy), dx, dy))
-        };
-        // The octile distance from the start to the goal, and the least from an expanded node.
-        let (span, mut closest) = (octile(sx, sy), f64::INFINITY);
+        // The octile distance from the start to the goal; of the expanded nodes, the least octile
+        // distance to the goal, and that node's cost and octile distance from the start.
+        let span = value(wide(octile(start, goal)));
+        let (mut closest, mut closest_cost, mut closest_from_start) = (f64::INFINITY, 0.0, 0.0);
         let mut check_at = (self.free_cells / LABEL_CHECK).max(1);
         // Pool index + 1 of each padded cell's node, 0 when unseen (zeroed pages cost nothing
         // until touched).
@@ -378,7 +436,7 @@ impl SearchGrid {
         let mut open = RadixHeapMap::new();
         // Nodes whose f equals the f being expanded: they are expanded next, without the heap.
         let mut level: Vec<u32> = vec![0];
-        let mut expansions = 0;
+        let (mut expansions, mut labelled) = (0, 0);
         while let Some(k) = level.pop().or_else(|| open.pop().map(|(_, k)| k)) {
             let k = k as usize;
             if expansions == check_at {
@@ -387,7 +445,19 @@ impl SearchGrid {
                 // all, expansions (span / reach)², against the labelling's cost.
                 let reach = span - closest;
                 if CELLS_PER_JUMP_POINT * expansions as f64 * span * span > self.free_cells as f64 * reach * reach {
-                    let labels = self.moves_to((gx, gy), (sx, sy));
+                    // The detour so far, carried on to the goal, bounds the region to label.
+                    let detour = closest_cost / closest_from_start;
+                    let bound = (closest_from_start > 0.0 && detour <= MAX_DETOUR).then(|| {
+                        let estimate = span + span * (detour - 1.0) * (1.0 + BOUND_MARGIN) + 2.0;
+                        (estimate.ceil() as u32, 0)
+                    });
+                    let mut labels = self.moves_to(goal, start, bound);
+                    if labels.bound.is_some() && labels.table[sy * stride + sx] < LABEL {
+                        // Inside the region the start cannot reach the goal.
+                        labelled += labels.labelled;
+                        labels = self.moves_to(goal, start, None);
+                    }
+                    labelled += labels.labelled;
                     let pending: Vec<u32> = std::iter::once(k as u32)
                         .chain(level.drain(..))
                         .chain(std::iter::from_fn(|| open.pop().map(|(_, k)| k)))
@@ -397,7 +467,7 @@ impl SearchGrid {
                     for j in pending {
                         let n = &nodes[j as usize];
                         if let (false, Some(f)) =
-                            (n.closed, exact_f(&counts, n.x as usize, n.y as usize, n.straight, n.diagonal))
+                            (n.closed, exact_f(&counts, (n.x as usize, n.y as usize), n.straight, n.diagonal))
                         {
                             open.push(Reverse(value(f).to_bits()), j);
                         }
@@ -413,17 +483,20 @@ impl SearchGrid {
             expansions += 1;
             let (x, y, straight, diagonal) = (node.x as usize, node.y as usize, node.straight, node.diagonal);
             if (x, y) == (gx, gy) {
-                let cost = value((straight, diagonal));
+                let cost = value(wide((straight, diagonal)));
                 let link = |k: usize| (nodes[k].x as usize, nodes[k].y as usize, nodes[k].parent);
-                let labelled = counts.map_or(0, |c| c.labelled);
                 return Some(self.unfold(
                     k,
                     link,
                     GridPath { cells: Vec::new(), cost_cells: cost, expansions, labelled },
                 ));
             }
-            let Some(f_now) = exact_f(&counts, x, y, straight, diagonal) else { continue };
-            closest = closest.min(octile(x, y));
+            let Some(f_now) = exact_f(&counts, (x, y), straight, diagonal) else { continue };
+            let to_goal = value(wide(octile((x, y), goal)));
+            if to_goal < closest {
+                (closest, closest_cost) = (to_goal, value(wide((straight, diagonal))));
+                closest_from_start = value(wide(octile(start, (x, y))));
+            }
             let neighbourhood = self.rows.three(y - 1, x) | self.rows.three(y, x) << 3 | self.rows.three(y + 1, x) << 6;
             let mut directions = SUCCESSORS[usize::from(node.arrival)][neighbourhood];
             while directions != 0 {
@@ -449,7 +522,7 @@ impl SearchGrid {
                     }
                     s => {
                         let other = &mut nodes[s as usize - 1];
-                        if other.closed || value(cost) >= value((other.straight, other.diagonal)) {
+                        if other.closed || value(wide(cost)) >= value(wide((other.straight, other.diagonal))) {
                             continue;
                         }
                         (other.straight, other.diagonal, other.parent, other.arrival) =
@@ -457,7 +530,7 @@ impl SearchGrid {
                         s as usize - 1
                     }
                 };
-                let Some(f) = exact_f(&counts, jx, jy, cost.0, cost.1) else { continue };
+                let Some(f) = exact_f(&counts, (jx, jy), cost.0, cost.1) else { continue };
                 if f == f_now {
                     level.push(j as u32);
                 } else {
@@ -520,25 +593,72 @@ impl SearchGrid {
         GridPath { cells, ..found }
     }
 
+    /// The padded cells (lo..=hi, y) whose octile distances to `start` and `goal` add up to at
+    /// most `bound` (lo > hi when none).
+    fn ellipse_line(&self, y: usize, start: Cell, goal: Cell, bound: (u32, u32)) -> (usize, usize) {
+        let limit = value(wide(bound));
+        let sum = |x: i64| {
+            let to = |(cx, cy): Cell| {
+                let (dx, dy) = (x.abs_diff(cx as i64) as u32, y.abs_diff(cy) as u32);
+                value(wide(least_cost(dx.max(dy), dx, dy)))
+            };
+            to(start) + to(goal)
+        };
+        // Along the line the sum is convex and piecewise linear, with knots where a distance
+        // turns from diagonal to straight moves; beyond the outer knots it changes by 2 a cell.
+        let (sx, gx) = (start.0 as i64, goal.0 as i64);
+        let (ds, dg) = (y.abs_diff(start.1) as i64, y.abs_diff(goal.1) as i64);
+        let mut knots = [sx - ds, sx, sx + ds, gx - dg, gx, gx + dg];
+        knots.sort_unstable();
+        let sums = knots.map(sum);
+        let least = (0..6).min_by(|&i, &j| sums[i].total_cmp(&sums[j])).expect("six knots");
+        if sums[least] > limit {
+            return (1, 0);
+        }
+        let (mut left, mut right) = (least, least);
+        while left > 0 && sums[left - 1] <= limit {
+            left -= 1;
+        }
+        while right < 5 && sums[right + 1] <= limit {
+            right += 1;
+        }
+        // Where the sum reaches the limit going out from knot `inner` (at most the limit) toward
+        // knot `outer` (above it), or past the outermost knot.
+        let crossing = |inner: usize, outer: Option<usize>, side: f64| match outer {
+            Some(o) => {
+                knots[inner] as f64 + (limit - sums[inner]) * (knots[o] - knots[inner]) as f64 / (sums[o] - sums[inner])
+            }
+            None => knots[inner] as f64 + side * (limit - sums[inner]) / 2.0,
+        };
+        // Rounded outward by 1e-6 against rounding errors.
+        let lo = (crossing(left, left.checked_sub(1), -1.0) - 1e-6).ceil();
+        let hi = (crossing(right, (right < 5).then_some(right + 1), 1.0) + 1e-6).floor();
+        let last = (self.width + 1) as f64;
+        (lo.clamp(0.0, last) as usize, hi.clamp(0.0, last) as usize)
+    }
+
     /// The fewest moves from each padded cell to the padded `goal`, labelled breadth-first (8
     /// moves, no corner cutting) until `start` is labelled: past that, cells are left unlabelled.
-    fn moves_to(&self, goal: Cell, start: Cell) -> MoveCounts {
-        const BLOCKED: u32 = u32::MAX;
+    /// With a `bound`, only inside the region of [`MoveCounts`] (and the rest of the 64-cell
+    /// words it covers); a diagonal move may still pass beside a free cell outside.
+    fn moves_to(&self, goal: Cell, start: Cell, bound: Option<(u32, u32)>) -> MoveCounts {
         let s = self.width + 2;
         let mut table = vec![BLOCKED; s * (self.height + 2)];
         for (y, line) in table.chunks_exact_mut(s).enumerate() {
+            let (lo, hi) = bound.map_or((0, s - 1), |bound| self.ellipse_line(y, start, goal, bound));
             for (k, chunk) in line.chunks_mut(64).enumerate() {
                 let word = self.rows.word(y, k);
+                let free = if lo <= hi && lo / 64 <= k && k <= hi / 64 { UNLABELLED } else { OUTSIDE };
                 for (i, v) in chunk.iter_mut().enumerate() {
-                    *v = if (word >> i) & 1 == 1 { 0 } else { BLOCKED };
+                    *v = if (word >> i) & 1 == 1 { free } else { BLOCKED };
                 }
             }
         }
         let (goal, start) = (goal.1 * s + goal.0, start.1 * s + start.0);
-        table[goal] = 1;
+        table[goal] = LABEL;
         // The layer being expanded is layer[..size]; each of its cells adds at most 8 to the next.
         let (mut layer, mut next) = (vec![goal as u32], Vec::new());
-        let (mut size, mut label, mut labelled) = (1, 1, 1);
+        let (mut size, mut label, mut labelled) = (1, LABEL, 1);
         while size > 0 {
             label += 1;
             if next.len() < 8 * size {
@@ -549,9 +669,9 @@ impl SearchGrid {
             for &c in &layer[..size] {
                 let c = c as usize;
                 debug_assert!(c > s && c + s + 1 < table.len());
-                // SAFETY: a layer holds the goal and cells labelled 0 before, which are free;
-                // free cells and the goal (checked inside the grid) are off the blocked border, so c ± 1, c ± s and
-                // c ± s ± 1 lie inside `table`. `next` holds 8 slots per cell of the layer and
+                // SAFETY: a layer holds the goal and cells unlabelled before, which are free;
+                // free cells and the goal (checked inside the grid) are off the blocked border,
+                // so c ± 1, c ± s and c ± s ± 1 lie inside `table`. `next` holds 8 slots per cell of the layer and
                 // `tail` grows by at most 8 per cell. The writes are branch-free: every
                 // neighbour is written (with its own value unless newly labelled) and every
                 // candidate stored at `tail`, which only advances past new cells.
@@ -560,7 +680,7 @@ impl SearchGrid {
                     let (east, west, south, north) = (free(c + 1), free(c - 1), free(c + s), free(c - s));
                     let mut visit = |k: usize, allowed: bool| {
                         let v = *cells.add(k);
-                        let fresh = allowed & (v == 0);
+                        let fresh = allowed & (v == UNLABELLED);
                         *cells.add(k) = if fresh { label } else { v };
                         *out.add(tail) = k as u32;
                         tail += usize::from(fresh);
@@ -577,11 +697,11 @@ impl SearchGrid {
             }
             std::mem::swap(&mut layer, &mut next);
             (size, labelled) = (tail, labelled + tail);
-            if table[start] != 0 {
-                return MoveCounts { table, beyond: Some(label), labelled };
+            if table[start] >= LABEL {
+                return MoveCounts { table, beyond: Some(label + 1 - LABEL), bound, labelled };
             }
         }
-        MoveCounts { table, beyond: None, labelled }
+        MoveCounts { table, beyond: None, bound, labelled }
     }
 }
 
@@ -645,18 +765,14 @@ pub fn astar(grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<Gr
 
 #[cfg(test)]
 mod tests {
-    use super::{least_cost, SearchGrid, FROM_START, MOVES, SQRT2, SUCCESSORS};
+    use super::{least_cost, octile, value, wide, SearchGrid, FROM_START, MOVES, SQRT2, SUCCESSORS, UNLABELLED};
     use rand::{rngs::StdRng, Rng, SeedableRng};
-
-    fn value((a, b): (u32, u32)) -> f64 {
-        f64::from(a) + SQRT2 * f64::from(b)
-    }
 
     #[test]
     fn least_cost_of_the_fewest_moves_is_the_octile_distance() {
         for (dx, dy) in [(0, 0), (3, 0), (0, 5), (4, 4), (7, 2), (2, 9), (1000, 999)] {
             let octile = f64::from(dx.max(dy)) + (SQRT2 - 1.0) * f64::from(dx.min(dy));
-            assert!((value(least_cost(dx.max(dy), dx, dy)) - octile).abs() < 1e-9, "({dx}, {dy})");
+            assert!((value(wide(least_cost(dx.max(dy), dx, dy))) - octile).abs() < 1e-9, "({dx}, {dy})");
         }
         // More moves than the octile path needs: straight ones replace diagonals, then every
         // move is straight.
@@ -693,10 +809,10 @@ mod tests {
     }
 
     #[test]
-    fn move_count_bound_is_admissible_and_consistent() {
+    fn move_count_bounds_are_admissible_and_consistent_over_the_grid_and_a_region() {
         let mut rng = StdRng::seed_from_u64(4);
-        let mut unlabelled_bounds = 0;
-        for case in 0..60 {
+        let (mut unlabelled, mut leaving, mut short_bounds) = (0, 0, 0);
+        for case in 0..120 {
             let (w, h) = (rng.random_range(1..70), rng.random_range(1..70));
             let density = [0.1, 0.3, 0.45][case % 3];
             let cells: Vec<bool> = (0..w * h).map(|_| !rng.random_bool(density)).collect();
@@ -705,22 +821,36 @@ mod tests {
             let free = |x: usize, y: usize| grid.free(x, y);
             let pick = |rng: &mut StdRng| (rng.random_range(1..=w), rng.random_range(1..=h));
             let (goal, start) = (pick(&mut rng), pick(&mut rng));
-            if !free(goal.0, goal.1) {
+            if !free(goal.0, goal.1) || !free(start.0, start.1) {
                 continue;
             }
-            let counts = grid.moves_to(goal, start);
             let cost = costs_to(&free, s, lines, goal);
-            let bound = |x: usize, y: usize| {
-                let (dx, dy) = (x.abs_diff(goal.0) as u32, y.abs_diff(goal.1) as u32);
-                counts.least_moves(y * s + x).map(|m| value(least_cost(m.max(dx.max(dy)), dx, dy)))
-            };
+            // Every other case over a region, bounded within 10 % of the start's cost either side
+            // (or up to 20 cells above the octile distance when the goal is out of its reach).
+            let span = value(wide(octile(start, goal)));
+            let to_start = cost[start.1 * s + start.0];
+            let bound = (case % 2 == 1).then(|| {
+                let bound = if to_start.is_finite() {
+                    to_start * rng.random_range(0.9..1.1)
+                } else {
+                    span + rng.random_range(0.0..20.0)
+                };
+                (bound.max(span).ceil() as u32, 0)
+            });
+            short_bounds += usize::from(bound.is_some_and(|b| f64::from(b.0) < to_start));
+            let counts = grid.moves_to(goal, start, bound);
+            let estimate = |x: usize, y: usize| counts.least_cost((x, y), start, goal, s).map(value);
             for y in 1..=h {
                 for x in (1..=w).filter(|&x| free(x, y)) {
-                    let Some(here) = bound(x, y) else {
+                    let Some(here) = estimate(x, y) else {
                         assert!(cost[y * s + x].is_infinite(), "case {case}: ({x}, {y}) reaches the goal");
                         continue;
                     };
-                    unlabelled_bounds += usize::from(counts.table[y * s + x] == 0);
+                    unlabelled += usize::from(counts.table[y * s + x] == UNLABELLED);
+                    if let Some(b) = bound {
+                        let leaving_bound = f64::from(b.0) - value(wide(octile(start, (x, y))));
+                        leaving += usize::from((leaving_bound - here).abs() < 1e-9);
+                    }
                     assert!(here <= cost[y * s + x] + 1e-9, "case {case}: ({x}, {y}) {here} > {}", cost[y * s + x]);
                     for (dx, dy) in MOVES {
                         let (nx, ny) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
@@ -729,13 +859,41 @@ mod tests {
                             continue;
                         }
                         let step = if diagonal { SQRT2 } else { 1.0 };
-                        let there = bound(nx, ny).expect("a neighbour reaches the goal too");
+                        let there = estimate(nx, ny).expect("a neighbour reaches the goal too");
                         assert!(here <= step + there + 1e-9, "case {case}: inconsistent at ({x}, {y})");
                     }
                 }
             }
         }
-        assert!(unlabelled_bounds > 1000, "the labelling stops at the start: {unlabelled_bounds}");
+        assert!(unlabelled > 1000, "the labelling stops at the start: {unlabelled}");
+        assert!(leaving > 1000 && short_bounds > 10, "the region's bound binds: {leaving}, {short_bounds}");
+    }
+
+    #[test]
+    fn ellipse_lines_hold_exactly_the_cells_within_the_bound() {
+        let mut rng = StdRng::seed_from_u64(8);
+        // The octile distance written out again.
+        let octile = |a: (usize, usize), b: (usize, usize)| {
+            let (dx, dy) = (a.0.abs_diff(b.0) as f64, a.1.abs_diff(b.1) as f64);
+            dx.max(dy) + (SQRT2 - 1.0) * dx.min(dy)
+        };
+        let mut inside = 0;
+        for _ in 0..2000 {
+            let (w, h) = (rng.random_range(1..60), rng.random_range(1..60));
+            let grid = SearchGrid::new(&vec![true; w * h], w, h);
+            let pick = |rng: &mut StdRng| (rng.random_range(1..=w), rng.random_range(1..=h));
+            let (start, goal) = (pick(&mut rng), pick(&mut rng));
+            let bound = (octile(start, goal) + rng.random_range(0.0..30.0)).ceil() as u32;
+            for y in 0..h + 2 {
+                let (lo, hi) = grid.ellipse_line(y, start, goal, (bound, 0));
+                for x in 0..w + 2 {
+                    let within = octile(start, (x, y)) + octile((x, y), goal) <= f64::from(bound) + 1e-9;
+                    assert_eq!(lo <= x && x <= hi, within, "{start:?} {goal:?} {bound}: ({x}, {y}) in {lo}..={hi}");
+                    inside += usize::from(within);
+                }
+            }
+        }
+        assert!(inside > 100_000, "{inside}");
     }
 
     /// The neighbourhood code with every cell free but `blocked`.
