@@ -7,7 +7,8 @@ cuts corners and counts a diagonal move as 1), so its path length under our rule
 beside its time. The plain-Python A* (random grids only) also counts its expansions and how
 many of them have f < C*: every A* with the octile heuristic must expand those, which bounds
 what any optimal plain A* can do on the grid; nonholo expands jump points instead, and on a
-long search labels move counts to the goal for a sharper heuristic.
+long search labels move counts to the goal (inside an ellipse bounded by an estimate of the
+cost) for a sharper heuristic.
 
     pip install pyastar2d && python benches/astar.py [--write]
 """
@@ -161,7 +162,8 @@ def main() -> None:
         f"Per plan, median of 9 runs on the random grids, one run per MovingAI scenario (every 10th line), nonholo "
         f"and pyastar2d in turn. nonholo "
         f"runs A* over jump points and counts the jump points it expands; where it predicts a long search it labels "
-        f"cells with their move count to the goal for a sharper heuristic (cells labelled, per plan, when it does); "
+        f"cells with their move count to the goal for a sharper heuristic, inside the octile ellipse that an estimate "
+        f"of the cost bounds (cells labelled, per plan, when it does); "
         f"the plain-Python A* expands cells, and "
         f"the cells with f < C* among them must be expanded by any A* with the octile heuristic. pyastar2d "
         f"{version('pyastar2d')} from PyPI cuts corners and counts a diagonal as 1: its path's length under the "
