@@ -156,6 +156,51 @@ fn astar_stays_optimal_after_switching_to_move_counts() {
 }
 
 #[test]
+fn astar_labels_an_ellipse_and_stays_optimal_when_a_wall_forces_the_path_out_of_it() {
+    let mut rng = StdRng::seed_from_u64(23);
+    let mut solved = 0;
+    for case in 0..6 {
+        let w = rng.random_range(250..330);
+        let mut free: Vec<bool> = (0..w * w).map(|_| !rng.random_bool(0.2)).collect();
+        let walled = case % 2 == 1;
+        if walled {
+            // A wall across the diagonal, open only near the far corners: the path leaves any
+            // ellipse around the diagonal.
+            for i in w / 8..w - w / 8 {
+                free[(w - 1 - i) * w + i] = false;
+                free[(w - 1 - i) * w + i - 1] = false;
+            }
+        }
+        let (start, goal) = ((0, 0), (w - 1, w - 1));
+        for (x, y) in [(0, 0), (1, 0), (0, 1), (w - 1, w - 1), (w - 2, w - 1), (w - 1, w - 2)] {
+            free[y * w + x] = true;
+        }
+        let expected = dijkstra(&free, w, w, start, goal);
+        let found = astar_cells(&free, w, w, start, goal);
+        match (expected, found) {
+            (None, None) => {}
+            (Some(cost), Some(path)) => {
+                assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
+                let free_cells = free.iter().filter(|&&f| f).count();
+                assert!(path.labelled > 0, "case {case}: no labelling");
+                solved += 1;
+                if walled {
+                    // Inside the ellipse the start cannot reach the goal: the region, then the
+                    // whole grid was labelled.
+                    assert!(path.labelled > free_cells, "case {case}: {} of {free_cells}", path.labelled);
+                } else {
+                    // Over the whole grid the labelling would reach nearly every free cell
+                    // before the start in the far corner.
+                    assert!(4 * path.labelled < 3 * free_cells, "case {case}: {} of {free_cells}", path.labelled);
+                }
+            }
+            other => panic!("case {case}: {other:?}"),
+        }
+    }
+    assert_eq!(solved, 6);
+}
+
+#[test]
 #[should_panic(expected = "goal (3, 1) outside the 3x2 grid")]
 fn astar_cells_panics_on_a_goal_outside_the_grid() {
     astar_cells(&[true; 6], 3, 2, (0, 0), (3, 1));
