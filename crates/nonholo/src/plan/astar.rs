@@ -47,7 +47,8 @@ pub struct GridPath {
     pub cost_cells: f64,
     /// Jump points expanded (each stands for the runs scanned from it).
     pub expansions: usize,
-    /// Cells labelled with their move count to the goal (0 when the search did not need it).
+    /// Cells labelled with their move count to the goal (0 when the search did not label them);
+    /// when the ellipse had to be followed by the whole grid, cells of both count.
     pub labelled: usize,
 }
 
