@@ -2,7 +2,7 @@
 
 use std::collections::BinaryHeap;
 
-use nonholo::plan::astar::astar_cells;
+use nonholo::plan::astar::{astar_cells, GridPath};
 use nonholo::plan::{astar, smooth_path, Occupancy, OccupancyGrid, Thresholds};
 use nonholo::{Error, Path, Pose};
 use rand::{rngs::StdRng, Rng, SeedableRng};
@@ -45,6 +45,41 @@ fn dijkstra(free: &[bool], w: usize, h: usize, start: (usize, usize), goal: (usi
     None
 }
 
+/// A*'s path, checked against Dijkstra: reachable alike, as costly, from start to goal one free
+/// move at a time without cutting an occupied corner, and as long as its cost.
+fn checked_astar(
+    free: &[bool],
+    w: usize,
+    h: usize,
+    start: (usize, usize),
+    goal: (usize, usize),
+    case: usize,
+) -> Option<GridPath> {
+    let path = match (dijkstra(free, w, h, start, goal), astar_cells(free, w, h, start, goal)) {
+        (None, None) => return None,
+        (Some(cost), Some(path)) => {
+            assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
+            path
+        }
+        other => panic!("case {case}: {other:?}"),
+    };
+    assert_eq!(path.cells.first(), Some(&start));
+    assert_eq!(path.cells.last(), Some(&goal));
+    let mut length = 0.0;
+    for pair in path.cells.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let (dx, dy) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+        assert!(dx <= 1 && dy <= 1 && dx + dy > 0, "case {case}: a jump");
+        assert!(free[b.1 * w + b.0], "case {case}: enters an occupied cell");
+        if dx == 1 && dy == 1 {
+            assert!(free[a.1 * w + b.0] && free[b.1 * w + a.0], "case {case}: cuts a corner");
+        }
+        length += if dx + dy == 2 { 2f64.sqrt() } else { 1.0 };
+    }
+    assert!((length - path.cost_cells).abs() < 1e-9, "case {case}: length {length}");
+    Some(path)
+}
+
 #[test]
 fn astar_is_optimal_on_random_grids() {
     let mut rng = StdRng::seed_from_u64(9);
@@ -60,30 +95,9 @@ fn astar_is_optimal_on_random_grids() {
         if !free[start.1 * w + start.0] || !free[goal.1 * w + goal.0] {
             continue;
         }
-        let expected = dijkstra(&free, w, h, start, goal);
-        let found = astar_cells(&free, w, h, start, goal);
-        match (expected, found) {
-            (None, None) => {}
-            (Some(cost), Some(path)) => {
-                relabelled += usize::from(path.labelled > 0);
-                assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
-                assert_eq!(path.cells.first(), Some(&start));
-                assert_eq!(path.cells.last(), Some(&goal));
-                let mut length = 0.0;
-                for pair in path.cells.windows(2) {
-                    let (a, b) = (pair[0], pair[1]);
-                    let (dx, dy) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
-                    assert!(dx <= 1 && dy <= 1 && dx + dy > 0, "case {case}: a jump");
-                    assert!(free[b.1 * w + b.0], "case {case}: enters an occupied cell");
-                    if dx == 1 && dy == 1 {
-                        assert!(free[a.1 * w + b.0] && free[b.1 * w + a.0], "case {case}: cuts a corner");
-                    }
-                    length += if dx + dy == 2 { 2f64.sqrt() } else { 1.0 };
-                }
-                assert!((length - path.cost_cells).abs() < 1e-9);
-                solved += 1;
-            }
-            other => panic!("case {case}: {other:?}"),
+        if let Some(path) = checked_astar(&free, w, h, start, goal, case) {
+            relabelled += usize::from(path.labelled > 0);
+            solved += 1;
         }
     }
     assert!(solved > 700 && relabelled > 100, "{solved} solved, {relabelled} after labelling move counts");
@@ -139,16 +153,8 @@ fn astar_stays_optimal_after_switching_to_move_counts() {
                 (i % w, i / w)
             };
             let (start, goal) = (pick(&mut rng), pick(&mut rng));
-            let expected = dijkstra(&free, w, w, start, goal);
-            let found = astar_cells(&free, w, w, start, goal);
-            match (expected, found) {
-                (None, None) => {}
-                (Some(cost), Some(path)) => {
-                    assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
-                    assert_eq!((path.cells[0], *path.cells.last().unwrap()), (start, goal));
-                    relabelled += usize::from(path.labelled > 0);
-                }
-                other => panic!("case {case}: {other:?}"),
+            if let Some(path) = checked_astar(&free, w, w, start, goal, case) {
+                relabelled += usize::from(path.labelled > 0);
             }
         }
     }
@@ -175,26 +181,19 @@ fn astar_labels_an_ellipse_and_stays_optimal_when_a_wall_forces_the_path_out_of_
         for (x, y) in [(0, 0), (1, 0), (0, 1), (w - 1, w - 1), (w - 2, w - 1), (w - 1, w - 2)] {
             free[y * w + x] = true;
         }
-        let expected = dijkstra(&free, w, w, start, goal);
-        let found = astar_cells(&free, w, w, start, goal);
-        match (expected, found) {
-            (None, None) => {}
-            (Some(cost), Some(path)) => {
-                assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
-                let free_cells = free.iter().filter(|&&f| f).count();
-                assert!(path.labelled > 0, "case {case}: no labelling");
-                solved += 1;
-                if walled {
-                    // Inside the ellipse the start cannot reach the goal: the region, then the
-                    // whole grid was labelled.
-                    assert!(path.labelled > free_cells, "case {case}: {} of {free_cells}", path.labelled);
-                } else {
-                    // Over the whole grid the labelling would reach nearly every free cell
-                    // before the start in the far corner.
-                    assert!(4 * path.labelled < 3 * free_cells, "case {case}: {} of {free_cells}", path.labelled);
-                }
+        if let Some(path) = checked_astar(&free, w, w, start, goal, case) {
+            let free_cells = free.iter().filter(|&&f| f).count();
+            assert!(path.labelled > 0, "case {case}: no labelling");
+            solved += 1;
+            if walled {
+                // Inside the ellipse the start cannot reach the goal: the region, then the whole
+                // grid was labelled.
+                assert!(path.labelled > free_cells, "case {case}: {} of {free_cells}", path.labelled);
+            } else {
+                // Over the whole grid the labelling would reach nearly every free cell before
+                // the start in the far corner.
+                assert!(4 * path.labelled < 3 * free_cells, "case {case}: {} of {free_cells}", path.labelled);
             }
-            other => panic!("case {case}: {other:?}"),
         }
     }
     assert_eq!(solved, 6);
