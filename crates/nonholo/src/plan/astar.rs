@@ -292,7 +292,7 @@ impl MoveCounts {
     /// second), and never less than the octile distance to the goal.
     fn least_cost(&self, cell: Cell, start: Cell, goal: Cell, stride: usize) -> Option<(i64, i64)> {
         let (dx, dy) = (cell.0.abs_diff(goal.0) as u32, cell.1.abs_diff(goal.1) as u32);
-        let to_goal = wide(least_cost(dx.max(dy), dx, dy));
+        let to_goal = wide(octile(cell, goal));
         // The moves counted inside the region; None when there are none.
         let moves = match self.table[cell.1 * stride + cell.0] {
             BLOCKED | OUTSIDE => return Some(to_goal),
