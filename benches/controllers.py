@@ -4,8 +4,9 @@ tracking metrics of every tracker on the fixed suite with seeded noise.
     python benches/controllers.py [--write]
 
 The native column comes from `cargo bench -p nonholo --bench controllers`, run here. The
-plain-Python baselines compute the same Kanayama and flatness laws, with the lecture's cubic
-evaluated in plain Python, for the same reference (the lecture's flat plan).
+plain-Python baselines compute the same Kanayama and flatness laws within the same robot's
+bounds, with the lecture's cubic evaluated in plain Python, for the same reference (the
+lecture's flat plan).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 import nonholo as nh
 import numpy as np
 from _report import machine, report, timed
-from nonholo.suite import references
+from nonholo.suite import ROBOT, references
 
 ROOT = Path(__file__).resolve().parents[1]
 CALLS = 20000
@@ -31,6 +32,12 @@ def lecture_cubic():
     cx = np.linalg.solve(a, [0.0, 0.0, 5.0, 0.0]).tolist()
     cy = np.linalg.solve(a, [0.0, -0.5, 5.0, -0.5]).tolist()
     return cx, cy
+
+
+def saturate(v, omega):
+    """(V, ω) scaled by one factor into the suite robot's |V| ≤ v_max, |ω| ≤ omega_max."""
+    scale = min(1.0, ROBOT.v_max / abs(v) if v else 1.0, ROBOT.omega_max / abs(omega) if omega else 1.0)
+    return scale * v, scale * omega
 
 
 class PythonKanayama:
@@ -55,7 +62,7 @@ class PythonKanayama:
         dx, dy = x - state[0], y - state[1]
         ex, ey = c * dx + s * dy, -s * dx + c * dy
         et = math.remainder(theta - state[2], 2 * math.pi)
-        return v * math.cos(et) + self.kx * ex, omega + v * (self.ky * ey + self.ktheta * math.sin(et))
+        return saturate(v * math.cos(et) + self.kx * ex, omega + v * (self.ky * ey + self.ktheta * math.sin(et)))
 
 
 class PythonFlatness(PythonKanayama):
@@ -66,8 +73,10 @@ class PythonFlatness(PythonKanayama):
         c, s = math.cos(state[2]), math.sin(state[2])
         w1 = xdd + 1.0 * (x - state[0]) + 2.0 * (xd - state[3] * c)
         w2 = ydd + 1.0 * (y - state[1]) + 2.0 * (yd - state[3] * s)
-        v = state[3] if abs(state[3]) >= 0.05 else 0.05
-        return state[3] + (c * w1 + s * w2) * 0.02, (-s * w1 + c * w2) / v
+        a = max(-ROBOT.a_max, min(ROBOT.a_max, c * w1 + s * w2))
+        v = state[3]
+        omega = max(-ROBOT.omega_max, min(ROBOT.omega_max, (-s * w1 + c * w2) / v)) if v > 0 else 0.0
+        return saturate(max(-ROBOT.v_max, min(ROBOT.v_max, v + a * 0.02)), omega)
 
 
 def per_call(command, calls: int = CALLS) -> float:
@@ -94,12 +103,12 @@ def main() -> None:
     args = parser.parse_args()
     plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
     python_side = {
-        "flatness": nh.FlatnessTracker(plan),
-        "pure_pursuit": nh.PurePursuit(plan),
-        "lqr": nh.LqrTracker(plan),
-        "kanayama": nh.KanayamaTracker(plan),
-        "mpc": nh.MpcTracker(plan),
-        "posture (Aicardi)": nh.PostureRegulator((5, 5, -math.pi / 2)),
+        "flatness": nh.FlatnessTracker(plan, robot=ROBOT),
+        "pure_pursuit": nh.PurePursuit(plan, robot=ROBOT),
+        "lqr": nh.LqrTracker(plan, robot=ROBOT),
+        "kanayama": nh.KanayamaTracker(plan, robot=ROBOT),
+        "mpc": nh.MpcTracker(plan, robot=ROBOT),
+        "posture (Aicardi)": nh.PostureRegulator((5, 5, -math.pi / 2), robot=ROBOT),
     }
     baselines = {"flatness": PythonFlatness(), "kanayama": PythonKanayama()}
     native = native_table()
@@ -123,7 +132,9 @@ def main() -> None:
         "",
         "## Tracking on the fixed suite",
         "",
-        "Each tracker with its default gains, starting on the reference, at 50 Hz; seeded input noise "
+        "Each tracker with its default gains on the suite's robot (|V| ≤ 1 m/s, |ω| ≤ 2 rad/s, |a| ≤ 1 m/s², "
+        "|ω̇| ≤ 4 rad/s²; the time-optimal references are timed at half of it), starting on the reference, at 50 Hz, "
+        "on the plant of that robot; seeded input noise "
         "σ = (0.02 m/s, 0.05 rad/s), seed 0; noise-free in brackets. RMS and largest distance to the reference [cm]. "
         "Reproduce: `python benches/controllers.py` (or `nonholo compare`).",
         "",
@@ -133,8 +144,9 @@ def main() -> None:
     for ref_name, reference in references().items():
         cells = []
         for tracker in nh.TRACKERS.values():
-            noisy = nh.simulate(tracker(reference), reference=reference, period=0.02, input_noise=(0.02, 0.05), seed=0)
-            clean = nh.simulate(tracker(reference), reference=reference, period=0.02)
+            noisy = nh.simulate(tracker(reference, robot=ROBOT), reference=reference, period=0.02,
+                                input_noise=(0.02, 0.05), seed=0)
+            clean = nh.simulate(tracker(reference, robot=ROBOT), reference=reference, period=0.02)
             cells.append(f"{100 * noisy.metrics.rms_position_error:.2f} / {100 * noisy.metrics.max_position_error:.2f} "
                          f"({100 * clean.metrics.max_position_error:.2f})")
         lines.append(f"| {ref_name} | " + " | ".join(cells) + " |")

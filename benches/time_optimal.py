@@ -71,7 +71,8 @@ def main() -> None:
     plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
     path, constraints = toppra_problem(plan)
     rate_end = V_END / 0.5  # u̇ = V/(ds/du), ds/du = 0.5 m/s at both ends of the plan
-    bounds = dict(v_max=V_MAX, omega_max=OMEGA_MAX, a_max=A_MAX, omega_dot_max=OMEGA_DOT_MAX, v_start=V_END, v_end=V_END)
+    robot = nh.Robot(v_max=V_MAX, omega_max=OMEGA_MAX, a_max=A_MAX, omega_dot_max=OMEGA_DOT_MAX)
+    bounds = dict(robot=robot, v_start=V_END, v_end=V_END)
     rows = []
     for grid in (100, 1000, 10000):
         repeats = 5 if grid == 10000 else 15

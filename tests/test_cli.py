@@ -51,7 +51,7 @@ def test_demo_reports_bad_input_and_exits_2(tmp_path):
         capture_output=True, text=True,
     )
     assert run.returncode == 2
-    assert run.stderr.strip() == "nonholo demo: v_max=-1.0 must be > 0 [m/s]"
+    assert run.stderr.strip() == "nonholo demo: v_max=-1.0 must be > 0 [m/s] (inf for no bound)"
 
 
 def test_an_output_folder_that_cannot_be_made_is_reported_and_exits_2(tmp_path):

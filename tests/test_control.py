@@ -8,22 +8,31 @@ import nonholo as nh
 import numpy as np
 import pytest
 from nonholo.scenario import PARK
+from nonholo.suite import ROBOT, TIMING
 
-BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
+FREE = nh.Robot(v_max=math.inf, omega_max=math.inf, a_max=math.inf, omega_dot_max=math.inf)
+"""A robot without bounds: the laws' own commands."""
 
 
 @pytest.fixture(scope="module")
 def optimal():
     plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
-    return plan.time_optimal(**BOUNDS).trajectory
+    return plan.time_optimal(TIMING).trajectory
+
+
+def before_the_end(run, reference):
+    """The largest distance to the reference before its last half second: a reference that ends
+    in motion is followed by its final pose at rest, a stop no bounded acceleration makes, and
+    the MPC (10 steps of 0.05 s) sees it coming and slows down within its horizon."""
+    return run.position_error[run.t <= reference.duration - 0.5].max()
 
 
 def test_trackers_follow_the_time_optimal_lecture_reference_within_a_centimetre(optimal):
     for name in ("flatness", "lqr", "kanayama", "mpc"):
-        run = nh.simulate(nh.TRACKERS[name](optimal), reference=optimal, period=0.01)
-        assert run.metrics.max_position_error < 0.01, name
+        run = nh.simulate(nh.TRACKERS[name](optimal, robot=ROBOT), reference=optimal, period=0.01)
+        assert before_the_end(run, optimal) < 0.01 and run.metrics.max_position_error < 0.03, name
         assert run.position_error.max() == pytest.approx(run.metrics.max_position_error, rel=1e-9)
-    pursuit = nh.PurePursuit(optimal, lookahead=0.05, lookahead_time=0.1, kv=2.0)
+    pursuit = nh.PurePursuit(optimal, lookahead=0.05, lookahead_time=0.1, kv=2.0, robot=ROBOT)
     assert nh.simulate(pursuit, reference=optimal, period=0.01).metrics.max_position_error < 0.01
 
 
@@ -37,7 +46,7 @@ def test_a_python_controller_runs_in_the_simulator():
         def reset(self):
             Circle.resets += 1
 
-    run = nh.simulate(Circle(), initial=(0, 0, 0, 0), duration=4.0, period=0.1)
+    run = nh.simulate(Circle(), initial=(0, 0, 0, 0), duration=4.0, period=0.1, robot=FREE)
     assert Circle.resets == 1
     # Exact integration of a constant (V, ω) = (0.5, 0.25): the circle of radius 2.
     expected = (2 * math.sin(0.25 * 4.0), 2 * (1 - math.cos(0.25 * 4.0)))
@@ -52,13 +61,16 @@ def test_a_python_controller_runs_in_the_simulator():
 
 
 def test_noise_is_seeded_and_saturation_is_reported(optimal):
-    kwargs = dict(reference=optimal, input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02), v_max=0.45)
-    a = nh.simulate(nh.FlatnessTracker(optimal), seed=4, **kwargs)
-    b = nh.simulate(nh.FlatnessTracker(optimal), seed=4, **kwargs)
-    c = nh.simulate(nh.FlatnessTracker(optimal), seed=5, **kwargs)
+    slow = ROBOT.replace(v_max=0.45)  # slower than the reference
+    kwargs = dict(reference=optimal, input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02))
+    a = nh.simulate(nh.FlatnessTracker(optimal, robot=slow), seed=4, **kwargs)
+    b = nh.simulate(nh.FlatnessTracker(optimal, robot=slow), seed=4, **kwargs)
+    c = nh.simulate(nh.FlatnessTracker(optimal, robot=slow), seed=5, **kwargs)
     np.testing.assert_array_equal(a.states, b.states)
     assert not np.array_equal(a.states, c.states)
-    assert np.all(np.abs(a.applied[:, 0]) <= 0.45)
+    assert np.all(np.abs(a.limited[:, 0]) <= 0.45) and np.all(np.abs(a.commands[:, 0]) <= 0.45)
+    # The input noise is a disturbance on the limited command: the motion's speed is exactly it.
+    np.testing.assert_allclose(a.states[1:, 3], a.applied[:-1, 0], rtol=0, atol=1e-15)
     assert 0 < a.metrics.saturated_fraction == pytest.approx(a.saturated.mean())
 
 
@@ -77,11 +89,17 @@ def test_delay_shifts_the_applied_command():
 
 def test_posture_lyapunov_never_increases_and_parks():
     goal = (2.0, -1.0, 1.0)
-    park = nh.PostureRegulator(goal, k1=0.8, k2=1.5, k3=1.0)
+    # Saturated by one factor (the default robot's |V| ≤ 0.5, |ω| ≤ 1), the law keeps L̇ ≤ 0;
+    # rate limits would not (they change V and ω by different factors), so this robot has none.
+    robot = nh.Robot(a_max=math.inf, omega_dot_max=math.inf)
+    park = nh.PostureRegulator(goal, k1=0.8, k2=1.5, k3=1.0, robot=robot)
     for start in [(0, 0, 0, 0), (4, -1, 1.0, 0), (2, 1, 1.0, 0), (2.0, -3.0, -2.0, 0)]:
         run = nh.simulate(park, initial=start, goal=goal, duration=40.0, period=0.005, stop_at_goal=(0.01, 0.02))
         lyapunov = park.lyapunov(run.states)
         assert np.all(np.diff(lyapunov) <= 1e-6)
+        assert np.all(np.abs(run.commands) <= (0.5, 1.0))
+        # From 2 m or more away the law asks k1·ρ ≥ 1.6 m/s: the saturation is active.
+        assert np.abs(run.commands[:, 0]).max() == pytest.approx(0.5)
         assert run.stopped_at_goal and run.metrics.final_position_error < 0.01
         rho, alpha, delta = park.polar(run.states[:1])[0]
         assert rho == pytest.approx(math.dist(start[:2], goal[:2]))
@@ -89,11 +107,16 @@ def test_posture_lyapunov_never_increases_and_parks():
 
 
 def test_track_then_park_under_noise_ends_at_the_goal(optimal):
-    switch = nh.TrackThenPark(nh.FlatnessTracker(optimal), nh.PostureRegulator((5, 5, -math.pi / 2)), handover_time=0.5)
+    tolerance = (0.02, 0.03)
+    switch = nh.TrackThenPark(nh.FlatnessTracker(optimal), nh.PostureRegulator((5, 5, -math.pi / 2)), handover_time=0.5,
+                              tolerance=tolerance)
     run = nh.simulate(switch, reference=optimal, duration=optimal.duration + 30, input_noise=(0.01, 0.02), seed=2,
-                      stop_at_goal=(0.02, 0.03))
+                      stop_at_goal=tolerance)
     assert run.stopped_at_goal
     assert run.metrics.final_position_error < 0.02 and run.metrics.final_heading_error < 0.03
+    # The modes go track → park (→ align), never back to tracking.
+    first = {mode: run.modes.index(mode) for mode in set(run.modes)}
+    assert run.modes[0] == "track" and first["park"] > 0 and "track" not in run.modes[first["park"]:]
 
 
 @pytest.mark.parametrize(
@@ -146,6 +169,20 @@ def test_a_command_for_a_non_finite_or_short_state_is_refused(optimal, t, state,
          "period=100.0 must be <= duration=50.0 [s]"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, initial=(0, 0, float("nan"), 0)),
          "initial[2]=NaN must be finite"),
+        (lambda r: nh.Robot(v_max=-1.0), "v_max=-1.0 must be > 0 [m/s] (inf for no bound)"),
+        (lambda r: nh.Robot(omega_dot_max=float("nan")), "omega_dot_max=NaN must be > 0 [rad/s^2] (inf for no bound)"),
+        (lambda r: nh.Robot(radius=0.0), "radius=0.0 must be > 0 [m]"),
+        (lambda r: nh.FlatnessTracker(r, robot=nh.Robot(omega_max=math.inf)),
+         "omega_max=inf must be finite [rad/s] for the flatness tracker (det J = V vanishes at rest: only omega_max "
+         "bounds the turn)"),
+        (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, robot=ROBOT),
+         "robot=Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0, radius=0.2, drive=None) differs from the "
+         "controller's Robot(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0, radius=0.2, drive=None): a native "
+         "controller runs on the robot it was built for"),
+        (lambda r: nh.TrackThenPark(nh.FlatnessTracker(r), nh.PostureRegulator((0, 0, 0), robot=ROBOT)),
+         "park is for Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0, radius=0.2, drive=None), must be for "
+         "the tracker's robot Robot(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0, radius=0.2, drive=None)"),
+        (lambda r: nh.FlatnessTracker(r, robot="fast"), "robot must be a nonholo.Robot, got str"),
     ],
 )
 def test_bad_settings_are_refused(optimal, build, message):
@@ -165,7 +202,7 @@ def test_pure_pursuit_matches_the_arc_formula():
     # On a straight reference the target is the reference point lookahead_time ahead (it is
     # farther than the lookahead distance): κ = 2·y/ℓ² in the robot frame, V = V_d + kv·e_x.
     reference = nh.line((0.0, 0.0, 0.0), length=20.0, speed=0.5)
-    pursuit = nh.PurePursuit(reference, lookahead=0.1, lookahead_time=2.0, kv=1.5)
+    pursuit = nh.PurePursuit(reference, lookahead=0.1, lookahead_time=2.0, kv=1.5, robot=FREE)
     rng = np.random.default_rng(7)
     for _ in range(200):
         t = rng.uniform(0, 8)
@@ -185,8 +222,9 @@ def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
 
     for ref_name, reference in references().items():
         for name, tracker in nh.TRACKERS.items():
-            run = nh.simulate(tracker(reference), reference=reference, period=0.02)
-            assert run.metrics.max_position_error < 0.01, (ref_name, name, run.metrics.max_position_error)
+            run = nh.simulate(tracker(reference, robot=ROBOT), reference=reference, period=0.02)
+            assert before_the_end(run, reference) < 0.01, (ref_name, name, run.metrics.max_position_error)
+            assert run.metrics.max_position_error < 0.03, (ref_name, name, run.metrics.max_position_error)
 
 
 @pytest.mark.parametrize(

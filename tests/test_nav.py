@@ -33,7 +33,7 @@ def clearance(result) -> float:
             dx = np.maximum(np.abs(near[:, 0] - x) - res / 2, 0)
             dy = np.maximum(np.abs(near[:, 1] - y) - res / 2, 0)
             worst = min(worst, float(np.min(np.hypot(dx, dy))))
-    return worst - result.scenario.robot["radius"]
+    return worst - result.scenario.robot.radius
 
 
 def quiet(scenario):
@@ -73,10 +73,10 @@ def test_an_obstacle_on_the_plan_makes_it_replan_around():
     assert reasons[0] == "start" and "obstacle on the plan" in reasons
     obstacle = scenario.obstacles[0]
     gap = np.hypot(result.states[:, 0] - obstacle.x, result.states[:, 1] - obstacle.y) - obstacle.radius
-    assert gap.min() > scenario.robot["radius"]
+    assert gap.min() > scenario.robot.radius
     # The first plan went through the obstacle; the one made when it appeared does not.
     first = result.plans[0].reference.sample(np.linspace(0, result.plans[0].reference.duration, 2000))
-    assert np.min(np.hypot(first.x - obstacle.x, first.y - obstacle.y)) < obstacle.radius + scenario.robot["radius"]
+    assert np.min(np.hypot(first.x - obstacle.x, first.y - obstacle.y)) < obstacle.radius + scenario.robot.radius
     replan = next(p for p in result.plans if p.reason == "obstacle on the plan")
     assert replan.t == pytest.approx(obstacle.t, abs=scenario.period)
 
@@ -87,7 +87,7 @@ def test_a_fast_robot_replans_in_motion_onto_paths_it_must_enter_slower():
     bounds allow and the tracker brakes to it, instead of the navigator failing; the collision
     monitor brakes where the robot could not stop short of a wall."""
     base = default_scenario()
-    scenario = dataclasses.replace(base, robot={**base.robot, "v_max": 2.0})
+    scenario = dataclasses.replace(base, robot=base.robot.replace(v_max=2.0))
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done", m
@@ -130,7 +130,7 @@ def test_a_replan_half_a_metre_short_of_the_goal_arrives_along_the_a_star_path()
     base = default_scenario()
     scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"), start=(8.509, 1.6899, 1.8216),
                                    goal=(9.6436, 6.2369, -2.8017), controller="pure_pursuit", gains={},
-                                   timing="lecture", robot={**base.robot, "v_max": 1.1706}, obstacles=(),
+                                   timing="lecture", robot=base.robot.replace(v_max=1.1706), obstacles=(),
                                    input_noise=(0.0, 0.0), measurement_noise=(0.0,) * 4)
     result = navigate(scenario)
     m = result.metrics()
@@ -164,7 +164,7 @@ def test_random_tasks_on_the_built_in_maps_park_without_touching_them():
         scenario = dataclasses.replace(
             base, map_name=name, map=maps[name], start=random_free_pose(rng, free), goal=random_free_pose(rng, free),
             controller=str(rng.choice(list(nh.TRACKERS))), gains={}, obstacles=(), max_time=300.0,
-            robot={**base.robot, "v_max": float(rng.uniform(0.2, 1.2))},
+            robot=base.robot.replace(v_max=float(rng.uniform(0.2, 1.2))),
             input_noise=(0.02, 0.05) if noisy else (0.0, 0.0), measurement_noise=(0.01,) * 4 if noisy else (0.0,) * 4)
         result = navigate(scenario)
         m = result.metrics()
@@ -186,8 +186,8 @@ def test_the_lecture_rescaling_is_the_navigators_other_timing():
     assert clearance(result) > 0.0
     for plan in result.plans:
         ref = plan.reference.sample(np.linspace(0.0, plan.reference.duration, 4000))
-        assert np.max(np.abs(ref.v)) <= 0.9 * scenario.robot["v_max"] * (1 + 1e-9)
-        assert np.max(np.abs(ref.omega)) <= 0.9 * scenario.robot["omega_max"] * (1 + 1e-9)
+        assert np.max(np.abs(ref.v)) <= 0.9 * scenario.robot.v_max * (1 + 1e-9)
+        assert np.max(np.abs(ref.omega)) <= 0.9 * scenario.robot.omega_max * (1 + 1e-9)
         assert ref.v[-1] > 0.05
     optimal = navigate(default_scenario()).plans[0].reference
     assert optimal.sample(np.array([optimal.duration])).v[0] == pytest.approx(0.0, abs=1e-9)
@@ -202,12 +202,16 @@ BASE = 'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n'
         ('start = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n',
          "s.toml: missing field 'map' (a built-in map 'office', 'maze', 'parking' or a map_server YAML path)"),
         ('map = "office"\nstart = [1.0, 1.0, 0.0]\n', "s.toml: missing field 'goal' (expected [x, y, theta])"),
-        (BASE + "robto = 1\n", "s.toml: unknown field 'robto'; allowed: controller, goal, map, max_time, noise, obstacles, "
-                               "park, period, replan, robot, seed, start, timing, tolerance"),
+        (BASE + "robto = 1\n", "s.toml: unknown field 'robto'; allowed: controller, goal, map, margin, max_time, noise, "
+                               "obstacles, park, period, replan, robot, seed, start, timing, tolerance"),
         (BASE + 'timing = "fast"\n', "s.toml: timing='fast' must be one of 'optimal', 'lecture'"),
         (BASE + "[robot]\nv_max = \"fast\"\n", "s.toml: robot.v_max='fast' must be a number"),
-        (BASE + "[robot]\nradiuss = 0.2\n", "s.toml: unknown field 'robot.radiuss'; allowed: a_max, margin, omega_dot_max, "
-                                            "omega_max, radius, v_max"),
+        (BASE + "[robot]\nradiuss = 0.2\n", "s.toml: unknown field 'robot.radiuss'; allowed: a_max, omega_dot_max, "
+                                            "omega_max, radius, track_width, v_max, wheel_radius, wheel_speed_max"),
+        (BASE + "[robot]\nv_max = 0.0\n", "s.toml: robot.v_max=0.0 must be > 0 [m/s] (inf for no bound)"),
+        (BASE + "[robot]\nwheel_speed_max = 10.0\n",
+         "s.toml: robot.wheel_speed_max needs robot.wheel_radius and robot.track_width (a differential drive)"),
+        (BASE + "[robot]\nwheel_radius = 0.05\ntrack_width = -0.3\n", "s.toml: robot.track_width=-0.3 must be > 0 [m]"),
         (BASE + '[controller]\nkind = "pid"\n',
          "s.toml: controller.kind='pid' must be one of 'flatness', 'pure_pursuit', 'lqr', 'kanayama', 'mpc'"),
         ('map = "mall.yaml"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n',
@@ -226,8 +230,6 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        (BASE + "[robot]\nv_max = 0.0\n", "s.toml: robot.v_max=0.0 must be > 0 [m/s]"),
-        (BASE + "[robot]\nv_max = 0.01\n", "s.toml: robot.v_max=0.01 must be > v_min=0.05 [m/s] (inf for no bound)"),
         (BASE + 'timing = "lecture"\n[robot]\nomega_max = inf\n', "s.toml: robot.omega_max=inf must be finite [rad/s]"),
         (BASE + '[controller]\nkind = "lqr"\nq = [nan, 1.0, 1.0]\n', "s.toml: controller.q[0]=NaN must be finite and > 0"),
         (BASE + '[controller]\nkind = "lqr"\nq = [1.0, 1.0]\n', "s.toml: controller.q=[1.0, 1.0] must be a list of 3 numbers"),
@@ -237,7 +239,7 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
         (BASE + "[park]\nk1 = -1.0\n", "s.toml: park.k1=-1.0 must be finite and > 0"),
         (BASE + "[noise]\ninput = [-0.1, 0.0]\n", "s.toml: noise.input[0]=-0.1 must be >= 0 [m/s, rad/s]"),
         (BASE + "[replan]\ndeviation = 0.0\n", "s.toml: replan.deviation=0.0 must be > 0 [m]"),
-        (BASE + "[robot]\nmargin = inf\n", "s.toml: robot.margin=inf must be finite [m]"),
+        (BASE + "margin = inf\n", "s.toml: margin=inf must be finite [m]"),
         (BASE + "max_time = inf\n", "s.toml: max_time=inf must be finite [s]"),
         (BASE + "tolerance = [0.0, 0.1]\n", "s.toml: tolerance[0]=0.0 must be > 0 [m]"),
         (BASE + "period = 1000.0\n", "s.toml: period=1000.0 must be <= max_time=120.0 [s]"),

@@ -6,7 +6,7 @@ import nonholo as nh
 import numpy as np
 import pytest
 
-BOUNDS = dict(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
+ROBOT = nh.Robot(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)
 
 
 def lecture_plan():
@@ -15,7 +15,7 @@ def lecture_plan():
 
 def test_result_describes_the_profile():
     plan = lecture_plan()
-    result = plan.time_optimal(**BOUNDS)
+    result = plan.time_optimal(ROBOT)
     assert result.duration == result.trajectory.duration
     assert result.duration < plan.rescaled(v_max=0.5, omega_max=1.0).duration
     assert len(result.knot_times) == len(result.arc_length) == len(result.speed) == len(result.active)
@@ -32,23 +32,23 @@ def test_result_describes_the_profile():
 
 def test_between_ratio_is_the_worst_bound_ratio_and_absent_when_unchecked():
     plan = lecture_plan()
-    result = plan.time_optimal(**BOUNDS)
+    result = plan.time_optimal(ROBOT)
     s = result.trajectory.sample(np.linspace(0, result.duration, 200001))
     # ω̇ stays well inside its bound on this path, so V, ω and a set the worst ratio.
     worst = max(np.abs(s.v).max() / 0.5, np.abs(s.omega).max() / 1.0, np.abs(s.a).max() / 0.5)
     assert result.between_ratio == pytest.approx(worst, abs=1e-4)
-    assert plan.time_optimal(**BOUNDS, between_tolerance=math.inf).between_ratio is None
+    assert plan.time_optimal(ROBOT, between_tolerance=math.inf).between_ratio is None
 
 
 def test_rest_to_rest_on_a_straight_line_is_the_trapezoid():
     plan = nh.plan_flat((0, 0, 0.3, 0), (4 * math.cos(0.3), 4 * math.sin(0.3), 0.3, 0), 10.0)
-    result = plan.time_optimal(v_max=1.0, a_max=0.5)
+    result = plan.time_optimal(nh.Robot(v_max=1.0, a_max=0.5, omega_max=math.inf, omega_dot_max=math.inf))
     assert result.duration == pytest.approx(4.0 / 1.0 + 1.0 / 0.5, rel=1e-5)
 
 
 def test_wheel_speed_limit_of_a_drive():
     drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=11.0)
-    result = lecture_plan().time_optimal(**BOUNDS, drive=drive)
+    result = lecture_plan().time_optimal(nh.Robot(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0, drive=drive))
     s = result.trajectory.sample(result.knot_times)
     wheels = np.array([drive.wheel_speeds(v, w) for v, w in zip(s.v, s.omega, strict=True)])
     assert np.abs(wheels).max() <= 11.0 * (1 + 1e-9)
@@ -57,22 +57,22 @@ def test_wheel_speed_limit_of_a_drive():
 
 def test_a_slow_start_begins_at_the_fastest_speed_the_bounds_allow():
     # Replanning in motion at 0.8 m/s onto a path bounded by v_max = 0.5 m/s: start at 0.5.
-    result = lecture_plan().time_optimal(**BOUNDS, v_start=0.8, slow_start=True)
+    result = lecture_plan().time_optimal(ROBOT, v_start=0.8, slow_start=True)
     assert result.speed[0] == pytest.approx(0.5, abs=1e-9)
-    assert result.duration == pytest.approx(lecture_plan().time_optimal(**BOUNDS, v_start=0.5).duration, rel=1e-12)
+    assert result.duration == pytest.approx(lecture_plan().time_optimal(ROBOT, v_start=0.5).duration, rel=1e-12)
 
 
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
-        (dict(BOUNDS, v_start=0.8), nh.InfeasibleError, "v_start=0.8 m/s exceeds the bound v_max at the start of the path"),
-        (dict(BOUNDS, v_max=float("inf")), nh.InvalidInputError, "v_max=inf must be finite [m/s]"),
-        (dict(BOUNDS, a_max=0.0), nh.InvalidInputError, "a_max=0.0 must be > 0 [m/s^2] (inf for no bound)"),
-        (dict(BOUNDS, v_end=-1.0), nh.InvalidInputError, "v_end=-1.0 must be >= 0 [m/s]"),
-        (dict(BOUNDS, grid=1), nh.InvalidInputError, "grid=1 must be >= 2 (intervals)"),
+        (dict(v_start=0.8), nh.InfeasibleError, "v_start=0.8 m/s exceeds the bound v_max at the start of the path"),
+        (dict(robot=ROBOT.replace(v_max=float("inf"))), nh.InvalidInputError, "v_max=inf must be finite [m/s]"),
+        (dict(v_end=-1.0), nh.InvalidInputError, "v_end=-1.0 must be >= 0 [m/s]"),
+        (dict(grid=1), nh.InvalidInputError, "grid=1 must be >= 2 (intervals)"),
+        (dict(robot=dict(v_max=0.5)), nh.InvalidInputError, "robot must be a nonholo.Robot, got dict"),
     ],
 )
 def test_bad_bounds_say_which(kwargs, error, message):
     with pytest.raises(error) as info:
-        lecture_plan().time_optimal(**kwargs)
+        lecture_plan().time_optimal(**{"robot": ROBOT, **kwargs})
     assert str(info.value) == message

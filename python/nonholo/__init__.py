@@ -16,7 +16,7 @@ from nonholo.control import (
     TrackThenPark,
 )
 from nonholo.errors import InfeasibleError, InvalidInputError
-from nonholo.model import DiffDrive, extended_step, unicycle_step, wrap_angle
+from nonholo.model import AT_REST, DiffDrive, Robot, extended_step, unicycle_step, wrap_angle
 from nonholo.sim import Metrics, SimResult, simulate
 from nonholo.trajectory import (
     FIELDS,
@@ -34,6 +34,7 @@ from nonholo.trajectory import (
 )
 
 __all__ = [
+    "AT_REST",
     "FIELDS",
     "LECTURE_GOAL",
     "LECTURE_START",
@@ -54,6 +55,7 @@ __all__ = [
     "figure_eight",
     "line",
     "DiffDrive",
+    "Robot",
     "InfeasibleError",
     "InvalidInputError",
     "State",

@@ -1,5 +1,7 @@
 """Typed stubs of the native module (checked against it by tests/test_stubs.py)."""
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,12 +19,8 @@ class Trajectory:
     def uniform(self, duration: float) -> Trajectory: ...
     def time_optimal(
         self,
+        robot: Robot,
         *,
-        v_max: float,
-        omega_max: float,
-        a_max: float,
-        omega_dot_max: float,
-        drive: DiffDrive | None,
         v_start: float,
         v_end: float,
         grid: int,
@@ -44,7 +42,43 @@ class DiffDrive:
     def body_velocity(self, wheel_left: float, wheel_right: float) -> list[float]: ...
     def saturate(self, v: float, omega: float) -> list[float]: ...
 
+class Robot:
+    def __init__(
+        self,
+        *,
+        v_max: float | None = None,
+        omega_max: float | None = None,
+        a_max: float | None = None,
+        omega_dot_max: float | None = None,
+        radius: float | None = None,
+        drive: DiffDrive | None = None,
+    ) -> None: ...
+    @property
+    def v_max(self) -> float: ...
+    @property
+    def omega_max(self) -> float: ...
+    @property
+    def a_max(self) -> float: ...
+    @property
+    def omega_dot_max(self) -> float: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def drive(self) -> DiffDrive | None: ...
+    def replace(
+        self,
+        *,
+        v_max: float | None = None,
+        omega_max: float | None = None,
+        a_max: float | None = None,
+        omega_dot_max: float | None = None,
+        radius: float | None = None,
+    ) -> Robot: ...
+    def saturate(self, v: float, omega: float) -> list[float]: ...
+    def limit(self, command: list[float], previous: list[float], dt: float) -> list[float]: ...
+
 TIMINGS: list[str]
+AT_REST: float
 LECTURE_CASE: tuple[tuple[float, float, float, float], tuple[float, float, float, float], float]
 
 def plan_flat(
@@ -57,28 +91,25 @@ def wrap_angle(angle: float) -> float: ...
 class Controller:
     def command(self, t: float, state: list[float]) -> list[float]: ...
     def reset(self) -> None: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def mode(self) -> str: ...
 
 def flatness_tracker(
-    reference: Trajectory, *, kpx: float, kdx: float, kpy: float, kdy: float, v_min: float, v_max: float
+    reference: Trajectory, robot: Robot, *, kpx: float, kdx: float, kpy: float, kdy: float
 ) -> Controller: ...
 def flatness_gains_from_damping(*, zeta: float, omega_n: float) -> tuple[float, float]: ...
 def controller_defaults() -> dict[str, dict[str, float | int | list[float]]]: ...
-def pure_pursuit(reference: Trajectory, *, lookahead: float, lookahead_time: float, kv: float) -> Controller: ...
-def lqr_tracker(reference: Trajectory, *, q: list[float], r: list[float], period: float) -> Controller: ...
-def kanayama_tracker(reference: Trajectory, *, kx: float, ky: float, ktheta: float) -> Controller: ...
-def mpc_tracker(
-    reference: Trajectory,
-    *,
-    horizon: int,
-    period: float,
-    q: list[float],
-    r: list[float],
-    v_max: float,
-    omega_max: float,
-    a_max: float,
-    omega_dot_max: float,
+def pure_pursuit(
+    reference: Trajectory, robot: Robot, *, lookahead: float, lookahead_time: float, kv: float
 ) -> Controller: ...
-def posture_regulator(goal: list[float], *, k1: float, k2: float, k3: float) -> Controller: ...
+def lqr_tracker(reference: Trajectory, robot: Robot, *, q: list[float], r: list[float], period: float) -> Controller: ...
+def kanayama_tracker(reference: Trajectory, robot: Robot, *, kx: float, ky: float, ktheta: float) -> Controller: ...
+def mpc_tracker(
+    reference: Trajectory, robot: Robot, *, horizon: int, period: float, q: list[float], r: list[float]
+) -> Controller: ...
+def posture_regulator(goal: list[float], robot: Robot, *, k1: float, k2: float, k3: float) -> Controller: ...
 def posture_lyapunov(
     goal: list[float], states: NDArray[np.float64], *, k1: float, k2: float, k3: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
@@ -92,30 +123,23 @@ def track_then_park(
     reference_end: float,
     handover_time: float,
     handover_radius: float,
+    tolerance: list[float],
 ) -> Controller: ...
 def simulate(
     controller: object,
     initial: list[float],
     *,
+    robot: Robot | None,
     reference: Trajectory | None,
     goal: list[float] | None,
     period: float,
     duration: float,
     input_noise: list[float],
     measurement_noise: list[float],
-    v_max: float,
-    omega_max: float,
-    a_max: float,
     delay: int,
     seed: int,
     stop_at_goal: list[float] | None,
-) -> tuple[
-    NDArray[np.float64],
-    list[bool],
-    list[tuple[str, float]],
-    bool,
-    tuple[NDArray[np.float64], NDArray[np.float64]] | None,
-]: ...
+) -> dict[str, Any]: ...
 def line(x: float, y: float, theta: float, *, length: float, speed: float) -> Trajectory: ...
 def circle(cx: float, cy: float, *, radius: float, speed: float, laps: float) -> Trajectory: ...
 def figure_eight(cx: float, cy: float, *, size: float, period: float, laps: int) -> Trajectory: ...
@@ -157,12 +181,8 @@ class Navigator:
         *,
         start: list[float],
         goal: list[float],
-        radius: float,
+        robot: Robot,
         margin: float,
-        v_max: float,
-        omega_max: float,
-        a_max: float,
-        omega_dot_max: float,
         timing: str,
         controller: str,
         gains: dict[str, object],
@@ -178,7 +198,7 @@ class Navigator:
     ) -> None: ...
     def run_until(self, t: float) -> str: ...
     def status(self) -> tuple[str, float, str | None]: ...
-    def record(self) -> tuple[NDArray[np.float64], list[str]]: ...
+    def record(self) -> dict[str, Any]: ...
     def plans(self) -> list[tuple[float, str, NDArray[np.float64], Trajectory]]: ...
     def metrics(self) -> list[tuple[str, float]]: ...
     def map(self) -> OccupancyGrid: ...

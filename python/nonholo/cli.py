@@ -15,12 +15,12 @@ import numpy as np
 
 from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
-from nonholo.model import wrap_angle
+from nonholo.model import Robot, wrap_angle
 from nonholo.nav import navigate
 from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
 from nonholo.sim import simulate
-from nonholo.suite import references
+from nonholo.suite import ROBOT, references
 from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, plan_flat
 
 
@@ -33,11 +33,11 @@ def demo(args: argparse.Namespace) -> int:
     chosen reference open loop; writes PNG and CSV."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    robot = Robot(v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max)
     plan = plan_flat(args.start, args.goal, args.tf)
     lecture = plan.rescaled(v_max=args.v_max, omega_max=args.omega_max)
     optimal = plan.time_optimal(
-        v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max,
-        v_start=min(args.start[3], args.v_max), v_end=0.0,
+        robot, v_start=min(args.start[3], args.v_max), v_end=0.0,
     ).trajectory  # the robot parks at the goal: the fastest law that ends at rest
     scaled = optimal if args.timing == "optimal" else lecture
     times, states = scaled.open_loop(args.dt)
@@ -69,13 +69,14 @@ def demo(args: argparse.Namespace) -> int:
     print(f"open-loop run of the {args.timing} reference (RK4, dt = {args.dt} s): "
           f"end-pose error {end_error:.3e} m, {heading_error:.3e} rad")
 
-    # Closed loop: track the scaled reference under input noise, then park at the goal.
+    # Closed loop, on the same robot: track the scaled reference under input noise, then park.
     goal = (args.goal[0], args.goal[1], args.goal[2])
-    tracker = FlatnessTracker.from_damping(scaled, zeta=1.0, omega_n=args.omega_n)
-    switch = TrackThenPark(tracker, PostureRegulator(goal), handover_time=0.5)
+    tolerance = (0.01, 0.02)
+    tracker = FlatnessTracker.from_damping(scaled, zeta=1.0, omega_n=args.omega_n, robot=robot)
+    switch = TrackThenPark(tracker, PostureRegulator(goal, robot=robot), handover_time=0.5, tolerance=tolerance)
     run = simulate(
         switch, reference=scaled, goal=goal, period=args.period, duration=scaled.duration + args.park_time,
-        input_noise=tuple(args.input_noise), seed=args.seed, stop_at_goal=(0.01, 0.02),
+        input_noise=tuple(args.input_noise), seed=args.seed, stop_at_goal=tolerance,
     )
     figure = plot_closed_loop({"flatness tracker, then Aicardi parking": run})
     figure.suptitle(
@@ -97,7 +98,7 @@ def compare(args: argparse.Namespace) -> int:
     for ref_name, reference in references().items():
         for name, tracker in TRACKERS.items():
             run = simulate(
-                tracker(reference), reference=reference, period=args.period,
+                tracker(reference, robot=ROBOT), reference=reference, period=args.period,
                 input_noise=tuple(args.input_noise), seed=args.seed,
             )
             rows.append((ref_name, name, run.metrics))
@@ -168,8 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tf", type=float, default=LECTURE_TF, help=f"final time of the flat plan [s] (default {LECTURE_TF:g})")
     p.add_argument("--v-max", type=float, default=0.5, help="speed bound [m/s] (default 0.5)")
     p.add_argument("--omega-max", type=float, default=1.0, help="turn-rate bound [rad/s] (default 1)")
-    p.add_argument("--a-max", type=float, default=0.5, help="acceleration bound of the time-optimal law [m/s^2]")
-    p.add_argument("--omega-dot-max", type=float, default=2.0, help="turn-acceleration bound of the time-optimal law [rad/s^2]")
+    p.add_argument("--a-max", type=float, default=0.5, help="acceleration bound [m/s^2] (default 0.5)")
+    p.add_argument("--omega-dot-max", type=float, default=2.0, help="turn-acceleration bound [rad/s^2] (default 2)")
     p.add_argument("--timing", choices=TIMINGS, default="optimal",
                    help="the reference that is run and written: time-optimal (default) or the lecture's rescaling")
     p.add_argument("--dt", type=float, default=0.01, help="step of the open-loop run and the CSV [s]")

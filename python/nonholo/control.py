@@ -3,11 +3,15 @@
 Every controller answers ``command(t, state) -> (v, omega)`` for the measured state
 ``(x, y, θ, V)`` and has ``reset()``. The native ones run in the Rust core; a class of your own
 with the same two methods can be simulated too (:func:`nonholo.simulate`).
+
+Each native controller is built for a :class:`nonholo.Robot` (``robot=``, default
+``Robot()``): its command is the law saturated into the robot's bounds (V and ω scaled
+together, so the curvature is kept), and the simulator's plant applies the same robot's
+bounds, rates included.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -16,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
 from nonholo.errors import InvalidInputError
+from nonholo.model import Robot
 from nonholo.trajectory import Trajectory
 
 
@@ -25,10 +30,19 @@ def _checked_reference(reference: object) -> Trajectory:
     return reference
 
 
-class Controller:
-    """A native controller. Subclasses build their core object in ``_build``."""
+def _checked_robot(robot: object) -> Robot:
+    if robot is None:
+        return Robot()
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(f"robot must be a nonholo.Robot, got {type(robot).__name__}")
+    return robot
 
-    def __init__(self) -> None:
+
+class Controller:
+    """A native controller for ``robot``. Subclasses build their core object in ``_build``."""
+
+    def __init__(self, robot: Robot | None) -> None:
+        self.robot = _checked_robot(robot)
         self._native = self._build()
 
     def _build(self) -> _core.Controller:
@@ -43,47 +57,53 @@ class Controller:
         """Forgets internal state (integrators, previous commands, the switch's mode)."""
         self._native.reset()
 
+    @property
+    def mode(self) -> str:
+        """The phase: 'track', 'park' or 'align' (turning in place at the goal)."""
+        return self._native.mode
+
 
 class FlatnessTracker(Controller):
     """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
-    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, and the speed command
-    integrated, ξ += a·Δt, clamped to ±``v_max`` [m/s] (the actuator's bound: no wind-up).
-    Gains kpx, kpy [1/s²], kdx, kdy [1/s]. Below ``v_min`` [m/s] the turn command uses
-    |V| = v_min in J⁻¹ (det J = V vanishes at rest).
+    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, gains kpx, kpy [1/s²],
+    kdx, kdy [1/s]. Within the robot: a is clamped to ±a_max, ω = w⊥/V to ±omega_max (at
+    V = 0, where det J = V vanishes, ω = 0 and the robot accelerates forward first), and the
+    speed command ξ += a·Δt is held within the bounds (no wind-up).
     """
 
     def __init__(
         self, reference: Trajectory, *, kpx: float = 1.0, kdx: float = 2.0, kpy: float = 1.0, kdy: float = 2.0,
-        v_min: float = 0.05, v_max: float = math.inf,
+        robot: Robot | None = None,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.gains, self.v_min, self.v_max = dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy), v_min, v_max
-        super().__init__()
+        self.gains = dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy)
+        super().__init__(robot)
 
     @classmethod
     def from_damping(
-        cls, reference: Trajectory, *, zeta: float, omega_n: float, v_min: float = 0.05, v_max: float = math.inf
+        cls, reference: Trajectory, *, zeta: float, omega_n: float, robot: Robot | None = None
     ) -> FlatnessTracker:
         """Both axes with damping ratio ζ and natural frequency ω_n [rad/s]: k_p = ω_n², k_d = 2ζω_n."""
         kp, kd = _core.flatness_gains_from_damping(zeta=float(zeta), omega_n=float(omega_n))
-        return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, v_min=v_min, v_max=v_max)
+        return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, robot=robot)
 
     def _build(self) -> _core.Controller:
         gains = {k: float(v) for k, v in self.gains.items()}
-        return _core.flatness_tracker(self.reference._core, **gains, v_min=float(self.v_min), v_max=float(self.v_max))
+        return _core.flatness_tracker(self.reference._core, self.robot, **gains)
 
 
 class PurePursuit(Controller):
     """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
-    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.1, kv: float = 2.0) -> None:
+    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.1, kv: float = 2.0,
+                 robot: Robot | None = None) -> None:
         self.reference = _checked_reference(reference)
         self.settings = dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
-        super().__init__()
+        super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.pure_pursuit(self.reference._core, **{k: float(v) for k, v in self.settings.items()})
+        return _core.pure_pursuit(self.reference._core, self.robot, **{k: float(v) for k, v in self.settings.items()})
 
 
 class LqrTracker(Controller):
@@ -93,14 +113,15 @@ class LqrTracker(Controller):
 
     def __init__(
         self, reference: Trajectory, *, q: Sequence[float] = (10.0, 10.0, 1.0), r: Sequence[float] = (1.0, 1.0),
-        period: float = 0.02,
+        period: float = 0.02, robot: Robot | None = None,
     ) -> None:
         self.reference, self.q, self.r, self.period = _checked_reference(reference), tuple(q), tuple(r), period
-        super().__init__()
+        super().__init__(robot)
 
     def _build(self) -> _core.Controller:
         return _core.lqr_tracker(
-            self.reference._core, q=[float(v) for v in self.q], r=[float(v) for v in self.r], period=float(self.period)
+            self.reference._core, self.robot, q=[float(v) for v in self.q], r=[float(v) for v in self.r],
+            period=float(self.period),
         )
 
 
@@ -108,47 +129,48 @@ class KanayamaTracker(Controller):
     """Kanayama et al. (1990): V = V_d cos e_θ + kx·e_x, ω = ω_d + V_d(ky·e_y + kθ·sin e_θ),
     errors in the robot frame; kx [1/s], ky [1/m²], ktheta [1/m]."""
 
-    def __init__(self, reference: Trajectory, *, kx: float = 1.0, ky: float = 4.0, ktheta: float = 2.0) -> None:
+    def __init__(self, reference: Trajectory, *, kx: float = 1.0, ky: float = 4.0, ktheta: float = 2.0,
+                 robot: Robot | None = None) -> None:
         self.reference, self.gains = _checked_reference(reference), dict(kx=kx, ky=ky, ktheta=ktheta)
-        super().__init__()
+        super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.kanayama_tracker(self.reference._core, **{k: float(v) for k, v in self.gains.items()})
+        return _core.kanayama_tracker(self.reference._core, self.robot, **{k: float(v) for k, v in self.gains.items()})
 
 
 class MpcTracker(Controller):
-    """Linear time-varying MPC over ``horizon`` periods of ``period`` [s], bounds on V, ω and
-    their rates, solved by Clarabel each tick."""
+    """Linear time-varying MPC over ``horizon`` periods of ``period`` [s] on the error dynamics
+    linearized along the reference, Q = diag(q), R = diag(r), within the robot's bounds on V,
+    ω and their rates (the finite ones), solved by Clarabel each tick."""
 
     def __init__(
         self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),
-        r: Sequence[float] = (0.1, 0.1), v_max: float = 1.0, omega_max: float = 2.0, a_max: float = math.inf,
-        omega_dot_max: float = math.inf,
+        r: Sequence[float] = (0.1, 0.1), robot: Robot | None = None,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r), v_max=v_max,
-                                             omega_max=omega_max, a_max=a_max, omega_dot_max=omega_dot_max)
-        super().__init__()
+        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r))
+        super().__init__(robot)
 
     def _build(self) -> _core.Controller:
         s = self.settings
         return _core.mpc_tracker(
-            self.reference._core, horizon=s["horizon"], period=float(s["period"]), q=[float(v) for v in s["q"]],
-            r=[float(v) for v in s["r"]], v_max=float(s["v_max"]), omega_max=float(s["omega_max"]),
-            a_max=float(s["a_max"]), omega_dot_max=float(s["omega_dot_max"]),
+            self.reference._core, self.robot, horizon=s["horizon"], period=float(s["period"]),
+            q=[float(v) for v in s["q"]], r=[float(v) for v in s["r"]],
         )
 
 
 class PostureRegulator(Controller):
     """Aicardi et al. (1995) polar-coordinate law to ``goal`` (x, y, θ): V = k1 ρ cos α,
-    ω = k2 α + k1 (sin α cos α/α)(α + k3 δ), in the goal frame; gains > 0."""
+    ω = k2 α + k1 (sin α cos α/α)(α + k3 δ), in the goal frame; gains > 0. Saturated by
+    scaling V and ω together, which scales L̇ ≤ 0 by the same factor."""
 
-    def __init__(self, goal: Sequence[float], *, k1: float = 0.8, k2: float = 1.5, k3: float = 1.0) -> None:
+    def __init__(self, goal: Sequence[float], *, k1: float = 0.8, k2: float = 1.5, k3: float = 1.0,
+                 robot: Robot | None = None) -> None:
         self.goal, self.gains = tuple(float(g) for g in goal), dict(k1=k1, k2=k2, k3=k3)
-        super().__init__()
+        super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.posture_regulator(list(self.goal), **{k: float(v) for k, v in self.gains.items()})
+        return _core.posture_regulator(list(self.goal), self.robot, **{k: float(v) for k, v in self.gains.items()})
 
     def lyapunov(self, states: ArrayLike) -> NDArray[np.float64]:
         """L = ½ρ² + ½(α² + k3 δ²) at states (n, ≥3)."""
@@ -165,24 +187,31 @@ class PostureRegulator(Controller):
 
 class TrackThenPark(Controller):
     """A tracker, then the posture regulator ``park``: hands over at t ≥ T − handover_time
-    (T the tracker's reference duration) or within handover_radius [m] of the goal, for good."""
+    (T the tracker's reference duration) or within handover_radius [m] of the goal, for good.
+    Within 0.6 of the position ``tolerance`` [m] of the goal the robot stops translating and
+    turns in place to the goal heading (mode 'align'), and translates again only beyond the
+    tolerance (a hysteresis against noise). The regulator must be for the tracker's robot.
+    """
 
     def __init__(self, tracker: Controller, park: PostureRegulator, *, handover_time: float = 0.5,
-                 handover_radius: float = 0.0) -> None:
+                 handover_radius: float = 0.0, tolerance: Sequence[float] = (0.05, 0.05)) -> None:
         reference = getattr(tracker, "reference", None)
         if not isinstance(reference, Trajectory):
             raise InvalidInputError(f"tracker must be one of nonholo's trackers {sorted(TRACKERS)}, got {type(tracker).__name__}")
         if not isinstance(park, PostureRegulator):
             raise InvalidInputError(f"park must be a nonholo.PostureRegulator, got {type(park).__name__}")
+        if park.robot != tracker.robot:
+            raise InvalidInputError(f"park is for {park.robot!r}, must be for the tracker's robot {tracker.robot!r}")
         self.tracker, self.park, self.reference_end = tracker, park, reference.duration
         self.handover_time, self.handover_radius = handover_time, handover_radius
-        super().__init__()
+        self.tolerance = tuple(float(v) for v in tolerance)
+        super().__init__(tracker.robot)
 
     def _build(self) -> _core.Controller:
         return _core.track_then_park(
             self.tracker._build(), list(self.park.goal), **{k: float(v) for k, v in self.park.gains.items()},
             reference_end=self.reference_end, handover_time=float(self.handover_time),
-            handover_radius=float(self.handover_radius),
+            handover_radius=float(self.handover_radius), tolerance=list(self.tolerance),
         )
 
 

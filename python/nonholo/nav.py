@@ -40,8 +40,12 @@ class NavResult:
     """True states (n, 4): x, y, θ, V."""
     estimates: NDArray[np.float64]
     """The noisy estimates the navigator acted on (n, 4)."""
+    commands: NDArray[np.float64]
+    """The navigator's commands (n, 2): V, ω."""
+    limited: NDArray[np.float64]
+    """What the actuators made of them (n, 2): within the robot's bounds and rates."""
     applied: NDArray[np.float64]
-    """Commands applied (n, 2)."""
+    """The motion input (n, 2): the limited command plus the input noise."""
     modes: tuple[str, ...]
     """Mode per period: plan, turn (in place, before a plan made at rest), track, park, done, failed."""
     plans: tuple[Plan, ...]
@@ -69,12 +73,8 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             s.map.grid,
             start=list(s.start),
             goal=list(s.goal),
-            radius=s.robot["radius"],
-            margin=s.robot["margin"],
-            v_max=s.robot["v_max"],
-            omega_max=s.robot["omega_max"],
-            a_max=s.robot["a_max"],
-            omega_dot_max=s.robot["omega_dot_max"],
+            robot=s.robot,
+            margin=s.margin,
             timing=s.timing,
             controller=s.controller,
             gains=dict(s.gains),
@@ -101,15 +101,17 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             progress(*navigator.status()[1::-1])
             last_report = time.monotonic()
     mode, _, failure = navigator.status()
-    steps, modes = navigator.record()
+    record = navigator.record()
     plans = tuple(Plan(t, reason, points, Trajectory(reference)) for t, reason, points, reference in navigator.plans())
     return NavResult(
         scenario=s,
-        t=steps[:, 0],
-        states=steps[:, 1:5],
-        estimates=steps[:, 5:9],
-        applied=steps[:, 9:11],
-        modes=tuple(modes),
+        t=record["t"],
+        states=record["states"],
+        estimates=record["estimates"],
+        commands=record["commands"],
+        limited=record["limited"],
+        applied=record["applied"],
+        modes=tuple(record["modes"]),
         plans=plans,
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,

@@ -129,9 +129,9 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     ax.plot(result.states[:, 0], result.states[:, 1], color="tab:orange", lw=1.6, label="driven")
     stride = max(1, int(round(footprint_every / s.period)))
     for state in result.states[::stride]:
-        ax.add_patch(Circle((state[0], state[1]), s.robot["radius"], fill=False, color="tab:orange", lw=0.6))
-        ax.plot([state[0], state[0] + s.robot["radius"] * np.cos(state[2])],
-                [state[1], state[1] + s.robot["radius"] * np.sin(state[2])], color="tab:orange", lw=0.6)
+        ax.add_patch(Circle((state[0], state[1]), s.robot.radius, fill=False, color="tab:orange", lw=0.6))
+        ax.plot([state[0], state[0] + s.robot.radius * np.cos(state[2])],
+                [state[1], state[1] + s.robot.radius * np.sin(state[2])], color="tab:orange", lw=0.6)
     for o in s.obstacles:
         ax.add_patch(Circle((o.x, o.y), o.radius, fill=False, color="tab:red", ls="--", lw=1))
         ax.annotate(f"appears at {o.t:g} s", (o.x, o.y + o.radius), color="tab:red", fontsize="small", ha="center",
@@ -158,7 +158,7 @@ def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: fl
     _draw_map(ax, result.final_map)
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]")
     trail, = ax.plot([], [], color="tab:orange", lw=1.5)
-    body = Circle((0, 0), s.robot["radius"], color="tab:orange", alpha=0.8)
+    body = Circle((0, 0), s.robot.radius, color="tab:orange", alpha=0.8)
     ax.add_patch(body)
     nose, = ax.plot([], [], color="k", lw=1.5)
     title = ax.set_title("")
@@ -170,7 +170,7 @@ def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: fl
         x, y, theta = result.states[i, :3]
         trail.set_data(result.states[: i + 1, 0], result.states[: i + 1, 1])
         body.center = (x, y)
-        nose.set_data([x, x + 1.5 * s.robot["radius"] * np.cos(theta)], [y, y + 1.5 * s.robot["radius"] * np.sin(theta)])
+        nose.set_data([x, x + 1.5 * s.robot.radius * np.cos(theta)], [y, y + 1.5 * s.robot.radius * np.sin(theta)])
         title.set_text(f"t = {result.t[i]:5.1f} s   {result.modes[i]}")
         return trail, body, nose, title
 

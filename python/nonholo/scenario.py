@@ -7,7 +7,9 @@
     period = 0.02                   # control period [s]
     max_time = 120.0                # [s]
     timing = "optimal"              # "optimal" (time-optimal, ends at rest) | "lecture" (the lecture's rescaling)
-    [robot]    radius, margin [m], v_max [m/s], omega_max [rad/s], a_max [m/s²], omega_dot_max [rad/s²]
+    margin = 0.05                   # clearance kept beyond the robot's radius [m]
+    [robot]    v_max [m/s], omega_max [rad/s], a_max [m/s²], omega_dot_max [rad/s²], radius [m],
+               and for a differential drive wheel_radius [m], track_width [m], wheel_speed_max [rad/s]
     [controller] kind = "flatness" | "pure_pursuit" | "lqr" | "kanayama" | "mpc", and its gains
     [park]     k1, k2, k3           # Aicardi gains
     [noise]    input = [σ_V, σ_ω], measurement = [σ_x, σ_y, σ_θ, σ_V]
@@ -29,12 +31,14 @@ from nonholo import _core
 from nonholo.control import TRACKERS
 from nonholo.errors import InvalidInputError
 from nonholo.maps import BUILTIN, Map, builtin_map, load_map
+from nonholo.model import DiffDrive, Robot
 
-ROBOT = {"radius": 0.2, "margin": 0.05, "v_max": 0.5, "omega_max": 1.0, "a_max": 0.5, "omega_dot_max": 2.0}
+ROBOT = ("v_max", "omega_max", "a_max", "omega_dot_max", "radius")
+DRIVE = ("wheel_radius", "track_width", "wheel_speed_max")
 PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
 TIMINGS = tuple(_core.TIMINGS)
-TOP = {"map", "start", "goal", "seed", "period", "max_time", "timing", "robot", "controller", "park", "noise",
-       "replan", "tolerance", "obstacles"}
+TOP = {"map", "start", "goal", "seed", "period", "max_time", "timing", "margin", "robot", "controller", "park",
+       "noise", "replan", "tolerance", "obstacles"}
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,9 @@ class Scenario:
     map: Map
     start: tuple[float, float, float]
     goal: tuple[float, float, float]
-    robot: dict[str, float] = field(default_factory=lambda: dict(ROBOT))
+    robot: Robot = field(default_factory=Robot)
+    margin: float = 0.05
+    """Clearance kept beyond the robot's radius [m]."""
     timing: str = "optimal"
     """How plans are timed: 'optimal' (time-optimal under all four bounds) or 'lecture'."""
     controller: str = "flatness"
@@ -132,6 +138,21 @@ def _load_scenario_map(reader: _Reader, folder: Path | None) -> tuple[str, Map]:
         raise reader.error(f"map: {error}") from None
 
 
+def _robot(r: _Reader) -> Robot:
+    """The [robot] table: the core's defaults for what it leaves out; a drive needs its
+    wheel_radius and track_width."""
+    table = r.table("robot")
+    r.keys(table, {*ROBOT, *DRIVE}, "robot")
+    bounds = {k: r.number(table, k, "robot.") for k in ROBOT if k in table}
+    wheels = {k: r.number(table, k, "robot.") for k in DRIVE if k in table}
+    if wheels and not {"wheel_radius", "track_width"} <= wheels.keys():
+        raise r.error("robot.wheel_speed_max needs robot.wheel_radius and robot.track_width (a differential drive)")
+    try:
+        return Robot(**bounds, drive=DiffDrive(**wheels) if wheels else None)
+    except InvalidInputError as error:
+        raise r.error(f"robot.{error}") from None
+
+
 def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None = None) -> Scenario:
     """A scenario from TOML text; paths are relative to ``folder``."""
     try:
@@ -141,9 +162,7 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     r = _Reader(source, data)
     r.keys(data, TOP, "")
     map_name, grid = _load_scenario_map(r, folder)
-    robot_table = r.table("robot")
-    r.keys(robot_table, set(ROBOT), "robot")
-    robot = {k: r.number(robot_table, k, "robot.", default) for k, default in ROBOT.items()}
+    robot = _robot(r)
     timing = data.get("timing", "optimal")
     if timing not in TIMINGS:
         raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
@@ -176,6 +195,7 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
         start=r.vector(data, "start", 3, "[x, y, theta]"),
         goal=r.vector(data, "goal", 3, "[x, y, theta]"),
         robot=robot,
+        margin=r.number(data, "margin", "", 0.05),
         timing=timing,
         controller=kind,
         gains={k: v for k, v in controller.items() if k != "kind"},
@@ -191,8 +211,8 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     )
 
 
-# The core's names for the scenario's fields, where they differ (a tracker's bounds and period
-# are the robot's and the scenario's).
+# The core's names for the scenario's fields, where they differ (a tracker's period is the
+# scenario's).
 _FIELDS = {
     **{name: f"controller.{name}" for gains in _core.controller_defaults().values() for name in gains},
     **{name: f"robot.{name}" for name in ROBOT},

@@ -1,8 +1,8 @@
-"""Closed-loop simulation with zero-order hold, seeded noise, saturation and delay."""
+"""Closed-loop simulation on the robot's plant: zero-order hold, the robot's bounds and rate
+limits, actuation delay, seeded input and measurement noise, the exact unicycle step."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from nonholo import _core
 from nonholo.control import Controller
+from nonholo.model import Robot
 from nonholo.trajectory import Trajectory, TrajectorySample
 
 
@@ -56,10 +57,14 @@ class SimResult:
     """What the controller measured (n, 4)."""
     commands: NDArray[np.float64]
     """Controller commands (n, 2): V, ω."""
+    limited: NDArray[np.float64]
+    """What the actuators made of them (n, 2): delayed, within the robot's bounds and rates."""
     applied: NDArray[np.float64]
-    """Commands applied after delay, rate limit, noise and saturation (n, 2)."""
+    """The motion input (n, 2): the limited command plus the input noise."""
     saturated: NDArray[np.bool_]
     """Whether a bound clipped the command, (n,)."""
+    modes: tuple[str, ...]
+    """The controller's phase per period: 'track', 'park' or 'align'."""
     reference: TrajectorySample | None
     """The reference at the same times (its final pose at rest after its end)."""
     errors: NDArray[np.float64] | None
@@ -88,25 +93,25 @@ def simulate(
     initial: Sequence[float] | None = None,
     reference: Trajectory | None = None,
     goal: Sequence[float] | None = None,
+    robot: Robot | None = None,
     period: float = 0.02,
     duration: float | None = None,
     input_noise: Sequence[float] = (0.0, 0.0),
     measurement_noise: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
-    v_max: float = math.inf,
-    omega_max: float = math.inf,
-    a_max: float = math.inf,
     delay: int = 0,
     seed: int = 0,
     stop_at_goal: Sequence[float] | None = None,
 ) -> SimResult:
-    """Runs ``controller`` on the unicycle in closed loop.
+    """Runs ``controller`` on the unicycle in closed loop, on the plant of its robot.
 
     ``initial`` (x, y, θ, V) defaults to the reference's start; ``goal`` (x, y, θ) to its end;
-    ``duration`` [s] to the reference's. The command is held for ``period`` [s] (zero-order
-    hold, exact integration); ``input_noise`` (σ_V, σ_ω) and ``measurement_noise``
-    (σ_x, σ_y, σ_θ, σ_V) are Gaussian from ``seed``; V, ω are clipped to ``v_max``,
-    ``omega_max`` and V's change to ``a_max``·period; ``delay`` periods of actuation delay;
-    ``stop_at_goal`` (position [m], heading [rad]) ends the run once parked.
+    ``duration`` [s] to the reference's. The plant is the one of the navigator: it holds the
+    command for ``period`` [s] after ``delay`` periods, brings it within the robot's bounds on
+    V, ω, their rates and the wheels, adds ``input_noise`` (σ_V, σ_ω), steps the unicycle
+    exactly, and measures with ``measurement_noise`` (σ_x, σ_y, σ_θ, σ_V), Gaussian from
+    ``seed``. The robot is a native controller's own (``robot``, if given, must equal it); a
+    controller of your own runs on ``robot`` (default ``Robot()``). ``stop_at_goal``
+    (position [m], heading [rad]) ends the run once within it and at rest.
     """
     if initial is None:
         if reference is None:
@@ -121,32 +126,31 @@ def simulate(
             raise ValueError("duration is required without a reference")
         duration = reference.duration
     target = controller._native if isinstance(controller, Controller) else controller
-    steps, saturated, metrics, stopped, tracked = _core.simulate(
+    out = _core.simulate(
         target,
         [float(v) for v in initial],
+        robot=robot,
         reference=None if reference is None else reference._core,
         goal=None if goal is None else [float(v) for v in goal],
         period=float(period),
         duration=float(duration),
         input_noise=[float(v) for v in input_noise],
         measurement_noise=[float(v) for v in measurement_noise],
-        v_max=float(v_max),
-        omega_max=float(omega_max),
-        a_max=float(a_max),
         delay=delay,
         seed=seed,
         stop_at_goal=None if stop_at_goal is None else [float(v) for v in stop_at_goal],
     )
-    t = steps[:, 0]
     return SimResult(
-        t=t,
-        states=steps[:, 1:5],
-        measured=steps[:, 5:9],
-        commands=steps[:, 9:11],
-        applied=steps[:, 11:13],
-        saturated=np.asarray(saturated, dtype=bool),
-        reference=None if tracked is None else TrajectorySample.from_array(tracked[0]),
-        errors=None if tracked is None else tracked[1],
-        metrics=Metrics(**dict(metrics)),
-        stopped_at_goal=stopped,
+        t=out["t"],
+        states=out["states"],
+        measured=out["measured"],
+        commands=out["commands"],
+        limited=out["limited"],
+        applied=out["applied"],
+        saturated=np.asarray(out["saturated"], dtype=bool),
+        modes=tuple(out["modes"]),
+        reference=None if out["reference"] is None else TrajectorySample.from_array(out["reference"]),
+        errors=out["errors"],
+        metrics=Metrics(**out["metrics"]),
+        stopped_at_goal=out["stopped_at_goal"],
     )

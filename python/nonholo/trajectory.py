@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -13,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
 from nonholo.errors import InvalidInputError
+from nonholo.model import Robot
 
 FIELDS = ("t", "x", "y", "theta", "v", "omega", "a", "xd", "yd", "xdd", "ydd")
 """Columns of a sample, in order: time [s], pose [m, m, rad], V [m/s], ω [rad/s], a [m/s²],
@@ -115,12 +115,8 @@ class Trajectory:
 
     def time_optimal(
         self,
+        robot: Robot,
         *,
-        v_max: float,
-        omega_max: float = math.inf,
-        a_max: float = math.inf,
-        omega_dot_max: float = math.inf,
-        drive: _core.DiffDrive | None = None,
         v_start: float | None = None,
         v_end: float | None = None,
         grid: int = 1000,
@@ -128,22 +124,20 @@ class Trajectory:
         switch_rounds: int = 1,
         slow_start: bool = False,
     ) -> TimeOptimalResult:
-        """The fastest timing law on the same path with |V| ≤ v_max [m/s], |ω| ≤ omega_max
-        [rad/s], |a| ≤ a_max [m/s²], |ω̇| ≤ omega_dot_max [rad/s²] and, given a ``drive``, its
-        wheel-speed limit (TOPP-RA reachability analysis on ``grid`` intervals, refined where
-        the active bound switches and where a bound is exceeded between knots by more than
-        ``between_tolerance``). ``v_start``/``v_end`` [m/s] default to this reference's speeds
-        at its ends; with ``slow_start`` the law may start slower than ``v_start``, at the fastest
-        speed the bounds allow there (replanning in motion). A bound that cannot be met raises
-        :class:`InfeasibleError`.
+        """The fastest timing law on the same path within ``robot``'s bounds: |V| ≤ v_max
+        [m/s], |ω| ≤ omega_max [rad/s], |a| ≤ a_max [m/s²], |ω̇| ≤ omega_dot_max [rad/s²] and
+        its drive's wheel-speed limit (TOPP-RA reachability analysis on ``grid`` intervals,
+        refined where the active bound switches and where a bound is exceeded between knots by
+        more than ``between_tolerance``). ``v_start``/``v_end`` [m/s] default to this
+        reference's speeds at its ends; with ``slow_start`` the law may start slower than
+        ``v_start``, at the fastest speed the bounds allow there (replanning in motion). A
+        bound that cannot be met raises :class:`InfeasibleError`.
         """
+        if not isinstance(robot, Robot):
+            raise InvalidInputError(f"robot must be a nonholo.Robot, got {type(robot).__name__}")
         ends = self.sample([0.0, self.duration]).v
         trajectory, times, arc_length, active, between, refinements, elapsed = self._core.time_optimal(
-            v_max=float(v_max),
-            omega_max=float(omega_max),
-            a_max=float(a_max),
-            omega_dot_max=float(omega_dot_max),
-            drive=drive,
+            robot,
             v_start=float(ends[0] if v_start is None else v_start),
             v_end=float(ends[1] if v_end is None else v_end),
             grid=grid,

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions};
-use nonholo::{PathTrajectory, Pose, Trajectory};
+use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64 {
     let mut times = Vec::new();
@@ -35,16 +35,16 @@ fn main() {
     let reference: Arc<dyn Trajectory> = Arc::new(plan);
     let duration = reference.duration();
     let goal = Pose::new(5.0, 5.0, -PI / 2.0);
+    // The robot of the Python suite (nonholo.suite.ROBOT).
+    let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, ..Robot::default() };
+    let r = || reference.clone();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
-        (
-            "flatness",
-            Box::new(FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap()),
-        ),
-        ("pure_pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default()).unwrap())),
-        ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default()).unwrap())),
-        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
-        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
-        ("posture (Aicardi)", Box::new(PostureRegulator::new(goal, AicardiGains::default()).unwrap())),
+        ("flatness", Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap())),
+        ("pure_pursuit", Box::new(PurePursuit::new(r(), PursuitSettings::default(), robot).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap())),
+        ("mpc", Box::new(MpcTracker::new(r(), MpcSettings::default(), robot).unwrap())),
+        ("posture (Aicardi)", Box::new(PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap())),
     ];
     println!("| controller | native ns/call |");
     println!("|---|---:|");

@@ -46,4 +46,10 @@ impl Pose {
         let (dx, dy) = (self.x - frame.x, self.y - frame.y);
         Pose::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(self.theta - frame.theta))
     }
+
+    /// The distance \[m\] and the |wrapped heading difference| \[rad\] from this pose to
+    /// `other`: the one pose error of the project.
+    pub fn error_to(&self, other: &Pose) -> [f64; 2] {
+        [(self.x - other.x).hypot(self.y - other.y), wrap_angle(self.theta - other.theta).abs()]
+    }
 }

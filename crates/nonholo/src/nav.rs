@@ -7,18 +7,15 @@
 //! regulator and a tracker off its plan know nothing of the map. A plan made at rest
 //! facing away from its path (more than [`TURN_ANGLE`]) starts with a turn in place to the
 //! path's direction: a forward plan that starts behind the robot is otherwise tracked in
-//! reverse. Parking is the Aicardi law until the estimate is within [`HOLD`] of the
-//! position tolerance, then a turn to the goal heading; the run is done once the estimated
-//! heading is within half the heading tolerance and the robot is at rest.
+//! reverse. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and
+//! the robot is at rest. The robot's actuators and noise are the simulator's [`Plant`].
 
 use std::sync::Arc;
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
-use rand_distr::StandardNormal;
-
 use crate::control::{
-    reference_at, AicardiGains, Controller, FlatnessGains, FlatnessTracker, KanayamaGains, KanayamaTracker, LqrTracker,
-    LqrWeights, Mode, MpcSettings, MpcTracker, PostureRegulator, PurePursuit, PursuitSettings, TrackThenPark,
+    pose_of_state, reference_at, turn_in_place, AicardiGains, Controller, FlatnessGains, FlatnessTracker,
+    KanayamaGains, KanayamaTracker, LqrTracker, LqrWeights, Mode, MpcSettings, MpcTracker, PostureRegulator,
+    PurePursuit, PursuitSettings, TrackThenPark,
 };
 use crate::error::{finite, non_negative, positive, steps, Error, Result};
 use crate::geometry::{wrap_angle, Pose};
@@ -26,7 +23,9 @@ use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::path::{Path, Segment};
 use crate::plan::smooth::first_collision;
 use crate::plan::{astar, smooth_path, OccupancyGrid, SplinePath};
-use crate::timing::{time_optimal, LectureRescaling, Limits, OptimalOptions, PhaseProfile, TimingLaw};
+use crate::robot::{Robot, AT_REST};
+use crate::sim::{advance, Noise, Plant};
+use crate::timing::{time_optimal, LectureRescaling, OptimalOptions, PhaseProfile, TimingLaw};
 use crate::trajectory::{PathTrajectory, Trajectory};
 
 /// The plan uses this fraction of each bound; the rest is the tracker's headroom to correct.
@@ -39,18 +38,11 @@ const REPLAN_HOLD: f64 = 1.0;
 /// far from the robot's heading \[rad\].
 pub const TURN_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
 
-/// Below this speed \[m/s\] the robot counts as at rest for the turn in place.
-const AT_REST: f64 = 0.05;
-
 /// The path's direction at its start is taken toward the A* path's point this far ahead \[m\].
 const LEAD: f64 = 0.5;
 
 /// The turn in place ends within this of the path's direction \[rad\].
 const TURN_TOLERANCE: f64 = 0.05;
-
-/// Parking stops translating once the estimate is within this fraction of the position
-/// tolerance, and translates again only when it leaves the tolerance.
-pub const HOLD: f64 = 0.6;
 
 /// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
 /// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
@@ -59,44 +51,36 @@ pub const FLATNESS_DAMPING: (f64, f64) = (1.0, 1.5);
 /// Which tracker follows the plan, with its settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TrackerSpec {
-    /// Flatness-based feedback linearization (gains, v_min [m/s]).
-    Flatness(FlatnessGains, f64),
+    /// Flatness-based feedback linearization.
+    Flatness(FlatnessGains),
     /// Pure pursuit.
     PurePursuit(PursuitSettings),
     /// Time-varying LQR.
     Lqr(LqrWeights),
     /// Kanayama's law.
     Kanayama(KanayamaGains),
-    /// Linear time-varying MPC; its input bounds are replaced by the robot's, its prediction step
-    /// is its own.
+    /// Linear time-varying MPC; its prediction step is its own.
     Mpc(MpcSettings),
 }
 
 impl TrackerSpec {
     /// Refuses bad settings before the run rather than at its first plan: builds the tracker
     /// once, on a straight metre driven at half the speed bound.
-    fn check(&self, limits: &Limits) -> Result<()> {
+    fn check(&self, robot: &Robot) -> Result<()> {
         let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 1.0)?);
-        let law = PhaseProfile::new(vec![0.0, 1.0], &[0.5 * limits.v_max; 2])?;
-        self.build(Arc::new(PathTrajectory::new(path, Arc::new(law))), limits).map(drop)
+        let law = PhaseProfile::new(vec![0.0, 1.0], &[0.5 * robot.v_max; 2])?;
+        self.build(Arc::new(PathTrajectory::new(path, Arc::new(law))), robot).map(drop)
     }
 
-    /// The tracker of `reference` for a robot with `limits` (the actuators' bounds).
-    fn build(&self, reference: Arc<dyn Trajectory>, limits: &Limits) -> Result<Box<dyn Controller>> {
+    /// The tracker of `reference` for `robot`.
+    pub fn build(&self, reference: Arc<dyn Trajectory>, robot: &Robot) -> Result<Box<dyn Controller>> {
+        let robot = *robot;
         Ok(match *self {
-            TrackerSpec::Flatness(gains, v_min) => {
-                Box::new(FlatnessTracker::new(reference, gains, v_min, limits.v_max)?)
-            }
-            TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings)?),
-            TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights)?),
-            TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains)?),
-            TrackerSpec::Mpc(settings) => {
-                let Limits { v_max, omega_max, a_max, omega_dot_max, .. } = *limits;
-                Box::new(MpcTracker::new(
-                    reference,
-                    MpcSettings { v_max, omega_max, a_max, omega_dot_max, ..settings },
-                )?)
-            }
+            TrackerSpec::Flatness(gains) => Box::new(FlatnessTracker::new(reference, gains, robot)?),
+            TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings, robot)?),
+            TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights, robot)?),
+            TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains, robot)?),
+            TrackerSpec::Mpc(settings) => Box::new(MpcTracker::new(reference, settings, robot)?),
         })
     }
 }
@@ -146,12 +130,11 @@ pub struct NavConfig {
     pub start: Pose,
     /// Goal pose.
     pub goal: Pose,
-    /// Robot radius \[m\]; obstacles are inflated by radius + margin.
-    pub radius: f64,
-    /// Clearance kept beyond the radius \[m\].
+    /// The robot: the plans' timing bounds (within [`HEADROOM`]), the trackers' and the
+    /// actuators' limits, and its radius; obstacles are inflated by radius + margin.
+    pub robot: Robot,
+    /// Clearance kept beyond the robot's radius \[m\].
     pub margin: f64,
-    /// Bounds of the plans' timing; the actuators saturate at v_max, omega_max and a_max.
-    pub limits: Limits,
     /// How plans are timed.
     pub timing: Timing,
     /// The tracker.
@@ -160,10 +143,8 @@ pub struct NavConfig {
     pub park: AicardiGains,
     /// Control period \[s\].
     pub period: f64,
-    /// Input noise (σ_V [m/s], σ_ω [rad/s]).
-    pub input_noise: [f64; 2],
-    /// Noise of the state estimate (σ_x, σ_y \[m\], σ_θ \[rad\], σ_V [m/s]).
-    pub measurement_noise: [f64; 4],
+    /// Noise on the motion and on the state estimate.
+    pub noise: Noise,
     /// Seed of the noise.
     pub seed: u64,
     /// Replan when the estimate strays this far from the plan \[m\].
@@ -244,7 +225,11 @@ pub struct NavStep {
     pub state: ExtendedState,
     /// The noisy estimate the navigator acted on.
     pub estimate: ExtendedState,
-    /// Command applied (after saturation and noise).
+    /// The navigator's command.
+    pub command: [f64; 2],
+    /// What the actuators made of it (the robot's limits).
+    pub limited: [f64; 2],
+    /// The motion input: the limited command plus the input noise.
     pub applied: [f64; 2],
     /// Mode in this period.
     pub mode: NavMode,
@@ -274,12 +259,10 @@ pub struct Navigator {
     footprint: OccupancyGrid,
     state: ExtendedState,
     t: f64,
-    rng: StdRng,
+    plant: Plant,
     controller: Option<(TrackThenPark, f64)>,
     /// The heading to turn to in place before the plan's reference starts.
     turn: Option<f64>,
-    /// Parking has come close enough to stop translating (see [`HOLD`]).
-    holding: bool,
     pending: Option<String>,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
@@ -297,7 +280,8 @@ impl Navigator {
             finite(&format!("{name}.y"), p.y)?;
             finite(&format!("{name}.theta"), p.theta)?;
         }
-        positive("radius", config.radius, "m")?;
+        config.robot.validate()?;
+        positive("v_max", config.robot.v_max, "m/s")?;
         non_negative("margin", config.margin, "m")?;
         positive("replan_deviation", config.replan_deviation, "m")?;
         positive("goal_tolerance[0]", config.goal_tolerance[0], "m")?;
@@ -307,13 +291,12 @@ impl Navigator {
         if config.period > config.max_time {
             return Err(Error::invalid("period", config.period, format!("<= max_time={:?} [s]", config.max_time)));
         }
-        crate::sim::check_noise(&config.input_noise, &config.measurement_noise)?;
-        config.limits.validate()?;
+        let plant = Plant::new(config.robot, config.period, config.noise, 0, config.seed, 0.0)?;
         if config.timing == Timing::LectureRescaling {
-            positive("omega_max", config.limits.omega_max, "rad/s")?;
+            positive("omega_max", config.robot.omega_max, "rad/s")?;
         }
-        config.tracker.check(&config.limits)?;
-        PostureRegulator::new(config.goal, config.park)?;
+        config.tracker.check(&config.robot)?;
+        PostureRegulator::new(config.goal, config.park, config.robot)?;
         for (i, o) in config.obstacles.iter().enumerate() {
             non_negative(&format!("obstacles[{i}].t"), o.t, "s")?;
             finite(&format!("obstacles[{i}].x"), o.x)?;
@@ -321,7 +304,7 @@ impl Navigator {
             positive(&format!("obstacles[{i}].radius"), o.radius, "m")?;
         }
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
-        let [inflated, footprint] = map.inflations([config.radius + config.margin, config.radius])?;
+        let [inflated, footprint] = map.inflations([config.robot.radius + config.margin, config.robot.radius])?;
         for (name, p) in [("start", config.start), ("goal", config.goal)] {
             if map.cell_of(p.x, p.y).is_none() {
                 return Err(Error::InvalidInput {
@@ -336,14 +319,14 @@ impl Navigator {
                     value: format!("({:?}, {:?})", p.x, p.y),
                     allowed: format!(
                         "in free space at least radius + margin = {:?} m from obstacles and the map's edge",
-                        config.radius + config.margin
+                        config.robot.radius + config.margin
                     ),
                 });
             }
         }
         let state = [config.start.x, config.start.y, config.start.theta, 0.0];
         Ok(Navigator {
-            rng: StdRng::seed_from_u64(config.seed),
+            plant,
             config,
             map,
             inflated,
@@ -352,7 +335,6 @@ impl Navigator {
             t: 0.0,
             controller: None,
             turn: None,
-            holding: false,
             pending: Some("start".into()),
             next_obstacle: 0,
             plans: Vec::new(),
@@ -394,9 +376,10 @@ impl Navigator {
         let time_in = |modes: &[NavMode]| {
             self.steps.iter().filter(|s| modes.contains(&s.mode)).count() as f64 * self.config.period
         };
+        let [final_position_error, final_heading_error] = pose_of_state(&last.state).error_to(&g);
         NavMetrics {
-            final_position_error: (last.state[0] - g.x).hypot(last.state[1] - g.y),
-            final_heading_error: wrap_angle(last.state[2] - g.theta).abs(),
+            final_position_error,
+            final_heading_error,
             driven_length: self
                 .steps
                 .windows(2)
@@ -412,14 +395,6 @@ impl Navigator {
         &self.map
     }
 
-    fn noise(&mut self, sigma: f64) -> f64 {
-        if sigma > 0.0 {
-            sigma * self.rng.sample::<f64, _>(StandardNormal)
-        } else {
-            0.0
-        }
-    }
-
     /// Plans from the estimate; on success the controller is replaced.
     fn plan(&mut self, estimate: &ExtendedState, reason: String) -> Result<()> {
         let start = [estimate[0], estimate[1], estimate[2]];
@@ -429,7 +404,8 @@ impl Navigator {
         let grid_path = astar(&grid, [start[0], start[1]], [goal[0], goal[1]])?;
         let cells = || grid_path.cells.iter().map(|&c| grid.centre_of(c));
         let leaving = lead_direction([start[0], start[1]], cells());
-        let turn = leaving.filter(|&d| estimate[3].abs() < AT_REST && wrap_angle(d - start[2]).abs() > TURN_ANGLE);
+        let at_rest = self.plant.previous().iter().all(|c| c.abs() < AT_REST);
+        let turn = leaving.filter(|&d| at_rest && wrap_angle(d - start[2]).abs() > TURN_ANGLE);
         let start = [start[0], start[1], turn.unwrap_or(start[2])];
         // Where no spline arrives along the goal heading (a goal facing a wall), arrive along the
         // A* path: parking turns the robot to the goal heading.
@@ -441,14 +417,8 @@ impl Navigator {
                 (path, _) => path?,
             };
         let path = Arc::new(path);
-        let l = self.config.limits;
-        let planned = Limits {
-            v_max: HEADROOM * l.v_max,
-            omega_max: HEADROOM * l.omega_max,
-            a_max: HEADROOM * l.a_max,
-            omega_dot_max: HEADROOM * l.omega_dot_max,
-            drive: l.drive,
-        };
+        let robot = self.config.robot;
+        let planned = robot.scaled(HEADROOM);
         let law: Arc<dyn TimingLaw> = match self.config.timing {
             Timing::TimeOptimal => {
                 let v_start = estimate[3].clamp(0.0, planned.v_max);
@@ -468,9 +438,9 @@ impl Navigator {
             }
         };
         let reference = Arc::new(PathTrajectory::new(path.clone(), law));
-        let tracker = self.config.tracker.build(reference.clone(), &l)?;
-        let park = PostureRegulator::new(self.config.goal, self.config.park)?;
-        let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0)?;
+        let tracker = self.config.tracker.build(reference.clone(), &robot)?;
+        let park = PostureRegulator::new(self.config.goal, self.config.park, robot)?;
+        let switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0, self.config.goal_tolerance)?;
         (self.controller, self.turn) = (Some((switch, self.t)), turn);
         let grid_path = cells().collect();
         self.plans.push(NavPlan { t: self.t, reason, grid_path, path, reference });
@@ -490,7 +460,7 @@ impl Navigator {
     /// starts there on the footprint map.
     fn heads_into_obstacle(&self, estimate: &ExtendedState, motion: [f64; 2]) -> bool {
         let pose = [estimate[0], estimate[1], estimate[2]];
-        let (speed, a_max) = (motion[0].abs(), self.config.limits.a_max);
+        let (speed, a_max) = (motion[0].abs(), self.config.robot.a_max);
         if speed == 0.0 || !self.footprint.is_free_at(pose[0], pose[1]) {
             return false;
         }
@@ -515,7 +485,7 @@ impl Navigator {
             }
             self.next_obstacle += 1;
             self.map = self.map.with_disc(o.x, o.y, o.radius);
-            match self.map.inflations([self.config.radius + self.config.margin, self.config.radius]) {
+            match self.map.inflations([self.config.robot.radius + self.config.margin, self.config.robot.radius]) {
                 Ok([inflated, footprint]) => (self.inflated, self.footprint) = (inflated, footprint),
                 Err(e) => return self.fail(e.to_string()),
             }
@@ -523,11 +493,7 @@ impl Navigator {
                 self.pending = Some("obstacle on the plan".into());
             }
         }
-        let mut estimate = self.state;
-        for (i, e) in estimate.iter_mut().enumerate() {
-            let sigma = self.config.measurement_noise[i];
-            *e += self.noise(sigma);
-        }
+        let estimate = self.plant.measure(&self.state);
         let mut mode = NavMode::Track;
         if let Some(reason) = self.pending.take() {
             if let Err(e) = self.plan(&estimate, reason) {
@@ -542,14 +508,13 @@ impl Navigator {
             }
         }
         let local = self.t - *t0;
-        // Turning in place to a heading: ω = k2·(heading error), no translation.
-        let turn_to = |heading: f64| [0.0, self.config.park.k2 * wrap_angle(heading - estimate[2])];
-        let (mut command, parking) = match self.turn {
+        let (mut command, parking, parked) = match self.turn {
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
-                (turn_to(heading), false)
+                let k2 = self.config.park.k2;
+                (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false, false)
             }
-            None => (controller.command(local, &estimate), controller.mode() == Mode::Park),
+            None => (controller.command(local, &estimate), controller.mode() != Mode::Track, controller.parked()),
         };
         if mode != NavMode::Plan {
             mode = match (self.turn, parking) {
@@ -557,17 +522,6 @@ impl Navigator {
                 (None, true) => NavMode::Park,
                 (None, false) => NavMode::Track,
             };
-        }
-        // Close to the goal the estimate's polar angles are dominated by its noise: stop
-        // translating and turn to the goal heading (ω = k2·θ error), from within HOLD of the
-        // position tolerance until the estimate leaves the tolerance (a hysteresis, so that its
-        // noise does not flip the robot between translating and turning).
-        let g = self.config.goal;
-        let distance = (estimate[0] - g.x).hypot(estimate[1] - g.y);
-        let tolerance = self.config.goal_tolerance[0];
-        self.holding = parking && distance <= if self.holding { tolerance } else { HOLD * tolerance };
-        if self.holding {
-            command = turn_to(g.theta);
         }
         if mode == NavMode::Track {
             if let Some(plan) = self.plans.last() {
@@ -578,34 +532,24 @@ impl Navigator {
                 }
             }
         }
-        let l = self.config.limits;
-        let dv = l.a_max * self.config.period;
-        if self.heads_into_obstacle(&estimate, [command[0].clamp(self.state[3] - dv, self.state[3] + dv), command[1]]) {
+        if self.heads_into_obstacle(&estimate, self.plant.limited(command)) {
             command[0] = 0.0;
             let last_plan = self.plans.last().map_or(f64::NEG_INFINITY, |p| p.t);
             if self.pending.is_none() && self.t - last_plan >= REPLAN_HOLD {
                 self.pending = Some("obstacle ahead".into());
             }
         }
-        let v = command[0].clamp(self.state[3] - dv, self.state[3] + dv);
-        let sigma = self.config.input_noise;
-        let applied = [
-            (v + self.noise(sigma[0])).clamp(-l.v_max, l.v_max),
-            (command[1] + self.noise(sigma[1])).clamp(-l.omega_max, l.omega_max),
-        ];
-        let heading_error = wrap_angle(g.theta - estimate[2]);
-        let parked =
-            self.holding && heading_error.abs() <= 0.5 * self.config.goal_tolerance[1] && self.state[3].abs() < 0.01;
-        if parked {
+        let actuation = self.plant.actuate(command);
+        if parked && self.plant.previous().iter().all(|c| c.abs() < AT_REST) {
             mode = NavMode::Done;
         }
-        self.steps.push(NavStep { t: self.t, state: self.state, estimate, applied, mode });
+        let (limited, applied) = (actuation.limited, actuation.applied);
+        self.steps.push(NavStep { t: self.t, state: self.state, estimate, command, limited, applied, mode });
         self.mode = mode;
         if mode == NavMode::Done {
             return mode;
         }
-        let pose = unicycle_step_exact(&[self.state[0], self.state[1], self.state[2]], applied, self.config.period);
-        self.state = [pose[0], pose[1], pose[2], applied[0]];
+        self.state = advance(&self.state, applied, self.config.period);
         self.t += self.config.period;
         if self.t > self.config.max_time {
             return self.fail(format!("not parked after max_time={:?} s", self.config.max_time));
@@ -617,7 +561,17 @@ impl Navigator {
         self.failure = Some(reason);
         self.mode = NavMode::Failed;
         let state = self.state;
-        self.steps.push(NavStep { t: self.t, state, estimate: state, applied: [0.0; 2], mode: NavMode::Failed });
+        let zero = [0.0; 2];
+        let step = NavStep {
+            t: self.t,
+            state,
+            estimate: state,
+            command: zero,
+            limited: zero,
+            applied: zero,
+            mode: NavMode::Failed,
+        };
+        self.steps.push(step);
         self.mode
     }
 
@@ -637,29 +591,36 @@ mod tests {
     /// A bad gain is refused when the navigator is made, with the law's own message.
     #[test]
     fn tracker_settings_are_checked_before_the_run() {
-        let limits = Limits { v_max: 0.5, omega_max: 1.0, a_max: 0.5, omega_dot_max: 2.0, drive: None };
+        let robot = Robot::default();
         let bad = TrackerSpec::Kanayama(KanayamaGains { kx: -1.0, ..KanayamaGains::default() });
-        assert_eq!(bad.check(&limits).unwrap_err().to_string(), "kx=-1.0 must be finite and > 0");
-        let slow = Limits { v_max: 0.01, ..limits };
-        let flatness = TrackerSpec::Flatness(FlatnessGains::default(), FlatnessTracker::DEFAULT_V_MIN);
-        assert!(flatness.check(&slow).unwrap_err().to_string().starts_with("v_max=0.01 must be > v_min=0.05"));
+        assert_eq!(bad.check(&robot).unwrap_err().to_string(), "kx=-1.0 must be finite and > 0");
+        let unbounded = Robot { omega_max: f64::INFINITY, ..robot };
+        let flatness = TrackerSpec::Flatness(FlatnessGains::default());
+        assert!(flatness
+            .check(&unbounded)
+            .unwrap_err()
+            .to_string()
+            .starts_with("omega_max=inf must be finite [rad/s]"));
         for good in [flatness, TrackerSpec::Mpc(MpcSettings::default()), TrackerSpec::Lqr(LqrWeights::default())] {
-            good.check(&limits).unwrap();
+            good.check(&robot).unwrap();
         }
     }
 
-    /// The navigator's MPC commands within the robot's bounds, not the settings' defaults:
-    /// far behind a 0.8 m/s reference it asks for the robot's 0.3 m/s, not MpcSettings' 1.0.
+    /// The navigator's MPC commands within the robot's bounds: far behind a 0.8 m/s reference it
+    /// asks for the robot's 0.3 m/s.
     #[test]
     fn the_mpc_tracker_takes_the_robots_bounds() {
         let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 10.0).unwrap());
         let law = PhaseProfile::new(vec![0.0, 10.0], &[0.8, 0.8]).unwrap();
         let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(path, Arc::new(law)));
-        let limits =
-            Limits { v_max: 0.3, omega_max: 0.5, a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, drive: None };
-        let defaults = MpcSettings::default();
-        assert!(defaults.v_max > 0.8, "the test needs a default above the reference speed");
-        let mut tracker = TrackerSpec::Mpc(defaults).build(reference, &limits).unwrap();
+        let robot = Robot {
+            v_max: 0.3,
+            omega_max: 0.5,
+            a_max: f64::INFINITY,
+            omega_dot_max: f64::INFINITY,
+            ..Robot::default()
+        };
+        let mut tracker = TrackerSpec::Mpc(MpcSettings::default()).build(reference, &robot).unwrap();
         let [v, omega] = tracker.command(1.0, &[-1.0, 0.2, 0.0, 0.3]);
         assert!((v - 0.3).abs() < 1e-6, "V = {v}");
         assert!(omega.abs() <= 0.5 + 1e-6, "ω = {omega}");

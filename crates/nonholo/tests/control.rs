@@ -9,9 +9,9 @@ use nonholo::control::posture::polar;
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::path::CircularArc;
-use nonholo::sim::{closed_loop, ClosedLoopOptions};
+use nonholo::sim::{closed_loop, ClosedLoopOptions, Noise};
 use nonholo::timing::PhaseProfile;
-use nonholo::{wrap_angle, LectureRescaling, PathTrajectory, Pose, Trajectory};
+use nonholo::{wrap_angle, LectureRescaling, PathTrajectory, Pose, Robot, Trajectory};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
 fn circle(radius: f64, speed: f64) -> Arc<dyn Trajectory> {
@@ -28,6 +28,18 @@ fn lecture() -> Arc<dyn Trajectory> {
     Arc::new(plan.with_law(Arc::new(law)))
 }
 
+/// A robot whose bounds the suite's references never reach (the flatness tracker needs a finite
+/// omega_max).
+fn agile() -> Robot {
+    Robot {
+        v_max: f64::INFINITY,
+        omega_max: 50.0,
+        a_max: f64::INFINITY,
+        omega_dot_max: f64::INFINITY,
+        ..Robot::default()
+    }
+}
+
 fn random_state(rng: &mut StdRng) -> [f64; 4] {
     [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-PI..PI), rng.random_range(-1.0..1.0)]
 }
@@ -37,12 +49,13 @@ fn laws_match_independent_formulas() {
     let mut rng = StdRng::seed_from_u64(1);
     let reference = lecture();
     let gains = FlatnessGains { kpx: 1.3, kdx: 2.1, kpy: 0.7, kdy: 1.9 };
-    let flatness = FlatnessTracker::new(reference.clone(), gains, 0.05, f64::INFINITY).unwrap();
+    let robot = Robot { omega_max: 1e9, ..agile() };
+    let flatness = FlatnessTracker::new(reference.clone(), gains, robot).unwrap();
     let mut kanayama =
-        KanayamaTracker::new(reference.clone(), KanayamaGains { kx: 1.1, ky: 3.0, ktheta: 2.5 }).unwrap();
+        KanayamaTracker::new(reference.clone(), KanayamaGains { kx: 1.1, ky: 3.0, ktheta: 2.5 }, robot).unwrap();
     let goal = Pose::new(1.0, -2.0, 0.7);
     let (k1, k2, k3) = (0.6, 1.7, 0.9);
-    let posture = PostureRegulator::new(goal, AicardiGains { k1, k2, k3 }).unwrap();
+    let posture = PostureRegulator::new(goal, AicardiGains { k1, k2, k3 }, robot).unwrap();
     for _ in 0..500 {
         let t = rng.random_range(0.0..reference.duration());
         let x = random_state(&mut rng);
@@ -52,12 +65,15 @@ fn laws_match_independent_formulas() {
         let w2 = s.ydd + 0.7 * (s.y - x[1]) + 1.9 * (s.yd - x[3] * x[2].sin());
         let ([v1, v2], [a, omega]) = flatness.law(t, &x);
         assert!((v1 - w1).abs() < 1e-12 && (v2 - w2).abs() < 1e-12);
-        if x[3].abs() >= 0.05 {
+        if x[3] >= 0.05 {
             // J [a, ω]ᵀ = w
             let j = [[x[2].cos(), -x[3] * x[2].sin()], [x[2].sin(), x[3] * x[2].cos()]];
             assert!(
                 (j[0][0] * a + j[0][1] * omega - w1).abs() < 1e-9 && (j[1][0] * a + j[1][1] * omega - w2).abs() < 1e-9
             );
+        } else if x[3] <= 0.0 {
+            // At rest (or measured backwards) ω moves the point nowhere: a along the heading, no turn.
+            assert!(omega == 0.0 && (a - (x[2].cos() * w1 + x[2].sin() * w2)).abs() < 1e-12);
         }
         // Kanayama: errors in the robot frame.
         let (dx, dy) = (s.x - x[0], s.y - x[1]);
@@ -88,7 +104,7 @@ fn lqr_gain_solves_the_riccati_equation() {
     let reference: Arc<dyn Trajectory> =
         Arc::new(PathTrajectory::new(line, Arc::new(PhaseProfile::new(vec![0.0, 200.0], &[1.0, 1.0]).unwrap())));
     let weights = LqrWeights { q: [4.0, 9.0, 1.0], r: [0.5, 2.0], period: 0.05 };
-    let lqr = LqrTracker::new(reference, weights).unwrap();
+    let lqr = LqrTracker::new(reference, weights, agile()).unwrap();
     let k = lqr.gain_at(10.0);
     let (a, b) = error_dynamics(1.0, 0.0, 0.05);
     let q = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(4.0, 9.0, 1.0));
@@ -109,7 +125,7 @@ fn lqr_gain_solves_the_riccati_equation() {
 fn flatness_error_decays_at_the_designed_rate() {
     let reference = circle(2.0, 0.5);
     let gains = FlatnessGains::from_damping(1.5, 2.0).unwrap();
-    let mut tracker = FlatnessTracker::new(reference.clone(), gains, 0.05, f64::INFINITY).unwrap();
+    let mut tracker = FlatnessTracker::new(reference.clone(), gains, agile()).unwrap();
     let s0 = reference.sample(0.0);
     let initial = [s0.x + 0.3, s0.y - 0.2, s0.theta, s0.v];
     let options = ClosedLoopOptions { period: 0.002, duration: 12.0, ..Default::default() };
@@ -131,8 +147,7 @@ fn flatness_error_decays_at_the_designed_rate() {
     let noisy = ClosedLoopOptions {
         period: 0.02,
         duration: 24.0,
-        input_noise: [0.02, 0.05],
-        measurement_noise: [0.005, 0.005, 0.01, 0.01],
+        noise: Noise { input: [0.02, 0.05], measurement: [0.005, 0.005, 0.01, 0.01] },
         seed: 3,
         ..options
     };
@@ -167,34 +182,41 @@ fn suite() -> Vec<(&'static str, Arc<dyn Trajectory>)> {
     vec![("straight", line), ("circle", circle(2.0, 0.5)), ("lecture", lecture()), ("westward", Arc::new(westward))]
 }
 
-fn trackers(reference: &Arc<dyn Trajectory>) -> Vec<(&'static str, Box<dyn Controller>)> {
+/// Every tracker of `reference`, for `robot`.
+fn trackers_for(reference: &Arc<dyn Trajectory>, robot: Robot) -> Vec<(&'static str, Box<dyn Controller>)> {
     vec![
         (
             "flatness",
             Box::new(
-                FlatnessTracker::new(
-                    reference.clone(),
-                    FlatnessGains::from_damping(1.0, 2.0).unwrap(),
-                    0.05,
-                    f64::INFINITY,
-                )
-                .unwrap(),
+                FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 2.0).unwrap(), robot).unwrap(),
             ),
         ),
         (
             "pure pursuit",
             Box::new(
-                PurePursuit::new(reference.clone(), PursuitSettings { lookahead: 0.05, lookahead_time: 0.1, kv: 2.0 })
-                    .unwrap(),
+                PurePursuit::new(
+                    reference.clone(),
+                    PursuitSettings { lookahead: 0.05, lookahead_time: 0.1, kv: 2.0 },
+                    robot,
+                )
+                .unwrap(),
             ),
         ),
         (
             "lqr",
-            Box::new(LqrTracker::new(reference.clone(), LqrWeights { period: 0.01, ..Default::default() }).unwrap()),
+            Box::new(
+                LqrTracker::new(reference.clone(), LqrWeights { period: 0.01, ..Default::default() }, robot).unwrap(),
+            ),
         ),
-        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
-        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default(), robot).unwrap())),
+        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default(), robot).unwrap())),
     ]
+}
+
+/// Every tracker of `reference`, for a robot within whose bounds the suite stays (the MPC's
+/// bounds of 1 m/s and 2 rad/s, which the suite's references respect).
+fn trackers(reference: &Arc<dyn Trajectory>) -> Vec<(&'static str, Box<dyn Controller>)> {
+    trackers_for(reference, Robot { v_max: 1.0, omega_max: 2.0, ..agile() })
 }
 
 /// Every tracker brings the noise-free error below 1 cm on the suite's smooth references
@@ -229,7 +251,7 @@ fn aicardi_parks_from_every_start_and_lyapunov_decreases() {
                     goal.theta - PI + heading as f64 * PI / 2.5,
                     0.0,
                 ];
-                let mut park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+                let mut park = PostureRegulator::new(goal, AicardiGains::default(), agile()).unwrap();
                 let options = ClosedLoopOptions { period: 0.005, duration: 60.0, ..Default::default() };
                 let run = closed_loop(&mut park, start, None, Some(goal), &options).unwrap();
                 assert!(run.metrics.final_position_error < 0.01, "start {start:?}: {:?}", run.metrics);
@@ -248,7 +270,7 @@ fn aicardi_parks_from_every_start_and_lyapunov_decreases() {
 #[test]
 fn commands_are_finite_at_the_singular_points() {
     let goal = Pose::new(0.0, 0.0, 0.0);
-    let park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
+    let park = PostureRegulator::new(goal, AicardiGains::default(), agile()).unwrap();
     assert_eq!(park.law(&[0.0, 0.0, 0.3, 0.0]), [0.0, 0.0], "at the goal position: no spin in place");
     let on_axis = park.law(&[-1.0, 0.0, 0.0, 0.0]); // α = 0 exactly: goal straight ahead
     assert!(on_axis.iter().all(|c| c.is_finite()) && on_axis[0] > 0.0);
@@ -256,47 +278,37 @@ fn commands_are_finite_at_the_singular_points() {
     let behind = park.law(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
     assert!(behind.iter().all(|c| c.is_finite()));
     let reference = lecture();
-    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap();
+    let robot = Robot::default();
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), robot).unwrap();
     for v in [0.0, 1e-12, -1e-9] {
         let c = tracker.command(1.0, &[0.1, 0.2, 0.3, v]);
         assert!(c.iter().all(|x| x.is_finite()));
-        let (w, [_, omega]) = tracker.law(1.0, &[0.1, 0.2, 0.3, v]);
-        assert!(omega.abs() <= w[0].hypot(w[1]) / 0.05 + 1e-12, "|ω| ≤ |w|/v_min at rest");
+        let (_, [_, omega]) = tracker.law(1.0, &[0.1, 0.2, 0.3, v]);
+        assert!(omega.abs() <= robot.omega_max, "|ω| = {omega} > omega_max at V = {v}");
     }
 }
 
-/// No wind-up: with the actuator saturated at a low speed, the tracker's speed command stays
-/// near the measured speed instead of growing.
+/// No wind-up: on a robot slower than the reference, the tracker's speed command stays within
+/// the robot's bound, and the robot comes back onto the reference's end once the reference
+/// waits there.
 #[test]
 fn flatness_speed_does_not_wind_up_under_saturation() {
     let reference = lecture();
-    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, 0.2).unwrap();
+    let robot = Robot { v_max: 0.2, ..agile() };
+    let mut tracker = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), robot).unwrap();
     let s0 = reference.sample(0.0);
-    let options = ClosedLoopOptions { period: 0.02, duration: 10.0, v_max: 0.2, ..Default::default() };
+    let options = ClosedLoopOptions { period: 0.02, duration: 10.0, ..Default::default() };
     let run = closed_loop(&mut tracker, [s0.x, s0.y, s0.theta, 0.2], Some(reference.as_ref()), None, &options).unwrap();
-    let peak = run.steps.iter().map(|s| s.command[0]).fold(0.0, f64::max);
+    let peak = run.steps.iter().map(|s| s.command[0].abs()).fold(0.0, f64::max);
     assert!(peak <= 0.2, "the command wound up to {peak}");
-    // Without the bound the integrator runs away from the saturated actuator.
-    let mut unbounded = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, f64::INFINITY).unwrap();
-    let run =
-        closed_loop(&mut unbounded, [s0.x, s0.y, s0.theta, 0.2], Some(reference.as_ref()), None, &options).unwrap();
-    let peak = run.steps.iter().map(|s| s.command[0]).fold(0.0, f64::max);
-    assert!(peak > 0.4, "{peak}");
 }
 
 #[test]
 fn mpc_respects_its_bounds_at_every_step() {
     let reference = circle(1.0, 0.6);
-    let settings = MpcSettings {
-        period: 0.05,
-        horizon: 12,
-        v_max: 0.5,
-        omega_max: 0.55,
-        a_max: 1.0,
-        omega_dot_max: 2.0,
-        ..Default::default()
-    };
-    let mut mpc = MpcTracker::new(reference.clone(), settings).unwrap();
+    let settings = MpcSettings { period: 0.05, horizon: 12, ..Default::default() };
+    let robot = Robot { v_max: 0.5, omega_max: 0.55, a_max: 1.0, omega_dot_max: 2.0, ..Robot::default() };
+    let mut mpc = MpcTracker::new(reference.clone(), settings, robot).unwrap();
     let s0 = reference.sample(0.0);
     let options = ClosedLoopOptions { period: 0.05, duration: 8.0, ..Default::default() };
     let run =
@@ -317,24 +329,24 @@ fn track_then_park_ends_parked_at_the_goal() {
     let reference = lecture();
     let end = reference.sample(reference.duration());
     let goal = Pose::new(end.x, end.y, end.theta);
+    let robot = Robot::default();
     let tracker = Box::new(
-        FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 1.5).unwrap(), 0.05, f64::INFINITY)
-            .unwrap(),
+        FlatnessTracker::new(reference.clone(), FlatnessGains::from_damping(1.0, 1.5).unwrap(), robot).unwrap(),
     );
-    let park = PostureRegulator::new(goal, AicardiGains::default()).unwrap();
-    let mut switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0).unwrap();
+    let park = PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap();
+    let mut switch = TrackThenPark::new(tracker, park, reference.duration(), 0.5, 0.0, [0.01, 0.02]).unwrap();
     let s0 = reference.sample(0.0);
     let options = ClosedLoopOptions {
         period: 0.02,
         duration: reference.duration() + 30.0,
-        input_noise: [0.01, 0.02],
+        noise: Noise { input: [0.01, 0.02], ..Noise::default() },
         seed: 11,
         stop_at_goal: Some([0.01, 0.02]),
         ..Default::default()
     };
     let run =
         closed_loop(&mut switch, [s0.x, s0.y, s0.theta, s0.v], Some(reference.as_ref()), Some(goal), &options).unwrap();
-    assert_eq!(switch.mode(), Mode::Park);
+    assert!(run.stopped_at_goal && switch.mode() != Mode::Track, "{:?}", switch.mode());
     assert!(run.metrics.final_position_error < 0.05 && run.metrics.final_heading_error < 0.05, "{:?}", run.metrics);
 }
 
@@ -345,32 +357,39 @@ fn bad_settings_name_the_parameter() {
     assert_eq!(message(FlatnessGains::from_damping(-1.0, 1.0).map(|_| ())), "zeta=-1.0 must be finite and > 0");
     let bad = FlatnessGains { kpx: f64::NAN, ..FlatnessGains::default() };
     assert_eq!(
-        message(FlatnessTracker::new(reference.clone(), bad, 0.05, f64::INFINITY).map(|_| ())),
+        message(FlatnessTracker::new(reference.clone(), bad, Robot::default()).map(|_| ())),
         "kpx=NaN must be finite and > 0"
     );
     assert_eq!(
-        message(PostureRegulator::new(Pose::default(), AicardiGains { k2: 0.0, ..Default::default() }).map(|_| ())),
+        message(
+            PostureRegulator::new(Pose::default(), AicardiGains { k2: 0.0, ..Default::default() }, Robot::default())
+                .map(|_| ())
+        ),
         "k2=0.0 must be finite and > 0"
     );
     let horizon = MpcSettings { horizon: 0, ..Default::default() };
     assert_eq!(
-        message(MpcTracker::new(reference.clone(), horizon).map(|_| ())),
+        message(MpcTracker::new(reference.clone(), horizon, Robot::default()).map(|_| ())),
         "horizon=0 must be >= 1 [control periods]"
     );
     let horizon = MpcSettings { horizon: 1001, ..Default::default() };
     assert_eq!(
-        message(MpcTracker::new(reference.clone(), horizon).map(|_| ())),
+        message(MpcTracker::new(reference.clone(), horizon, Robot::default()).map(|_| ())),
         "horizon=1001 must be <= 1000 [control periods]"
     );
     assert_eq!(
-        message(LqrTracker::new(reference.clone(), LqrWeights { period: 0.0, ..Default::default() }).map(|_| ())),
+        message(
+            LqrTracker::new(reference.clone(), LqrWeights { period: 0.0, ..Default::default() }, agile()).map(|_| ())
+        ),
         "period=0.0 must be > 0 [s]"
     );
     assert_eq!(
-        message(LqrTracker::new(reference.clone(), LqrWeights { period: 1e-9, ..Default::default() }).map(|_| ())),
+        message(
+            LqrTracker::new(reference.clone(), LqrWeights { period: 1e-9, ..Default::default() }, agile()).map(|_| ())
+        ),
         "period=1e-9 must be >= 2.011e-6 [s] (20.110452482536566 s in at most 10000000 steps)"
     );
-    let mut park = PostureRegulator::new(Pose::default(), AicardiGains::default()).unwrap();
+    let mut park = PostureRegulator::new(Pose::default(), AicardiGains::default(), Robot::default()).unwrap();
     let mut run =
         |options: ClosedLoopOptions| closed_loop(&mut park, [1.0, 0.0, 0.0, 0.0], None, None, &options).map(|_| ());
     assert_eq!(message(run(ClosedLoopOptions { period: 0.0, ..Default::default() })), "period=0.0 must be > 0 [s]");
@@ -383,7 +402,10 @@ fn bad_settings_name_the_parameter() {
         "period=2.0 must be <= duration=1.0 [s]"
     );
     assert_eq!(
-        message(run(ClosedLoopOptions { input_noise: [-0.1, 0.0], ..Default::default() })),
+        message(run(ClosedLoopOptions {
+            noise: Noise { input: [-0.1, 0.0], ..Noise::default() },
+            ..Default::default()
+        })),
         "input_noise[0]=-0.1 must be >= 0 [m/s, rad/s]"
     );
 }

@@ -9,7 +9,8 @@ use std::sync::Arc;
 
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions};
-use nonholo::{PathTrajectory, Pose, Trajectory};
+use nonholo::sim::{advance, Noise, Plant};
+use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 struct Counting;
 thread_local! {
@@ -38,16 +39,18 @@ fn controllers_allocate_nothing_per_tick() {
     let plan = flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
     let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::from_flat(plan));
     let goal = Pose::new(5.0, 5.0, -PI / 2.0);
-    let park = || PostureRegulator::new(goal, AicardiGains::default()).unwrap();
-    let flatness = || FlatnessTracker::new(reference.clone(), FlatnessGains::default(), 0.05, 1.0).unwrap();
+    let robot = Robot { v_max: 1.0, omega_max: 2.0, ..Robot::default() };
+    let park = || PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap();
+    let flatness = || FlatnessTracker::new(reference.clone(), FlatnessGains::default(), robot).unwrap();
+    let switch = || TrackThenPark::new(Box::new(flatness()), park(), 15.0, 0.5, 0.0, [0.05, 0.05]).unwrap();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
         ("flatness", Box::new(flatness())),
-        ("pure pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default()).unwrap())),
-        ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default()).unwrap())),
-        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default()).unwrap())),
+        ("pure pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default(), robot).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default(), robot).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default(), robot).unwrap())),
         ("posture", Box::new(park())),
-        ("track then park", Box::new(TrackThenPark::new(Box::new(flatness()), park(), 15.0, 0.5, 0.0).unwrap())),
-        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default()).unwrap())),
+        ("track then park", Box::new(switch())),
+        ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default(), robot).unwrap())),
     ];
     for (name, controller) in controllers.iter_mut() {
         controller.command(0.0, &[0.0, 0.0, -PI / 2.0, 0.5]); // first call: buffers take their size
@@ -67,4 +70,21 @@ fn controllers_allocate_nothing_per_tick() {
             assert_eq!(allocations, 0, "{name} allocated {allocations} times in 200 ticks");
         }
     }
+}
+
+/// The plant's period (estimate, delay, limits, noise, exact step) allocates nothing either: a
+/// robot's control loop can run it as its actuator model.
+#[test]
+fn the_plant_allocates_nothing_per_period() {
+    let noise = Noise { input: [0.02, 0.05], measurement: [0.01, 0.01, 0.02, 0.02] };
+    let mut plant = Plant::new(Robot::default(), 0.02, noise, 3, 7, 0.0).unwrap();
+    let mut state = [0.0, 0.0, 0.0, 0.0];
+    let before = allocations();
+    for k in 0..500 {
+        let estimate = plant.measure(&state);
+        let actuation = plant.actuate([1.0 - estimate[0], (k as f64 * 0.1).sin()]);
+        state = advance(&state, actuation.applied, 0.02);
+    }
+    assert_eq!(allocations() - before, 0);
+    assert!(state.iter().all(|x| x.is_finite()));
 }

@@ -6,17 +6,18 @@ use std::sync::Arc;
 
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::path::{CircularArc, Segment};
-use nonholo::timing::{time_optimal, ActiveBound, Limits, OptimalOptions, TimeOptimal};
+use nonholo::timing::{time_optimal, ActiveBound, OptimalOptions, TimeOptimal};
+use nonholo::Robot;
 use nonholo::{Error, LectureRescaling, Path, PathTrajectory, Trajectory};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
 const INF: f64 = f64::INFINITY;
 
-fn limits(v_max: f64, omega_max: f64, a_max: f64, omega_dot_max: f64) -> Limits {
-    Limits { v_max, omega_max, a_max, omega_dot_max, drive: None }
+fn limits(v_max: f64, omega_max: f64, a_max: f64, omega_dot_max: f64) -> Robot {
+    Robot { v_max, omega_max, a_max, omega_dot_max, ..Robot::default() }
 }
 
-fn solve(path: &dyn Path, l: &Limits, ends: [f64; 2], grid: usize) -> TimeOptimal {
+fn solve(path: &dyn Path, l: &Robot, ends: [f64; 2], grid: usize) -> TimeOptimal {
     time_optimal(path, l, ends[0], ends[1], OptimalOptions { grid, ..Default::default() }).unwrap()
 }
 
@@ -113,7 +114,7 @@ fn random_paths_converge_and_respect_bounds() {
     }
 }
 
-fn check_bounds(reference: &PathTrajectory, t: f64, l: &Limits, tolerance: f64) {
+fn check_bounds(reference: &PathTrajectory, t: f64, l: &Robot, tolerance: f64) {
     let s = reference.sample(t);
     let u = reference.law().at_time(t);
     let p = reference.path().point(u[0]);
@@ -146,7 +147,7 @@ fn wheel_speed_limit_is_respected() {
     use nonholo::TimingLaw;
     let drive = nonholo::DiffDrive::new(0.05, 0.4, 8.0).unwrap(); // 0.4 m/s straight
     let arc = CircularArc::new([0.0, 0.0], 1.0, 0.0, PI).unwrap();
-    let l = Limits { drive: Some(drive), ..limits(1.0, 2.0, 1.0, 5.0) };
+    let l = Robot { drive: Some(drive), ..limits(1.0, 2.0, 1.0, 5.0) };
     let result = solve(&arc, &l, [0.0, 0.0], 1000);
     // On R = 1 the outer wheel runs at V(1 + b/2R)/r: the cruise speed is 8·0.05/1.2.
     let expected = trapezoid(PI, 0.4 / 1.2, 1.0);
@@ -158,7 +159,7 @@ fn wheel_speed_limit_is_respected() {
 fn infeasible_ends_and_bad_limits_say_why() {
     let segment = Segment::new(0.0, 0.0, 0.0, 1.0).unwrap();
     let l = limits(0.5, 1.0, 0.1, 1.0);
-    let message = |v0: f64, v1: f64, l: &Limits| match time_optimal(&segment, l, v0, v1, OptimalOptions::default()) {
+    let message = |v0: f64, v1: f64, l: &Robot| match time_optimal(&segment, l, v0, v1, OptimalOptions::default()) {
         Err(e) => (matches!(e, Error::Infeasible(_)), e.to_string()),
         Ok(_) => (false, "accepted".into()),
     };

@@ -3,8 +3,9 @@
 //! J = [[cos θ, −V sin θ], [sin θ, V cos θ]], and V integrated.
 
 use super::{gain, reference_at, Controller, Reference};
-use crate::error::{positive, Result};
+use crate::error::{Error, Result};
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// Gains of the flatness tracker: proportional (kpx, kpy) [1/s²] and derivative (kdx, kdy)
 /// [1/s] per axis of the error dynamics ë + k_d ė + k_p e = 0.
@@ -46,40 +47,41 @@ impl Default for FlatnessGains {
     }
 }
 
-/// The flatness tracker.
+/// The flatness tracker, built for a robot.
 ///
-/// Low speed: det J = V vanishes at rest. Below `v_min` the turn command is computed with
-/// |V| = v_min in J⁻¹, so that |ω| ≤ |w|/v_min; a = cos θ·w1 + sin θ·w2 is regular and is
-/// used as is. Starting at rest the robot first accelerates along its heading and turns as
-/// it gains speed.
+/// The inputs are bounded by the robot: |a| ≤ a_max, |ω| ≤ omega_max. Within them, (a, ω) is
+/// the bounded input whose acceleration J·(a, ω) lies nearest the virtual input w: a = w∥ =
+/// cos θ·w1 + sin θ·w2 clipped, and ω = w⊥/V (w⊥ = −sin θ·w1 + cos θ·w2) clipped to
+/// ±omega_max. This is J⁻¹w wherever that is within the bounds; at low speed the lateral
+/// acceleration V·ω the robot can make is small and the tracker turns at omega_max at most.
+/// At rest (measured V ≤ 0) ω moves the point nowhere, and the tracker accelerates along its
+/// heading with ω = 0, turning once it moves. The tracker drives forward.
 ///
 /// The compensator's state is the commanded speed ξ, integrated as ξ += a·Δt (Δt the time
-/// since the previous call; ξ starts at the measured speed). It is clamped to ±v_max, the
-/// actuator's bound, so that a saturated actuator cannot wind it up.
+/// since the previous call; ξ starts at the measured speed) and held within the robot's
+/// bounds (V and the wheel speeds), so that it cannot wind up against them.
 pub struct FlatnessTracker {
     reference: Reference,
     gains: FlatnessGains,
-    v_min: f64,
-    v_max: f64,
+    robot: Robot,
     speed: Option<(f64, f64)>,
 }
 
 impl FlatnessTracker {
-    /// The default v_min [m/s].
-    pub const DEFAULT_V_MIN: f64 = 0.05;
-
-    /// A tracker of `reference` with `gains`; `v_min` [m/s] > 0 and `v_max` [m/s] > v_min
-    /// (or inf) as above.
-    pub fn new(reference: Reference, gains: FlatnessGains, v_min: f64, v_max: f64) -> Result<Self> {
+    /// A tracker of `reference` with `gains` for `robot`, whose omega_max must be finite (at
+    /// rest det J = V vanishes, and only omega_max bounds the turn).
+    pub fn new(reference: Reference, gains: FlatnessGains, robot: Robot) -> Result<Self> {
         gains.validate()?;
-        positive("v_min", v_min, "m/s")?;
-        if v_max.is_nan() || v_max <= v_min {
-            return Err(crate::Error::invalid("v_max", v_max, format!("> v_min={v_min:?} [m/s] (inf for no bound)")));
+        robot.validate()?;
+        if !robot.omega_max.is_finite() {
+            let why =
+                "finite [rad/s] for the flatness tracker (det J = V vanishes at rest: only omega_max bounds the turn)";
+            return Err(Error::invalid("omega_max", robot.omega_max, why));
         }
-        Ok(FlatnessTracker { reference, gains, v_min, v_max, speed: None })
+        Ok(FlatnessTracker { reference, gains, robot, speed: None })
     }
 
-    /// The virtual input w and the inputs (a, ω) = J⁻¹w at the measured state.
+    /// The virtual input w and the bounded inputs (a, ω) at the measured state.
     pub fn law(&self, t: f64, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
         let s = reference_at(self.reference.as_ref(), t);
         let [x, y, theta, v] = *state;
@@ -87,9 +89,10 @@ impl FlatnessTracker {
         let g = &self.gains;
         let w1 = s.xdd + g.kpx * (s.x - x) + g.kdx * (s.xd - v * cos);
         let w2 = s.ydd + g.kpy * (s.y - y) + g.kdy * (s.yd - v * sin);
-        let v_eff = if v.abs() >= self.v_min { v } else { self.v_min.copysign(if v == 0.0 { 1.0 } else { v }) };
-        let a = cos * w1 + sin * w2;
-        let omega = (-sin * w1 + cos * w2) / v_eff;
+        let (a_max, omega_max) = (self.robot.a_max, self.robot.omega_max);
+        let a = (cos * w1 + sin * w2).clamp(-a_max, a_max);
+        let lateral = -sin * w1 + cos * w2;
+        let omega = if v > 0.0 { (lateral / v).clamp(-omega_max, omega_max) } else { 0.0 };
         ([w1, w2], [a, omega])
     }
 }
@@ -98,12 +101,17 @@ impl Controller for FlatnessTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let (_, [a, omega]) = self.law(t, state);
         let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
-        let xi = (xi + a * (t - previous_t).max(0.0)).clamp(-self.v_max, self.v_max);
-        self.speed = Some((t, xi));
-        [xi, omega]
+        let v_max = self.robot.v_max;
+        let command = self.robot.saturate([(xi + a * (t - previous_t).max(0.0)).clamp(-v_max, v_max), omega]);
+        self.speed = Some((t, command[0]));
+        command
     }
 
     fn reset(&mut self) {
         self.speed = None;
+    }
+
+    fn robot(&self) -> &Robot {
+        &self.robot
     }
 }

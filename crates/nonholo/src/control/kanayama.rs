@@ -6,6 +6,7 @@
 use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::Result;
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// Gains of the Kanayama law: k_x [1/s] on the longitudinal error, k_y [1/m²] on the lateral
 /// error, k_θ [1/m] on the heading error.
@@ -29,25 +30,36 @@ impl Default for KanayamaGains {
 pub struct KanayamaTracker {
     reference: Reference,
     gains: KanayamaGains,
+    robot: Robot,
 }
 
 impl KanayamaTracker {
-    /// A tracker of `reference` with `gains` (each > 0).
-    pub fn new(reference: Reference, gains: KanayamaGains) -> Result<Self> {
+    /// A tracker of `reference` with `gains` (each > 0) for `robot`.
+    pub fn new(reference: Reference, gains: KanayamaGains, robot: Robot) -> Result<Self> {
         gain("kx", gains.kx)?;
         gain("ky", gains.ky)?;
         gain("ktheta", gains.ktheta)?;
-        Ok(KanayamaTracker { reference, gains })
+        robot.validate()?;
+        Ok(KanayamaTracker { reference, gains, robot })
     }
-}
 
-impl Controller for KanayamaTracker {
-    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    /// The law, unbounded, at the measured state and the reference's sample at t.
+    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let s = reference_at(self.reference.as_ref(), t);
         let e = pose_of(&s).relative_to(&pose_of_state(state));
         let g = &self.gains;
         [s.v * e.theta.cos() + g.kx * e.x, s.omega + s.v * (g.ky * e.y + g.ktheta * e.theta.sin())]
     }
+}
+
+impl Controller for KanayamaTracker {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        self.robot.saturate(self.law(t, state))
+    }
 
     fn reset(&mut self) {}
+
+    fn robot(&self) -> &Robot {
+        &self.robot
+    }
 }

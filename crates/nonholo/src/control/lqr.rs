@@ -11,6 +11,7 @@ use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
 use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::Result;
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` \[s\] (explicit Euler) along
 /// a reference moving at V_d [m/s], ω_d [rad/s].
@@ -48,11 +49,13 @@ pub struct LqrTracker {
     reference: Reference,
     period: f64,
     gains: Vec<Matrix2x3<f64>>,
+    robot: Robot,
 }
 
 impl LqrTracker {
-    /// Computes the gain schedule along `reference` (weights > 0, period > 0 \[s\]).
-    pub fn new(reference: Reference, weights: LqrWeights) -> Result<Self> {
+    /// Computes the gain schedule along `reference` (weights > 0, period > 0 \[s\]) for `robot`.
+    pub fn new(reference: Reference, weights: LqrWeights, robot: Robot) -> Result<Self> {
+        robot.validate()?;
         for (i, &q) in weights.q.iter().enumerate() {
             gain(&format!("q[{i}]"), q)?;
         }
@@ -75,7 +78,7 @@ impl LqrTracker {
             p = 0.5 * (p + p.transpose());
             gains[k] = k_gain;
         }
-        Ok(LqrTracker { reference, period, gains })
+        Ok(LqrTracker { reference, period, gains, robot })
     }
 
     /// The gain K at time t \[s\].
@@ -83,14 +86,23 @@ impl LqrTracker {
         let k = ((t.max(0.0) / self.period) as usize).min(self.gains.len() - 1);
         self.gains[k]
     }
-}
 
-impl Controller for LqrTracker {
-    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    /// The law, unbounded: u = u_d − K e at the measured state and time t.
+    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let s = reference_at(self.reference.as_ref(), t);
         let du = -self.gain_at(t) * tracking_error(&s, state);
         [s.v + du[0], s.omega + du[1]]
     }
+}
+
+impl Controller for LqrTracker {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        self.robot.saturate(self.law(t, state))
+    }
 
     fn reset(&mut self) {}
+
+    fn robot(&self) -> &Robot {
+        &self.robot
+    }
 }

@@ -4,14 +4,16 @@
 //! A controller maps the time and the measured state `[x, y, θ, V]` to the command `[V, ω]`.
 //! Its per-tick call allocates nothing (tests/no_allocation.rs counts), so a robot's control
 //! loop can call it directly; the MPC's one allocation per tick is inside Clarabel's solve. The
-//! laws are pure functions of (state, reference, gains); saturation, noise and delay belong to
-//! the simulator.
+//! laws are pure functions of (state, reference, gains). Every controller is built for a
+//! [`Robot`] and commands within its bounds on V, ω and the wheel speeds ([`Robot::saturate`]);
+//! rate limits, noise and delay belong to the plant.
 
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 use crate::trajectory::{Sample, Trajectory};
 
 pub mod flatness;
@@ -28,7 +30,7 @@ pub use lqr::{LqrTracker, LqrWeights};
 pub use mpc::{MpcSettings, MpcTracker};
 pub use posture::{AicardiGains, PostureRegulator};
 pub use pursuit::{PurePursuit, PursuitSettings};
-pub use switch::{Mode, TrackThenPark};
+pub use switch::{turn_in_place, Mode, TrackThenPark, HOLD};
 
 /// The controller protocol.
 pub trait Controller: Send {
@@ -37,6 +39,12 @@ pub trait Controller: Send {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2];
     /// Forgets any internal state (integrators, previous commands, the switch's mode).
     fn reset(&mut self);
+    /// The robot it drives: its commands are within this robot's bounds.
+    fn robot(&self) -> &Robot;
+    /// Its phase: [`Mode::Track`] for a tracker.
+    fn mode(&self) -> Mode {
+        Mode::Track
+    }
 }
 
 /// The reference at t; past its end, its final pose at rest (a reference is never held past

@@ -1,8 +1,8 @@
 //! Linear time-varying model predictive control: over a horizon of N control periods, the
 //! error dynamics linearized along the reference ([`super::lqr::error_dynamics`]) predict
 //! e_1..e_N from the input deviations δu_0..δu_{N−1}; the condensed quadratic program
-//! min Σ eᵀQe + δuᵀRδu subject to |V| ≤ v_max, |ω| ≤ omega_max and the rate bounds
-//! |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt is solved by Clarabel (Goulart & Chen 2024,
+//! min Σ eᵀQe + δuᵀRδu subject to the robot's |V| ≤ v_max, |ω| ≤ omega_max and rate bounds
+//! |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt (each where finite) is solved by Clarabel (Goulart & Chen 2024,
 //! an interior-point solver), and the first input is applied (receding horizon).
 //!
 //! The solver and its matrices are built once; each tick fills the condensed problem in
@@ -17,6 +17,7 @@ use super::lqr::{error_dynamics, tracking_error};
 use super::{gain, reference_at, Controller, Reference};
 use crate::error::{count_in, positive, Error, Result};
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// The longest horizon \[control periods\]: the condensed QP is dense (its matrices grow as
 /// N², tens of MB at the limit) and is solved at every tick.
@@ -34,28 +35,11 @@ pub struct MpcSettings {
     pub q: [f64; 3],
     /// R diagonal on (δV, δω).
     pub r: [f64; 2],
-    /// |V| ≤ v_max [m/s].
-    pub v_max: f64,
-    /// |ω| ≤ omega_max [rad/s].
-    pub omega_max: f64,
-    /// |ΔV|/dt ≤ a_max [m/s²] (inf: no bound).
-    pub a_max: f64,
-    /// |Δω|/dt ≤ omega_dot_max [rad/s²] (inf: no bound).
-    pub omega_dot_max: f64,
 }
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        MpcSettings {
-            horizon: 10,
-            period: 0.05,
-            q: [10.0, 10.0, 1.0],
-            r: [0.1, 0.1],
-            v_max: 1.0,
-            omega_max: 2.0,
-            a_max: f64::INFINITY,
-            omega_dot_max: f64::INFINITY,
-        }
+        MpcSettings { horizon: 10, period: 0.05, q: [10.0, 10.0, 1.0], r: [0.1, 0.1] }
     }
 }
 
@@ -63,6 +47,7 @@ impl Default for MpcSettings {
 pub struct MpcTracker {
     reference: Reference,
     settings: MpcSettings,
+    robot: Robot,
     solver: DefaultSolver<f64>,
     /// Scratch of the condensed problem, reused every tick.
     hessian: DMatrix<f64>,
@@ -76,7 +61,8 @@ pub struct MpcTracker {
     p_values: Vec<f64>,
     q_values: Vec<f64>,
     a_values: Vec<f64>,
-    previous: Option<[f64; 2]>,
+    /// The previous command and its time [s].
+    previous: Option<(f64, [f64; 2])>,
     failures: usize,
 }
 
@@ -109,8 +95,9 @@ fn dense_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
 }
 
 impl MpcTracker {
-    /// An MPC tracker of `reference`.
-    pub fn new(reference: Reference, settings: MpcSettings) -> Result<Self> {
+    /// An MPC tracker of `reference` for `robot`, whose bounds on V, ω and their rates it plans
+    /// within.
+    pub fn new(reference: Reference, settings: MpcSettings, robot: Robot) -> Result<Self> {
         count_in("horizon", settings.horizon, 1..=MAX_HORIZON, "[control periods]")?;
         positive("period", settings.period, "s")?;
         for (i, &q) in settings.q.iter().enumerate() {
@@ -119,14 +106,10 @@ impl MpcTracker {
         for (i, &r) in settings.r.iter().enumerate() {
             gain(&format!("r[{i}]"), r)?;
         }
-        positive("v_max", settings.v_max, "m/s")?;
-        positive("omega_max", settings.omega_max, "rad/s")?;
-        crate::error::positive_or_inf("a_max", settings.a_max, "m/s^2")?;
-        crate::error::positive_or_inf("omega_dot_max", settings.omega_dot_max, "rad/s^2")?;
+        robot.validate()?;
         let n = 2 * settings.horizon;
-        let rate_rows =
-            2 * usize::from(settings.a_max.is_finite()) + 2 * usize::from(settings.omega_dot_max.is_finite());
-        let rows = settings.horizon * (4 + rate_rows);
+        let finite = [robot.v_max, robot.omega_max, robot.a_max, robot.omega_dot_max];
+        let rows = settings.horizon * 2 * finite.iter().filter(|b| b.is_finite()).count();
         let hessian = DMatrix::identity(n, n);
         let constraints = DMatrix::zeros(rows, n);
         let bounds = vec![1.0; rows];
@@ -147,6 +130,7 @@ impl MpcTracker {
         Ok(MpcTracker {
             reference,
             settings,
+            robot,
             solver,
             hessian,
             gradient: DVector::zeros(n),
@@ -167,8 +151,9 @@ impl MpcTracker {
         self.failures
     }
 
-    /// Fills the condensed QP for the error e0 at time t.
-    fn build(&mut self, t: f64, e0: &nalgebra::Vector3<f64>, previous: [f64; 2]) {
+    /// Fills the condensed QP for the error e0 at time t, the first command at most the rates
+    /// times `elapsed` \[s\] from `previous`, the later ones the rates times the step.
+    fn build(&mut self, t: f64, e0: &nalgebra::Vector3<f64>, previous: [f64; 2], elapsed: f64) {
         let s = self.settings;
         let (n, dt) = (s.horizon, s.period);
         let q = Matrix3::from_diagonal(&nalgebra::Vector3::from(s.q));
@@ -179,7 +164,8 @@ impl MpcTracker {
             self.hessian[(2 * k + 1, 2 * k + 1)] = s.r[1];
         }
         // e_{k+1} = Φ_{k+1} e0 + G_{k+1} z, built forward.
-        let (limit, rate) = ([s.v_max, s.omega_max], [s.a_max * dt, s.omega_dot_max * dt]);
+        let robot = self.robot;
+        let limit = [robot.v_max, robot.omega_max];
         let mut row = 0;
         let mut phi = Matrix3::identity();
         for k in 0..n {
@@ -200,6 +186,8 @@ impl MpcTracker {
             self.gradient.gemv_tr(1.0, &self.weighted, &free, 1.0);
             // Bounds on u_k = u_d + δu_k, then the finite rate bounds against u_{k−1}.
             let ud = [r.v, r.omega];
+            let step = if k == 0 { elapsed } else { dt };
+            let rate = [robot.a_max * step, robot.omega_dot_max * step];
             let before = if k == 0 {
                 previous
             } else {
@@ -208,7 +196,7 @@ impl MpcTracker {
             };
             for i in 0..2 {
                 let col = 2 * k + i;
-                for sign in [1.0, -1.0] {
+                for sign in [1.0, -1.0].into_iter().filter(|_| limit[i].is_finite()) {
                     self.constraints.row_mut(row).fill(0.0);
                     self.constraints[(row, col)] = sign;
                     self.bounds[row] = limit[i] - sign * ud[i];
@@ -235,8 +223,13 @@ impl Controller for MpcTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let s = reference_at(self.reference.as_ref(), t);
         let e0 = tracking_error(&s, state);
-        let previous = self.previous.unwrap_or([state[3], s.omega]);
-        self.build(t, &e0, previous);
+        // The rate bound of the first command is over the time since the previous one (the
+        // control period, which may differ from the prediction step).
+        let (previous, elapsed) = match self.previous {
+            Some((t0, command)) if t > t0 => (command, t - t0),
+            _ => ([state[3], s.omega], self.settings.period),
+        };
+        self.build(t, &e0, previous, elapsed);
         upper_values(&self.hessian, &mut self.p_values);
         self.q_values.clear();
         self.q_values.extend_from_slice(self.gradient.as_slice());
@@ -258,16 +251,17 @@ impl Controller for MpcTracker {
             self.failures += 1;
             [s.v, s.omega]
         };
-        let command = [
-            command[0].clamp(-self.settings.v_max, self.settings.v_max),
-            command[1].clamp(-self.settings.omega_max, self.settings.omega_max),
-        ];
-        self.previous = Some(command);
+        let command = self.robot.saturate(command);
+        self.previous = Some((t, command));
         command
     }
 
     fn reset(&mut self) {
         self.previous = None;
         self.failures = 0;
+    }
+
+    fn robot(&self) -> &Robot {
+        &self.robot
     }
 }

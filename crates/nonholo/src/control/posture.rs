@@ -7,10 +7,11 @@
 //! V = k1 ρ cos α, ω = k2 α + k1 (sin α cos α / α)(α + k3 δ). Along the closed loop the
 //! Lyapunov function L = ½ρ² + ½(α² + k3 δ²) decreases: L̇ = −k1 ρ² cos²α − k2 α² ≤ 0.
 
-use super::{gain, pose_of_state, Controller};
+use super::{gain, pose_of_state, Controller, Mode};
 use crate::error::Result;
 use crate::geometry::{wrap_angle, Pose};
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// Gains of the Aicardi law, each > 0: k1 [1/s] (speed), k2 [1/s] (turn on α), k3 [—]
 /// (weight of δ, the approach direction).
@@ -51,15 +52,22 @@ pub fn polar(state: &ExtendedState, goal: &Pose) -> [f64; 3] {
 pub struct PostureRegulator {
     goal: Pose,
     gains: AicardiGains,
+    robot: Robot,
 }
 
 impl PostureRegulator {
-    /// A regulator to `goal` with gains k1, k2, k3 > 0.
-    pub fn new(goal: Pose, gains: AicardiGains) -> Result<Self> {
+    /// A regulator to `goal` with gains k1, k2, k3 > 0, for `robot`.
+    pub fn new(goal: Pose, gains: AicardiGains, robot: Robot) -> Result<Self> {
         gain("k1", gains.k1)?;
         gain("k2", gains.k2)?;
         gain("k3", gains.k3)?;
-        Ok(PostureRegulator { goal, gains })
+        robot.validate()?;
+        Ok(PostureRegulator { goal, gains, robot })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> AicardiGains {
+        self.gains
     }
 
     /// The goal pose.
@@ -88,9 +96,19 @@ impl PostureRegulator {
 }
 
 impl Controller for PostureRegulator {
+    /// The law saturated by the robot, both inputs by one factor: the closed loop in (ρ, α, δ)
+    /// is linear in (V, ω), so L̇ is scaled by that factor and still ≤ 0.
     fn command(&mut self, _t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.law(state)
+        self.robot.saturate(self.law(state))
     }
 
     fn reset(&mut self) {}
+
+    fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    fn mode(&self) -> Mode {
+        Mode::Park
+    }
 }

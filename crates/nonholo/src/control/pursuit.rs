@@ -6,6 +6,7 @@
 use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::{non_negative, Result};
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 
 /// Settings of pure pursuit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,23 +29,25 @@ impl Default for PursuitSettings {
 pub struct PurePursuit {
     reference: Reference,
     settings: PursuitSettings,
+    robot: Robot,
 }
 
 /// Steps of the forward search for the target point, over the reference's time \[s\].
 const SEARCH_STEP: f64 = 0.02;
 
 impl PurePursuit {
-    /// A tracker of `reference`; lookahead > 0 \[m\], lookahead_time ≥ 0 \[s\], kv > 0 [1/s].
-    pub fn new(reference: Reference, settings: PursuitSettings) -> Result<Self> {
+    /// A tracker of `reference` for `robot`; lookahead > 0 \[m\], lookahead_time ≥ 0 \[s\],
+    /// kv > 0 [1/s].
+    pub fn new(reference: Reference, settings: PursuitSettings, robot: Robot) -> Result<Self> {
         gain("lookahead", settings.lookahead)?;
         non_negative("lookahead_time", settings.lookahead_time, "s")?;
         gain("kv", settings.kv)?;
-        Ok(PurePursuit { reference, settings })
+        robot.validate()?;
+        Ok(PurePursuit { reference, settings, robot })
     }
-}
 
-impl Controller for PurePursuit {
-    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    /// The law, unbounded, at the measured state and time t.
+    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let robot = pose_of_state(state);
         let now = reference_at(self.reference.as_ref(), t);
         let along = pose_of(&now).relative_to(&robot).x;
@@ -62,6 +65,16 @@ impl Controller for PurePursuit {
         let curvature = 2.0 * target.y / distance2;
         [v, curvature * v]
     }
+}
+
+impl Controller for PurePursuit {
+    fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
+        self.robot.saturate(self.law(t, state))
+    }
 
     fn reset(&mut self) {}
+
+    fn robot(&self) -> &Robot {
+        &self.robot
+    }
 }

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 pub mod optimal;
 
-pub use optimal::{time_optimal, ActiveBound, Limits, OptimalOptions, TimeOptimal};
+pub use optimal::{time_optimal, ActiveBound, OptimalOptions, TimeOptimal};
 
 use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
 use crate::path::{ArcLength, Path};

@@ -16,36 +16,10 @@
 use std::time::{Duration, Instant};
 
 use crate::error::{count_in, non_negative, positive, positive_or_inf, Error, Result, MAX_STEPS};
-use crate::model::DiffDrive;
 use crate::path::{Path, PathRates};
 use crate::quadrature::uniform_knots;
+use crate::robot::Robot;
 use crate::timing::PhaseProfile;
-
-/// Bounds of the unicycle along a path. A bound may be `f64::INFINITY` (none), except v_max.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// |V| ≤ v_max [m/s], finite.
-    pub v_max: f64,
-    /// |ω| ≤ omega_max [rad/s].
-    pub omega_max: f64,
-    /// |a| ≤ a_max [m/s²].
-    pub a_max: f64,
-    /// |ω̇| ≤ omega_dot_max [rad/s²].
-    pub omega_dot_max: f64,
-    /// Wheel-speed limit of a differential drive, if any.
-    pub drive: Option<DiffDrive>,
-}
-
-impl Limits {
-    /// v_max must be > 0, the other bounds > 0 or inf.
-    pub(crate) fn validate(&self) -> Result<()> {
-        positive("v_max", self.v_max, "m/s")?;
-        positive_or_inf("omega_max", self.omega_max, "rad/s")?;
-        positive_or_inf("a_max", self.a_max, "m/s^2")?;
-        positive_or_inf("omega_dot_max", self.omega_dot_max, "rad/s^2")?;
-        Ok(())
-    }
-}
 
 /// The bound that limits the profile at a knot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -165,10 +139,10 @@ struct Stage<const N: usize> {
 
 impl<const N: usize> Stage<N> {
     #[inline(always)]
-    fn new(a: &Knot, b: &Knot, limits: &Limits) -> Self {
+    fn new(a: &Knot, b: &Knot, robot: &Robot) -> Self {
         let step = 2.0 * (b.u - a.u);
         let mut stage = Stage { gain: [1.0; N], inv_gain: [1.0; N], span: [f64::INFINITY; N], x_max: a.cap };
-        let bounds = [limits.a_max * step, limits.omega_dot_max * step];
+        let bounds = [robot.a_max * step, robot.omega_dot_max * step];
         let (ra, rb) = (&a.rates, &b.rates);
         let rows = [
             (ra.ds_du, ra.d2s_du2, rb.ds_du, rb.d2s_du2),
@@ -270,12 +244,12 @@ struct VelocityCaps {
 }
 
 impl VelocityCaps {
-    fn new(limits: &Limits) -> Self {
-        let per_wheel = limits.drive.map_or([0.0; 2], |d| {
+    fn new(robot: &Robot) -> Self {
+        let per_wheel = robot.drive.map_or([0.0; 2], |d| {
             let per_speed = 1.0 / (d.wheel_speed_max() * d.wheel_radius());
             [per_speed, 0.5 * d.track_width() * per_speed]
         });
-        VelocityCaps { per_speed: 1.0 / limits.v_max, per_turn: 1.0 / limits.omega_max, per_wheel }
+        VelocityCaps { per_speed: 1.0 / robot.v_max, per_turn: 1.0 / robot.omega_max, per_wheel }
     }
 
     /// The cap on x at a path point, and the bound that sets it.
@@ -296,18 +270,18 @@ impl VelocityCaps {
 }
 
 /// The largest ratio |value|/bound at a point with x = u̇² and ü, and its bound.
-fn worst_ratio(p: &PathRates, x: f64, accel: f64, limits: &Limits) -> (f64, ActiveBound) {
+fn worst_ratio(p: &PathRates, x: f64, accel: f64, robot: &Robot) -> (f64, ActiveBound) {
     let rate = x.max(0.0).sqrt();
-    let wheel = limits.drive.map_or(0.0, |d| {
+    let wheel = robot.drive.map_or(0.0, |d| {
         let [l, r] = d.wheel_speeds(p.ds_du * rate, p.dtheta_du * rate);
         l.abs().max(r.abs()) / d.wheel_speed_max()
     });
     [
-        ((p.ds_du * rate).abs() / limits.v_max, ActiveBound::Speed),
-        ((p.dtheta_du * rate).abs() / limits.omega_max, ActiveBound::TurnRate),
+        ((p.ds_du * rate).abs() / robot.v_max, ActiveBound::Speed),
+        ((p.dtheta_du * rate).abs() / robot.omega_max, ActiveBound::TurnRate),
         (wheel, ActiveBound::WheelSpeed),
-        ((p.d2s_du2 * x + p.ds_du * accel).abs() / limits.a_max, ActiveBound::Acceleration),
-        ((p.d2theta_du2 * x + p.dtheta_du * accel).abs() / limits.omega_dot_max, ActiveBound::TurnAcceleration),
+        ((p.d2s_du2 * x + p.ds_du * accel).abs() / robot.a_max, ActiveBound::Acceleration),
+        ((p.d2theta_du2 * x + p.dtheta_du * accel).abs() / robot.omega_dot_max, ActiveBound::TurnAcceleration),
     ]
     .into_iter()
     .fold((0.0, ActiveBound::None), |m, c| if c.0 > m.0 { c } else { m })
@@ -329,7 +303,7 @@ fn end_condition(p: &PathRates, v: f64, name: &str) -> Result<Option<f64>> {
 /// controllable sets, forward greedy pass.
 fn solve_grid(
     knots: &[Knot],
-    limits: &Limits,
+    robot: &Robot,
     ends: [Option<f64>; 2],
     v_ends: [f64; 2],
     slow_start: bool,
@@ -354,15 +328,15 @@ fn solve_grid(
             knots[i].u, v_ends[1]
         ))
     };
-    let last_stage = Stage::<4>::new(&knots[n - 1], &knots[n], limits);
+    let last_stage = Stage::<4>::new(&knots[n - 1], &knots[n], robot);
     sets[n - 1] = last_stage.controllable(sets[n]).ok_or_else(|| unreachable(n - 1))?;
     let mut interior = Vec::with_capacity(n - 2);
     for i in (1..n - 1).rev() {
-        let stage = Stage::<2>::new(&knots[i], &knots[i + 1], limits);
+        let stage = Stage::<2>::new(&knots[i], &knots[i + 1], robot);
         sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| unreachable(i))?;
         interior.push(stage);
     }
-    let first_stage = Stage::<4>::new(&knots[0], &knots[1], limits);
+    let first_stage = Stage::<4>::new(&knots[0], &knots[1], robot);
     sets[0] = first_stage.controllable(sets[1]).ok_or_else(|| unreachable(0))?;
     let x0 = match ends[0] {
         Some(x) if slow_start => x.min(sets[0][1]).min(knots[0].cap),
@@ -410,18 +384,19 @@ fn solve_grid(
     Ok((x, active))
 }
 
-/// The time-optimal timing law of `path` under `limits`, from speed `v_start` to `v_end`
+/// The time-optimal timing law of `path` under `robot`, from speed `v_start` to `v_end`
 /// [m/s] (≥ 0). At an end where the path's parameterization is at rest (ds/du = 0) the speed
 /// must be 0 and the law is free there.
 pub fn time_optimal(
     path: &dyn Path,
-    limits: &Limits,
+    robot: &Robot,
     v_start: f64,
     v_end: f64,
     options: OptimalOptions,
 ) -> Result<TimeOptimal> {
     let clock = Instant::now();
-    limits.validate()?;
+    robot.validate()?;
+    positive("v_max", robot.v_max, "m/s")?;
     non_negative("v_start", v_start, "m/s")?;
     non_negative("v_end", v_end, "m/s")?;
     count_in("grid", options.grid, 2..=MAX_STEPS, "(intervals)")?;
@@ -432,7 +407,7 @@ pub fn time_optimal(
         end_condition(&path.rates(domain.1), v_end, "v_end")?,
     ];
     let check_between = options.between_tolerance.is_finite();
-    let caps = VelocityCaps::new(limits);
+    let caps = VelocityCaps::new(robot);
     let mut knots = Vec::with_capacity(options.grid + 1);
     push_knots(&mut knots, path, uniform_knots(domain, options.grid), &caps);
     let midpoint = |a: &Knot, b: &Knot| path.rates(0.5 * (a.u + b.u));
@@ -441,15 +416,15 @@ pub fn time_optimal(
     let mut sets = Vec::with_capacity(knots.len());
     let mut refinements = 0;
     loop {
-        let (x, active) = solve_grid(&knots, limits, ends, [v_start, v_end], options.slow_start, &mut sets)?;
+        let (x, active) = solve_grid(&knots, robot, ends, [v_start, v_end], options.slow_start, &mut sets)?;
         let n = knots.len() - 1;
         // Between knots: at each interval's midpoint and at its far end, with its own ü.
         let between: Vec<f64> = if check_between {
             (0..n)
                 .map(|i| {
                     let accel = (x[i + 1] - x[i]) / (2.0 * (knots[i + 1].u - knots[i].u));
-                    let mid = worst_ratio(&mids[i], 0.5 * (x[i] + x[i + 1]), accel, limits).0;
-                    mid.max(worst_ratio(&knots[i + 1].rates, x[i + 1], accel, limits).0)
+                    let mid = worst_ratio(&mids[i], 0.5 * (x[i] + x[i + 1]), accel, robot).0;
+                    mid.max(worst_ratio(&knots[i + 1].rates, x[i + 1], accel, robot).0)
                 })
                 .collect()
         } else {

@@ -1,15 +1,15 @@
 //! Simulation: open-loop runs of the models along a reference, and closed-loop runs of a
-//! controller with zero-order hold, seeded noise, saturation and delay.
+//! controller through the [`Plant`] (zero-order hold, delay, the robot's limits, seeded noise).
 
-use std::collections::VecDeque;
+pub mod plant;
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
-use rand_distr::StandardNormal;
+pub use plant::{advance, Actuation, Noise, Plant};
 
-use crate::control::{reference_at, Controller};
+use crate::control::{pose_of, pose_of_state, reference_at, Controller, Mode};
 use crate::error::{positive, Result};
-use crate::geometry::{wrap_angle, Pose};
-use crate::model::{extended_rate, rk4_step, unicycle_rate, unicycle_step_exact, ExtendedState, UnicycleState};
+use crate::geometry::Pose;
+use crate::model::{extended_rate, rk4_step, unicycle_rate, ExtendedState, UnicycleState};
+use crate::robot::AT_REST;
 use crate::trajectory::{Sample, Trajectory};
 
 /// RK4 from `initial` with the reference's sample at each stage time; step ≤ `dt`, the last
@@ -49,8 +49,7 @@ pub fn open_loop_extended(reference: &dyn Trajectory, dt: f64) -> Result<(Vec<f6
     integrate(reference, dt, [s.x, s.y, s.theta, s.v], |s, x| extended_rate(x, [s.a, s.omega]))
 }
 
-/// Options of a closed-loop run. Noise standard deviations are 0 for none; bounds may be
-/// infinite.
+/// Options of a closed-loop run. The robot, with its limits, is the controller's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoopOptions {
     /// Control period \[s\]: the command is held (zero-order hold) for one period, during which
@@ -58,23 +57,15 @@ pub struct ClosedLoopOptions {
     pub period: f64,
     /// Length of the run \[s\].
     pub duration: f64,
-    /// Standard deviation of the noise added to the applied (V [m/s], ω [rad/s]).
-    pub input_noise: [f64; 2],
-    /// Standard deviation of the noise on the measured (x, y \[m\], θ \[rad\], V [m/s]).
-    pub measurement_noise: [f64; 4],
-    /// |V| ≤ v_max [m/s] of the actuators.
-    pub v_max: f64,
-    /// |ω| ≤ omega_max [rad/s] of the actuators.
-    pub omega_max: f64,
-    /// |ΔV| ≤ a_max·period [m/s²] between two periods.
-    pub a_max: f64,
+    /// Noise on the motion and on the estimate.
+    pub noise: Noise,
     /// Actuation delay [control periods]: the command applied is the one issued this many
     /// periods before (zero before the first).
     pub delay: usize,
     /// Seed of the noise.
     pub seed: u64,
-    /// Stop once within (position \[m\], heading \[rad\]) of the goal at a speed below
-    /// 0.01 m/s and 0.01 rad/s, if set.
+    /// Stop once within (position \[m\], heading \[rad\]) of the goal with the limited command
+    /// at rest (below [`AT_REST`]), if set.
     pub stop_at_goal: Option<[f64; 2]>,
 }
 
@@ -83,11 +74,7 @@ impl Default for ClosedLoopOptions {
         ClosedLoopOptions {
             period: 0.02,
             duration: 30.0,
-            input_noise: [0.0; 2],
-            measurement_noise: [0.0; 4],
-            v_max: f64::INFINITY,
-            omega_max: f64::INFINITY,
-            a_max: f64::INFINITY,
+            noise: Noise::default(),
             delay: 0,
             seed: 0,
             stop_at_goal: None,
@@ -106,10 +93,14 @@ pub struct Step {
     pub measured: ExtendedState,
     /// The controller's command `[V, ω]`.
     pub command: [f64; 2],
-    /// The command applied after delay, rate limit, noise and saturation.
+    /// What the actuators made of the command (delay, then the robot's limits).
+    pub limited: [f64; 2],
+    /// The motion input: the limited command plus the input noise.
     pub applied: [f64; 2],
-    /// Whether a bound clipped the applied command.
+    /// Whether a limit changed the command that reached the actuators.
     pub saturated: bool,
+    /// The controller's mode.
+    pub mode: Mode,
 }
 
 /// Metrics of a run.
@@ -131,7 +122,7 @@ pub struct Metrics {
     pub time_to_goal: f64,
     /// ∫ (V² + ω²) dt of the applied command [m²/s, rad²/s].
     pub control_effort: f64,
-    /// Fraction of periods in which a bound clipped the command.
+    /// Fraction of periods in which a limit changed the command.
     pub saturated_fraction: f64,
 }
 
@@ -146,17 +137,6 @@ pub struct ClosedLoop {
     pub stopped_at_goal: bool,
 }
 
-/// Standard deviations of input noise (V, ω) and measurement noise (x, y, θ, V) must be ≥ 0.
-pub(crate) fn check_noise(input: &[f64; 2], measurement: &[f64; 4]) -> Result<()> {
-    for (i, &s) in input.iter().enumerate() {
-        crate::error::non_negative(&format!("input_noise[{i}]"), s, "m/s, rad/s")?;
-    }
-    for (i, &s) in measurement.iter().enumerate() {
-        crate::error::non_negative(&format!("measurement_noise[{i}]"), s, "m, m, rad, m/s")?;
-    }
-    Ok(())
-}
-
 /// Checks `options`; returns the number of control periods.
 fn validate(options: &ClosedLoopOptions) -> Result<usize> {
     positive("duration", options.duration, "s")?;
@@ -165,10 +145,7 @@ fn validate(options: &ClosedLoopOptions) -> Result<usize> {
         return Err(crate::Error::invalid("period", options.period, format!("<= duration={:?} [s]", options.duration)));
     }
     crate::error::count_in("delay", options.delay, 0..=steps, "[control periods] (the run's)")?;
-    check_noise(&options.input_noise, &options.measurement_noise)?;
-    crate::error::positive_or_inf("v_max", options.v_max, "m/s")?;
-    crate::error::positive_or_inf("omega_max", options.omega_max, "rad/s")?;
-    crate::error::positive_or_inf("a_max", options.a_max, "m/s^2")?;
+    options.noise.validate()?;
     if let Some([p, h]) = options.stop_at_goal {
         positive("stop_at_goal[0]", p, "m")?;
         positive("stop_at_goal[1]", h, "rad")?;
@@ -176,8 +153,9 @@ fn validate(options: &ClosedLoopOptions) -> Result<usize> {
     Ok(steps)
 }
 
-/// Runs `controller` in closed loop on the unicycle from `initial` `[x, y, θ, V]`; errors are
-/// measured against `reference` (if any) and the final pose against `goal` (if any).
+/// Runs `controller` in closed loop on its robot from `initial` `[x, y, θ, V]`, through the
+/// [`Plant`]; errors are measured against `reference` (if any) and the final pose against
+/// `goal` (if any).
 pub fn closed_loop(
     controller: &mut dyn Controller,
     initial: ExtendedState,
@@ -187,44 +165,26 @@ pub fn closed_loop(
 ) -> Result<ClosedLoop> {
     let steps = validate(options)?;
     crate::error::finite_each("initial", &initial)?;
-    let mut rng = StdRng::seed_from_u64(options.seed);
-    let normal =
-        |rng: &mut StdRng, sigma: f64| if sigma > 0.0 { sigma * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };
-    let mut queue: VecDeque<[f64; 2]> = std::iter::repeat_n([0.0; 2], options.delay).collect();
+    let mut plant =
+        Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
     let mut record = Vec::with_capacity(steps + 1);
     let mut state = initial;
-    let mut previous_v = initial[3];
     let mut stopped = false;
     controller.reset();
     for k in 0..=steps {
         let t = (k as f64 * options.period).min(options.duration);
-        let mut measured = state;
-        for (i, m) in measured.iter_mut().enumerate() {
-            *m += normal(&mut rng, options.measurement_noise[i]);
-        }
+        let measured = plant.measure(&state);
         let command = controller.command(t, &measured);
-        queue.push_back(command);
-        let issued = queue.pop_front().unwrap_or(command);
-        let dv = options.a_max * options.period;
-        let limited = issued[0].clamp(previous_v - dv, previous_v + dv);
-        let noisy =
-            [limited + normal(&mut rng, options.input_noise[0]), issued[1] + normal(&mut rng, options.input_noise[1])];
-        let clipped =
-            [noisy[0].clamp(-options.v_max, options.v_max), noisy[1].clamp(-options.omega_max, options.omega_max)];
-        let saturated = clipped != noisy || limited != issued[0];
-        let finite = command.iter().all(|c| c.is_finite());
-        if !finite {
+        if !command.iter().all(|c| c.is_finite()) {
             return Err(crate::Error::Infeasible(format!(
                 "the controller returned a non-finite command {command:?} at t={t:?} s"
             )));
         }
-        record.push(Step { t, state, measured, command, applied: clipped, saturated });
+        let Actuation { limited, applied, saturated, .. } = plant.actuate(command);
+        record.push(Step { t, state, measured, command, limited, applied, saturated, mode: controller.mode() });
         if let (Some(goal), Some([tol_p, tol_h])) = (goal, options.stop_at_goal) {
-            let at_goal = (state[0] - goal.x).hypot(state[1] - goal.y) <= tol_p
-                && wrap_angle(state[2] - goal.theta).abs() <= tol_h
-                && clipped[0].abs() < 0.01
-                && clipped[1].abs() < 0.01;
-            if at_goal {
+            let [p, h] = pose_of_state(&state).error_to(&goal);
+            if p <= tol_p && h <= tol_h && limited.iter().all(|c| c.abs() < AT_REST) {
                 stopped = true;
                 break;
             }
@@ -233,10 +193,7 @@ pub fn closed_loop(
             break;
         }
         // The last period is shortened so that the run ends at `duration`.
-        let h = options.period.min(options.duration - t);
-        let pose = unicycle_step_exact(&[state[0], state[1], state[2]], clipped, h);
-        state = [pose[0], pose[1], pose[2], clipped[0]];
-        previous_v = clipped[0];
+        state = advance(&state, applied, options.period.min(options.duration - t));
     }
     let metrics = metrics(&record, reference, goal, options);
     Ok(ClosedLoop { steps: record, metrics, stopped_at_goal: stopped })
@@ -245,7 +202,7 @@ pub fn closed_loop(
 /// The distance \[m\] and the |wrapped heading difference| \[rad\] from a state to a reference
 /// sample.
 pub fn tracking_errors(state: &ExtendedState, reference: &Sample) -> [f64; 2] {
-    [(state[0] - reference.x).hypot(state[1] - reference.y), wrap_angle(state[2] - reference.theta).abs()]
+    pose_of_state(state).error_to(&pose_of(reference))
 }
 
 fn metrics(
@@ -269,12 +226,11 @@ fn metrics(
         m.rms_heading_error = (sum_h / n).sqrt();
     }
     if let (Some(goal), Some(last)) = (goal, steps.last()) {
-        m.final_position_error = (last.state[0] - goal.x).hypot(last.state[1] - goal.y);
-        m.final_heading_error = wrap_angle(last.state[2] - goal.theta).abs();
+        [m.final_position_error, m.final_heading_error] = pose_of_state(&last.state).error_to(&goal);
         let [tol_p, tol_h] = options.stop_at_goal.unwrap_or([0.05, 0.05]);
         let within = |s: &Step| {
-            (s.state[0] - goal.x).hypot(s.state[1] - goal.y) <= tol_p
-                && wrap_angle(s.state[2] - goal.theta).abs() <= tol_h
+            let [p, h] = pose_of_state(&s.state).error_to(&goal);
+            p <= tol_p && h <= tol_h
         };
         let outside_after = steps.iter().rposition(|s| !within(s));
         m.time_to_goal = match outside_after {

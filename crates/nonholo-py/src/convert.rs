@@ -1,0 +1,86 @@
+//! Python values to the core's types, and the core's errors to Python exceptions.
+
+use nonholo::sim::Noise;
+use nonholo::{Pose, Sample};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+create_exception!(nonholo, InvalidInputError, PyValueError, "A parameter is outside what the call allows.");
+create_exception!(nonholo, InfeasibleError, PyRuntimeError, "The input is valid but the problem has no answer.");
+
+pub fn to_py(error: nonholo::Error) -> PyErr {
+    match error {
+        nonholo::Error::InvalidInput { .. } => InvalidInputError::new_err(error.to_string()),
+        nonholo::Error::Infeasible(_) => InfeasibleError::new_err(error.to_string()),
+    }
+}
+
+pub fn invalid(message: String) -> PyErr {
+    InvalidInputError::new_err(message)
+}
+
+/// A count or an index: a Python integer ≥ 0, or an error naming the parameter.
+pub fn count(name: &str, value: &Bound<'_, PyAny>) -> PyResult<usize> {
+    value.extract::<usize>().map_err(|_| {
+        let too_large = value.is_instance_of::<pyo3::types::PyInt>() && value.gt(0).unwrap_or(false);
+        let allowed = if too_large { format!("<= {}", usize::MAX) } else { "an integer >= 0".into() };
+        invalid(format!("{name}={value:?} must be {allowed}"))
+    })
+}
+
+/// A grid cell: (column, row) integers ≥ 0, or an error naming the parameter.
+pub fn cell(name: &str, value: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
+    value.extract().map_err(|_| invalid(format!("{name}={value:?} must be a (column, row) of integers >= 0")))
+}
+
+/// Arguments that must be finite, each named in the error.
+pub fn finite<const N: usize>(values: [(&str, f64); N]) -> PyResult<()> {
+    values.into_iter().try_for_each(|(name, value)| nonholo::error::finite(name, value).map(drop).map_err(to_py))
+}
+
+/// The elements of `values` must be finite; the error names `name[i]`.
+pub fn finite_each(name: &str, values: &[f64]) -> PyResult<()> {
+    nonholo::error::finite_each(name, values).map_err(to_py)
+}
+
+/// A fixed-size vector from a sequence, or an error naming the parameter and the layout.
+pub fn fixed<const N: usize>(name: &str, values: Vec<f64>, layout: &str) -> PyResult<[f64; N]> {
+    let count = values.len();
+    let noun = if count == 1 { "value" } else { "values" };
+    values.try_into().map_err(|_| invalid(format!("{name} has {count} {noun}, expected {N}: {layout}")))
+}
+
+/// The layouts of the LQR and MPC weights.
+pub const Q_LAYOUT: &str = "[q_x, q_y, q_theta]";
+pub const R_LAYOUT: &str = "[r_v, r_omega]";
+
+/// The input and measurement noise from deviations (σ_V, σ_ω) and (σ_x, σ_y, σ_θ, σ_V).
+pub fn noise(input: Vec<f64>, measurement: Vec<f64>) -> PyResult<Noise> {
+    Ok(Noise {
+        input: fixed("input_noise", input, "[sigma_v, sigma_omega]")?,
+        measurement: fixed("measurement_noise", measurement, "[sigma_x, sigma_y, sigma_theta, sigma_v]")?,
+    })
+}
+
+/// A pose [x, y, θ] from a sequence of three finite numbers, or an error naming it.
+pub fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
+    let [x, y, theta] = fixed(name, values, "[x, y, theta]")?;
+    finite_each(name, &[x, y, theta])?;
+    Ok(Pose::new(x, y, theta))
+}
+
+/// A 1-D and a 2-D array (times and states, values and coordinates).
+pub type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// Rows of `width` values as a (n, width) array.
+pub fn rows<'py>(py: Python<'py>, width: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    let n = data.len() / width;
+    Array2::from_shape_vec((n, width), data).expect("whole rows").into_pyarray(py)
+}
+
+pub fn samples_to_array<'py>(py: Python<'py>, samples: &[Sample]) -> Bound<'py, PyArray2<f64>> {
+    rows(py, Sample::FIELDS, samples.iter().flat_map(|s| s.to_array()).collect())
+}

@@ -1,0 +1,118 @@
+//! Closed-loop simulation of a native or a Python controller on the one plant.
+
+use nonholo::sim::{closed_loop, ClosedLoop, ClosedLoopOptions};
+use nonholo::{control, Sample};
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::control::{Controller, PythonController};
+use crate::convert::{count, fixed, invalid, noise, pose, rows, samples_to_array, to_py};
+use crate::model::Robot;
+use crate::trajectory::Trajectory;
+
+/// Closed-loop run of `controller` on the plant of its robot (a native controller's own; for
+/// a Python controller, `robot` or the default). Returns a dict of named results: t (n,),
+/// states, measured (n, 4), commands, limited, applied (n, 2), saturated (n,), modes, metrics,
+/// stopped_at_goal, and with a reference its samples (n, 11) at the step times and the errors
+/// (n, 2): distance, heading (else None).
+#[pyfunction]
+#[pyo3(signature = (controller, initial, *, robot, reference, goal, period, duration, input_noise, measurement_noise, delay, seed, stop_at_goal))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    initial: Vec<f64>,
+    robot: Option<&Robot>,
+    reference: Option<&Trajectory>,
+    goal: Option<Vec<f64>>,
+    period: f64,
+    duration: f64,
+    input_noise: Vec<f64>,
+    measurement_noise: Vec<f64>,
+    delay: &Bound<'py, PyAny>,
+    seed: &Bound<'py, PyAny>,
+    stop_at_goal: Option<Vec<f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let options = ClosedLoopOptions {
+        period,
+        duration,
+        noise: noise(input_noise, measurement_noise)?,
+        delay: count("delay", delay)?,
+        seed: count("seed", seed)? as u64,
+        stop_at_goal: stop_at_goal.map(|s| fixed("stop_at_goal", s, "[position, heading]")).transpose()?,
+    };
+    let initial: [f64; 4] = fixed("initial", initial, "[x, y, theta, v]")?;
+    let goal = goal.map(|g| pose(g, "goal")).transpose()?;
+    let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
+    let run = if let Ok(native) = controller.cast::<Controller>() {
+        native.borrow().with(|inner| {
+            if let Some(robot) = robot.filter(|r| r.inner != *inner.robot()) {
+                let own = Robot { inner: *inner.robot() };
+                return Err(invalid(format!(
+                    "robot={} differs from the controller's {}: a native controller runs on the robot it was built for",
+                    robot.__repr__(),
+                    own.__repr__()
+                )));
+            }
+            py.detach(|| closed_loop(inner, initial, reference, goal, &options)).map_err(to_py)
+        })??
+    } else {
+        let robot = robot.map_or_else(nonholo::Robot::default, |r| r.inner);
+        let mut wrapper = PythonController { object: controller.clone().unbind(), robot, error: None };
+        let run = closed_loop(&mut wrapper, initial, reference, goal, &options);
+        if let Some(error) = wrapper.error {
+            return Err(error);
+        }
+        run.map_err(to_py)?
+    };
+    results(py, &run, reference)
+}
+
+fn results<'py>(
+    py: Python<'py>,
+    run: &ClosedLoop,
+    reference: Option<&dyn nonholo::Trajectory>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let steps = &run.steps;
+    let column =
+        |f: &dyn Fn(&nonholo::sim::Step) -> Vec<f64>, width| rows(py, width, steps.iter().flat_map(f).collect());
+    let out = PyDict::new(py);
+    out.set_item("t", steps.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py))?;
+    out.set_item("states", column(&|s| s.state.to_vec(), 4))?;
+    out.set_item("measured", column(&|s| s.measured.to_vec(), 4))?;
+    out.set_item("commands", column(&|s| s.command.to_vec(), 2))?;
+    out.set_item("limited", column(&|s| s.limited.to_vec(), 2))?;
+    out.set_item("applied", column(&|s| s.applied.to_vec(), 2))?;
+    out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
+    out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
+    let m = run.metrics;
+    let metrics = PyDict::new(py);
+    for (name, value) in [
+        ("rms_position_error", m.rms_position_error),
+        ("max_position_error", m.max_position_error),
+        ("rms_heading_error", m.rms_heading_error),
+        ("max_heading_error", m.max_heading_error),
+        ("final_position_error", m.final_position_error),
+        ("final_heading_error", m.final_heading_error),
+        ("time_to_goal", m.time_to_goal),
+        ("control_effort", m.control_effort),
+        ("saturated_fraction", m.saturated_fraction),
+    ] {
+        metrics.set_item(name, value)?;
+    }
+    out.set_item("metrics", metrics)?;
+    out.set_item("stopped_at_goal", run.stopped_at_goal)?;
+    let (samples, errors) = match reference {
+        Some(r) => {
+            let samples: Vec<Sample> = steps.iter().map(|s| control::reference_at(r, s.t)).collect();
+            let errors: Vec<f64> =
+                steps.iter().zip(&samples).flat_map(|(s, r)| nonholo::sim::tracking_errors(&s.state, r)).collect();
+            (Some(samples_to_array(py, &samples)), Some(rows(py, 2, errors)))
+        }
+        None => (None, None),
+    };
+    out.set_item("reference", samples)?;
+    out.set_item("errors", errors)?;
+    Ok(out)
+}

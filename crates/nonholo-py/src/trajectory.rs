@@ -1,0 +1,191 @@
+//! Time-parameterized references: flat plans, primitives, timing laws.
+
+use std::sync::Arc;
+
+use nonholo::flat::{self, Basis, FlatOptions, FlatState};
+use nonholo::timing::{time_optimal, LectureRescaling, OptimalOptions, UniformLaw};
+use nonholo::{ArcLength, PathTrajectory, Trajectory as _};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::prelude::*;
+
+use crate::convert::{count, fixed, invalid, rows, samples_to_array, to_py, ArrayPair};
+use crate::model::Robot;
+
+/// A time-parameterized reference: a geometric path composed with a timing law.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct Trajectory {
+    pub inner: PathTrajectory,
+}
+
+#[pymethods]
+impl Trajectory {
+    /// Duration \[s\].
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    /// Length of the geometric path \[m\].
+    #[getter]
+    fn length(&self) -> f64 {
+        ArcLength::new(self.inner.path().as_ref()).length()
+    }
+
+    /// Samples at the times `t` \[s\] (each in [0, duration]): array (n, 11) with columns
+    /// t, x, y, θ, V, ω, a, ẋ, ẏ, ẍ, ÿ.
+    fn sample<'py>(&self, py: Python<'py>, t: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let times = t.as_slice().map_err(|_| invalid("t must be a contiguous 1-D float64 array".into()))?;
+        let samples = py.detach(|| self.inner.sample_checked(times)).map_err(to_py)?;
+        Ok(samples_to_array(py, &samples))
+    }
+
+    /// Samples at 0, dt, 2dt, … and the final time: array (n, 11).
+    fn table<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let samples = self.inner.table(dt).map_err(to_py)?;
+        Ok(samples_to_array(py, &samples))
+    }
+
+    /// The same path under the lecture's rescaling to |V| ≤ v_max, |ω| ≤ omega_max.
+    #[pyo3(signature = (*, v_max, omega_max, grid))]
+    fn rescaled(&self, v_max: f64, omega_max: f64, grid: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
+        let grid = count("grid", grid)?;
+        let law = LectureRescaling::new(self.inner.path().clone(), self.inner.law().clone(), v_max, omega_max, grid)
+            .map_err(to_py)?;
+        Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
+    }
+
+    /// The time-optimal law on the same path within the robot's bounds (|V| ≤ v_max,
+    /// |ω| ≤ omega_max, |a| ≤ a_max, |ω̇| ≤ omega_dot_max, the drive's wheel-speed limit) from
+    /// v_start to v_end [m/s] (slow_start: or slower at the start, where the bounds do not
+    /// allow v_start). Returns (trajectory, knot times \[s\], arc length at the knots \[m\],
+    /// active bound names per knot, largest bound ratio between knots or None when unchecked,
+    /// refinement rounds, compute time \[s\]).
+    #[pyo3(signature = (robot, *, v_start, v_end, grid, between_tolerance, switch_rounds, slow_start))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn time_optimal<'py>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        v_start: f64,
+        v_end: f64,
+        grid: &Bound<'py, PyAny>,
+        between_tolerance: f64,
+        switch_rounds: &Bound<'py, PyAny>,
+        slow_start: bool,
+    ) -> PyResult<(
+        Trajectory,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Vec<&'static str>,
+        Option<f64>,
+        usize,
+        f64,
+    )> {
+        let robot = robot.inner;
+        let (grid, switch_rounds) = (count("grid", grid)?, count("switch_rounds", switch_rounds)?);
+        let options = OptimalOptions { grid, between_tolerance, switch_rounds, slow_start, ..Default::default() };
+        let path = self.inner.path().clone();
+        let (result, arc) = py
+            .detach(|| {
+                let result = time_optimal(path.as_ref(), &robot, v_start, v_end, options)?;
+                let table = ArcLength::new(path.as_ref());
+                let arc: Vec<f64> = result.law.knots().iter().map(|&u| table.s_at(path.as_ref(), u)).collect();
+                Ok::<_, nonholo::Error>((result, arc))
+            })
+            .map_err(to_py)?;
+        let times = result.law.knot_times().to_vec();
+        let active = result.active.iter().map(|b| b.name()).collect();
+        let trajectory = Trajectory { inner: self.inner.with_law(Arc::new(result.law)) };
+        Ok((
+            trajectory,
+            times.into_pyarray(py),
+            arc.into_pyarray(py),
+            active,
+            result.between_ratio,
+            result.refinements,
+            result.elapsed.as_secs_f64(),
+        ))
+    }
+
+    /// The same path at the constant speed L/duration.
+    fn uniform(&self, duration: f64) -> PyResult<Trajectory> {
+        let law = UniformLaw::new(self.inner.path().clone(), duration).map_err(to_py)?;
+        Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
+    }
+
+    /// Open-loop run by RK4 at step ≤ dt of the reference's inputs through a model:
+    /// 'unicycle' integrates (V, ω), states [x, y, θ]; 'extended' integrates (a, ω), states
+    /// [x, y, θ, V]. Returns (times (n,), states (n, 3 or 4)).
+    #[pyo3(signature = (dt, *, model = "unicycle"))]
+    fn open_loop<'py>(&self, py: Python<'py>, dt: f64, model: &str) -> PyResult<ArrayPair<'py>> {
+        let (times, states, width) = match model {
+            "unicycle" => {
+                let (t, s) = py.detach(|| nonholo::sim::open_loop_unicycle(&self.inner, dt)).map_err(to_py)?;
+                (t, s.into_iter().flatten().collect::<Vec<f64>>(), 3)
+            }
+            "extended" => {
+                let (t, s) = py.detach(|| nonholo::sim::open_loop_extended(&self.inner, dt)).map_err(to_py)?;
+                (t, s.into_iter().flatten().collect::<Vec<f64>>(), 4)
+            }
+            other => return Err(invalid(format!("model='{other}' must be one of 'unicycle', 'extended'"))),
+        };
+        Ok((times.into_pyarray(py), rows(py, width, states)))
+    }
+}
+
+/// Plans a flat trajectory from `start` to `goal` ([x, y, θ, V] each) arriving at `tf` \[s\].
+#[pyfunction]
+#[pyo3(signature = (start, goal, tf, *, basis = "auto", rest_acceleration = None))]
+pub fn plan_flat(
+    start: Vec<f64>,
+    goal: Vec<f64>,
+    tf: f64,
+    basis: &str,
+    rest_acceleration: Option<f64>,
+) -> PyResult<Trajectory> {
+    let layout = "[x, y, theta, v]";
+    let [x0, y0, th0, v0] = fixed::<4>("start", start, layout)?;
+    let [x1, y1, th1, v1] = fixed::<4>("goal", goal, layout)?;
+    let basis = match basis {
+        "auto" => None,
+        "cubic" => Some(Basis::Cubic),
+        "quintic" => Some(Basis::Quintic),
+        other => return Err(invalid(format!("basis='{other}' must be one of 'auto', 'cubic', 'quintic'"))),
+    };
+    let options = FlatOptions { basis, rest_acceleration };
+    let plan =
+        flat::plan(FlatState::new(x0, y0, th0, v0), FlatState::new(x1, y1, th1, v1), tf, options).map_err(to_py)?;
+    Ok(Trajectory { inner: PathTrajectory::from_flat(plan) })
+}
+
+fn constant_speed(path: impl nonholo::Path + 'static, speed: f64) -> PyResult<Trajectory> {
+    nonholo::error::positive("speed", speed, "m/s").map_err(to_py)?;
+    let (u0, u1) = path.domain();
+    let law = nonholo::PhaseProfile::new(vec![u0, u1], &[speed, speed]).map_err(to_py)?;
+    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+}
+
+/// A straight line from (x, y) along θ, `length` \[m\] at `speed` [m/s].
+#[pyfunction]
+#[pyo3(signature = (x, y, theta, *, length, speed))]
+pub fn line(x: f64, y: f64, theta: f64, length: f64, speed: f64) -> PyResult<Trajectory> {
+    constant_speed(nonholo::path::Segment::new(x, y, theta, length).map_err(to_py)?, speed)
+}
+
+/// A counter-clockwise circle about (cx, cy) starting at its lowest point, `laps` times.
+#[pyfunction]
+#[pyo3(signature = (cx, cy, *, radius, speed, laps))]
+pub fn circle(cx: f64, cy: f64, radius: f64, speed: f64, laps: f64) -> PyResult<Trajectory> {
+    let sweep = 2.0 * std::f64::consts::PI * nonholo::error::positive("laps", laps, "").map_err(to_py)?;
+    let arc = nonholo::path::CircularArc::new([cx, cy], radius, -std::f64::consts::FRAC_PI_2, sweep).map_err(to_py)?;
+    constant_speed(arc, speed)
+}
+
+/// A figure eight of half-width `size` \[m\] about (cx, cy), one lap in `period` \[s\].
+#[pyfunction]
+#[pyo3(signature = (cx, cy, *, size, period, laps))]
+pub fn figure_eight(cx: f64, cy: f64, size: f64, period: f64, laps: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
+    let path = nonholo::path::FigureEight::new([cx, cy], size, period, count("laps", laps)?).map_err(to_py)?;
+    let law = nonholo::PhaseProfile::identity(nonholo::Path::domain(&path));
+    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+}

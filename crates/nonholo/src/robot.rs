@@ -1,0 +1,187 @@
+//! The robot, described once: the bounds on V, ω, a and ω̇, the optional differential drive
+//! with its wheel-speed limit, and the footprint. Time scaling, the trackers, the MPC, the
+//! plant and the navigator all take this one object; none keeps a limit of its own.
+
+use crate::error::{positive, positive_or_inf, Result};
+use crate::model::DiffDrive;
+
+/// Below this speed [m/s] and turn rate [rad/s] a command counts as rest: the run is parked,
+/// the simulator stops at the goal, the navigator may turn in place.
+pub const AT_REST: f64 = 0.01;
+
+/// A unicycle-like robot's limits and footprint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Robot {
+    /// |V| ≤ v_max [m/s] (inf: no bound).
+    pub v_max: f64,
+    /// |ω| ≤ omega_max [rad/s] (inf: no bound).
+    pub omega_max: f64,
+    /// |V̇| ≤ a_max [m/s²] (inf: no bound).
+    pub a_max: f64,
+    /// |ω̇| ≤ omega_dot_max [rad/s²] (inf: no bound).
+    pub omega_dot_max: f64,
+    /// The differential drive, with its wheel-speed limit, if the robot is one.
+    pub drive: Option<DiffDrive>,
+    /// Radius of the disc that covers the robot \[m\].
+    pub radius: f64,
+}
+
+impl Default for Robot {
+    /// A small indoor robot: 0.5 m/s, 1 rad/s, 0.5 m/s², 2 rad/s², radius 0.2 m, no drive.
+    fn default() -> Self {
+        Robot { v_max: 0.5, omega_max: 1.0, a_max: 0.5, omega_dot_max: 2.0, drive: None, radius: 0.2 }
+    }
+}
+
+impl Robot {
+    /// Every bound > 0 or inf; the radius finite and > 0. The errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        positive_or_inf("v_max", self.v_max, "m/s")?;
+        positive_or_inf("omega_max", self.omega_max, "rad/s")?;
+        positive_or_inf("a_max", self.a_max, "m/s^2")?;
+        positive_or_inf("omega_dot_max", self.omega_dot_max, "rad/s^2")?;
+        positive("radius", self.radius, "m")?;
+        Ok(())
+    }
+
+    /// The same robot with every bound scaled by `fraction` (a plan's headroom).
+    pub fn scaled(&self, fraction: f64) -> Robot {
+        Robot {
+            v_max: fraction * self.v_max,
+            omega_max: fraction * self.omega_max,
+            a_max: fraction * self.a_max,
+            omega_dot_max: fraction * self.omega_dot_max,
+            ..*self
+        }
+    }
+
+    /// The largest s in [0, 1] such that s·(V, ω) is within |V| ≤ v_max, |ω| ≤ omega_max and the
+    /// wheel-speed limit.
+    fn scale_within(&self, [v, omega]: [f64; 2]) -> f64 {
+        let mut s = 1.0f64;
+        if v.abs() > self.v_max {
+            s = s.min(self.v_max / v.abs());
+        }
+        if omega.abs() > self.omega_max {
+            s = s.min(self.omega_max / omega.abs());
+        }
+        if let Some(drive) = self.drive {
+            let [left, right] = drive.wheel_speeds(v, omega);
+            let peak = left.abs().max(right.abs());
+            if peak > drive.wheel_speed_max() {
+                s = s.min(drive.wheel_speed_max() / peak);
+            }
+        }
+        s
+    }
+
+    /// The command (V [m/s], ω [rad/s]) scaled down, both by one factor, until it is within the
+    /// bounds on V, ω and the wheel speeds. The curvature ω/V, hence the path driven, is kept;
+    /// for a driftless law (the Aicardi regulator) the Lyapunov derivative keeps its sign.
+    pub fn saturate(&self, command: [f64; 2]) -> [f64; 2] {
+        let s = self.scale_within(command);
+        [s * command[0], s * command[1]]
+    }
+
+    /// `command` limited for one period of `dt` \[s\] after `previous`: saturated, each
+    /// component then moved at most a_max·dt and omega_dot_max·dt from `previous`, and, for a
+    /// differential drive, drawn back toward `previous` until the wheels are within their limit.
+    /// Every bound holds on the result when `previous` is within the bounds (the rates give way
+    /// to the bounds when it is not).
+    pub fn limit(&self, command: [f64; 2], previous: [f64; 2], dt: f64) -> [f64; 2] {
+        let target = self.saturate(command);
+        let step = [self.a_max * dt, self.omega_dot_max * dt];
+        let moved: [f64; 2] = std::array::from_fn(|i| target[i].clamp(previous[i] - step[i], previous[i] + step[i]));
+        // Between two commands within the convex set of bounds, the segment's points are too:
+        // the largest fraction of the move from `previous` that the wheels allow.
+        let delta = [moved[0] - previous[0], moved[1] - previous[1]];
+        let s = self.scale_along(previous, delta);
+        // At s = 1 the move itself: previous + (moved − previous) may differ from it by rounding.
+        let drawn = if s < 1.0 { [previous[0] + s * delta[0], previous[1] + s * delta[1]] } else { moved };
+        self.saturate(drawn)
+    }
+
+    /// The largest s in [0, 1] with the wheels of previous + s·delta within their limit.
+    fn scale_along(&self, previous: [f64; 2], delta: [f64; 2]) -> f64 {
+        let Some(drive) = self.drive else { return 1.0 };
+        let (w0, dw) = (
+            drive.wheel_speeds(previous[0], previous[1]),
+            drive.wheel_speeds(previous[0] + delta[0], previous[1] + delta[1]),
+        );
+        let limit = drive.wheel_speed_max();
+        (0..2).fold(1.0f64, |s, i| {
+            let d = dw[i] - w0[i];
+            if (w0[i] + d).abs() <= limit || d == 0.0 {
+                s
+            } else {
+                s.min(((limit * d.signum() - w0[i]) / d).clamp(0.0, 1.0))
+            }
+        })
+    }
+
+    /// Whether `command` is within the bounds on V, ω and the wheel speeds, to `slack` relative.
+    pub fn admits(&self, command: [f64; 2], slack: f64) -> bool {
+        self.scale_within([command[0] / (1.0 + slack), command[1] / (1.0 + slack)]) >= 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drive_robot() -> Robot {
+        let drive = DiffDrive::new(0.05, 0.3, 10.0).unwrap();
+        Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, drive: Some(drive), radius: 0.2 }
+    }
+
+    /// Seeded random commands and previous commands: the limited command is within every bound
+    /// and within a rate step of the previous one; a command already within reach is unchanged.
+    #[test]
+    fn limit_holds_every_bound() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let robot = drive_robot();
+        let drive = robot.drive.unwrap();
+        let mut rng = StdRng::seed_from_u64(3);
+        let dt = 0.05;
+        for _ in 0..20_000 {
+            let previous = robot.saturate([rng.random_range(-2.0..2.0), rng.random_range(-5.0..5.0)]);
+            let command = [rng.random_range(-3.0..3.0), rng.random_range(-8.0..8.0)];
+            let [v, omega] = robot.limit(command, previous, dt);
+            assert!(v.abs() <= robot.v_max * (1.0 + 1e-12) && omega.abs() <= robot.omega_max * (1.0 + 1e-12));
+            let [l, r] = drive.wheel_speeds(v, omega);
+            assert!(l.abs().max(r.abs()) <= drive.wheel_speed_max() * (1.0 + 1e-12), "wheels {l} {r}");
+            assert!((v - previous[0]).abs() <= robot.a_max * dt * (1.0 + 1e-12));
+            assert!((omega - previous[1]).abs() <= robot.omega_dot_max * dt * (1.0 + 1e-12));
+            let near = [previous[0] + 0.3 * robot.a_max * dt, previous[1] - 0.3 * robot.omega_dot_max * dt];
+            if robot.admits(near, 0.0) {
+                assert_eq!(robot.limit(near, previous, dt), near);
+            }
+        }
+    }
+
+    /// Saturation keeps the curvature and lands on the bound it meets.
+    #[test]
+    fn saturate_keeps_the_curvature() {
+        let robot = drive_robot();
+        let [v, omega] = robot.saturate([3.0, 1.5]);
+        assert!((omega / v - 0.5).abs() < 1e-12);
+        let [left, right] = robot.drive.unwrap().wheel_speeds(v, omega);
+        assert!((left.abs().max(right.abs()) - 10.0).abs() < 1e-12, "the wheel limit binds before v_max: {v}");
+        let [v, omega] = robot.saturate([0.1, 9.0]);
+        assert!((omega / v - 90.0).abs() < 1e-9 && (omega - 2.0).abs() < 1e-12);
+        assert_eq!(robot.saturate([0.2, 0.1]), [0.2, 0.1]);
+    }
+
+    /// Bad fields are named.
+    #[test]
+    fn validation_names_the_field() {
+        let bad = Robot { omega_dot_max: -1.0, ..Robot::default() };
+        assert_eq!(
+            bad.validate().unwrap_err().to_string(),
+            "omega_dot_max=-1.0 must be > 0 [rad/s^2] (inf for no bound)"
+        );
+        let bad = Robot { radius: f64::INFINITY, ..Robot::default() };
+        assert_eq!(bad.validate().unwrap_err().to_string(), "radius=inf must be finite [m]");
+        Robot { v_max: f64::INFINITY, ..Robot::default() }.validate().unwrap();
+    }
+}
