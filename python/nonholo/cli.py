@@ -19,13 +19,29 @@ from nonholo.model import Robot, wrap_angle
 from nonholo.nav import navigate
 from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
-from nonholo.sim import simulate
+from nonholo.sim import SimResult, simulate
 from nonholo.suite import ROBOT, references
-from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, plan_flat
+from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, Trajectory, plan_flat
 
 
 def _state(text: Sequence[str]) -> State:
     return State(*(float(v) for v in text))
+
+
+PARK_TOLERANCE = (0.01, 0.02)
+"""The demo parks within 1 cm and 0.02 rad."""
+
+
+def track_and_park(
+    reference: Trajectory, goal: tuple[float, float, float], robot: Robot, *, period: float, omega_n: float,
+    input_noise: tuple[float, float], seed: int, park_time: float,
+) -> SimResult:
+    """The demo's closed loop: the flatness tracker (ζ = 1, ``omega_n``), then the Aicardi
+    regulator parks within :data:`PARK_TOLERANCE`, all for ``robot`` and on its plant."""
+    tracker = FlatnessTracker.from_damping(reference, zeta=1.0, omega_n=omega_n, robot=robot)
+    switch = TrackThenPark(tracker, PostureRegulator(goal, robot=robot), handover_time=0.5, tolerance=PARK_TOLERANCE)
+    return simulate(switch, reference=reference, goal=goal, period=period, duration=reference.duration + park_time,
+                    input_noise=input_noise, seed=seed, stop_at_goal=PARK_TOLERANCE)
 
 
 def demo(args: argparse.Namespace) -> int:
@@ -71,13 +87,8 @@ def demo(args: argparse.Namespace) -> int:
 
     # Closed loop, on the same robot: track the scaled reference under input noise, then park.
     goal = (args.goal[0], args.goal[1], args.goal[2])
-    tolerance = (0.01, 0.02)
-    tracker = FlatnessTracker.from_damping(scaled, zeta=1.0, omega_n=args.omega_n, robot=robot)
-    switch = TrackThenPark(tracker, PostureRegulator(goal, robot=robot), handover_time=0.5, tolerance=tolerance)
-    run = simulate(
-        switch, reference=scaled, goal=goal, period=args.period, duration=scaled.duration + args.park_time,
-        input_noise=tuple(args.input_noise), seed=args.seed, stop_at_goal=tolerance,
-    )
+    run = track_and_park(scaled, goal, robot, period=args.period, omega_n=args.omega_n,
+                         input_noise=tuple(args.input_noise), seed=args.seed, park_time=args.park_time)
     figure = plot_closed_loop({"flatness tracker, then Aicardi parking": run})
     figure.suptitle(
         f"closed loop at {1 / args.period:g} Hz, input noise σ = {tuple(args.input_noise)} (seed {args.seed})"

@@ -251,7 +251,8 @@ impl Controller for MpcTracker {
             self.failures += 1;
             [s.v, s.omega]
         };
-        let command = self.robot.saturate(command);
+        // Exactly within the robot (the solver meets the constraints to its tolerance only).
+        let command = self.robot.limit(command, previous, elapsed);
         self.previous = Some((t, command));
         command
     }
