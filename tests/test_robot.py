@@ -162,3 +162,33 @@ def test_the_navigator_commands_within_its_robot():
     assert within(result.limited[:, 0], robot.v_max) and within(result.limited[:, 1], robot.omega_max)
     assert within(np.diff(result.limited[:, 0]), robot.a_max * period)
     assert within(np.diff(result.limited[:, 1]), robot.omega_dot_max * period)
+
+
+def test_the_law_is_a_pure_function_and_the_command_its_saturation():
+    # Kanayama et al. (1990), written here: V = V_d cos e_θ + kx e_x, ω = ω_d + V_d (ky e_y + kθ sin e_θ).
+    reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.8, laps=1.0)
+    tracker = nh.KanayamaTracker(reference, kx=1.0, ky=4.0, ktheta=2.0)
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        t, state = rng.uniform(0, 7), (*rng.uniform(-1.5, 1.5, 2), rng.uniform(-3, 3), 0.5)
+        r = reference.sample(t)
+        c, s = math.cos(state[2]), math.sin(state[2])
+        dx, dy = r.x[0] - state[0], r.y[0] - state[1]
+        ex, ey, et = c * dx + s * dy, -s * dx + c * dy, nh.wrap_angle(r.theta[0] - state[2])
+        expected = (r.v[0] * math.cos(et) + ex, r.omega[0] + r.v[0] * (4.0 * ey + 2.0 * math.sin(et)))
+        law = tracker.law(t, state)
+        assert law == pytest.approx(expected, abs=1e-12)
+        assert tracker.law(t, state) == law, "pure: the same answer twice"
+        assert tracker.command(t, state) == pytest.approx(ROBOT.saturate(*law), abs=1e-15)
+    assert nh.MpcTracker(reference).law(0.0, (0, 0, 0, 0)) is None
+
+
+def test_the_cores_errors_carry_the_field_as_data():
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.Robot(omega_dot_max=-1.0)
+    error = info.value
+    assert (error.field, error.value, error.allowed) == ("omega_dot_max", "-1.0", "> 0 [rad/s^2] (inf for no bound)")
+    assert str(error) == "omega_dot_max=-1.0 must be > 0 [rad/s^2] (inf for no bound)"
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.LqrTracker(nh.line((0, 0, 0), length=1.0, speed=0.5), q=(1.0, math.nan, 1.0))
+    assert info.value.field == "q[1]"

@@ -90,6 +90,7 @@ def wrap_angle(angle: float) -> float: ...
 
 class Controller:
     def command(self, t: float, state: list[float]) -> list[float]: ...
+    def law(self, t: float, state: list[float]) -> list[float] | None: ...
     def reset(self) -> None: ...
     @property
     def robot(self) -> Robot: ...
@@ -174,6 +175,24 @@ def astar_cells_many(
     free: NDArray[np.bool_], queries: NDArray[np.uint64]
 ) -> tuple[NDArray[np.float64], NDArray[np.uint64]]: ...
 
+class TrackerSpec:
+    @staticmethod
+    def flatness(
+        *, kpx: float | None = None, kdx: float | None = None, kpy: float | None = None, kdy: float | None = None
+    ) -> TrackerSpec: ...
+    @staticmethod
+    def pure_pursuit(
+        *, lookahead: float | None = None, lookahead_time: float | None = None, kv: float | None = None
+    ) -> TrackerSpec: ...
+    @staticmethod
+    def lqr(*, q: list[float] | None = None, r: list[float] | None = None) -> TrackerSpec: ...
+    @staticmethod
+    def kanayama(*, kx: float | None = None, ky: float | None = None, ktheta: float | None = None) -> TrackerSpec: ...
+    @staticmethod
+    def mpc(*, horizon: int | None = None, q: list[float] | None = None, r: list[float] | None = None) -> TrackerSpec: ...
+    @property
+    def name(self) -> str: ...
+
 class Navigator:
     def __init__(
         self,
@@ -184,8 +203,7 @@ class Navigator:
         robot: Robot,
         margin: float,
         timing: str,
-        controller: str,
-        gains: dict[str, object],
+        tracker: TrackerSpec,
         park: list[float],
         period: float,
         input_noise: list[float],

@@ -53,6 +53,14 @@ class Controller:
         v, omega = self._native.command(float(t), [float(s) for s in state])
         return v, omega
 
+    def law(self, t: float, state: Sequence[float]) -> tuple[float, float] | None:
+        """The law at time ``t`` [s] and the measured (x, y, θ, V), as a pure function, before
+        the robot's bounds: (V, ω), or (a [m/s²], ω) for the flatness tracker (it integrates
+        a into its speed command); None for the MPC and the switch (their command depends on
+        their earlier ones)."""
+        law = self._native.law(float(t), [float(s) for s in state])
+        return None if law is None else (law[0], law[1])
+
     def reset(self) -> None:
         """Forgets internal state (integrators, previous commands, the switch's mode)."""
         self._native.reset()

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from nonholo import _core
 from nonholo.errors import InvalidInputError
 from nonholo.maps import Map
-from nonholo.scenario import Scenario, scenario_error
+from nonholo.scenario import Scenario, scenario_error, tracker_spec
 from nonholo.trajectory import Trajectory
 
 
@@ -68,6 +68,7 @@ class NavResult:
 def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | None = None) -> NavResult:
     """Runs ``scenario``; ``progress(t, mode)`` is called about once a second of wall time."""
     s = scenario
+    tracker = tracker_spec(s)
     try:
         navigator = _core.Navigator(
             s.map.grid,
@@ -76,8 +77,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             robot=s.robot,
             margin=s.margin,
             timing=s.timing,
-            controller=s.controller,
-            gains=dict(s.gains),
+            tracker=tracker,
             park=[s.park["k1"], s.park["k2"], s.park["k3"]],
             period=s.period,
             input_noise=list(s.input_noise),

@@ -20,7 +20,6 @@
 
 from __future__ import annotations
 
-import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -217,7 +216,7 @@ _FIELDS = {
     **{name: f"controller.{name}" for gains in _core.controller_defaults().values() for name in gains},
     **{name: f"robot.{name}" for name in ROBOT},
     **{name: f"park.{name}" for name in PARK},
-    "period": "period",
+    "period": "period",  # the scenario's, which is also the LQR's
     "input_noise": "noise.input",
     "measurement_noise": "noise.measurement",
     "replan_deviation": "replan.deviation",
@@ -226,12 +225,55 @@ _FIELDS = {
 
 
 def scenario_error(scenario: Scenario, error: InvalidInputError) -> InvalidInputError:
-    """The core's refusal of a scenario value, naming the file and the field as the file has it."""
-    message = str(error)
-    name = re.match(r"[A-Za-z_][A-Za-z0-9_]*", message)
-    if name is not None and name.group() in _FIELDS:
-        message = _FIELDS[name.group()] + message[name.end():]
-    return InvalidInputError(f"{scenario.source}: {message}")
+    """The core's refusal of a scenario value, naming the file and the field as the file has it
+    (the core's error carries the field it refused: ``field``, ``value``, ``allowed``)."""
+    field = getattr(error, "field", None)
+    if field is None:
+        return InvalidInputError(f"{scenario.source}: {error}")
+    base, _, index = field.partition("[")
+    name = _FIELDS.get(base, base) + (f"[{index}" if index else "")
+    return InvalidInputError(f"{scenario.source}: {name}={error.value} must be {error.allowed}")
+
+
+def _setting_error(scenario: Scenario, key: str, value: Any, default: Any) -> InvalidInputError | None:
+    """Why `value` cannot be the setting `key` whose default is `default`, or None."""
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(default, list):
+        if isinstance(value, list) and len(value) == len(default) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        ):
+            return None
+        what = f"a list of {len(default)} numbers"
+    elif isinstance(default, int):
+        if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+            return None
+        what = "an integer >= 1"
+    elif number:
+        return None
+    else:
+        what = "a number"
+    return InvalidInputError(f"{scenario.source}: controller.{key}={value!r} must be {what}")
+
+
+def tracker_spec(scenario: Scenario) -> _core.TrackerSpec:
+    """The scenario's [controller] table as the core's typed tracker settings: each key and
+    its type checked against the tracker's settings, the navigator's defaults for the rest
+    (an LQR's gains are scheduled at the scenario's period, an MPC predicts at its own)."""
+    kind = scenario.controller
+    defaults = {k: v for k, v in _core.controller_defaults()[kind].items() if k != "period"}
+    for key, value in scenario.gains.items():
+        if key not in defaults:
+            raise InvalidInputError(
+                f"{scenario.source}: controller.{key} is not a setting of '{kind}'; allowed: {', '.join(defaults)}"
+            )
+        error = _setting_error(scenario, key, value, defaults[key])
+        if error is not None:
+            raise error
+    try:
+        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, kind)(**scenario.gains)
+    except InvalidInputError as error:
+        raise scenario_error(scenario, error) from None
+    return spec
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -248,4 +290,4 @@ def default_scenario() -> Scenario:
     return parse_scenario(text, source="nonholo/scenarios/office.toml")
 
 
-__all__ = ["Obstacle", "Scenario", "default_scenario", "load_scenario", "parse_scenario", "scenario_error"]
+__all__ = ["Obstacle", "Scenario", "default_scenario", "load_scenario", "parse_scenario", "scenario_error", "tracker_spec"]

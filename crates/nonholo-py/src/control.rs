@@ -50,6 +50,15 @@ impl Controller {
         self.with(|c| c.command(t, &state))
     }
 
+    /// The law at (t, state) before the robot's bounds: (V, ω), or (a, ω) for the flatness
+    /// tracker; None for a controller whose command depends on its earlier ones.
+    fn law(&self, t: f64, state: Vec<f64>) -> PyResult<Option<[f64; 2]>> {
+        let state: [f64; 4] = fixed("state", state, "[x, y, theta, v]")?;
+        finite([("t", t)])?;
+        finite_each("state", &state)?;
+        self.with(|c| c.law(t, &state))
+    }
+
     /// Forgets the controller's internal state.
     fn reset(&self) -> PyResult<()> {
         self.with(|c| c.reset())

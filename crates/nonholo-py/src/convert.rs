@@ -11,10 +11,21 @@ use pyo3::prelude::*;
 create_exception!(nonholo, InvalidInputError, PyValueError, "A parameter is outside what the call allows.");
 create_exception!(nonholo, InfeasibleError, PyRuntimeError, "The input is valid but the problem has no answer.");
 
+/// The core's error as a Python exception; an invalid input carries its parts as the
+/// attributes `field`, `value` and `allowed`, so that a caller can name the field its own way.
 pub fn to_py(error: nonholo::Error) -> PyErr {
+    let message = error.to_string();
     match error {
-        nonholo::Error::InvalidInput { .. } => InvalidInputError::new_err(error.to_string()),
-        nonholo::Error::Infeasible(_) => InfeasibleError::new_err(error.to_string()),
+        nonholo::Error::InvalidInput { name, value, allowed } => Python::attach(|py| {
+            let exception = InvalidInputError::new_err(message);
+            let instance = exception.value(py);
+            let parts = [("field", name), ("value", value), ("allowed", allowed)];
+            match parts.into_iter().try_for_each(|(key, part)| instance.setattr(key, part)) {
+                Ok(()) => exception,
+                Err(failure) => failure,
+            }
+        }),
+        nonholo::Error::Infeasible(_) => InfeasibleError::new_err(message),
     }
 }
 

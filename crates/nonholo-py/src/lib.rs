@@ -29,6 +29,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::Controller>()?;
     m.add_class::<maps::OccupancyGrid>()?;
     m.add_class::<nav::Navigator>()?;
+    m.add_class::<nav::TrackerSpec>()?;
     for f in [
         wrap_pyfunction!(trajectory::plan_flat, m)?,
         wrap_pyfunction!(trajectory::line, m)?,

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{count, fixed, invalid, noise, pose, rows, to_py};
+use crate::convert::{count, fixed, invalid, noise, pose, rows, to_py, Q_LAYOUT, R_LAYOUT};
 use crate::maps::OccupancyGrid;
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
@@ -18,86 +18,98 @@ pub struct Navigator {
     inner: Mutex<nav::Navigator>,
 }
 
-/// The scenario setting `controller.name` from `gains`, or `default`; `what` says what it must be.
-fn setting<T>(gains: &Bound<'_, PyDict>, name: &str, default: T, what: &str) -> PyResult<T>
-where
-    T: for<'a, 'py> FromPyObject<'a, 'py>,
-{
-    match gains.get_item(name)? {
-        Some(v) => v.extract().map_err(|_| invalid(format!("controller.{name}={v:?} must be {what}"))),
-        None => Ok(default),
+/// Which tracker the navigator builds for each plan, with its settings (the navigator's
+/// defaults for those left out); checked when made.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct TrackerSpec {
+    inner: nav::TrackerSpec,
+}
+
+impl TrackerSpec {
+    fn checked(inner: nav::TrackerSpec) -> PyResult<Self> {
+        inner.check(&nonholo::Robot::default()).map_err(to_py)?;
+        Ok(TrackerSpec { inner })
     }
 }
 
-fn tracker_spec(kind: &str, gains: &Bound<'_, PyDict>, period: f64) -> PyResult<nav::TrackerSpec> {
-    let get = |name: &str, default: f64| setting(gains, name, default, "a number");
-    let allowed: &[&str] = match kind {
-        "flatness" => &["kpx", "kdx", "kpy", "kdy"],
-        "pure_pursuit" => &["lookahead", "lookahead_time", "kv"],
-        "lqr" => &["q", "r"],
-        "kanayama" => &["kx", "ky", "ktheta"],
-        "mpc" => &["horizon", "q", "r"],
-        other => {
-            return Err(invalid(format!(
-                "controller.kind='{other}' must be one of 'flatness', 'pure_pursuit', 'lqr', 'kanayama', 'mpc'"
-            )))
-        }
-    };
-    for key in gains.keys() {
-        let key: String = key.extract()?;
-        if !allowed.contains(&key.as_str()) {
-            return Err(invalid(format!(
-                "controller.{key} is not a setting of '{kind}'; allowed: {}",
-                allowed.join(", ")
-            )));
-        }
+#[pymethods]
+impl TrackerSpec {
+    /// The flatness tracker; its gains default to ζ = 1, ω_n = 1.5.
+    #[staticmethod]
+    #[pyo3(signature = (*, kpx = None, kdx = None, kpy = None, kdy = None))]
+    fn flatness(kpx: Option<f64>, kdx: Option<f64>, kpy: Option<f64>, kdy: Option<f64>) -> PyResult<Self> {
+        let d = nav::TrackerSpec::flatness_gains();
+        let gains = control::FlatnessGains {
+            kpx: kpx.unwrap_or(d.kpx),
+            kdx: kdx.unwrap_or(d.kdx),
+            kpy: kpy.unwrap_or(d.kpy),
+            kdy: kdy.unwrap_or(d.kdy),
+        };
+        Self::checked(nav::TrackerSpec::Flatness(gains))
     }
-    let triple = |name: &str, default: [f64; 3]| setting(gains, name, default, "a list of 3 numbers");
-    let pair = |name: &str, default: [f64; 2]| setting(gains, name, default, "a list of 2 numbers");
-    Ok(match kind {
-        "flatness" => {
-            let (zeta, omega_n) = nav::FLATNESS_DAMPING;
-            let d = control::FlatnessGains::from_damping(zeta, omega_n).map_err(to_py)?;
-            let g = control::FlatnessGains {
-                kpx: get("kpx", d.kpx)?,
-                kdx: get("kdx", d.kdx)?,
-                kpy: get("kpy", d.kpy)?,
-                kdy: get("kdy", d.kdy)?,
-            };
-            nav::TrackerSpec::Flatness(g)
-        }
-        "pure_pursuit" => {
-            let d = control::PursuitSettings::default();
-            nav::TrackerSpec::PurePursuit(control::PursuitSettings {
-                lookahead: get("lookahead", d.lookahead)?,
-                lookahead_time: get("lookahead_time", d.lookahead_time)?,
-                kv: get("kv", d.kv)?,
-            })
-        }
-        "lqr" => {
-            let d = control::LqrWeights::default();
-            nav::TrackerSpec::Lqr(control::LqrWeights { q: triple("q", d.q)?, r: pair("r", d.r)?, period })
-        }
-        "kanayama" => {
-            let d = control::KanayamaGains::default();
-            nav::TrackerSpec::Kanayama(control::KanayamaGains {
-                kx: get("kx", d.kx)?,
-                ky: get("ky", d.ky)?,
-                ktheta: get("ktheta", d.ktheta)?,
-            })
-        }
-        _ => {
-            let d = control::MpcSettings::default();
-            let horizon = setting(gains, "horizon", d.horizon, "an integer >= 1")?;
-            nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q: triple("q", d.q)?, r: pair("r", d.r)?, ..d })
-        }
-    })
+
+    /// Pure pursuit.
+    #[staticmethod]
+    #[pyo3(signature = (*, lookahead = None, lookahead_time = None, kv = None))]
+    fn pure_pursuit(lookahead: Option<f64>, lookahead_time: Option<f64>, kv: Option<f64>) -> PyResult<Self> {
+        let d = control::PursuitSettings::default();
+        let settings = control::PursuitSettings {
+            lookahead: lookahead.unwrap_or(d.lookahead),
+            lookahead_time: lookahead_time.unwrap_or(d.lookahead_time),
+            kv: kv.unwrap_or(d.kv),
+        };
+        Self::checked(nav::TrackerSpec::PurePursuit(settings))
+    }
+
+    /// Time-varying LQR, its gains scheduled at the navigator's control period.
+    #[staticmethod]
+    #[pyo3(signature = (*, q = None, r = None))]
+    fn lqr(q: Option<Vec<f64>>, r: Option<Vec<f64>>) -> PyResult<Self> {
+        let d = control::LqrWeights::default();
+        let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
+        let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
+        Self::checked(nav::TrackerSpec::Lqr(control::LqrWeights { q, r, ..d }))
+    }
+
+    /// Kanayama's law.
+    #[staticmethod]
+    #[pyo3(signature = (*, kx = None, ky = None, ktheta = None))]
+    fn kanayama(kx: Option<f64>, ky: Option<f64>, ktheta: Option<f64>) -> PyResult<Self> {
+        let d = control::KanayamaGains::default();
+        let gains = control::KanayamaGains {
+            kx: kx.unwrap_or(d.kx),
+            ky: ky.unwrap_or(d.ky),
+            ktheta: ktheta.unwrap_or(d.ktheta),
+        };
+        Self::checked(nav::TrackerSpec::Kanayama(gains))
+    }
+
+    /// Linear time-varying MPC with its own prediction step.
+    #[staticmethod]
+    #[pyo3(signature = (*, horizon = None, q = None, r = None))]
+    fn mpc(horizon: Option<&Bound<'_, PyAny>>, q: Option<Vec<f64>>, r: Option<Vec<f64>>) -> PyResult<Self> {
+        let d = control::MpcSettings::default();
+        let horizon = horizon.map(|h| count("horizon", h)).transpose()?.unwrap_or(d.horizon);
+        let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
+        let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
+        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q, r, ..d }))
+    }
+
+    /// The tracker's name: 'flatness', 'pure_pursuit', 'lqr', 'kanayama' or 'mpc'.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("TrackerSpec({:?})", self.inner)
+    }
 }
 
 #[pymethods]
 impl Navigator {
     #[new]
-    #[pyo3(signature = (map, *, start, goal, robot, margin, timing, controller, gains, park, period, input_noise, measurement_noise, seed, replan_deviation, goal_tolerance, max_time, obstacles))]
+    #[pyo3(signature = (map, *, start, goal, robot, margin, timing, tracker, park, period, input_noise, measurement_noise, seed, replan_deviation, goal_tolerance, max_time, obstacles))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         map: &OccupancyGrid,
@@ -106,8 +118,7 @@ impl Navigator {
         robot: &Robot,
         margin: f64,
         timing: &str,
-        controller: &str,
-        gains: &Bound<'_, PyDict>,
+        tracker: &TrackerSpec,
         park: Vec<f64>,
         period: f64,
         input_noise: Vec<f64>,
@@ -128,7 +139,7 @@ impl Navigator {
                 let names: Vec<String> = nav::Timing::ALL.iter().map(|t| format!("'{}'", t.name())).collect();
                 invalid(format!("timing='{timing}' must be one of {}", names.join(", ")))
             })?,
-            tracker: tracker_spec(controller, gains, period)?,
+            tracker: tracker.inner,
             park: control::AicardiGains { k1, k2, k3 },
             period,
             noise: noise(input_noise, measurement_noise)?,

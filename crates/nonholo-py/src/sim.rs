@@ -1,7 +1,7 @@
 //! Closed-loop simulation of a native or a Python controller on the one plant.
 
 use nonholo::sim::{closed_loop, ClosedLoop, ClosedLoopOptions};
-use nonholo::{control, Sample};
+use nonholo::Sample;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -66,14 +66,10 @@ pub fn simulate<'py>(
         }
         run.map_err(to_py)?
     };
-    results(py, &run, reference)
+    results(py, &run)
 }
 
-fn results<'py>(
-    py: Python<'py>,
-    run: &ClosedLoop,
-    reference: Option<&dyn nonholo::Trajectory>,
-) -> PyResult<Bound<'py, PyDict>> {
+fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
     let steps = &run.steps;
     let column =
         |f: &dyn Fn(&nonholo::sim::Step) -> Vec<f64>, width| rows(py, width, steps.iter().flat_map(f).collect());
@@ -103,14 +99,12 @@ fn results<'py>(
     }
     out.set_item("metrics", metrics)?;
     out.set_item("stopped_at_goal", run.stopped_at_goal)?;
-    let (samples, errors) = match reference {
-        Some(r) => {
-            let samples: Vec<Sample> = steps.iter().map(|s| control::reference_at(r, s.t)).collect();
-            let errors: Vec<f64> =
-                steps.iter().zip(&samples).flat_map(|(s, r)| nonholo::sim::tracking_errors(&s.state, r)).collect();
-            (Some(samples_to_array(py, &samples)), Some(rows(py, 2, errors)))
-        }
-        None => (None, None),
+    let (samples, errors) = if run.tracked.is_empty() {
+        (None, None)
+    } else {
+        let samples: Vec<Sample> = run.tracked.iter().map(|(sample, _)| *sample).collect();
+        let errors = rows(py, 2, run.tracked.iter().flat_map(|(_, errors)| *errors).collect());
+        (Some(samples_to_array(py, &samples)), Some(errors))
     };
     out.set_item("reference", samples)?;
     out.set_item("errors", errors)?;

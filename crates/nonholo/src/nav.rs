@@ -55,7 +55,7 @@ pub enum TrackerSpec {
     Flatness(FlatnessGains),
     /// Pure pursuit.
     PurePursuit(PursuitSettings),
-    /// Time-varying LQR.
+    /// Time-varying LQR; the navigator schedules its gains at the control period.
     Lqr(LqrWeights),
     /// Kanayama's law.
     Kanayama(KanayamaGains),
@@ -64,9 +64,26 @@ pub enum TrackerSpec {
 }
 
 impl TrackerSpec {
+    /// The navigator's flatness gains: ζ and ω_n of [`FLATNESS_DAMPING`].
+    pub fn flatness_gains() -> FlatnessGains {
+        let (zeta, omega_n) = FLATNESS_DAMPING;
+        FlatnessGains::from_damping(zeta, omega_n).expect("the damping constants are valid")
+    }
+
+    /// The name a scenario uses for the tracker.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TrackerSpec::Flatness(_) => "flatness",
+            TrackerSpec::PurePursuit(_) => "pure_pursuit",
+            TrackerSpec::Lqr(_) => "lqr",
+            TrackerSpec::Kanayama(_) => "kanayama",
+            TrackerSpec::Mpc(_) => "mpc",
+        }
+    }
+
     /// Refuses bad settings before the run rather than at its first plan: builds the tracker
     /// once, on a straight metre driven at half the speed bound.
-    fn check(&self, robot: &Robot) -> Result<()> {
+    pub fn check(&self, robot: &Robot) -> Result<()> {
         let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 1.0)?);
         let law = PhaseProfile::new(vec![0.0, 1.0], &[0.5 * robot.v_max; 2])?;
         self.build(Arc::new(PathTrajectory::new(path, Arc::new(law))), robot).map(drop)
@@ -292,6 +309,9 @@ impl Navigator {
             return Err(Error::invalid("period", config.period, format!("<= max_time={:?} [s]", config.max_time)));
         }
         let plant = Plant::new(config.robot, config.period, config.noise, 0, config.seed, 0.0)?;
+        if let TrackerSpec::Lqr(weights) = &mut config.tracker {
+            weights.period = config.period;
+        }
         if config.timing == Timing::LectureRescaling {
             positive("omega_max", config.robot.omega_max, "rad/s")?;
         }

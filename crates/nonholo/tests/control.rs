@@ -63,7 +63,7 @@ fn laws_match_independent_formulas() {
         // Flatness: w = z̈_d + k_p(z_d − z) + k_d(ż_d − V(cos θ, sin θ)), [a, ω] = J⁻¹ w.
         let w1 = s.xdd + 1.3 * (s.x - x[0]) + 2.1 * (s.xd - x[3] * x[2].cos());
         let w2 = s.ydd + 0.7 * (s.y - x[1]) + 1.9 * (s.yd - x[3] * x[2].sin());
-        let ([v1, v2], [a, omega]) = flatness.law(t, &x);
+        let ([v1, v2], [a, omega]) = flatness.linearization(t, &x);
         assert!((v1 - w1).abs() < 1e-12 && (v2 - w2).abs() < 1e-12);
         if x[3] >= 0.05 {
             // J [a, ω]ᵀ = w
@@ -89,7 +89,7 @@ fn laws_match_independent_formulas() {
         let rho = lx.hypot(ly);
         let alpha = wrap_angle(ly.atan2(lx) - th + PI);
         let delta = wrap_angle(alpha + th);
-        let [v, w] = posture.law(&x);
+        let [v, w] = posture.unbounded(&x);
         assert!((v - k1 * rho * alpha.cos()).abs() < 1e-12);
         let expected = k2 * alpha + k1 * alpha.sin() * alpha.cos() / alpha * (alpha + k3 * delta);
         assert!((w - expected).abs() < 1e-9, "{w} vs {expected}");
@@ -271,11 +271,11 @@ fn aicardi_parks_from_every_start_and_lyapunov_decreases() {
 fn commands_are_finite_at_the_singular_points() {
     let goal = Pose::new(0.0, 0.0, 0.0);
     let park = PostureRegulator::new(goal, AicardiGains::default(), agile()).unwrap();
-    assert_eq!(park.law(&[0.0, 0.0, 0.3, 0.0]), [0.0, 0.0], "at the goal position: no spin in place");
-    let on_axis = park.law(&[-1.0, 0.0, 0.0, 0.0]); // α = 0 exactly: goal straight ahead
+    assert_eq!(park.unbounded(&[0.0, 0.0, 0.3, 0.0]), [0.0, 0.0], "at the goal position: no spin in place");
+    let on_axis = park.unbounded(&[-1.0, 0.0, 0.0, 0.0]); // α = 0 exactly: goal straight ahead
     assert!(on_axis.iter().all(|c| c.is_finite()) && on_axis[0] > 0.0);
     assert_eq!(polar(&[-1.0, 0.0, 0.0, 0.0], &goal)[1], 0.0);
-    let behind = park.law(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
+    let behind = park.unbounded(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
     assert!(behind.iter().all(|c| c.is_finite()));
     let reference = lecture();
     let robot = Robot::default();
@@ -283,7 +283,7 @@ fn commands_are_finite_at_the_singular_points() {
     for v in [0.0, 1e-12, -1e-9] {
         let c = tracker.command(1.0, &[0.1, 0.2, 0.3, v]);
         assert!(c.iter().all(|x| x.is_finite()));
-        let (_, [_, omega]) = tracker.law(1.0, &[0.1, 0.2, 0.3, v]);
+        let (_, [_, omega]) = tracker.linearization(1.0, &[0.1, 0.2, 0.3, v]);
         assert!(omega.abs() <= robot.omega_max, "|ω| = {omega} > omega_max at V = {v}");
     }
 }

@@ -82,7 +82,7 @@ impl FlatnessTracker {
     }
 
     /// The virtual input w and the bounded inputs (a, ω) at the measured state.
-    pub fn law(&self, t: f64, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
+    pub fn linearization(&self, t: f64, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
         let s = reference_at(self.reference.as_ref(), t);
         let [x, y, theta, v] = *state;
         let (sin, cos) = theta.sin_cos();
@@ -99,7 +99,7 @@ impl FlatnessTracker {
 
 impl Controller for FlatnessTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        let (_, [a, omega]) = self.law(t, state);
+        let (_, [a, omega]) = self.linearization(t, state);
         let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
         let v_max = self.robot.v_max;
         let command = self.robot.saturate([(xi + a * (t - previous_t).max(0.0)).clamp(-v_max, v_max), omega]);
@@ -109,6 +109,10 @@ impl Controller for FlatnessTracker {
 
     fn reset(&mut self) {
         self.speed = None;
+    }
+
+    fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
+        Some(self.linearization(t, state).1)
     }
 
     fn robot(&self) -> &Robot {

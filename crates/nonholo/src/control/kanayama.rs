@@ -44,7 +44,7 @@ impl KanayamaTracker {
     }
 
     /// The law, unbounded, at the measured state and the reference's sample at t.
-    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let s = reference_at(self.reference.as_ref(), t);
         let e = pose_of(&s).relative_to(&pose_of_state(state));
         let g = &self.gains;
@@ -54,7 +54,11 @@ impl KanayamaTracker {
 
 impl Controller for KanayamaTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.law(t, state))
+        self.robot.saturate(self.unbounded(t, state))
+    }
+
+    fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
+        Some(self.unbounded(t, state))
     }
 
     fn reset(&mut self) {}

@@ -88,7 +88,7 @@ impl LqrTracker {
     }
 
     /// The law, unbounded: u = u_d − K e at the measured state and time t.
-    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let s = reference_at(self.reference.as_ref(), t);
         let du = -self.gain_at(t) * tracking_error(&s, state);
         [s.v + du[0], s.omega + du[1]]
@@ -97,7 +97,11 @@ impl LqrTracker {
 
 impl Controller for LqrTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.law(t, state))
+        self.robot.saturate(self.unbounded(t, state))
+    }
+
+    fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
+        Some(self.unbounded(t, state))
     }
 
     fn reset(&mut self) {}

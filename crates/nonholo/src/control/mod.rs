@@ -45,6 +45,12 @@ pub trait Controller: Send {
     fn mode(&self) -> Mode {
         Mode::Track
     }
+    /// The law as a pure function of (t, state), before the robot's bounds: (V, ω) for the
+    /// laws on V and ω; (a, ω) for the flatness tracker, which integrates a into its speed
+    /// command; None where the command depends on earlier ones (MPC, the switch).
+    fn law(&self, _t: f64, _state: &ExtendedState) -> Option<[f64; 2]> {
+        None
+    }
 }
 
 /// The reference at t; past its end, its final pose at rest (a reference is never held past

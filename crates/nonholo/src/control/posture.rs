@@ -84,7 +84,7 @@ impl PostureRegulator {
     /// The law at a state: [V, ω]; zero at the goal position, where α is undefined: ρ = 0, or
     /// ρ so small against the coordinates' rounding that α is not known to 1e-3 rad
     /// (ρ ≤ 2¹⁰·ε·(|x| + |y| + |x_goal| + |y_goal|)).
-    pub fn law(&self, state: &ExtendedState) -> [f64; 2] {
+    pub fn unbounded(&self, state: &ExtendedState) -> [f64; 2] {
         let [rho, alpha, delta] = polar(state, &self.goal);
         let scale = state[0].abs() + state[1].abs() + self.goal.x.abs() + self.goal.y.abs();
         if rho <= 1024.0 * f64::EPSILON * scale || rho == 0.0 {
@@ -99,7 +99,11 @@ impl Controller for PostureRegulator {
     /// The law saturated by the robot, both inputs by one factor: the closed loop in (ρ, α, δ)
     /// is linear in (V, ω), so L̇ is scaled by that factor and still ≤ 0.
     fn command(&mut self, _t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.law(state))
+        self.robot.saturate(self.unbounded(state))
+    }
+
+    fn law(&self, _t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
+        Some(self.unbounded(state))
     }
 
     fn reset(&mut self) {}

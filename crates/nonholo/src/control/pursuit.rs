@@ -47,7 +47,7 @@ impl PurePursuit {
     }
 
     /// The law, unbounded, at the measured state and time t.
-    pub fn law(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
+    pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let robot = pose_of_state(state);
         let now = reference_at(self.reference.as_ref(), t);
         let along = pose_of(&now).relative_to(&robot).x;
@@ -69,7 +69,11 @@ impl PurePursuit {
 
 impl Controller for PurePursuit {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.law(t, state))
+        self.robot.saturate(self.unbounded(t, state))
+    }
+
+    fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
+        Some(self.unbounded(t, state))
     }
 
     fn reset(&mut self) {}

@@ -131,6 +131,9 @@ pub struct Metrics {
 pub struct ClosedLoop {
     /// One record per period; the last holds the final state (and repeats its command).
     pub steps: Vec<Step>,
+    /// With a reference, per step: its sample at the step's time (its final pose at rest after
+    /// its end) and the errors to it, [distance \[m\], |heading difference| \[rad\]].
+    pub tracked: Vec<(Sample, [f64; 2])>,
     /// Metrics against the reference and the goal.
     pub metrics: Metrics,
     /// Whether the run stopped early at the goal.
@@ -195,8 +198,18 @@ pub fn closed_loop(
         // The last period is shortened so that the run ends at `duration`.
         state = advance(&state, applied, options.period.min(options.duration - t));
     }
-    let metrics = metrics(&record, reference, goal, options);
-    Ok(ClosedLoop { steps: record, metrics, stopped_at_goal: stopped })
+    let tracked: Vec<(Sample, [f64; 2])> = match reference {
+        Some(reference) => record
+            .iter()
+            .map(|s| {
+                let r = reference_at(reference, s.t);
+                (r, tracking_errors(&s.state, &r))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    let metrics = metrics(&record, &tracked, goal, options);
+    Ok(ClosedLoop { steps: record, tracked, metrics, stopped_at_goal: stopped })
 }
 
 /// The distance \[m\] and the |wrapped heading difference| \[rad\] from a state to a reference
@@ -205,18 +218,12 @@ pub fn tracking_errors(state: &ExtendedState, reference: &Sample) -> [f64; 2] {
     pose_of_state(state).error_to(&pose_of(reference))
 }
 
-fn metrics(
-    steps: &[Step],
-    reference: Option<&dyn Trajectory>,
-    goal: Option<Pose>,
-    options: &ClosedLoopOptions,
-) -> Metrics {
+fn metrics(steps: &[Step], tracked: &[(Sample, [f64; 2])], goal: Option<Pose>, options: &ClosedLoopOptions) -> Metrics {
     let mut m = Metrics { time_to_goal: f64::NAN, ..Metrics::default() };
     let n = steps.len() as f64;
-    if let Some(reference) = reference {
+    if !tracked.is_empty() {
         let (mut sum_p, mut sum_h) = (0.0, 0.0);
-        for s in steps {
-            let [e, h] = tracking_errors(&s.state, &reference_at(reference, s.t));
+        for &(_, [e, h]) in tracked {
             sum_p += e * e;
             sum_h += h * h;
             m.max_position_error = m.max_position_error.max(e);
