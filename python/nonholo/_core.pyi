@@ -5,7 +5,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-class InvalidInputError(ValueError): ...
+class InvalidInputError(ValueError):
+    # Set on the core's errors only: the parameter, its value and what is allowed.
+    field: str
+    value: str
+    allowed: str
+
 class InfeasibleError(RuntimeError): ...
 
 class Trajectory:
