@@ -163,7 +163,7 @@ impl Navigator {
     /// (mode name, time \[s\], failure reason or None).
     fn status(&self) -> PyResult<(&'static str, f64, Option<String>)> {
         let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
-        Ok((navigator.mode().name(), navigator.time(), navigator.failure().map(str::to_owned)))
+        Ok((navigator.mode().name(), navigator.time(), navigator.failure().map(ToString::to_string)))
     }
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
@@ -192,7 +192,7 @@ impl Navigator {
             .iter()
             .map(|p| {
                 let points = rows(py, 2, p.grid_path.iter().flatten().copied().collect());
-                (p.t, p.reason.clone(), points, Trajectory { inner: (*p.reference).clone() })
+                (p.t, p.reason.to_string(), points, Trajectory { inner: (*p.reference).clone() })
             })
             .collect())
     }

@@ -367,6 +367,12 @@ impl SearchGrid {
         }
     }
 
+    /// The search grid of an occupancy grid: its free cells (unknown ones are blocked).
+    pub fn of(grid: &OccupancyGrid) -> Self {
+        let free: Vec<bool> = grid.cells().iter().map(|&c| c == super::Occupancy::Free).collect();
+        SearchGrid::new(&free, grid.width(), grid.height())
+    }
+
     /// Whether the padded cell (x, y) is free.
     #[inline(always)]
     fn free(&self, x: usize, y: usize) -> bool {
@@ -728,6 +734,12 @@ pub fn astar_many(free: &[bool], width: usize, height: usize, pairs: &[(Cell, Ce
 /// A* on `grid` (unknown cells are blocked) between world points; the error says whether the
 /// start or the goal is off the map or blocked, or the goal unreachable.
 pub fn astar(grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath> {
+    astar_on(&SearchGrid::of(grid), grid, start, goal)
+}
+
+/// [`astar`] with the search grid of `grid` made beforehand ([`SearchGrid::of`]), to plan on
+/// one map many times.
+pub fn astar_on(search: &SearchGrid, grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath> {
     let (x0, y0) = (grid.origin().x, grid.origin().y);
     let mut ends = [(0, 0); 2];
     for (k, (name, p)) in [("start", start), ("goal", goal)].into_iter().enumerate() {
@@ -755,8 +767,7 @@ pub fn astar(grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<Gr
         }
         ends[k] = cell;
     }
-    let free: Vec<bool> = grid.cells().iter().map(|&c| c == super::Occupancy::Free).collect();
-    astar_cells(&free, grid.width(), grid.height(), ends[0], ends[1]).ok_or_else(|| {
+    search.shortest_path(ends[0], ends[1]).ok_or_else(|| {
         Error::Infeasible(format!(
             "the goal ({:?}, {:?}) is unreachable from the start ({:?}, {:?}): no free path on the inflated map",
             goal[0], goal[1], start[0], start[1]

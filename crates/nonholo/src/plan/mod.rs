@@ -5,6 +5,6 @@ pub mod astar;
 pub mod grid;
 pub mod smooth;
 
-pub use astar::{astar, GridPath};
+pub use astar::{astar, astar_on, GridPath, SearchGrid};
 pub use grid::{Cell, Occupancy, OccupancyGrid, Thresholds};
 pub use smooth::{smooth_path, SplinePath};

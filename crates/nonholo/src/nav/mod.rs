@@ -9,22 +9,31 @@
 //! path's direction: a forward plan that starts behind the robot is otherwise tracked in
 //! reverse. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and
 //! the robot is at rest. The robot's actuators and noise are the simulator's [`Plant`].
+//!
+//! In parts: what it is asked ([`config`]: the task, robot, tracker and settings), where its
+//! grid paths come from ([`Planner`], A* by default, its search grids kept until the map
+//! changes), and which mode each period is in ([`supervise`], a pure function), with why it
+//! replans ([`Replan`]) and why a run fails ([`Failure`]).
+
+pub mod config;
+mod planner;
+mod supervisor;
 
 use std::sync::Arc;
 
-use crate::control::{
-    pose_of_state, reference_at, turn_in_place, AicardiGains, Controller, FlatnessGains, FlatnessTracker,
-    KanayamaGains, KanayamaTracker, LqrTracker, LqrWeights, Mode, MpcSettings, MpcTracker, PostureRegulator,
-    PurePursuit, PursuitSettings, TrackThenPark,
-};
-use crate::error::{finite, non_negative, positive, steps, Error, Result};
-use crate::geometry::{wrap_angle, Pose};
+pub use config::{NavConfig, Obstacle, Timing, TrackerSpec, FLATNESS_DAMPING};
+pub use planner::{AstarPlanner, Layer, Planner};
+pub use supervisor::{supervise, Failure, NavMode, Phase, Replan};
+
+use crate::control::{pose_of_state, reference_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark};
+use crate::error::{Error, Result};
+use crate::geometry::wrap_angle;
 use crate::model::{unicycle_step_exact, ExtendedState};
-use crate::path::{Path, Segment};
+use crate::path::Path;
 use crate::plan::smooth::first_collision;
-use crate::plan::{astar, smooth_path, OccupancyGrid, SplinePath};
-use crate::robot::{Robot, AT_REST};
-use crate::sim::{advance, Noise, Plant};
+use crate::plan::{smooth_path, OccupancyGrid, SplinePath};
+use crate::robot::AT_REST;
+use crate::sim::{advance, Plant};
 use crate::timing::{time_optimal, LectureRescaling, OptimalOptions, PhaseProfile, TimingLaw};
 use crate::trajectory::{PathTrajectory, Trajectory};
 
@@ -44,174 +53,13 @@ const LEAD: f64 = 0.5;
 /// The turn in place ends within this of the path's direction \[rad\].
 const TURN_TOLERANCE: f64 = 0.05;
 
-/// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
-/// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
-pub const FLATNESS_DAMPING: (f64, f64) = (1.0, 1.5);
-
-/// Which tracker follows the plan, with its settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum TrackerSpec {
-    /// Flatness-based feedback linearization.
-    Flatness(FlatnessGains),
-    /// Pure pursuit.
-    PurePursuit(PursuitSettings),
-    /// Time-varying LQR; the navigator schedules its gains at the control period.
-    Lqr(LqrWeights),
-    /// Kanayama's law.
-    Kanayama(KanayamaGains),
-    /// Linear time-varying MPC; its prediction step is its own.
-    Mpc(MpcSettings),
-}
-
-impl TrackerSpec {
-    /// The navigator's flatness gains: ζ and ω_n of [`FLATNESS_DAMPING`].
-    pub fn flatness_gains() -> FlatnessGains {
-        let (zeta, omega_n) = FLATNESS_DAMPING;
-        FlatnessGains::from_damping(zeta, omega_n).expect("the damping constants are valid")
-    }
-
-    /// The name a scenario uses for the tracker.
-    pub fn name(&self) -> &'static str {
-        match self {
-            TrackerSpec::Flatness(_) => "flatness",
-            TrackerSpec::PurePursuit(_) => "pure_pursuit",
-            TrackerSpec::Lqr(_) => "lqr",
-            TrackerSpec::Kanayama(_) => "kanayama",
-            TrackerSpec::Mpc(_) => "mpc",
-        }
-    }
-
-    /// Refuses bad settings before the run rather than at its first plan: builds the tracker
-    /// once, on a straight metre driven at half the speed bound.
-    pub fn check(&self, robot: &Robot) -> Result<()> {
-        let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 1.0)?);
-        let law = PhaseProfile::new(vec![0.0, 1.0], &[0.5 * robot.v_max; 2])?;
-        self.build(Arc::new(PathTrajectory::new(path, Arc::new(law))), robot).map(drop)
-    }
-
-    /// The tracker of `reference` for `robot`.
-    pub fn build(&self, reference: Arc<dyn Trajectory>, robot: &Robot) -> Result<Box<dyn Controller>> {
-        let robot = *robot;
-        Ok(match *self {
-            TrackerSpec::Flatness(gains) => Box::new(FlatnessTracker::new(reference, gains, robot)?),
-            TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings, robot)?),
-            TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights, robot)?),
-            TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains, robot)?),
-            TrackerSpec::Mpc(settings) => Box::new(MpcTracker::new(reference, settings, robot)?),
-        })
-    }
-}
-
-/// How the navigator times its plans.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Timing {
-    /// The time-optimal law under all four bounds, ending at rest.
-    #[default]
-    TimeOptimal,
-    /// The lecture's rescaling of the constant-speed law u̇ = v_max (the spline's parameter is
-    /// its chord length) to |V| ≤ v_max and |ω| ≤ omega_max; accelerations are not bounded, and
-    /// the reference ends moving: the posture regulator brings the robot to rest.
-    LectureRescaling,
-}
-
-impl Timing {
-    /// Every timing, in the order scenarios list them.
-    pub const ALL: [Timing; 2] = [Timing::TimeOptimal, Timing::LectureRescaling];
-
-    /// The name a scenario uses: `"optimal"` or `"lecture"`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Timing::TimeOptimal => "optimal",
-            Timing::LectureRescaling => "lecture",
-        }
-    }
-}
-
-/// An obstacle (a disc) that appears at time `t` \[s\].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Obstacle {
-    /// When it appears \[s\].
-    pub t: f64,
-    /// Centre x \[m\].
-    pub x: f64,
-    /// Centre y \[m\].
-    pub y: f64,
-    /// Radius \[m\].
-    pub radius: f64,
-}
-
-/// A navigation task.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NavConfig {
-    /// Start pose; the robot starts at rest.
-    pub start: Pose,
-    /// Goal pose.
-    pub goal: Pose,
-    /// The robot: the plans' timing bounds (within [`HEADROOM`]), the trackers' and the
-    /// actuators' limits, and its radius; obstacles are inflated by radius + margin.
-    pub robot: Robot,
-    /// Clearance kept beyond the robot's radius \[m\].
-    pub margin: f64,
-    /// How plans are timed.
-    pub timing: Timing,
-    /// The tracker.
-    pub tracker: TrackerSpec,
-    /// Gains of the posture regulator.
-    pub park: AicardiGains,
-    /// Control period \[s\].
-    pub period: f64,
-    /// Noise on the motion and on the state estimate.
-    pub noise: Noise,
-    /// Seed of the noise.
-    pub seed: u64,
-    /// Replan when the estimate strays this far from the plan \[m\].
-    pub replan_deviation: f64,
-    /// Done within (position \[m\], heading \[rad\]) of the goal, at rest.
-    pub goal_tolerance: [f64; 2],
-    /// Give up after this long \[s\].
-    pub max_time: f64,
-    /// Obstacles that appear during the run.
-    pub obstacles: Vec<Obstacle>,
-}
-
-/// The navigator's mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NavMode {
-    /// Planning (a tick where a plan is made).
-    Plan,
-    /// Turning in place to the direction of a plan made at rest, before tracking it.
-    Turn,
-    /// Tracking the plan.
-    Track,
-    /// Parking at the goal.
-    Park,
-    /// Parked within tolerance.
-    Done,
-    /// Stopped: no plan could be made, or time ran out.
-    Failed,
-}
-
-impl NavMode {
-    /// Lower-case name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            NavMode::Plan => "plan",
-            NavMode::Turn => "turn",
-            NavMode::Track => "track",
-            NavMode::Park => "park",
-            NavMode::Done => "done",
-            NavMode::Failed => "failed",
-        }
-    }
-}
-
 /// A plan the navigator made.
 #[derive(Clone)]
 pub struct NavPlan {
     /// When it was made \[s\].
     pub t: f64,
-    /// Why: "start", "strayed 0.31 m from the plan", "obstacle on the plan", "obstacle ahead".
-    pub reason: String,
+    /// Why it was made.
+    pub reason: Replan,
     /// The A* path (world points).
     pub grid_path: Vec<[f64; 2]>,
     /// The smooth path.
@@ -277,51 +125,31 @@ pub struct Navigator {
     state: ExtendedState,
     t: f64,
     plant: Plant,
+    planner: Box<dyn Planner>,
     controller: Option<(TrackThenPark, f64)>,
     /// The heading to turn to in place before the plan's reference starts.
     turn: Option<f64>,
-    pending: Option<String>,
+    pending: Option<Replan>,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
     steps: Vec<NavStep>,
     mode: NavMode,
-    failure: Option<String>,
+    failure: Option<Failure>,
 }
 
 impl Navigator {
-    /// A navigator on `map` for `config`; the start and goal must be in free space of the
-    /// inflated map.
-    pub fn new(map: OccupancyGrid, mut config: NavConfig) -> Result<Self> {
-        for (name, p) in [("start", config.start), ("goal", config.goal)] {
-            finite(&format!("{name}.x"), p.x)?;
-            finite(&format!("{name}.y"), p.y)?;
-            finite(&format!("{name}.theta"), p.theta)?;
-        }
-        config.robot.validate()?;
-        positive("v_max", config.robot.v_max, "m/s")?;
-        non_negative("margin", config.margin, "m")?;
-        positive("replan_deviation", config.replan_deviation, "m")?;
-        positive("goal_tolerance[0]", config.goal_tolerance[0], "m")?;
-        positive("goal_tolerance[1]", config.goal_tolerance[1], "rad")?;
-        positive("max_time", config.max_time, "s")?;
-        steps("period", config.period, config.max_time)?;
-        if config.period > config.max_time {
-            return Err(Error::invalid("period", config.period, format!("<= max_time={:?} [s]", config.max_time)));
-        }
+    /// A navigator on `map` for `config`, planning by A*; the start and goal must be in free
+    /// space of the inflated map.
+    pub fn new(map: OccupancyGrid, config: NavConfig) -> Result<Self> {
+        Navigator::with_planner(map, config, Box::new(AstarPlanner::default()))
+    }
+
+    /// [`Navigator::new`] with another planner.
+    pub fn with_planner(map: OccupancyGrid, mut config: NavConfig, planner: Box<dyn Planner>) -> Result<Self> {
+        config.validate()?;
         let plant = Plant::new(config.robot, config.period, config.noise, 0, config.seed, 0.0)?;
         if let TrackerSpec::Lqr(weights) = &mut config.tracker {
             weights.period = config.period;
-        }
-        if config.timing == Timing::LectureRescaling {
-            positive("omega_max", config.robot.omega_max, "rad/s")?;
-        }
-        config.tracker.check(&config.robot)?;
-        PostureRegulator::new(config.goal, config.park, config.robot)?;
-        for (i, o) in config.obstacles.iter().enumerate() {
-            non_negative(&format!("obstacles[{i}].t"), o.t, "s")?;
-            finite(&format!("obstacles[{i}].x"), o.x)?;
-            finite(&format!("obstacles[{i}].y"), o.y)?;
-            positive(&format!("obstacles[{i}].radius"), o.radius, "m")?;
         }
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
         let [inflated, footprint] = map.inflations([config.robot.radius + config.margin, config.robot.radius])?;
@@ -347,6 +175,7 @@ impl Navigator {
         let state = [config.start.x, config.start.y, config.start.theta, 0.0];
         Ok(Navigator {
             plant,
+            planner,
             config,
             map,
             inflated,
@@ -355,7 +184,7 @@ impl Navigator {
             t: 0.0,
             controller: None,
             turn: None,
-            pending: Some("start".into()),
+            pending: Some(Replan::Start),
             next_obstacle: 0,
             plans: Vec::new(),
             steps: Vec::new(),
@@ -375,8 +204,8 @@ impl Navigator {
     }
 
     /// Why the run failed, if it did.
-    pub fn failure(&self) -> Option<&str> {
-        self.failure.as_deref()
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
     }
 
     /// The plans made so far.
@@ -416,12 +245,16 @@ impl Navigator {
     }
 
     /// Plans from the estimate; on success the controller is replaced.
-    fn plan(&mut self, estimate: &ExtendedState, reason: String) -> Result<()> {
+    fn plan(&mut self, estimate: &ExtendedState, reason: Replan) -> Result<()> {
         let start = [estimate[0], estimate[1], estimate[2]];
         let goal = [self.config.goal.x, self.config.goal.y, self.config.goal.theta];
         // Near an obstacle (after a disturbance), plan on the map inflated by the radius only.
-        let grid = if self.inflated.is_free_at(start[0], start[1]) { &self.inflated } else { &self.footprint }.clone();
-        let grid_path = astar(&grid, [start[0], start[1]], [goal[0], goal[1]])?;
+        let (layer, grid) = if self.inflated.is_free_at(start[0], start[1]) {
+            (Layer::Inflated, &self.inflated)
+        } else {
+            (Layer::Footprint, &self.footprint)
+        };
+        let grid_path = self.planner.plan(layer, grid, [start[0], start[1]], [goal[0], goal[1]])?;
         let cells = || grid_path.cells.iter().map(|&c| grid.centre_of(c));
         let leaving = lead_direction([start[0], start[1]], cells());
         let at_rest = self.plant.previous().iter().all(|c| c.abs() < AT_REST);
@@ -429,13 +262,13 @@ impl Navigator {
         let start = [start[0], start[1], turn.unwrap_or(start[2])];
         // Where no spline arrives along the goal heading (a goal facing a wall), arrive along the
         // A* path: parking turns the robot to the goal heading.
-        let path =
-            match (smooth_path(&grid, &grid_path, start, goal), lead_direction([goal[0], goal[1]], cells().rev())) {
-                (Err(Error::Infeasible(_)), Some(back)) => {
-                    smooth_path(&grid, &grid_path, start, [goal[0], goal[1], back + std::f64::consts::PI])?
-                }
-                (path, _) => path?,
-            };
+        let path = match (smooth_path(grid, &grid_path, start, goal), lead_direction([goal[0], goal[1]], cells().rev()))
+        {
+            (Err(Error::Infeasible(_)), Some(back)) => {
+                smooth_path(grid, &grid_path, start, [goal[0], goal[1], back + std::f64::consts::PI])?
+            }
+            (path, _) => path?,
+        };
         let path = Arc::new(path);
         let robot = self.config.robot;
         let planned = robot.scaled(HEADROOM);
@@ -507,48 +340,49 @@ impl Navigator {
             self.map = self.map.with_disc(o.x, o.y, o.radius);
             match self.map.inflations([self.config.robot.radius + self.config.margin, self.config.robot.radius]) {
                 Ok([inflated, footprint]) => (self.inflated, self.footprint) = (inflated, footprint),
-                Err(e) => return self.fail(e.to_string()),
+                Err(e) => return self.fail(Failure::Map(e)),
             }
+            self.planner.invalidate();
             if self.plan_blocked() {
-                self.pending = Some("obstacle on the plan".into());
+                self.pending = Some(Replan::ObstacleOnPlan);
             }
         }
         let estimate = self.plant.measure(&self.state);
-        let mut mode = NavMode::Track;
+        let mut phase = Phase::default();
         if let Some(reason) = self.pending.take() {
-            if let Err(e) = self.plan(&estimate, reason) {
-                return self.fail(format!("planning at t={:.2} s failed: {e}", self.t));
+            if let Err(error) = self.plan(&estimate, reason) {
+                return self.fail(Failure::Planning { t: self.t, error });
             }
-            mode = NavMode::Plan;
+            phase.planned = true;
         }
-        let Some((controller, t0)) = self.controller.as_mut() else { return self.fail("no plan".into()) };
+        let Some((controller, t0)) = self.controller.as_mut() else {
+            unreachable!("the first period plans, and a failed plan ends the run")
+        };
         if let Some(heading) = self.turn {
             if wrap_angle(heading - estimate[2]).abs() <= TURN_TOLERANCE {
                 (self.turn, *t0) = (None, self.t);
             }
         }
         let local = self.t - *t0;
-        let (mut command, parking, parked) = match self.turn {
+        phase.turning = self.turn.is_some();
+        let (mut command, parked) = match self.turn {
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
                 let k2 = self.config.park.k2;
-                (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false, false)
+                (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false)
             }
-            None => (controller.command(local, &estimate), controller.mode() != Mode::Track, controller.parked()),
+            None => {
+                let command = controller.command(local, &estimate);
+                phase.parking = controller.mode() != Mode::Track;
+                (command, controller.parked())
+            }
         };
-        if mode != NavMode::Plan {
-            mode = match (self.turn, parking) {
-                (Some(_), _) => NavMode::Turn,
-                (None, true) => NavMode::Park,
-                (None, false) => NavMode::Track,
-            };
-        }
-        if mode == NavMode::Track {
+        if supervise(phase) == NavMode::Track {
             if let Some(plan) = self.plans.last() {
                 let r = reference_at(plan.reference.as_ref(), local);
                 let off = (estimate[0] - r.x).hypot(estimate[1] - r.y);
                 if off > self.config.replan_deviation {
-                    self.pending = Some(format!("strayed {off:.2} m from the plan"));
+                    self.pending = Some(Replan::Strayed(off));
                 }
             }
         }
@@ -556,13 +390,12 @@ impl Navigator {
             command[0] = 0.0;
             let last_plan = self.plans.last().map_or(f64::NEG_INFINITY, |p| p.t);
             if self.pending.is_none() && self.t - last_plan >= REPLAN_HOLD {
-                self.pending = Some("obstacle ahead".into());
+                self.pending = Some(Replan::ObstacleAhead);
             }
         }
         let actuation = self.plant.actuate(command);
-        if parked && self.plant.previous().iter().all(|c| c.abs() < AT_REST) {
-            mode = NavMode::Done;
-        }
+        phase.parked_at_rest = parked && self.plant.previous().iter().all(|c| c.abs() < AT_REST);
+        let mode = supervise(phase);
         let (limited, applied) = (actuation.limited, actuation.applied);
         self.steps.push(NavStep { t: self.t, state: self.state, estimate, command, limited, applied, mode });
         self.mode = mode;
@@ -572,13 +405,13 @@ impl Navigator {
         self.state = advance(&self.state, applied, self.config.period);
         self.t += self.config.period;
         if self.t > self.config.max_time {
-            return self.fail(format!("not parked after max_time={:?} s", self.config.max_time));
+            return self.fail(Failure::OutOfTime(self.config.max_time));
         }
         self.mode
     }
 
-    fn fail(&mut self, reason: String) -> NavMode {
-        self.failure = Some(reason);
+    fn fail(&mut self, failure: Failure) -> NavMode {
+        self.failure = Some(failure);
         self.mode = NavMode::Failed;
         let state = self.state;
         let zero = [0.0; 2];
@@ -606,43 +439,64 @@ impl Navigator {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
 
-    /// A bad gain is refused when the navigator is made, with the law's own message.
-    #[test]
-    fn tracker_settings_are_checked_before_the_run() {
-        let robot = Robot::default();
-        let bad = TrackerSpec::Kanayama(KanayamaGains { kx: -1.0, ..KanayamaGains::default() });
-        assert_eq!(bad.check(&robot).unwrap_err().to_string(), "kx=-1.0 must be finite and > 0");
-        let unbounded = Robot { omega_max: f64::INFINITY, ..robot };
-        let flatness = TrackerSpec::Flatness(FlatnessGains::default());
-        assert!(flatness
-            .check(&unbounded)
-            .unwrap_err()
-            .to_string()
-            .starts_with("omega_max=inf must be finite [rad/s]"));
-        for good in [flatness, TrackerSpec::Mpc(MpcSettings::default()), TrackerSpec::Lqr(LqrWeights::default())] {
-            good.check(&robot).unwrap();
+    use super::*;
+    use crate::control::AicardiGains;
+    use crate::geometry::Pose;
+    use crate::plan::{GridPath, Occupancy};
+    use crate::sim::Noise;
+    use crate::Robot;
+
+    /// A* behind a planner that counts what the navigator asks of it.
+    struct Counting {
+        inner: AstarPlanner,
+        plans: Arc<AtomicUsize>,
+        invalidations: Arc<AtomicUsize>,
+    }
+
+    impl Planner for Counting {
+        fn plan(&mut self, layer: Layer, grid: &OccupancyGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath> {
+            self.plans.fetch_add(1, Ordering::Relaxed);
+            self.inner.plan(layer, grid, start, goal)
+        }
+
+        fn invalidate(&mut self) {
+            self.invalidations.fetch_add(1, Ordering::Relaxed);
+            self.inner.invalidate();
         }
     }
 
-    /// The navigator's MPC commands within the robot's bounds: far behind a 0.8 m/s reference it
-    /// asks for the robot's 0.3 m/s.
+    /// The navigator plans through the planner it is given, once per plan it records, and tells
+    /// it when the map changes; the run parks with it.
     #[test]
-    fn the_mpc_tracker_takes_the_robots_bounds() {
-        let path: Arc<dyn Path> = Arc::new(Segment::new(0.0, 0.0, 0.0, 10.0).unwrap());
-        let law = PhaseProfile::new(vec![0.0, 10.0], &[0.8, 0.8]).unwrap();
-        let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(path, Arc::new(law)));
-        let robot = Robot {
-            v_max: 0.3,
-            omega_max: 0.5,
-            a_max: f64::INFINITY,
-            omega_dot_max: f64::INFINITY,
-            ..Robot::default()
+    fn a_planner_of_ones_own_stands_in_for_a_star() {
+        let map = OccupancyGrid::new(80, 40, 0.1, Pose::default(), vec![Occupancy::Free; 80 * 40]).unwrap();
+        let config = NavConfig {
+            start: Pose::new(1.0, 2.0, 0.0),
+            goal: Pose::new(7.0, 2.0, 0.0),
+            robot: Robot::default(),
+            margin: 0.05,
+            timing: Timing::TimeOptimal,
+            tracker: TrackerSpec::Flatness(TrackerSpec::flatness_gains()),
+            park: AicardiGains::default(),
+            period: 0.02,
+            noise: Noise::default(),
+            seed: 0,
+            replan_deviation: 0.3,
+            goal_tolerance: [0.05, 0.05],
+            max_time: 60.0,
+            obstacles: vec![Obstacle { t: 2.0, x: 4.5, y: 2.0, radius: 0.3 }],
         };
-        let mut tracker = TrackerSpec::Mpc(MpcSettings::default()).build(reference, &robot).unwrap();
-        let [v, omega] = tracker.command(1.0, &[-1.0, 0.2, 0.0, 0.3]);
-        assert!((v - 0.3).abs() < 1e-6, "V = {v}");
-        assert!(omega.abs() <= 0.5 + 1e-6, "ω = {omega}");
+        let (plans, invalidations) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+        let planner =
+            Counting { inner: AstarPlanner::default(), plans: plans.clone(), invalidations: invalidations.clone() };
+        let mut navigator = Navigator::with_planner(map, config, Box::new(planner)).unwrap();
+        assert_eq!(navigator.run_until(60.0), NavMode::Done, "{:?}", navigator.failure());
+        assert_eq!(plans.load(Ordering::Relaxed), navigator.plans().len());
+        assert_eq!(invalidations.load(Ordering::Relaxed), 1);
+        assert_eq!(navigator.plans()[0].reason, Replan::Start);
+        assert!(navigator.plans().len() >= 2, "the obstacle lies on the first plan");
+        assert_eq!(navigator.plans()[1].reason, Replan::ObstacleOnPlan);
     }
 }
