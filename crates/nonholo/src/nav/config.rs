@@ -118,7 +118,7 @@ pub struct NavConfig {
     pub start: Pose,
     /// Goal pose.
     pub goal: Pose,
-    /// The robot: the plans' timing bounds (within [`HEADROOM`]), the trackers' and the
+    /// The robot: the plans' timing bounds (within [`super::HEADROOM`]), the trackers' and the
     /// actuators' limits, and its radius; obstacles are inflated by radius + margin.
     pub robot: Robot,
     /// Clearance kept beyond the robot's radius \[m\].
