@@ -21,7 +21,7 @@ pub trait Planner: Send {
     fn invalidate(&mut self) {}
 }
 
-/// A* (see [`crate::plan::astar`]), keeping each layer's search grid until the map changes.
+/// A* (see [`crate::plan::astar()`]), keeping each layer's search grid until the map changes.
 #[derive(Default)]
 pub struct AstarPlanner {
     search: [Option<SearchGrid>; 2],
