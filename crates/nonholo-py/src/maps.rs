@@ -138,19 +138,11 @@ pub fn astar_cells<'py>(
     let (start, goal) = (cell("start", start)?, cell("goal", goal)?);
     let array = free.as_array();
     let (height, width) = (array.nrows(), array.ncols());
-    for (name, c) in [("start", start), ("goal", goal)] {
-        if c.0 >= width || c.1 >= height {
-            return Err(invalid(format!("{name}={c:?} must be a (column, row) inside the {width}x{height} grid")));
-        }
-        if !array[(c.1, c.0)] {
-            return Err(invalid(format!("{name}={c:?} must be a free cell")));
-        }
-    }
     let cells: std::borrow::Cow<[bool]> = match array.as_slice() {
         Some(slice) => slice.into(),
         None => array.iter().copied().collect::<Vec<bool>>().into(),
     };
-    let found = py.detach(|| nonholo::plan::astar::astar_cells(&cells, width, height, start, goal));
+    let found = py.detach(|| nonholo::plan::astar::astar_cells(&cells, width, height, start, goal)).map_err(to_py)?;
     Ok(found.map(|p| {
         let flat: Vec<u64> = p.cells.iter().flat_map(|&(c, r)| [c as u64, r as u64]).collect();
         let n = p.cells.len();
@@ -175,20 +167,10 @@ pub fn astar_cells_many<'py>(
     if queries.ncols() != 4 {
         return Err(invalid(format!("queries has shape {:?}, expected (n, 4)", queries.shape())));
     }
-    let mut pairs = Vec::with_capacity(queries.nrows());
-    for (i, q) in queries.rows().into_iter().enumerate() {
-        let (start, goal) = ((q[0] as usize, q[1] as usize), (q[2] as usize, q[3] as usize));
-        for (name, c) in [("start", start), ("goal", goal)] {
-            if c.0 >= width || c.1 >= height || !array[(c.1, c.0)] {
-                return Err(invalid(format!(
-                    "queries[{i}] {name}={c:?} must be a free cell inside the {width}x{height} grid"
-                )));
-            }
-        }
-        pairs.push((start, goal));
-    }
+    let pairs: Vec<_> =
+        queries.rows().into_iter().map(|q| ((q[0] as usize, q[1] as usize), (q[2] as usize, q[3] as usize))).collect();
     let cells: Vec<bool> = array.iter().copied().collect();
-    let results = py.detach(|| nonholo::plan::astar::astar_many(&cells, width, height, &pairs));
+    let results = py.detach(|| nonholo::plan::astar::astar_many(&cells, width, height, &pairs)).map_err(to_py)?;
     let costs: Vec<f64> = results.iter().map(|r| r.0.unwrap_or(f64::NAN)).collect();
     let expansions: Vec<u64> = results.iter().map(|r| r.1 as u64).collect();
     Ok((costs.into_pyarray(py), expansions.into_pyarray(py)))

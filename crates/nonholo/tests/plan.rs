@@ -55,7 +55,7 @@ fn checked_astar(
     goal: (usize, usize),
     case: usize,
 ) -> Option<GridPath> {
-    let path = match (dijkstra(free, w, h, start, goal), astar_cells(free, w, h, start, goal)) {
+    let path = match (dijkstra(free, w, h, start, goal), astar_cells(free, w, h, start, goal).unwrap()) {
         (None, None) => return None,
         (Some(cost), Some(path)) => {
             assert!((path.cost_cells - cost).abs() < 1e-9, "case {case}: {} vs {cost}", path.cost_cells);
@@ -200,9 +200,19 @@ fn astar_labels_an_ellipse_and_stays_optimal_when_a_wall_forces_the_path_out_of_
 }
 
 #[test]
-#[should_panic(expected = "goal (3, 1) outside the 3x2 grid")]
-fn astar_cells_panics_on_a_goal_outside_the_grid() {
-    astar_cells(&[true; 6], 3, 2, (0, 0), (3, 1));
+fn astar_cells_refuses_bad_ends_and_grids_by_name() {
+    let message = |r: nonholo::Result<Option<GridPath>>| r.unwrap_err().to_string();
+    assert_eq!(
+        message(astar_cells(&[true; 6], 3, 2, (0, 0), (3, 1))),
+        "goal=(3, 1) must be a (column, row) inside the 3x2 grid"
+    );
+    let walled = [true, false, true, true, true, true];
+    assert_eq!(message(astar_cells(&walled, 3, 2, (1, 0), (2, 1))), "start=(1, 0) must be a free cell");
+    assert_eq!(
+        message(astar_cells(&[true; 5], 3, 2, (0, 0), (1, 1))),
+        "free=5 cells must be width x height = 3x2 cells"
+    );
+    assert_eq!(message(astar_cells(&[], usize::MAX, 2, (0, 0), (1, 1))).split('=').next(), Some("free"));
 }
 
 #[test]
@@ -221,7 +231,7 @@ fn astar_finds_an_enclosed_goal_unreachable_after_labelling() {
     }
     free[0] = true;
     assert_eq!(dijkstra(&free, w, w, (0, 0), goal), None);
-    assert_eq!(astar_cells(&free, w, w, (0, 0), goal), None);
+    assert_eq!(astar_cells(&free, w, w, (0, 0), goal), Ok(None));
 }
 
 #[test]
@@ -231,7 +241,7 @@ fn astar_on_open_grids_is_the_octile_distance_at_every_word_boundary() {
     for (w, h) in [(1, 1), (1, 70), (70, 1), (62, 63), (63, 62), (64, 65), (65, 66), (66, 64), (127, 129)] {
         let free = vec![true; w * h];
         for (start, goal) in [((0, 0), (w - 1, h - 1)), ((w - 1, 0), (0, h - 1)), ((w / 2, h - 1), (w - 1, 0))] {
-            let path = astar_cells(&free, w, h, start, goal).unwrap();
+            let path = astar_cells(&free, w, h, start, goal).unwrap().unwrap();
             let (dx, dy) = (start.0.abs_diff(goal.0) as f64, start.1.abs_diff(goal.1) as f64);
             let octile = dx.max(dy) + (2f64.sqrt() - 1.0) * dx.min(dy);
             assert!((path.cost_cells - octile).abs() < 1e-9, "{w}x{h} {start:?}->{goal:?}: {}", path.cost_cells);
