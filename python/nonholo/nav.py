@@ -102,7 +102,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             last_report = time.monotonic()
     mode, _, failure = navigator.status()
     record = navigator.record()
-    plans = tuple(Plan(t, reason, points, Trajectory(reference)) for t, reason, points, reference in navigator.plans())
+    plans = tuple(Plan(p["t"], p["reason"], p["grid_path"], Trajectory(p["reference"])) for p in navigator.plans())
     return NavResult(
         scenario=s,
         t=record["t"],
@@ -116,5 +116,5 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,
         failure=failure,
-        summary=dict(navigator.metrics()),
+        summary=navigator.metrics(),
     )

@@ -3,7 +3,7 @@
 use std::sync::Mutex;
 
 use nonholo::{control, nav};
-use numpy::{IntoPyArray, PyArray2};
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -183,32 +183,40 @@ impl Navigator {
         Ok(out)
     }
 
-    /// The plans: (time \[s\], reason, A* points (n, 2), reference) each.
-    #[allow(clippy::type_complexity)]
-    fn plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<(f64, String, Bound<'py, PyArray2<f64>>, Trajectory)>> {
+    /// The plans, each named: t \[s\], reason, grid_path (n, 2) A* points \[m\], reference.
+    fn plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
-        Ok(navigator
+        navigator
             .plans()
             .iter()
             .map(|p| {
-                let points = rows(py, 2, p.grid_path.iter().flatten().copied().collect());
-                (p.t, p.reason.to_string(), points, Trajectory { inner: (*p.reference).clone() })
+                let plan = PyDict::new(py);
+                plan.set_item("t", p.t)?;
+                plan.set_item("reason", p.reason.to_string())?;
+                plan.set_item("grid_path", rows(py, 2, p.grid_path.iter().flatten().copied().collect()))?;
+                plan.set_item("reference", Trajectory { inner: (*p.reference).clone() })?;
+                Ok(plan)
             })
-            .collect())
+            .collect()
     }
 
-    /// Summary numbers of the run: (name, value) pairs.
-    fn metrics(&self) -> PyResult<Vec<(&'static str, f64)>> {
+    /// Summary numbers of the run, named: time \[s\], final errors \[m, rad\], driven length
+    /// \[m\], time tracking and parking \[s\].
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
         let m = navigator.metrics();
-        Ok(vec![
+        let out = PyDict::new(py);
+        for (name, value) in [
             ("time", navigator.time()),
             ("final_position_error", m.final_position_error),
             ("final_heading_error", m.final_heading_error),
             ("driven_length", m.driven_length),
             ("time_tracking", m.time_tracking),
             ("time_parking", m.time_parking),
-        ])
+        ] {
+            out.set_item(name, value)?;
+        }
+        Ok(out)
     }
 
     /// The map as it is now, with the obstacles that appeared.
