@@ -108,6 +108,7 @@ def main() -> None:
         "lqr": nh.LqrTracker(plan, robot=ROBOT),
         "kanayama": nh.KanayamaTracker(plan, robot=ROBOT),
         "mpc": nh.MpcTracker(plan, robot=ROBOT),
+        "mpc, no rate bounds": nh.MpcTracker(plan, robot=ROBOT.replace(a_max=math.inf, omega_dot_max=math.inf)),
         "posture (Aicardi)": nh.PostureRegulator((5, 5, -math.pi / 2), robot=ROBOT),
     }
     baselines = {"flatness": PythonFlatness(), "kanayama": PythonKanayama()}
@@ -122,7 +123,7 @@ def main() -> None:
         "|---|---:|---:|---:|---:|",
     ]
     for name, controller in python_side.items():
-        calls = 200 if name == "mpc" else CALLS
+        calls = 200 if name.startswith("mpc") else CALLS
         from_python = per_call(controller.command, calls)
         baseline = per_call(baselines[name].command) if name in baselines else math.nan
         ratio = f"{baseline / from_python:.1f}×" if name in baselines else "—"

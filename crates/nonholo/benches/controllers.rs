@@ -37,6 +37,7 @@ fn main() {
     let goal = Pose::new(5.0, 5.0, -PI / 2.0);
     // The robot of the Python suite (nonholo.suite.ROBOT).
     let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, ..Robot::default() };
+    let free_rates = Robot { a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, ..robot };
     let r = || reference.clone();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
         ("flatness", Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap())),
@@ -44,12 +45,13 @@ fn main() {
         ("lqr", Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap())),
         ("kanayama", Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap())),
         ("mpc", Box::new(MpcTracker::new(r(), MpcSettings::default(), robot).unwrap())),
+        ("mpc, no rate bounds", Box::new(MpcTracker::new(r(), MpcSettings::default(), free_rates).unwrap())),
         ("posture (Aicardi)", Box::new(PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap())),
     ];
     println!("| controller | native ns/call |");
     println!("|---|---:|");
     for (name, controller) in controllers.iter_mut() {
-        let calls = if *name == "mpc" { 200 } else { 20_000 };
+        let calls = if name.starts_with("mpc") { 200 } else { 20_000 };
         println!("| {name} | {:.0} |", 1e9 * per_call(controller.as_mut(), duration, calls));
     }
 }
