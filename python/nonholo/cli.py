@@ -178,10 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", nargs=4, type=float, default=list(LECTURE_START), metavar=("X", "Y", "THETA", "V"))
     p.add_argument("--goal", nargs=4, type=float, default=list(LECTURE_GOAL), metavar=("X", "Y", "THETA", "V"))
     p.add_argument("--tf", type=float, default=LECTURE_TF, help=f"final time of the flat plan [s] (default {LECTURE_TF:g})")
-    p.add_argument("--v-max", type=float, default=0.5, help="speed bound [m/s] (default 0.5)")
-    p.add_argument("--omega-max", type=float, default=1.0, help="turn-rate bound [rad/s] (default 1)")
-    p.add_argument("--a-max", type=float, default=0.5, help="acceleration bound [m/s^2] (default 0.5)")
-    p.add_argument("--omega-dot-max", type=float, default=2.0, help="turn-acceleration bound [rad/s^2] (default 2)")
+    robot = Robot()  # the core's defaults
+    p.add_argument("--v-max", type=float, default=robot.v_max, help=f"speed bound [m/s] (default {robot.v_max:g})")
+    p.add_argument("--omega-max", type=float, default=robot.omega_max,
+                   help=f"turn-rate bound [rad/s] (default {robot.omega_max:g})")
+    p.add_argument("--a-max", type=float, default=robot.a_max,
+                   help=f"acceleration bound [m/s^2] (default {robot.a_max:g})")
+    p.add_argument("--omega-dot-max", type=float, default=robot.omega_dot_max,
+                   help=f"turn-acceleration bound [rad/s^2] (default {robot.omega_dot_max:g})")
     p.add_argument("--timing", choices=TIMINGS, default="optimal",
                    help="the reference that is run and written: time-optimal (default) or the lecture's rescaling")
     p.add_argument("--dt", type=float, default=0.01, help="step of the open-loop run and the CSV [s]")
