@@ -1,11 +1,13 @@
 //! Controllers: the trackers, the posture regulator, track-then-park, and controllers
 //! written in Python.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use nonholo::control;
 use numpy::IntoPyArray;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::sync::MutexExt;
 
 use crate::convert::{count, finite, finite_each, fixed, invalid, pose, rows, to_py, ArrayPair, Q_LAYOUT, R_LAYOUT};
 use crate::model::Robot;
@@ -23,16 +25,22 @@ impl Controller {
         Controller { inner: Mutex::new(Some(Box::new(controller))) }
     }
 
-    pub fn take(&self) -> PyResult<Box<dyn control::Controller>> {
+    /// The controller, locked; a thread that waits for it releases the GIL meanwhile (the
+    /// holder may be a `simulate` running without the GIL).
+    fn lock<'a>(&'a self, py: Python<'_>) -> PyResult<MutexGuard<'a, Option<Box<dyn control::Controller>>>> {
         self.inner
-            .lock()
-            .map_err(|_| invalid("the controller is unusable after a panic".into()))?
+            .lock_py_attached(py)
+            .map_err(|_| PyRuntimeError::new_err("the controller is unusable: a call on it panicked; build a new one"))
+    }
+
+    pub fn take(&self, py: Python<'_>) -> PyResult<Box<dyn control::Controller>> {
+        self.lock(py)?
             .take()
             .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))
     }
 
-    pub fn with<R>(&self, f: impl FnOnce(&mut dyn control::Controller) -> R) -> PyResult<R> {
-        let mut guard = self.inner.lock().map_err(|_| invalid("the controller is unusable after a panic".into()))?;
+    pub fn with<R>(&self, py: Python<'_>, f: impl FnOnce(&mut dyn control::Controller) -> R) -> PyResult<R> {
+        let mut guard = self.lock(py)?;
         let controller = guard
             .as_mut()
             .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))?;
@@ -43,37 +51,37 @@ impl Controller {
 #[pymethods]
 impl Controller {
     /// The command (V [m/s], ω [rad/s]) at time t \[s\] for the measured [x, y, θ, V].
-    fn command(&self, t: f64, state: Vec<f64>) -> PyResult<[f64; 2]> {
+    fn command(&self, py: Python<'_>, t: f64, state: Vec<f64>) -> PyResult<[f64; 2]> {
         let state: [f64; 4] = fixed("state", state, "[x, y, theta, v]")?;
         finite([("t", t)])?;
         finite_each("state", &state)?;
-        self.with(|c| c.command(t, &state))
+        self.with(py, |c| c.command(t, &state))
     }
 
     /// The law at (t, state) before the robot's bounds: (V, ω), or (a, ω) for the flatness
     /// tracker; None for a controller whose command depends on its earlier ones.
-    fn law(&self, t: f64, state: Vec<f64>) -> PyResult<Option<[f64; 2]>> {
+    fn law(&self, py: Python<'_>, t: f64, state: Vec<f64>) -> PyResult<Option<[f64; 2]>> {
         let state: [f64; 4] = fixed("state", state, "[x, y, theta, v]")?;
         finite([("t", t)])?;
         finite_each("state", &state)?;
-        self.with(|c| c.law(t, &state))
+        self.with(py, |c| c.law(t, &state))
     }
 
     /// Forgets the controller's internal state.
-    fn reset(&self) -> PyResult<()> {
-        self.with(|c| c.reset())
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        self.with(py, |c| c.reset())
     }
 
     /// The robot it was built for.
     #[getter]
-    fn robot(&self) -> PyResult<Robot> {
-        self.with(|c| Robot { inner: *c.robot() })
+    fn robot(&self, py: Python<'_>) -> PyResult<Robot> {
+        self.with(py, |c| Robot { inner: *c.robot() })
     }
 
     /// Its phase: 'track', 'park' or 'align'.
     #[getter]
-    fn mode(&self) -> PyResult<&'static str> {
-        self.with(|c| c.mode().name())
+    fn mode(&self, py: Python<'_>) -> PyResult<&'static str> {
+        self.with(py, |c| c.mode().name())
     }
 }
 
@@ -236,6 +244,7 @@ pub fn posture_lyapunov<'py>(
 #[pyo3(signature = (tracker, park_goal, *, k1, k2, k3, reference_end, handover_time, handover_radius, tolerance))]
 #[allow(clippy::too_many_arguments)]
 pub fn track_then_park(
+    py: Python<'_>,
     tracker: &Controller,
     park_goal: Vec<f64>,
     k1: f64,
@@ -248,7 +257,7 @@ pub fn track_then_park(
 ) -> PyResult<Controller> {
     let tolerance = fixed("tolerance", tolerance, "[position, heading]")?;
     let goal = pose(park_goal, "goal")?;
-    let tracker = tracker.take()?;
+    let tracker = tracker.take(py)?;
     let park =
         control::PostureRegulator::new(goal, control::AicardiGains { k1, k2, k3 }, *tracker.robot()).map_err(to_py)?;
     let switch = control::TrackThenPark::new(tracker, park, reference_end, handover_time, handover_radius, tolerance)

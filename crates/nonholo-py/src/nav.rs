@@ -1,10 +1,12 @@
 //! The see-think-act navigator.
 
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
 use nonholo::{control, nav};
 use numpy::IntoPyArray;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::sync::MutexExt;
 use pyo3::types::PyDict;
 
 use crate::convert::{count, fixed, invalid, noise, pose, rows, to_py, Q_LAYOUT, R_LAYOUT};
@@ -106,6 +108,16 @@ impl TrackerSpec {
     }
 }
 
+impl Navigator {
+    /// The navigator, locked; a thread that waits for it releases the GIL meanwhile (the holder
+    /// may be a `run_until` running without the GIL).
+    fn lock<'a>(&'a self, py: Python<'_>) -> PyResult<MutexGuard<'a, nav::Navigator>> {
+        self.inner
+            .lock_py_attached(py)
+            .map_err(|_| PyRuntimeError::new_err("the navigator is unusable: a call on it panicked"))
+    }
+}
+
 #[pymethods]
 impl Navigator {
     #[new]
@@ -155,21 +167,21 @@ impl Navigator {
 
     /// Steps until time t \[s\] or the end; returns the mode's name.
     fn run_until(&self, py: Python<'_>, t: f64) -> PyResult<&'static str> {
-        let mut navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let mut navigator = self.lock(py)?;
         let navigator: &mut nav::Navigator = &mut navigator;
         Ok(py.detach(|| navigator.run_until(t)).name())
     }
 
     /// (mode name, time \[s\], failure reason or None).
-    fn status(&self) -> PyResult<(&'static str, f64, Option<String>)> {
-        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+    fn status(&self, py: Python<'_>) -> PyResult<(&'static str, f64, Option<String>)> {
+        let navigator = self.lock(py)?;
         Ok((navigator.mode().name(), navigator.time(), navigator.failure().map(ToString::to_string)))
     }
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
     /// modes (n,).
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let navigator = self.lock(py)?;
         let steps = navigator.steps();
         let column = |f: &dyn Fn(&nav::NavStep) -> Vec<f64>, width| rows(py, width, steps.iter().flat_map(f).collect());
         let out = PyDict::new(py);
@@ -185,7 +197,7 @@ impl Navigator {
 
     /// The plans, each named: t \[s\], reason, grid_path (n, 2) A* points \[m\], reference.
     fn plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let navigator = self.lock(py)?;
         navigator
             .plans()
             .iter()
@@ -203,7 +215,7 @@ impl Navigator {
     /// Summary numbers of the run, named: time \[s\], final errors \[m, rad\], driven length
     /// \[m\], time tracking and parking \[s\].
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+        let navigator = self.lock(py)?;
         let m = navigator.metrics();
         let out = PyDict::new(py);
         for (name, value) in [
@@ -220,8 +232,8 @@ impl Navigator {
     }
 
     /// The map as it is now, with the obstacles that appeared.
-    fn map(&self) -> PyResult<OccupancyGrid> {
-        let navigator = self.inner.lock().map_err(|_| invalid("the navigator is unusable after a panic".into()))?;
+    fn map(&self, py: Python<'_>) -> PyResult<OccupancyGrid> {
+        let navigator = self.lock(py)?;
         Ok(OccupancyGrid { inner: navigator.map().clone() })
     }
 }

@@ -46,7 +46,7 @@ pub fn simulate<'py>(
     let goal = goal.map(|g| pose(g, "goal")).transpose()?;
     let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
     let run = if let Ok(native) = controller.cast::<Controller>() {
-        native.borrow().with(|inner| {
+        native.borrow().with(py, |inner| {
             if let Some(robot) = robot.filter(|r| r.inner != *inner.robot()) {
                 let own = Robot { inner: *inner.robot() };
                 return Err(invalid(format!(

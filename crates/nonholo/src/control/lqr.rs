@@ -9,7 +9,7 @@
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
 
 use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -63,8 +63,11 @@ impl LqrTracker {
             gain(&format!("r[{i}]"), r)?;
         }
         let period = weights.period;
-        let q = Matrix3::from_diagonal(&Vector3::from(weights.q));
-        let r = Matrix2::new(weights.r[0], 0.0, 0.0, weights.r[1]);
+        // The gains depend on Q and R only up to a common factor: scaled so that the largest
+        // weight is 1, weights near the ends of the floats give the same gains without overflow.
+        let scale = weights.q.iter().chain(&weights.r).fold(0.0f64, |m, &w| m.max(w));
+        let q = Matrix3::from_diagonal(&Vector3::from(weights.q.map(|w| w / scale)));
+        let r = Matrix2::new(weights.r[0] / scale, 0.0, 0.0, weights.r[1] / scale);
         let steps = crate::error::steps("period", period, reference.duration())? + 1;
         let mut gains = vec![Matrix2x3::zeros(); steps];
         let mut p = q;
@@ -77,6 +80,16 @@ impl LqrTracker {
             p = q + a.transpose() * p * (a - b * k_gain);
             p = 0.5 * (p + p.transpose());
             gains[k] = k_gain;
+        }
+        if let Some(k) = gains.iter().position(|g| !g.iter().all(|v| v.is_finite())) {
+            return Err(Error::InvalidInput {
+                name: "q, r".into(),
+                value: format!("{:?}, {:?}", weights.q, weights.r),
+                allowed: format!(
+                    "weights whose ratios give finite gains (the gain at t={:?} s is not finite)",
+                    k as f64 * period
+                ),
+            });
         }
         Ok(LqrTracker { reference, period, gains, robot })
     }

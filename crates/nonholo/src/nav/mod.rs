@@ -377,6 +377,9 @@ impl Navigator {
                 (command, controller.parked())
             }
         };
+        if !command.iter().all(|c| c.is_finite()) {
+            return self.fail(Failure::Controller { t: self.t, command });
+        }
         if supervise(phase) == NavMode::Track {
             if let Some(plan) = self.plans.last() {
                 let r = reference_at(plan.reference.as_ref(), local);

@@ -98,6 +98,13 @@ pub enum Failure {
     Map(Error),
     /// Not parked after `max_time` \[s\].
     OutOfTime(f64),
+    /// The tracker returned a non-finite command at time `t` \[s\].
+    Controller {
+        /// When \[s\].
+        t: f64,
+        /// The command.
+        command: [f64; 2],
+    },
 }
 
 impl fmt::Display for Failure {
@@ -106,6 +113,9 @@ impl fmt::Display for Failure {
             Failure::Planning { t, error } => write!(f, "planning at t={t:.2} s failed: {error}"),
             Failure::Map(error) => write!(f, "{error}"),
             Failure::OutOfTime(max_time) => write!(f, "not parked after max_time={max_time:?} s"),
+            Failure::Controller { t, command } => {
+                write!(f, "the controller returned a non-finite command {command:?} at t={t:.2} s")
+            }
         }
     }
 }
