@@ -59,3 +59,30 @@ def test_a_controller_busy_in_a_simulation_makes_the_other_thread_wait(probe):
 def test_a_navigator_busy_running_makes_the_other_thread_wait():
     result = run(BUSY_NAVIGATOR)
     assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr
+
+
+def test_long_native_calls_release_the_gil_so_two_threads_run_side_by_side():
+    # The lecture's rescaling on a fine clock table takes a few hundred ms: two threads run two
+    # of them in about the time of one (held under the GIL they would take twice as long).
+    import threading
+    import time
+
+    import nonholo as nh
+
+    plan = nh.plan_flat(nh.LECTURE_START, nh.LECTURE_GOAL, nh.LECTURE_TF)
+
+    def call():
+        plan.rescaled(v_max=0.5, omega_max=1.0, grid=1_000_000)
+
+    def elapsed(threads: int) -> float:
+        workers = [threading.Thread(target=call) for _ in range(threads)]
+        start = time.perf_counter()
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        return time.perf_counter() - start
+
+    call()
+    one, two = min(elapsed(1) for _ in range(3)), min(elapsed(2) for _ in range(3))
+    assert two < 1.5 * one, (one, two)

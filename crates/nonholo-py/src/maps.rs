@@ -88,8 +88,8 @@ impl OccupancyGrid {
     }
 
     /// The grid with cells within `radius` \[m\] of a blocked cell blocked.
-    fn inflated(&self, radius: f64) -> PyResult<OccupancyGrid> {
-        Ok(OccupancyGrid { inner: self.inner.inflated(radius).map_err(to_py)? })
+    fn inflated(&self, py: Python<'_>, radius: f64) -> PyResult<OccupancyGrid> {
+        Ok(OccupancyGrid { inner: py.detach(|| self.inner.inflated(radius)).map_err(to_py)? })
     }
 
     /// The (column, row) of world point (x, y), or None off the map.

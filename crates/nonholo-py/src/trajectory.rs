@@ -41,16 +41,16 @@ impl Trajectory {
 
     /// Samples at 0, dt, 2dt, … and the final time: array (n, 11).
     fn table<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let samples = self.inner.table(dt).map_err(to_py)?;
+        let samples = py.detach(|| self.inner.table(dt)).map_err(to_py)?;
         Ok(samples_to_array(py, &samples))
     }
 
     /// The same path under the lecture's rescaling to |V| ≤ v_max, |ω| ≤ omega_max.
     #[pyo3(signature = (*, v_max, omega_max, grid))]
-    fn rescaled(&self, v_max: f64, omega_max: f64, grid: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
+    fn rescaled(&self, py: Python<'_>, v_max: f64, omega_max: f64, grid: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
         let grid = count("grid", grid)?;
-        let law = LectureRescaling::new(self.inner.path().clone(), self.inner.law().clone(), v_max, omega_max, grid)
-            .map_err(to_py)?;
+        let (path, law) = (self.inner.path().clone(), self.inner.law().clone());
+        let law = py.detach(|| LectureRescaling::new(path, law, v_max, omega_max, grid)).map_err(to_py)?;
         Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
     }
 
