@@ -4,6 +4,7 @@ typed error naming the parameter."""
 import math
 
 import nonholo as nh
+import numpy as np
 import pytest
 from nonholo.nav import navigate
 from nonholo.scenario import parse_scenario
@@ -26,3 +27,38 @@ def test_a_scenario_with_huge_lqr_weights_runs_instead_of_panicking(tmp_path):
             '[controller]\nkind = "lqr"\nq = [1e300, 1e300, 1e300]\n')
     result = navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
     assert result.status == "done", result.failure
+
+
+class ThreeValues:
+    def command(self, t, state):
+        return 1.0, 2.0, 3.0
+
+    def reset(self):
+        pass
+
+
+LINE = nh.line((0.0, 0.0, 0.0), length=2.0, speed=0.5)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: nh.plan_flat(("a", 0, 0, 0.5), (5, 5, 0, 0.5), 10.0), "start[0]='a' must be a number"),
+        (lambda: nh.plan_flat((0, 0, 0, 0.5), (5, 5, 0, 0.5), "10"), "tf='10' must be a number"),
+        (lambda: nh.line([], length=1.0, speed=1.0), "start=[] must be 3 numbers (x, y, theta)"),
+        (lambda: nh.circle(np.int64(3), radius=1.0, speed=1.0), "center=np.int64(3) must be 2 numbers (x, y)"),
+        (lambda: nh.simulate(nh.KanayamaTracker(LINE)), "initial=None must be a state (x, y, theta, v) when there is "
+                                                        "no reference"),
+        (lambda: nh.simulate(ThreeValues(), initial=(0, 0, 0, 0), duration=1.0),
+         "command(t, state) of the Python controller returned (1.0, 2.0, 3.0); it must return two numbers (v, omega)"),
+        (lambda: nh.PostureRegulator("1.0"), "goal='1.0' must be a sequence of numbers"),
+        (lambda: LINE.sample("abc"), "t='abc' must be a number or a 1-D array of times [s]"),
+        (lambda: nh.KanayamaTracker(LINE).command(0.0, (0, 0, None, 0)), "state[2]=None must be a number"),
+        (lambda: nh.simulate(nh.KanayamaTracker(LINE), reference=LINE, input_noise=(0.1, "x")),
+         "input_noise[1]='x' must be a number"),
+    ],
+)
+def test_bad_python_arguments_name_the_parameter(call, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        call()
+    assert str(info.value) == message

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
+from nonholo._args import number, numbers
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
 from nonholo.trajectory import Trajectory
@@ -50,7 +51,7 @@ class Controller:
 
     def command(self, t: float, state: Sequence[float]) -> tuple[float, float]:
         """The command (V [m/s], ω [rad/s]) at time ``t`` [s] for the measured (x, y, θ, V)."""
-        v, omega = self._native.command(float(t), [float(s) for s in state])
+        v, omega = self._native.command(number("t", t), numbers("state", state))
         return v, omega
 
     def law(self, t: float, state: Sequence[float]) -> tuple[float, float] | None:
@@ -58,7 +59,7 @@ class Controller:
         the robot's bounds: (V, ω), or (a [m/s²], ω) for the flatness tracker (it integrates
         a into its speed command); None for the MPC and the switch (their command depends on
         their earlier ones)."""
-        law = self._native.law(float(t), [float(s) for s in state])
+        law = self._native.law(number("t", t), numbers("state", state))
         return None if law is None else (law[0], law[1])
 
     def reset(self) -> None:
@@ -92,11 +93,11 @@ class FlatnessTracker(Controller):
         cls, reference: Trajectory, *, zeta: float, omega_n: float, robot: Robot | None = None
     ) -> FlatnessTracker:
         """Both axes with damping ratio ζ and natural frequency ω_n [rad/s]: k_p = ω_n², k_d = 2ζω_n."""
-        kp, kd = _core.flatness_gains_from_damping(zeta=float(zeta), omega_n=float(omega_n))
+        kp, kd = _core.flatness_gains_from_damping(zeta=number("zeta", zeta), omega_n=number("omega_n", omega_n))
         return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, robot=robot)
 
     def _build(self) -> _core.Controller:
-        gains = {k: float(v) for k, v in self.gains.items()}
+        gains = {k: number(k, v) for k, v in self.gains.items()}
         return _core.flatness_tracker(self.reference._core, self.robot, **gains)
 
 
@@ -111,7 +112,7 @@ class PurePursuit(Controller):
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.pure_pursuit(self.reference._core, self.robot, **{k: float(v) for k, v in self.settings.items()})
+        return _core.pure_pursuit(self.reference._core, self.robot, **{k: number(k, v) for k, v in self.settings.items()})
 
 
 class LqrTracker(Controller):
@@ -123,13 +124,13 @@ class LqrTracker(Controller):
         self, reference: Trajectory, *, q: Sequence[float] = (10.0, 10.0, 1.0), r: Sequence[float] = (1.0, 1.0),
         period: float = 0.02, robot: Robot | None = None,
     ) -> None:
-        self.reference, self.q, self.r, self.period = _checked_reference(reference), tuple(q), tuple(r), period
+        self.reference, self.q, self.r, self.period = _checked_reference(reference), q, r, period
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
         return _core.lqr_tracker(
-            self.reference._core, self.robot, q=[float(v) for v in self.q], r=[float(v) for v in self.r],
-            period=float(self.period),
+            self.reference._core, self.robot, q=numbers("q", self.q), r=numbers("r", self.r),
+            period=number("period", self.period),
         )
 
 
@@ -143,7 +144,7 @@ class KanayamaTracker(Controller):
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.kanayama_tracker(self.reference._core, self.robot, **{k: float(v) for k, v in self.gains.items()})
+        return _core.kanayama_tracker(self.reference._core, self.robot, **{k: number(k, v) for k, v in self.gains.items()})
 
 
 class MpcTracker(Controller):
@@ -156,14 +157,14 @@ class MpcTracker(Controller):
         r: Sequence[float] = (0.1, 0.1), robot: Robot | None = None,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=tuple(q), r=tuple(r))
+        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r)
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
         s = self.settings
         return _core.mpc_tracker(
-            self.reference._core, self.robot, horizon=s["horizon"], period=float(s["period"]),
-            q=[float(v) for v in s["q"]], r=[float(v) for v in s["r"]],
+            self.reference._core, self.robot, horizon=s["horizon"], period=number("period", s["period"]),
+            q=numbers("q", s["q"]), r=numbers("r", s["r"]),
         )
 
 
@@ -174,22 +175,22 @@ class PostureRegulator(Controller):
 
     def __init__(self, goal: Sequence[float], *, k1: float = 0.8, k2: float = 1.5, k3: float = 1.0,
                  robot: Robot | None = None) -> None:
-        self.goal, self.gains = tuple(float(g) for g in goal), dict(k1=k1, k2=k2, k3=k3)
+        self.goal, self.gains = tuple(numbers("goal", goal)), dict(k1=k1, k2=k2, k3=k3)
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.posture_regulator(list(self.goal), self.robot, **{k: float(v) for k, v in self.gains.items()})
+        return _core.posture_regulator(list(self.goal), self.robot, **{k: number(k, v) for k, v in self.gains.items()})
 
     def lyapunov(self, states: ArrayLike) -> NDArray[np.float64]:
         """L = ½ρ² + ½(α² + k3 δ²) at states (n, ≥3)."""
         values, _ = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
-                                           **{k: float(v) for k, v in self.gains.items()})
+                                           **{k: number(k, v) for k, v in self.gains.items()})
         return values
 
     def polar(self, states: ArrayLike) -> NDArray[np.float64]:
         """(ρ [m], α [rad], δ [rad]) of states (n, ≥3) in the goal frame, shape (n, 3)."""
         _, coordinates = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
-                                                **{k: float(v) for k, v in self.gains.items()})
+                                                **{k: number(k, v) for k, v in self.gains.items()})
         return coordinates
 
 
@@ -212,14 +213,14 @@ class TrackThenPark(Controller):
             raise InvalidInputError(f"park is for {park.robot!r}, must be for the tracker's robot {tracker.robot!r}")
         self.tracker, self.park, self.reference_end = tracker, park, reference.duration
         self.handover_time, self.handover_radius = handover_time, handover_radius
-        self.tolerance = tuple(float(v) for v in tolerance)
+        self.tolerance = tuple(numbers("tolerance", tolerance))
         super().__init__(tracker.robot)
 
     def _build(self) -> _core.Controller:
         return _core.track_then_park(
-            self.tracker._build(), list(self.park.goal), **{k: float(v) for k, v in self.park.gains.items()},
-            reference_end=self.reference_end, handover_time=float(self.handover_time),
-            handover_radius=float(self.handover_radius), tolerance=list(self.tolerance),
+            self.tracker._build(), list(self.park.goal), **{k: number(k, v) for k, v in self.park.gains.items()},
+            reference_end=self.reference_end, handover_time=number("handover_time", self.handover_time),
+            handover_radius=number("handover_radius", self.handover_radius), tolerance=list(self.tolerance),
         )
 
 

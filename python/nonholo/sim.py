@@ -11,7 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nonholo import _core
+from nonholo._args import number, numbers
 from nonholo.control import Controller
+from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
 from nonholo.trajectory import Trajectory, TrajectorySample
 
@@ -115,7 +117,7 @@ def simulate(
     """
     if initial is None:
         if reference is None:
-            raise ValueError("initial is required without a reference")
+            raise InvalidInputError("initial=None must be a state (x, y, theta, v) when there is no reference")
         s = reference.sample(0.0)
         initial = (s.x[0], s.y[0], s.theta[0], s.v[0])
     if goal is None and reference is not None:
@@ -123,22 +125,22 @@ def simulate(
         goal = (end.x[0], end.y[0], end.theta[0])
     if duration is None:
         if reference is None:
-            raise ValueError("duration is required without a reference")
+            raise InvalidInputError("duration=None must be a number [s] when there is no reference")
         duration = reference.duration
     target = controller._native if isinstance(controller, Controller) else controller
     out = _core.simulate(
         target,
-        [float(v) for v in initial],
+        numbers("initial", initial),
         robot=robot,
         reference=None if reference is None else reference._core,
-        goal=None if goal is None else [float(v) for v in goal],
-        period=float(period),
-        duration=float(duration),
-        input_noise=[float(v) for v in input_noise],
-        measurement_noise=[float(v) for v in measurement_noise],
+        goal=None if goal is None else numbers("goal", goal),
+        period=number("period", period),
+        duration=number("duration", duration),
+        input_noise=numbers("input_noise", input_noise),
+        measurement_noise=numbers("measurement_noise", measurement_noise),
         delay=delay,
         seed=seed,
-        stop_at_goal=None if stop_at_goal is None else [float(v) for v in stop_at_goal],
+        stop_at_goal=None if stop_at_goal is None else numbers("stop_at_goal", stop_at_goal),
     )
     return SimResult(
         t=out["t"],

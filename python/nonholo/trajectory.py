@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
+from nonholo._args import number, numbers
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
 
@@ -64,8 +65,15 @@ class TrajectorySample:
         return np.column_stack([getattr(self, f) for f in FIELDS])
 
 
+_CSV_ROWS = 65536
+"""Rows converted to Python floats at a time when writing CSV."""
+
+
 def _times(t: ArrayLike) -> NDArray[np.float64]:
-    times = np.asarray(t, dtype=np.float64)
+    try:
+        times = np.asarray(t, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"t={t!r:.60} must be a number or a 1-D array of times [s]") from None
     if times.ndim > 1:
         raise InvalidInputError(f"t has shape {times.shape}, expected a scalar or a 1-D array of times [s]")
     return np.ascontiguousarray(np.atleast_1d(times))
@@ -97,7 +105,7 @@ class Trajectory:
 
     def table(self, dt: float) -> TrajectorySample:
         """Samples at 0, dt, 2dt, … and at the final time."""
-        return TrajectorySample.from_array(self._core.table(float(dt)))
+        return TrajectorySample.from_array(self._core.table(number("dt", dt)))
 
     def to_csv(self, path: str | Path, dt: float) -> Path:
         """Writes :meth:`table` at step ``dt`` [s] as CSV with a header of :data:`FIELDS`."""
@@ -105,13 +113,16 @@ class Trajectory:
         with path.open("w", newline="") as f:
             writer = csv.writer(f)
             writer.writerow(FIELDS)
-            writer.writerows(self.table(dt).as_array().tolist())
+            table = self.table(dt).as_array()
+            for start in range(0, len(table), _CSV_ROWS):  # as Python floats a chunk at a time
+                writer.writerows(table[start:start + _CSV_ROWS].tolist())
         return path
 
     def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory:
         """The same path rescaled in time (the lecture's law) so that |V| ≤ v_max [m/s] and
         |ω| ≤ omega_max [rad/s]: Ṽ = min(V, v_max, omega_max·V/|ω|)."""
-        return Trajectory(self._core.rescaled(v_max=float(v_max), omega_max=float(omega_max), grid=grid))
+        return Trajectory(self._core.rescaled(v_max=number("v_max", v_max), omega_max=number("omega_max", omega_max),
+                                              grid=grid))
 
     def time_optimal(
         self,
@@ -138,10 +149,10 @@ class Trajectory:
         ends = self.sample([0.0, self.duration]).v
         trajectory, times, arc_length, active, between, refinements, elapsed = self._core.time_optimal(
             robot,
-            v_start=float(ends[0] if v_start is None else v_start),
-            v_end=float(ends[1] if v_end is None else v_end),
+            v_start=float(ends[0]) if v_start is None else number("v_start", v_start),
+            v_end=float(ends[1]) if v_end is None else number("v_end", v_end),
             grid=grid,
-            between_tolerance=float(between_tolerance),
+            between_tolerance=number("between_tolerance", between_tolerance),
             switch_rounds=switch_rounds,
             slow_start=bool(slow_start),
         )
@@ -159,13 +170,13 @@ class Trajectory:
 
     def uniform(self, duration: float) -> Trajectory:
         """The same path at constant speed: s(t) = t·L/duration."""
-        return Trajectory(self._core.uniform(float(duration)))
+        return Trajectory(self._core.uniform(number("duration", duration)))
 
     def open_loop(self, dt: float, *, model: str = "unicycle") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The reference's inputs integrated through a model by RK4 at step ≤ ``dt`` [s] from
         its start: ``"unicycle"`` takes (V, ω), states (n, 3) [x, y, θ]; ``"extended"`` takes
         (a, ω), states (n, 4) [x, y, θ, V]. Returns (times (n,), states)."""
-        return self._core.open_loop(float(dt), model=model)
+        return self._core.open_loop(number("dt", dt), model=model)
 
     def __repr__(self) -> str:
         return f"Trajectory(duration={self.duration:.6g} s, length={self.length:.6g} m)"
@@ -217,30 +228,30 @@ def plan_flat(
     """
     return Trajectory(
         _core.plan_flat(
-            [float(v) for v in start],
-            [float(v) for v in goal],
-            float(tf),
+            numbers("start", start),
+            numbers("goal", goal),
+            number("tf", tf),
             basis=basis,
-            rest_acceleration=None if rest_acceleration is None else float(rest_acceleration),
+            rest_acceleration=None if rest_acceleration is None else number("rest_acceleration", rest_acceleration),
         )
     )
 
 
 def line(start: tuple[float, float, float], *, length: float, speed: float) -> Trajectory:
     """A straight line from the pose ``start`` (x, y, θ), ``length`` [m] at ``speed`` [m/s]."""
-    x, y, theta = (float(v) for v in start)
-    return Trajectory(_core.line(x, y, theta, length=float(length), speed=float(speed)))
+    x, y, theta = numbers("start", start, 3, "(x, y, theta)")
+    return Trajectory(_core.line(x, y, theta, length=number("length", length), speed=number("speed", speed)))
 
 
 def circle(center: tuple[float, float], *, radius: float, speed: float, laps: float = 1.0) -> Trajectory:
     """A counter-clockwise circle about ``center`` from its lowest point, at ``speed`` [m/s]."""
+    cx, cy = numbers("center", center, 2, "(x, y)")
     return Trajectory(
-        _core.circle(float(center[0]), float(center[1]), radius=float(radius), speed=float(speed), laps=float(laps))
+        _core.circle(cx, cy, radius=number("radius", radius), speed=number("speed", speed), laps=number("laps", laps))
     )
 
 
 def figure_eight(center: tuple[float, float], *, size: float, period: float, laps: int = 1) -> Trajectory:
     """A figure eight x = a sin(2πt/T), y = (a/2) sin(4πt/T) about ``center``, a = ``size`` [m]."""
-    return Trajectory(
-        _core.figure_eight(float(center[0]), float(center[1]), size=float(size), period=float(period), laps=laps)
-    )
+    cx, cy = numbers("center", center, 2, "(x, y)")
+    return Trajectory(_core.figure_eight(cx, cy, size=number("size", size), period=number("period", period), laps=laps))

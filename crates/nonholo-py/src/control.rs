@@ -279,10 +279,17 @@ impl control::Controller for PythonController {
             return [f64::NAN; 2];
         }
         Python::attach(|py| {
-            let result = self
-                .object
-                .call_method1(py, "command", (t, (state[0], state[1], state[2], state[3])))
-                .and_then(|r| r.extract::<(f64, f64)>(py));
+            let result = self.object.call_method1(py, "command", (t, (state[0], state[1], state[2], state[3]))).and_then(
+                |r| {
+                    r.extract::<(f64, f64)>(py).map_err(|_| {
+                        let shown = r.bind(py).repr().map_or_else(|_| "?".to_owned(), |s| s.to_string());
+                        let shown: String = shown.chars().take(60).collect();
+                        invalid(format!(
+                            "command(t, state) of the Python controller returned {shown}; it must return two numbers (v, omega)"
+                        ))
+                    })
+                },
+            );
             match result {
                 Ok((v, omega)) => [v, omega],
                 Err(e) => {

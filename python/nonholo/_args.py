@@ -1,0 +1,33 @@
+"""Python arguments to the core's types: a number or a sequence of numbers, or an
+:class:`InvalidInputError` that names the parameter (never a bare TypeError or IndexError)."""
+
+from __future__ import annotations
+
+import numbers as _numbers
+from collections.abc import Iterable
+from typing import Any
+
+from nonholo.errors import InvalidInputError
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def number(name: str, value: Any) -> float:
+    """`value` as a float: a real number (numpy's included), not a bool or a string."""
+    if isinstance(value, bool) or not isinstance(value, _numbers.Real):
+        raise InvalidInputError(f"{name}={_short(value)} must be a number")
+    return float(value)
+
+
+def numbers(name: str, values: Any, size: int | None = None, layout: str = "") -> list[float]:
+    """`values` as floats: a sequence of real numbers (of `size`, shown as `layout`)."""
+    what = f"{size} numbers {layout}".strip() if size is not None else "a sequence of numbers"
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise InvalidInputError(f"{name}={_short(values)} must be {what}")
+    out = [number(f"{name}[{i}]", v) for i, v in enumerate(values)]
+    if size is not None and len(out) != size:
+        raise InvalidInputError(f"{name}={_short(values)} must be {what}")
+    return out
