@@ -62,3 +62,15 @@ def test_bad_python_arguments_name_the_parameter(call, message):
     with pytest.raises(nh.InvalidInputError) as info:
         call()
     assert str(info.value) == message
+
+
+@pytest.mark.parametrize("heading", [0.0, 1.2])
+def test_a_robot_that_starts_at_its_goal_parks_where_it_stands(heading, tmp_path):
+    text = (f'map = "office"\nstart = [1.0, 1.0, {heading}]\ngoal = [1.01, 1.0, 0.0]\nmax_time = 30.0\n')
+    result = navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
+    assert result.status == "done", result.failure
+    assert result.plans == () and result.metrics()["replans"] == 0
+    assert result.summary["final_position_error"] <= 0.05 and result.summary["final_heading_error"] <= 0.05
+    from nonholo.plot import plot_navigation
+
+    plot_navigation(result)  # a run without a plan draws too

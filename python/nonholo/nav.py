@@ -62,7 +62,7 @@ class NavResult:
         s = self.scenario
         return {"status": self.status, "failure": self.failure, "controller": s.controller, "timing": s.timing,
                 "seed": s.seed, **self.summary,
-                "plans": len(self.plans), "replans": len(self.plans) - 1}
+                "plans": len(self.plans), "replans": max(len(self.plans) - 1, 0)}
 
 
 def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | None = None) -> NavResult:

@@ -141,7 +141,7 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     m = result.summary
     ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
            title=f"{s.map_name}: {result.status} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
-                 f"{m['final_heading_error']:.3f} rad, {len(result.plans) - 1} replan(s); "
+                 f"{m['final_heading_error']:.3f} rad, {result.metrics()['replans']} replan(s); "
                  f"tracker {s.controller}, timing {s.timing}")
     ax.legend(loc="upper left", fontsize="small", framealpha=0.9)
     return fig

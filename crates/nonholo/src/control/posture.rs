@@ -49,6 +49,7 @@ pub fn polar(state: &ExtendedState, goal: &Pose) -> [f64; 3] {
 }
 
 /// The Aicardi posture regulator to a goal pose.
+#[derive(Debug, Clone)]
 pub struct PostureRegulator {
     goal: Pose,
     gains: AicardiGains,

@@ -300,6 +300,15 @@ impl Navigator {
         Ok(())
     }
 
+    /// A start within the goal's position tolerance needs no path: the posture regulator parks
+    /// the robot from where it stands (it turns in place to the goal heading).
+    fn park_where_it_stands(&mut self) -> Result<()> {
+        let park = PostureRegulator::new(self.config.goal, self.config.park, self.config.robot)?;
+        let switch = TrackThenPark::new(Box::new(park.clone()), park, 0.0, 0.0, 0.0, self.config.goal_tolerance)?;
+        (self.controller, self.turn) = (Some((switch, self.t)), None);
+        Ok(())
+    }
+
     /// Whether the rest of the current plan crosses a blocked cell of the inflated map.
     fn plan_blocked(&self) -> bool {
         let (Some((_, t0)), Some(plan)) = (&self.controller, self.plans.last()) else { return false };
@@ -350,7 +359,13 @@ impl Navigator {
         let estimate = self.plant.measure(&self.state);
         let mut phase = Phase::default();
         if let Some(reason) = self.pending.take() {
-            if let Err(error) = self.plan(&estimate, reason) {
+            let [distance, _] = pose_of_state(&estimate).error_to(&self.config.goal);
+            let made = if reason == Replan::Start && distance <= self.config.goal_tolerance[0] {
+                self.park_where_it_stands()
+            } else {
+                self.plan(&estimate, reason)
+            };
+            if let Err(error) = made {
                 return self.fail(Failure::Planning { t: self.t, error });
             }
             phase.planned = true;
