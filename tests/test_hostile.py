@@ -10,23 +10,25 @@ from nonholo.nav import navigate
 from nonholo.scenario import parse_scenario
 
 
-def test_lqr_weights_near_the_ends_of_the_floats_give_the_same_gains():
-    # Only the ratios of Q and R matter: scaled by 1e299 or 1e-299 the command is the same.
+def test_lqr_weights_give_the_same_gains_at_any_common_scale():
+    # Only the ratios of Q and R matter: scaled by 1e90 or 1e-90 the command is the same.
     reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.5, laps=1.0)
     state = (0.1, -1.05, 0.2, 0.4)
     base = nh.LqrTracker(reference, q=(10.0, 10.0, 1.0), r=(1.0, 1.0)).law(2.0, state)
-    for scale in (1e299, 1e-299):
+    for scale in (1e90, 1e-90):
         law = nh.LqrTracker(reference, q=(10 * scale, 10 * scale, scale), r=(scale, scale)).law(2.0, state)
         assert law == pytest.approx(base, rel=1e-12)
-    command = nh.LqrTracker(reference, q=(1e300,) * 3).command(2.0, state)
-    assert all(math.isfinite(c) for c in command)
 
 
-def test_a_scenario_with_huge_lqr_weights_runs_instead_of_panicking(tmp_path):
+def test_huge_lqr_weights_are_refused_by_name_instead_of_panicking(tmp_path):
+    # They once gave NaN commands, and a navigator panic ("min > max, or either was NaN").
+    reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.5, laps=1.0)
+    with pytest.raises(nh.InvalidInputError, match=r"^q\[0\]=1e200 must be <= 1e100$"):
+        nh.LqrTracker(reference, q=(1e200,) * 3)
     text = ('map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\nmax_time = 30.0\n'
             '[controller]\nkind = "lqr"\nq = [1e300, 1e300, 1e300]\n')
-    result = navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
-    assert result.status == "done", result.failure
+    with pytest.raises(nh.InvalidInputError, match=r"^s.toml: controller.q\[0\]=1e300 must be <= 1e100$"):
+        navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
 
 
 class ThreeValues:
@@ -74,3 +76,29 @@ def test_a_robot_that_starts_at_its_goal_parks_where_it_stands(heading, tmp_path
     from nonholo.plot import plot_navigation
 
     plot_navigation(result)  # a run without a plan draws too
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: nh.Robot(v_max=1e300), "v_max=1e300 must be <= 1e100 [m/s] (inf for no bound)"),
+        (lambda: nh.circle((0, 0), radius=1.0, speed=1e300), "speed=1e300 must be in [1e-100, 1e100] [m/s]"),
+        (lambda: LINE.uniform(1e-300), "duration=1e-300 must be >= 2.000e-100 [s] (at most 1e100 m/s)"),
+        (lambda: nh.PostureRegulator((0, 0, 0), k1=1e300, k2=1e300, k3=1e300), "k1=1e300 must be <= 1e100"),
+        (lambda: nh.DiffDrive(wheel_radius=1e-300, track_width=0.3), "wheel_radius=1e-300 must be in [1e-100, 1e100] [m]"),
+        (lambda: nh.PostureRegulator((0, 0, 0)).lyapunov([[0.0, math.nan, 0.0]]), "states[0, 1]=NaN must be finite"),
+    ],
+)
+def test_finite_settings_that_would_overflow_are_refused(call, message):
+    # Each once gave a wrong answer without a word: duration 0, NaN accelerations, ω = inf.
+    with pytest.raises(nh.InvalidInputError) as info:
+        call()
+    assert str(info.value) == message
+
+
+def test_saturating_a_huge_command_scales_it_instead_of_zeroing_it():
+    drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=10.0)
+    v, omega = drive.saturate(1e308, 1e308)
+    assert v > 0 and omega / v == pytest.approx(1.0, rel=1e-12)
+    assert max(abs(w) for w in drive.wheel_speeds(v, omega)) == pytest.approx(10.0, rel=1e-12)
+    assert nh.Robot(drive=drive).saturate(-1e308, 1e300) != [0.0, 0.0]

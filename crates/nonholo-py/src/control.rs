@@ -228,6 +228,9 @@ pub fn posture_lyapunov<'py>(
     if states.ncols() < 3 {
         return Err(invalid(format!("states has shape {:?}, expected (n, 3) or (n, 4)", states.shape())));
     }
+    if let Some(((i, j), v)) = states.indexed_iter().find(|(_, v)| !v.is_finite()) {
+        return Err(invalid(format!("states[{i}, {j}]={v:?} must be finite")));
+    }
     let mut values = Vec::with_capacity(states.nrows());
     let mut coordinates = Vec::with_capacity(3 * states.nrows());
     for row in states.rows() {

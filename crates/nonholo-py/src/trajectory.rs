@@ -159,7 +159,7 @@ pub fn plan_flat(
 }
 
 fn constant_speed(path: impl nonholo::Path + 'static, speed: f64) -> PyResult<Trajectory> {
-    nonholo::error::positive("speed", speed, "m/s").map_err(to_py)?;
+    nonholo::error::magnitude("speed", speed, "m/s").map_err(to_py)?;
     let (u0, u1) = path.domain();
     let law = nonholo::PhaseProfile::new(vec![u0, u1], &[speed, speed]).map_err(to_py)?;
     Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })

@@ -1,7 +1,7 @@
 //! Kinematic models: the unicycle (x, y, θ; V, ω), the dynamically extended unicycle
 //! (x, y, θ, V; a, ω), and the differential drive (wheel speeds ↔ V, ω).
 
-use crate::error::{positive, positive_or_inf, Result};
+use crate::error::{magnitude, positive_or_inf, Result};
 
 /// Unicycle state `[x, y, θ]` [m, m, rad].
 pub type UnicycleState = [f64; 3];
@@ -102,8 +102,8 @@ impl DiffDrive {
     /// Wheel radius \[m\], track width \[m\], wheel-speed limit [rad/s] (inf for none).
     pub fn new(wheel_radius: f64, track_width: f64, wheel_speed_max: f64) -> Result<Self> {
         Ok(DiffDrive {
-            wheel_radius: positive("wheel_radius", wheel_radius, "m")?,
-            track_width: positive("track_width", track_width, "m")?,
+            wheel_radius: magnitude("wheel_radius", wheel_radius, "m")?,
+            track_width: magnitude("track_width", track_width, "m")?,
             wheel_speed_max: positive_or_inf("wheel_speed_max", wheel_speed_max, "rad/s")?,
         })
     }
@@ -138,13 +138,23 @@ impl DiffDrive {
     /// (V, ω) scaled down together until both wheels are within the limit: the curvature
     /// ω/V, hence the path, is kept.
     pub fn saturate(&self, v: f64, omega: f64) -> [f64; 2] {
-        let [left, right] = self.wheel_speeds(v, omega);
+        let scale = self.scale_within(v, omega);
+        [v * scale, omega * scale]
+    }
+
+    /// The largest s in [0, 1] with both wheels of s·(V, ω) within the limit; the wheel speeds
+    /// are taken of (V, ω) over its largest component, so that huge commands do not overflow.
+    pub fn scale_within(&self, v: f64, omega: f64) -> f64 {
+        let size = v.abs().max(omega.abs());
+        if size == 0.0 {
+            return 1.0;
+        }
+        let [left, right] = self.wheel_speeds(v / size, omega / size);
         let peak = left.abs().max(right.abs());
-        if peak <= self.wheel_speed_max {
-            [v, omega]
+        if peak * size <= self.wheel_speed_max {
+            1.0
         } else {
-            let scale = self.wheel_speed_max / peak;
-            [v * scale, omega * scale]
+            (self.wheel_speed_max / peak) / size
         }
     }
 }

@@ -66,11 +66,7 @@ impl Robot {
             s = s.min(self.omega_max / omega.abs());
         }
         if let Some(drive) = self.drive {
-            let [left, right] = drive.wheel_speeds(v, omega);
-            let peak = left.abs().max(right.abs());
-            if peak > drive.wheel_speed_max() {
-                s = s.min(drive.wheel_speed_max() / peak);
-            }
+            s = s.min(drive.scale_within(v, omega));
         }
         s
     }

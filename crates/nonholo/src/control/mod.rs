@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, LARGEST};
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -76,10 +76,10 @@ pub fn pose_of_state(state: &ExtendedState) -> Pose {
 
 /// A gain must be finite and > 0.
 pub(crate) fn gain(name: &str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::invalid(name, value, "finite and > 0"))
+    match value {
+        v if v.is_finite() && v > 0.0 && v <= LARGEST => Ok(v),
+        v if v.is_finite() && v > LARGEST => Err(Error::invalid(name, value, format!("<= {LARGEST:e}"))),
+        _ => Err(Error::invalid(name, value, "finite and > 0")),
     }
 }
 

@@ -134,6 +134,10 @@ impl UniformLaw {
             )));
         }
         let arc = ArcLength::new(path.as_ref());
+        let shortest = arc.length() / crate::error::LARGEST;
+        if duration < shortest {
+            return Err(Error::invalid("duration", duration, format!(">= {shortest:.3e} [s] (at most 1e100 m/s)")));
+        }
         Ok(UniformLaw { path, arc, duration })
     }
 
