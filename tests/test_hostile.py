@@ -102,3 +102,72 @@ def test_saturating_a_huge_command_scales_it_instead_of_zeroing_it():
     assert v > 0 and omega / v == pytest.approx(1.0, rel=1e-12)
     assert max(abs(w) for w in drive.wheel_speeds(v, omega)) == pytest.approx(10.0, rel=1e-12)
     assert nh.Robot(drive=drive).saturate(-1e308, 1e300) != [0.0, 0.0]
+
+
+def write_map(folder, yaml_text: str, image: bytes = b"P5\n2 2\n255\n\x00\xff\xff\xff", name: str = "m.pgm"):
+    (folder / name).write_bytes(image)
+    path = folder / "m.yaml"
+    path.write_bytes(yaml_text.encode() if isinstance(yaml_text, str) else yaml_text)
+    return path
+
+
+BASE_YAML = "image: m.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n"
+
+
+@pytest.mark.parametrize("maxval", [65535, 1000])
+def test_16_bit_pgm_maps_are_scaled_by_their_maxval(maxval, tmp_path):
+    # Dark pixels are occupied: 15 % of maxval is p = 0.85 > occupied_thresh; full maxval is free.
+    dark, light = int(0.15 * maxval), maxval
+    pixels = np.array([[dark, light], [light, dark]], dtype=">u2").tobytes()
+    path = write_map(tmp_path, BASE_YAML, b"P5\n2 2\n%d\n" % maxval + pixels)
+    # Row 0 of the grid is the image's bottom row.
+    np.testing.assert_array_equal(nh.maps.load_map(path).cells(), [[0, 1], [1, 0]])
+
+
+def test_16_bit_png_maps_are_scaled(tmp_path):
+    from PIL import Image
+
+    Image.fromarray(np.array([[10000, 65535], [65535, 10000]], dtype=np.uint16)).save(tmp_path / "m.png")
+    path = write_map(tmp_path, BASE_YAML.replace("m.pgm", "m.png"), (tmp_path / "m.png").read_bytes(), "m.png")
+    np.testing.assert_array_equal(nh.maps.load_map(path).cells(), [[0, 1], [1, 0]])
+
+
+LAUGHS = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join([f'*{chr(97 + i)}'] * 9)}]\n" for i in range(8)
+)
+
+
+@pytest.mark.parametrize(
+    ("yaml_text", "image", "message"),
+    [
+        (LAUGHS + "image: m.pgm\n", None, "not valid YAML (aliases (*name) are not allowed in a map file (line 2))"),
+        (BASE_YAML + "negate: 2\n", None, "negate=2 must be 0 or 1"),
+        (BASE_YAML + "negate: -1\n", None, "negate=-1 must be 0 or 1"),
+        (BASE_YAML + "occupied_tresh: 0.6\n", None, "unknown field 'occupied_tresh'; allowed: image, mode, resolution, "
+                                                    "origin, negate, occupied_thresh, free_thresh"),
+        (b"image: m.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0] # \xff\n", None, "not UTF-8 text (byte 55)"),
+        (BASE_YAML.replace("0.1", "1" * 400), None, "resolution=" + "1" * 57 + "... must be a finite number of metres "
+                                                                              "per cell"),
+        (BASE_YAML, b"P5\n2 2\n0\n\x00\x00\x00\x00", "image 'm.pgm' cannot be read"),
+        (BASE_YAML, b"P5\n20000 20000\n255\n\x00", "image 'm.pgm' cannot be read"),
+        (BASE_YAML, b"P5\nbroken", "image 'm.pgm' cannot be read"),
+    ],
+)
+def test_hostile_map_files_are_refused_by_name(yaml_text, image, message, tmp_path):
+    path = write_map(tmp_path, yaml_text, *(() if image is None else (image,)))
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.maps.load_map(path)
+    assert str(info.value).startswith(f"{path}: {message}")
+
+
+def test_the_cli_exits_2_on_hostile_scenarios(tmp_path):
+    from nonholo.cli import main
+
+    cases = {
+        "kind.toml": b'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\n[controller]\nkind = ["mpc"]\n',
+        "inline.toml": b'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\ncontroller = {kind = {a = 1}}\n',
+        "latin1.toml": b'map = "office" # caf\xe9\n',
+    }
+    for name, text in cases.items():
+        (tmp_path / name).write_bytes(text)
+        assert main(["run", str(tmp_path / name), "--out", str(tmp_path / "out")]) == 2, name

@@ -163,11 +163,11 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     map_name, grid = _load_scenario_map(r, folder)
     robot = _robot(r)
     timing = data.get("timing", "optimal")
-    if timing not in TIMINGS:
+    if not isinstance(timing, str) or timing not in TIMINGS:
         raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
     controller = r.table("controller")
     kind = controller.get("kind", "flatness")
-    if kind not in TRACKERS:
+    if not isinstance(kind, str) or kind not in TRACKERS:
         raise r.error(f"controller.kind={kind!r} must be one of {', '.join(map(repr, TRACKERS))}")
     park_table = r.table("park")
     r.keys(park_table, set(PARK), "park")
@@ -281,7 +281,11 @@ def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
     if not path.is_file():
         raise InvalidInputError(f"scenario file '{path}' does not exist")
-    return parse_scenario(path.read_text(), source=str(path), folder=path.parent)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise InvalidInputError(f"{path}: not UTF-8 text (byte {error.start})") from None
+    return parse_scenario(text, source=str(path), folder=path.parent)
 
 
 def default_scenario() -> Scenario:
