@@ -171,3 +171,25 @@ def test_the_cli_exits_2_on_hostile_scenarios(tmp_path):
     for name, text in cases.items():
         (tmp_path / name).write_bytes(text)
         assert main(["run", str(tmp_path / name), "--out", str(tmp_path / "out")]) == 2, name
+
+
+def test_a_grid_too_large_for_memory_is_an_error_naming_its_size():
+    # Under a 3 GB address-space limit the 20000² grid fits, its inflation does not: an error,
+    # not an abort of the process.
+    import subprocess
+    import sys
+
+    code = """
+import resource
+resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+import numpy as np
+import nonholo as nh
+grid = nh._core.OccupancyGrid(np.zeros((20000, 20000), dtype=np.uint8), resolution=0.05, origin=[0.0, 0.0, 0.0])
+try:
+    grid.inflated(0.3)
+except nh.InvalidInputError as error:
+    print(error)
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-500:]
+    assert result.stdout.startswith("size=20000x20000 cells must be a grid that fits in memory"), result.stdout

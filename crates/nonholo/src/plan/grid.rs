@@ -47,6 +47,21 @@ pub struct OccupancyGrid {
     cells: Vec<Occupancy>,
 }
 
+/// An empty buffer for `n` values of a `width` × `height` grid, or an error naming the
+/// grid's size when the memory cannot be had (rather than an abort).
+fn buffer<T>(n: usize, width: usize, height: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| Error::InvalidInput {
+        name: "size".into(),
+        value: format!("{width}x{height} cells"),
+        allowed: format!(
+            "a grid that fits in memory ({} bytes were asked for)",
+            n.saturating_mul(std::mem::size_of::<T>())
+        ),
+    })?;
+    Ok(v)
+}
+
 impl OccupancyGrid {
     /// A grid of `width` × `height` cells (row-major, row 0 the lowest y), `resolution` \[m\]
     /// per cell, its cell (0, 0) corner at `origin` (x \[m\], y \[m\], yaw \[rad\]).
@@ -58,11 +73,11 @@ impl OccupancyGrid {
                 allowed: "at least 1x1 cells".into(),
             });
         }
-        if cells.len() != width * height {
+        if width.checked_mul(height) != Some(cells.len()) {
             return Err(Error::InvalidInput {
                 name: "cells".into(),
                 value: format!("{} values", cells.len()),
-                allowed: format!("width*height = {} values", width * height),
+                allowed: format!("width*height = {width}x{height} values"),
             });
         }
         positive("resolution", resolution, "m")?;
@@ -83,7 +98,14 @@ impl OccupancyGrid {
         origin: Pose,
         thresholds: Thresholds,
     ) -> Result<Self> {
-        if channels == 0 || pixels.len() != width * height * channels {
+        if !(1..=4).contains(&channels) {
+            return Err(Error::InvalidInput {
+                name: "image".into(),
+                value: format!("{channels} channels"),
+                allowed: "1 (grey), 2 (grey and alpha), 3 (RGB) or 4 (RGBA) channels".into(),
+            });
+        }
+        if width.checked_mul(height).and_then(|n| n.checked_mul(channels)) != Some(pixels.len()) {
             return Err(Error::InvalidInput {
                 name: "image".into(),
                 value: format!("{} bytes", pixels.len()),
@@ -102,7 +124,7 @@ impl OccupancyGrid {
                 format!("<= occupied_thresh={:?}", thresholds.occupied),
             ));
         }
-        let mut cells = Vec::with_capacity(width * height);
+        let mut cells = buffer(width * height, width, height)?;
         for row in 0..height {
             let image_row = height - 1 - row;
             for col in 0..width {
@@ -193,21 +215,23 @@ impl OccupancyGrid {
         for radius in radii {
             crate::error::non_negative("radius", radius, "m")?;
         }
-        let clearance: Vec<f64> =
-            self.squared_clearance().into_iter().map(|d2| (d2 as f64).sqrt() * self.resolution).collect();
-        let inflate = |radius: f64| {
-            let cells = (self.cells.iter().zip(&clearance))
-                .map(|(&cell, &d)| if cell == Occupancy::Free && d <= radius { Occupancy::Occupied } else { cell })
-                .collect();
-            OccupancyGrid {
-                width: self.width,
-                height: self.height,
-                resolution: self.resolution,
-                origin: self.origin,
-                cells,
-            }
-        };
-        Ok(radii.map(inflate))
+        let (w, h) = (self.width, self.height);
+        // Compared squared, in cells², with the radius: no second buffer of distances.
+        let squared = self.squared_clearance()?;
+        let mut grids = Vec::with_capacity(N);
+        for radius in radii {
+            let limit = (radius / self.resolution).powi(2);
+            let mut cells = buffer(w * h, w, h)?;
+            cells.extend(self.cells.iter().zip(&squared).map(|(&cell, &d2)| {
+                if cell == Occupancy::Free && d2 as f64 <= limit {
+                    Occupancy::Occupied
+                } else {
+                    cell
+                }
+            }));
+            grids.push(OccupancyGrid { width: w, height: h, resolution: self.resolution, origin: self.origin, cells });
+        }
+        Ok(grids.try_into().unwrap_or_else(|_| unreachable!("one grid per radius")))
     }
 
     /// Each cell's squared distance \[cells²\] from its centre to the nearest blocked cell's
@@ -215,10 +239,11 @@ impl OccupancyGrid {
     /// distance transform, a pass along the columns and one along the rows over the lower
     /// envelope of parabolas (Felzenszwalb & Huttenlocher 2012), in time linear in the cells
     /// whatever the distances.
-    fn squared_clearance(&self) -> Vec<u64> {
+    fn squared_clearance(&self) -> Result<Vec<u64>> {
         let (w, h) = (self.width, self.height);
         let blocked = |col: usize, row: usize| self.cells[row * w + col] != Occupancy::Free;
-        let mut distance = vec![0u64; w * h];
+        let mut distance = buffer(w * h, w, h)?;
+        distance.resize(w * h, 0u64);
         for col in 0..w {
             // Up the column from the ring below it, then down from the ring above.
             let mut d = 0;
@@ -261,7 +286,7 @@ impl OccupancyGrid {
                 distance[row * w + q - 1] = (q.abs_diff(p) as u64).pow(2) + f[p];
             }
         }
-        distance
+        Ok(distance)
     }
 
     /// The grid with a disc of `radius` \[m\] about (x, y) marked occupied (an obstacle that
@@ -296,7 +321,7 @@ mod tests {
                 .map(|_| if rng.random_bool(density) { Occupancy::Occupied } else { Occupancy::Free })
                 .collect();
             let grid = OccupancyGrid::new(w, h, 1.0, Pose::default(), cells).unwrap();
-            let clearance = grid.squared_clearance();
+            let clearance = grid.squared_clearance().unwrap();
             for row in 0..h as i64 {
                 for col in 0..w as i64 {
                     // Every blocked cell, and every cell of the ring around the map.
