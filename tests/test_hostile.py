@@ -193,3 +193,36 @@ except nh.InvalidInputError as error:
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr[-500:]
     assert result.stdout.startswith("size=20000x20000 cells must be a grid that fits in memory"), result.stdout
+
+
+def test_an_mpc_whose_qp_fails_says_so_in_the_result():
+    # Starting at 2 m/s on a robot of 0.5 m/s that may change its speed by 1e-5 m/s per tick:
+    # no command meets both bounds, the QP is infeasible, and the run counts it.
+    robot = nh.Robot(v_max=0.5, a_max=5e-4)
+    run = nh.simulate(nh.MpcTracker(LINE, robot=robot), reference=LINE, initial=(0.0, 0.0, 0.0, 2.0), duration=0.5)
+    assert run.metrics.solver_failures > 0
+    assert np.all(np.abs(run.commands[:, 0]) <= 0.5)
+    clean = nh.simulate(nh.MpcTracker(LINE), reference=LINE)
+    assert clean.metrics.solver_failures == 0
+
+
+def test_the_cli_refuses_an_empty_out_and_says_when_it_replaces_files(tmp_path, capsys):
+    from nonholo.cli import main
+
+    assert main(["demo", "--out", ""]) == 2
+    assert capsys.readouterr().err.strip() == "nonholo demo: --out='' must name a folder"
+    example = str(tmp_path / "out")
+    from conftest import ROOT
+
+    scenario = str(ROOT / "examples" / "04_parking.toml")
+    assert main(["run", scenario, "--out", example]) == 0
+    capsys.readouterr()
+    assert main(["run", scenario, "--out", example]) == 0
+    assert f"replacing run.png, metrics.json of an earlier run in {example}" in capsys.readouterr().err
+
+
+def test_a_time_a_rounding_past_the_end_samples_the_end():
+    end = LINE.sample(LINE.duration)
+    assert LINE.sample(LINE.duration + 1e-12).x == end.x
+    with pytest.raises(nh.InvalidInputError, match=r"^t\[0\]=4.001 must be in \[0, 4.0\] \[s\]$"):
+        LINE.sample(4.001)

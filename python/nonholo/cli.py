@@ -47,8 +47,7 @@ def track_and_park(
 def demo(args: argparse.Namespace) -> int:
     """Plans the lecture's case, time-scales it (lecture's rescaling and time-optimal), runs the
     chosen reference open loop; writes PNG and CSV."""
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(args.out, ("demo.png", "tracking.png", "trajectory.csv"))
     robot = Robot(v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max)
     plan = plan_flat(args.start, args.goal, args.tf)
     lecture = plan.rescaled(v_max=args.v_max, omega_max=args.omega_max)
@@ -135,8 +134,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, timing=args.timing)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(args.out, ("run.png", "metrics.json", "run.gif"))
     started = time.monotonic()
 
     def progress(t: float, mode: str) -> None:
@@ -163,6 +161,18 @@ def run(args: argparse.Namespace) -> int:
         written.append(out / "run.gif")
     print("wrote " + ", ".join(map(str, written)))
     return 0 if result.status == "done" else 1
+
+
+def _output_folder(text: str, files: Sequence[str]) -> Path:
+    """The output folder, made if need be; says so when it replaces an earlier run's files."""
+    if not text.strip():
+        raise InvalidInputError(f"--out={text!r} must name a folder")
+    out = Path(text)
+    out.mkdir(parents=True, exist_ok=True)
+    earlier = [name for name in files if (out / name).exists()]
+    if earlier:
+        print(f"replacing {', '.join(earlier)} of an earlier run in {out}", file=sys.stderr)
+    return out
 
 
 def _seed(text: str) -> int:

@@ -45,6 +45,9 @@ class Metrics:
     """∫ (V² + ω²) dt of the applied command."""
     saturated_fraction: float
     """Fraction of periods where a bound clipped the command."""
+    solver_failures: int
+    """Periods where the controller's solver failed (MPC: its QP) and it fell back to the
+    reference's command."""
 
 
 @dataclass(frozen=True)

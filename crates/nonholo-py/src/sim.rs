@@ -97,6 +97,7 @@ fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
     ] {
         metrics.set_item(name, value)?;
     }
+    metrics.set_item("solver_failures", m.solver_failures)?;
     out.set_item("metrics", metrics)?;
     out.set_item("stopped_at_goal", run.stopped_at_goal)?;
     let (samples, errors) = if run.tracked.is_empty() {

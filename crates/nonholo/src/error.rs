@@ -68,7 +68,9 @@ fn finite_from(name: &str, value: f64, in_range: bool, bound: &str, unit: &str) 
     }
 }
 
-/// The most steps a run, a table or a gain schedule may hold: 10⁷ (a few hundred MB).
+/// The most steps a run, a table or a gain schedule may hold: 10⁷. A closed-loop run of that
+/// length records about 2.5 GB (its steps and, with a reference, its samples and errors), and
+/// as many again once handed to Python; a table of samples about 0.9 GB.
 pub const MAX_STEPS: usize = 10_000_000;
 
 /// The number of steps of at most `step` \[s\] that cover `span` \[s\], at least one: `step`

@@ -72,7 +72,8 @@ pub trait Trajectory: Send + Sync {
     /// The sample at t \[s\], t clamped to [0, duration].
     fn sample(&self, t: f64) -> Sample;
 
-    /// The samples at `times`, each of which must be finite and in [0, duration].
+    /// The samples at `times`, each of which must be finite and in [0, duration] (to 1e-9 of
+    /// the duration, or of 1 s, for rounding).
     fn sample_checked(&self, times: &[f64]) -> Result<Vec<Sample>> {
         let duration = self.duration();
         times
@@ -81,10 +82,12 @@ pub trait Trajectory: Send + Sync {
             .map(|(i, &t)| {
                 let name = format!("t[{i}]");
                 finite(&name, t)?;
-                if !(0.0..=duration).contains(&t) {
+                // A time computed to the end (t = n·dt) may pass it by rounding: let it, a little.
+                let slack = 1e-9 * duration.max(1.0);
+                if !(-slack..=duration + slack).contains(&t) {
                     return Err(Error::invalid(name, t, format!("in [0, {duration:?}] [s]")));
                 }
-                Ok(self.sample(t))
+                Ok(self.sample(t.clamp(0.0, duration)))
             })
             .collect()
     }

@@ -51,6 +51,11 @@ pub trait Controller: Send {
     fn law(&self, _t: f64, _state: &ExtendedState) -> Option<[f64; 2]> {
         None
     }
+    /// Ticks since the last reset where a solver failed and the command fell back (MPC: its
+    /// QP; the fallback is the reference's own command).
+    fn failures(&self) -> usize {
+        0
+    }
 }
 
 /// The reference at t; past its end, its final pose at rest (a reference is never held past

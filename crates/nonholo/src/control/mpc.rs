@@ -146,11 +146,6 @@ impl MpcTracker {
         })
     }
 
-    /// Ticks where the QP was not solved (the reference input, clamped, was applied).
-    pub fn failures(&self) -> usize {
-        self.failures
-    }
-
     /// Fills the condensed QP for the error e0 at time t, the first command at most the rates
     /// times `elapsed` \[s\] from `previous`, the later ones the rates times the step.
     fn build(&mut self, t: f64, e0: &nalgebra::Vector3<f64>, previous: [f64; 2], elapsed: f64) {
@@ -264,5 +259,9 @@ impl Controller for MpcTracker {
 
     fn robot(&self) -> &Robot {
         &self.robot
+    }
+
+    fn failures(&self) -> usize {
+        self.failures
     }
 }

@@ -134,4 +134,8 @@ impl Controller for TrackThenPark {
     fn mode(&self) -> Mode {
         self.mode
     }
+
+    fn failures(&self) -> usize {
+        self.tracker.failures()
+    }
 }

@@ -124,6 +124,8 @@ pub struct Metrics {
     pub control_effort: f64,
     /// Fraction of periods in which a limit changed the command.
     pub saturated_fraction: f64,
+    /// Periods where the controller's solver failed and its command fell back.
+    pub solver_failures: usize,
 }
 
 /// The record of a closed-loop run, with its metrics.
@@ -208,7 +210,7 @@ pub fn closed_loop(
             .collect(),
         None => Vec::new(),
     };
-    let metrics = metrics(&record, &tracked, goal, options);
+    let metrics = Metrics { solver_failures: controller.failures(), ..metrics(&record, &tracked, goal, options) };
     Ok(ClosedLoop { steps: record, tracked, metrics, stopped_at_goal: stopped })
 }
 
