@@ -78,7 +78,8 @@ def test_westward_has_no_jump_and_velocity_agrees_with_heading():
         (dict(LECTURE, goal=(5, 5, 0, -0.5)), "goal.v=-0.5 must be >= 0 [m/s]"),
         (dict(LECTURE, tf=0.0), "tf=0.0 must be > 0 [s]"),
         (dict(LECTURE, tf=-3.0), "tf=-3.0 must be > 0 [s]"),
-        (dict(LECTURE, tf=1e-300), "tf=1e-300 must be a time at which the plan is computable in double precision [s]"),
+        (dict(LECTURE, tf=1e-300), "tf=1e-300 must be >= 2.659e-49 [s] for this start and goal (accelerations beyond "
+                                   "1e98 m/s^2)"),
         (dict(LECTURE, start=(0, 0, 0)), "start has 3 values, expected 4: [x, y, theta, v]"),
         (dict(LECTURE, basis="septic"), "basis='septic' must be one of 'auto', 'cubic', 'quintic'"),
         (dict(LECTURE, rest_acceleration=0.0), "rest_acceleration=0.0 must be > 0 [m/s^2]"),

@@ -99,10 +99,12 @@ pub fn count_in(name: &str, value: usize, allowed: impl RangeBounds<usize>, what
 
 /// `value` must be > 0 or +inf (a bound that may be switched off); NaN is refused.
 pub fn positive_or_inf(name: &str, value: f64, unit: &str) -> Result<f64> {
-    if value > 0.0 && (value <= LARGEST || value == f64::INFINITY) {
+    if (1.0 / LARGEST..=LARGEST).contains(&value) || value == f64::INFINITY {
         Ok(value)
     } else if value > LARGEST {
         Err(Error::invalid(name, value, format!("<= {LARGEST:e} [{unit}] (inf for no bound)")))
+    } else if value > 0.0 {
+        Err(Error::invalid(name, value, format!(">= {:e} [{unit}] (inf for no bound)", 1.0 / LARGEST)))
     } else {
         Err(Error::invalid(name, value, format!("> 0 [{unit}] (inf for no bound)")))
     }
@@ -111,6 +113,17 @@ pub fn positive_or_inf(name: &str, value: f64, unit: &str) -> Result<f64> {
 /// The largest magnitude of a physical setting (a bound, a gain, a speed): products of two
 /// stay finite, so that no law overflows to ±inf or NaN from settings that are finite.
 pub const LARGEST: f64 = 1e100;
+
+/// `value` must be a coordinate: finite and within ±LARGEST \[m\], so that squared distances
+/// stay finite.
+pub fn coordinate(name: &str, value: f64) -> Result<f64> {
+    finite(name, value)?;
+    if value.abs() <= LARGEST {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!("within ±{LARGEST:e} [m]")))
+    }
+}
 
 /// `value` must be within [1/LARGEST, LARGEST]: a length or a rate that divides or multiplies.
 pub fn magnitude(name: &str, value: f64, unit: &str) -> Result<f64> {

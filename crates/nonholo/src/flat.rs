@@ -32,10 +32,13 @@ impl FlatState {
     }
 
     fn validate(&self, name: &str) -> Result<()> {
-        finite(&format!("{name}.x"), self.x)?;
-        finite(&format!("{name}.y"), self.y)?;
+        crate::error::coordinate(&format!("{name}.x"), self.x)?;
+        crate::error::coordinate(&format!("{name}.y"), self.y)?;
         finite(&format!("{name}.theta"), self.theta)?;
         non_negative(&format!("{name}.v"), self.v, "m/s")?;
+        if self.v > crate::error::LARGEST {
+            return Err(Error::invalid(format!("{name}.v"), self.v, format!("<= {:e} [m/s]", crate::error::LARGEST)));
+        }
         Ok(())
     }
 }
@@ -169,6 +172,17 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     start.validate("start")?;
     goal.validate("goal")?;
     positive("tf", tf, "s")?;
+    // The polynomials' coefficients grow as (distance + speeds·tf) / tf^k: past a scale of
+    // 1e100 m/s² their derivatives overflow, so a tf that short is refused, named.
+    let span = (goal.x - start.x).hypot(goal.y - start.y) + (start.v + goal.v) * tf;
+    let shortest = (100.0 * span / crate::error::LARGEST).sqrt();
+    if tf < shortest {
+        return Err(Error::invalid(
+            "tf",
+            tf,
+            format!(">= {shortest:.3e} [s] for this start and goal (accelerations beyond 1e98 m/s^2)"),
+        ));
+    }
     let (rest_start, rest_goal) = (start.v == 0.0, goal.v == 0.0);
     let basis = options.basis.unwrap_or(if rest_start || rest_goal { Basis::Quintic } else { Basis::Cubic });
     let distance = (goal.x - start.x).hypot(goal.y - start.y);

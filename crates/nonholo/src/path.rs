@@ -5,7 +5,7 @@
 //! the form time scaling needs: along a timing law u(t), V = (ds/du)·u̇ and ω = (dθ/du)·u̇,
 //! regular even where the path's parameterization comes to rest (ds/du = 0).
 
-use crate::error::{count_in, finite, finite_each, positive, Error, Result};
+use crate::error::{count_in, finite, finite_each, magnitude, Error, Result};
 use crate::geometry::unwrap_near;
 use crate::quadrature::{uniform_knots, Cumulative};
 
@@ -175,8 +175,8 @@ impl FigureEight {
     /// A figure eight of half-width `size` \[m\] > 0 run in `period` \[s\] > 0, `laps` ≥ 1 times.
     pub fn new(centre: [f64; 2], size: f64, period: f64, laps: usize) -> Result<Self> {
         finite_each("centre", &centre)?;
-        positive("size", size, "m")?;
-        positive("period", period, "s")?;
+        magnitude("size", size, "m")?;
+        magnitude("period", period, "s")?;
         count_in("laps", laps, 1.., "")?;
         let mut path = FigureEight {
             centre,
@@ -238,7 +238,7 @@ impl Segment {
     /// A segment of `length` \[m\] > 0 from (x, y) \[m\] along θ \[rad\].
     pub fn new(x: f64, y: f64, theta: f64, length: f64) -> Result<Self> {
         finite_each("start", &[x, y, theta])?;
-        Ok(Segment { x, y, theta, length: positive("length", length, "m")? })
+        Ok(Segment { x, y, theta, length: magnitude("length", length, "m")? })
     }
 }
 
@@ -269,7 +269,7 @@ impl CircularArc {
     pub fn new(centre: [f64; 2], radius: f64, start_angle: f64, sweep: f64) -> Result<Self> {
         finite_each("centre", &centre)?;
         finite("start_angle", start_angle)?;
-        positive("radius", radius, "m")?;
+        magnitude("radius", radius, "m")?;
         if !(sweep.is_finite() && sweep != 0.0) {
             return Err(Error::invalid("sweep", sweep, "finite and != 0 [rad]"));
         }

@@ -55,28 +55,38 @@ impl Robot {
         }
     }
 
-    /// The largest s in [0, 1] such that s·(V, ω) is within |V| ≤ v_max, |ω| ≤ omega_max and the
-    /// wheel-speed limit.
-    fn scale_within(&self, [v, omega]: [f64; 2]) -> f64 {
-        let mut s = 1.0f64;
-        if v.abs() > self.v_max {
-            s = s.min(self.v_max / v.abs());
+    /// The command over its largest component, and the largest factor f that keeps f times
+    /// that within |V| ≤ v_max, |ω| ≤ omega_max and the wheel-speed limit (inf for no bound);
+    /// normalized first, so that neither huge commands nor tiny bounds overflow or underflow.
+    /// `None` for a zero command.
+    fn normalized(&self, [v, omega]: [f64; 2]) -> Option<([f64; 2], f64, f64)> {
+        let size = v.abs().max(omega.abs());
+        if size == 0.0 {
+            return None;
         }
-        if omega.abs() > self.omega_max {
-            s = s.min(self.omega_max / omega.abs());
+        let unit = [v / size, omega / size];
+        let mut factor = f64::INFINITY;
+        if unit[0] != 0.0 {
+            factor = factor.min(self.v_max / unit[0].abs());
+        }
+        if unit[1] != 0.0 {
+            factor = factor.min(self.omega_max / unit[1].abs());
         }
         if let Some(drive) = self.drive {
-            s = s.min(drive.scale_within(v, omega));
+            let [left, right] = drive.wheel_speeds(unit[0], unit[1]);
+            factor = factor.min(drive.wheel_speed_max() / left.abs().max(right.abs()));
         }
-        s
+        Some((unit, size, factor))
     }
 
     /// The command (V [m/s], ω [rad/s]) scaled down, both by one factor, until it is within the
     /// bounds on V, ω and the wheel speeds. The curvature ω/V, hence the path driven, is kept;
     /// for a driftless law (the Aicardi regulator) the Lyapunov derivative keeps its sign.
     pub fn saturate(&self, command: [f64; 2]) -> [f64; 2] {
-        let s = self.scale_within(command);
-        [s * command[0], s * command[1]]
+        match self.normalized(command) {
+            Some((unit, size, factor)) if factor < size => [unit[0] * factor, unit[1] * factor],
+            _ => command,
+        }
     }
 
     /// `command` limited for one period of `dt` \[s\] after `previous`: saturated, each
@@ -117,7 +127,7 @@ impl Robot {
 
     /// Whether `command` is within the bounds on V, ω and the wheel speeds, to `slack` relative.
     pub fn admits(&self, command: [f64; 2], slack: f64) -> bool {
-        self.scale_within([command[0] / (1.0 + slack), command[1] / (1.0 + slack)]) >= 1.0
+        self.normalized(command).is_none_or(|(_, size, factor)| factor * (1.0 + slack) >= size)
     }
 }
 

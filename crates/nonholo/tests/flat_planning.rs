@@ -161,7 +161,7 @@ fn bad_inputs_name_the_parameter() {
             ok,
             FlatState { x: 3.0, ..ok },
             1e-300,
-            "tf=1e-300 must be a time at which the plan is computable in double precision [s]",
+            "tf=1e-300 must be >= 1.732e-49 [s] for this start and goal (accelerations beyond 1e98 m/s^2)",
         ),
         (
             ok,

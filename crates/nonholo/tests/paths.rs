@@ -73,10 +73,12 @@ fn figure_eight_refuses_bad_sizes() {
         FigureEight::new([0.0, f64::NAN], 1.0, 10.0, 1).unwrap_err().to_string(),
         "centre[1]=NaN must be finite"
     );
-    for (size, period) in [(1e300, 10.0), (1e-300, 10.0), (1.0, 1e-300)] {
-        let message = FigureEight::new([0.0, 0.0], size, period, 1).unwrap_err().to_string();
+    let message = |size, period| FigureEight::new([0.0, 0.0], size, period, 1).unwrap_err().to_string();
+    assert_eq!(message(1e300, 10.0), "size=1e300 must be in [1e-100, 1e100] [m]");
+    assert_eq!(message(1.0, 1e-300), "period=1e-300 must be in [1e-100, 1e100] [s]");
+    for (size, period) in [(1e100, 1e-100), (1e-100, 1e100)] {
         assert_eq!(
-            message,
+            message(size, period),
             format!("a figure eight of size={size:?} m in period={period:?} s turns at rates beyond double precision")
         );
     }

@@ -59,6 +59,9 @@ pub struct PostureRegulator {
 impl PostureRegulator {
     /// A regulator to `goal` with gains k1, k2, k3 > 0, for `robot`.
     pub fn new(goal: Pose, gains: AicardiGains, robot: Robot) -> Result<Self> {
+        crate::error::coordinate("goal.x", goal.x)?;
+        crate::error::coordinate("goal.y", goal.y)?;
+        crate::error::finite("goal.theta", goal.theta)?;
         gain("k1", gains.k1)?;
         gain("k2", gains.k2)?;
         gain("k3", gains.k3)?;

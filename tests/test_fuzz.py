@@ -1,0 +1,183 @@
+"""Property-based fuzzing of the public API (issue 16): every call on hostile numbers (NaN, ±inf,
+±0, subnormals, 1e±300, huge integers) and on mutated files ends in a finite result or a typed
+error (InvalidInputError, InfeasibleError), never another exception, a NaN or a hang.
+
+The budget is fixed and seeded (``derandomize``) for CI; a longer run:
+``NONHOLO_FUZZ_EXAMPLES=20000 pytest tests/test_fuzz.py``.
+"""
+
+import math
+import os
+
+import nonholo as nh
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from nonholo.maps import load_map
+from nonholo.scenario import parse_scenario
+
+EXAMPLES = int(os.environ.get("NONHOLO_FUZZ_EXAMPLES", "150"))
+FUZZ = settings(max_examples=EXAMPLES, derandomize=True, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+TYPED = (nh.InvalidInputError, nh.InfeasibleError)
+
+SPECIAL = [0.0, -0.0, 5e-324, 1e-300, 1e-100, 1e-12, 0.5, 1.0, 3.0, 1e12, 1e100, 1e300, -1e300, -1.0, math.inf,
+           -math.inf, math.nan]
+wild = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True),
+                 st.floats(min_value=-10, max_value=10))
+sane = st.floats(min_value=-10, max_value=10, allow_nan=False)
+positive = st.one_of(st.sampled_from([1e-300, 1e-100, 1e-6, 0.1, 1.0, 50.0, 1e100, 1e300, math.inf]),
+                     st.floats(min_value=1e-3, max_value=100))
+
+
+def finite(values) -> bool:
+    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
+
+
+def typed_or(call):
+    """The call's result, or None when it refused with a typed error."""
+    try:
+        return call()
+    except TYPED:
+        return None
+
+
+def sampled(trajectory) -> bool:
+    s = trajectory.sample(np.linspace(0.0, trajectory.duration, 50))
+    return finite(s.as_array()) and trajectory.duration > 0 and math.isfinite(trajectory.duration)
+
+
+@FUZZ
+@given(st.lists(wild, min_size=4, max_size=4), st.lists(wild, min_size=4, max_size=4), wild)
+def test_flat_plans_are_finite_or_refused(start, goal, tf):
+    plan = typed_or(lambda: nh.plan_flat(start, goal, tf))
+    assert plan is None or sampled(plan)
+
+
+@FUZZ
+@given(st.lists(wild, min_size=3, max_size=3), wild, wild, st.integers(min_value=-3, max_value=3))
+def test_primitives_are_finite_or_refused(pose, a, b, laps):
+    for build in (lambda: nh.line(pose, length=a, speed=b), lambda: nh.circle(pose[:2], radius=a, speed=b, laps=laps),
+                  lambda: nh.figure_eight(pose[:2], size=a, period=b, laps=laps)):
+        trajectory = typed_or(build)
+        assert trajectory is None or sampled(trajectory)
+
+
+@FUZZ
+@given(st.lists(positive, min_size=4, max_size=4), st.one_of(st.none(), st.lists(positive, min_size=3, max_size=3)),
+       wild, wild)
+def test_a_robot_saturates_any_finite_command_into_its_bounds(bounds, drive, v, omega):
+    robot = typed_or(lambda: nh.Robot(v_max=bounds[0], omega_max=bounds[1], a_max=bounds[2], omega_dot_max=bounds[3],
+                                      drive=None if drive is None else nh.DiffDrive(
+                                          wheel_radius=drive[0], track_width=drive[1], wheel_speed_max=drive[2])))
+    if robot is None or not (math.isfinite(v) and math.isfinite(omega)):
+        return
+    sv, somega = robot.saturate(v, omega)
+    assert finite((sv, somega)) and abs(sv) <= robot.v_max * (1 + 1e-12) and abs(somega) <= robot.omega_max * (1 + 1e-12)
+    if v or omega:
+        assert (sv, somega) != (0.0, 0.0) or robot.drive is not None
+
+
+REFERENCE = nh.circle((0.0, 0.0), radius=1.0, speed=0.5, laps=1.0)
+
+
+@FUZZ
+@given(st.sampled_from(sorted(nh.TRACKERS)), st.lists(positive, min_size=3, max_size=3),
+       st.lists(sane, min_size=4, max_size=4), st.floats(min_value=-5, max_value=30))
+def test_trackers_give_finite_commands_within_the_robot(kind, gains, state, t):
+    settings_of = {
+        "flatness": dict(kpx=gains[0], kdx=gains[1], kpy=gains[2], kdy=gains[0]),
+        "pure_pursuit": dict(lookahead=gains[0], lookahead_time=gains[1], kv=gains[2]),
+        "lqr": dict(q=gains, r=gains[:2]),
+        "kanayama": dict(kx=gains[0], ky=gains[1], ktheta=gains[2]),
+        "mpc": dict(q=gains, r=gains[:2], horizon=3),
+    }
+    tracker = typed_or(lambda: nh.TRACKERS[kind](REFERENCE, **settings_of[kind]))
+    if tracker is None:
+        return
+    v, omega = tracker.command(t, state)
+    robot = tracker.robot
+    assert finite((v, omega)) and abs(v) <= robot.v_max * (1 + 1e-9) and abs(omega) <= robot.omega_max * (1 + 1e-9)
+
+
+@FUZZ
+@given(st.lists(wild, min_size=3, max_size=3), st.lists(positive, min_size=3, max_size=3),
+       st.lists(sane, min_size=4, max_size=4))
+def test_the_posture_regulator_is_finite_or_refused(goal, gains, state):
+    park = typed_or(lambda: nh.PostureRegulator(goal, k1=gains[0], k2=gains[1], k3=gains[2]))
+    if park is not None:
+        assert finite(park.command(0.0, state)) and finite(park.lyapunov([state]))
+
+
+PLAN = nh.plan_flat(nh.LECTURE_START, nh.LECTURE_GOAL, nh.LECTURE_TF)
+
+
+@FUZZ
+@given(st.lists(positive, min_size=4, max_size=4), wild, wild)
+def test_time_optimal_laws_are_finite_or_refused(bounds, v_start, v_end):
+    robot = typed_or(lambda: nh.Robot(v_max=bounds[0], omega_max=bounds[1], a_max=bounds[2], omega_dot_max=bounds[3]))
+    if robot is None:
+        return
+    result = typed_or(lambda: PLAN.time_optimal(robot, v_start=v_start, v_end=v_end, grid=100))
+    assert result is None or sampled(result.trajectory)
+
+
+@FUZZ
+@given(st.lists(wild, min_size=2, max_size=2), st.lists(wild, min_size=4, max_size=4), wild,
+       st.integers(min_value=-2, max_value=5), st.integers(min_value=-1, max_value=2**70))
+def test_short_simulations_are_finite_or_refused(input_noise, measurement_noise, period, delay, seed):
+    run = typed_or(lambda: nh.simulate(nh.KanayamaTracker(REFERENCE), reference=REFERENCE, duration=0.5,
+                                       period=period, input_noise=input_noise, measurement_noise=measurement_noise,
+                                       delay=delay, seed=seed))
+    assert run is None or (finite(run.states) and finite(run.commands))
+
+
+OFFICE = (nh.scenario.resources.files("nonholo") / "scenarios" / "office.toml").read_text()
+
+
+@FUZZ
+@given(st.data())
+def test_mutated_scenarios_parse_or_are_refused(tmp_path, data):
+    text = list(OFFICE)
+    for _ in range(data.draw(st.integers(min_value=1, max_value=6))):
+        at = data.draw(st.integers(min_value=0, max_value=len(text) - 1))
+        text[at] = data.draw(st.sampled_from(list('[]{}="#.,-0123456789e\n xinfa')))
+    scenario = typed_or(lambda: parse_scenario("".join(text), source="s.toml", folder=tmp_path))
+    if scenario is not None:
+        typed_or(lambda: nh.scenario.tracker_spec(scenario))
+
+
+MAP_YAML = "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+
+
+@FUZZ
+@given(st.data())
+def test_mutated_map_files_load_or_are_refused(tmp_path, data):
+    text = bytearray(MAP_YAML.encode())
+    for _ in range(data.draw(st.integers(min_value=1, max_value=5))):
+        at = data.draw(st.integers(min_value=0, max_value=len(text) - 1))
+        text[at] = data.draw(st.sampled_from(list(b"[]{}:&*!|>-0123456789e\n x\xff")))
+    image = bytearray(b"P5\n4 4\n255\n" + bytes(range(0, 256, 16)))
+    if data.draw(st.booleans()):
+        at = data.draw(st.integers(min_value=0, max_value=len(image) - 1))
+        image[at] = data.draw(st.integers(min_value=0, max_value=255))
+    (tmp_path / "m.pgm").write_bytes(bytes(image))
+    (tmp_path / "m.yaml").write_bytes(bytes(text))
+    loaded = typed_or(lambda: load_map(tmp_path / "m.yaml"))
+    assert loaded is None or loaded.cells().shape[0] > 0
+
+
+@pytest.mark.parametrize("kind", sorted(nh.TRACKERS))
+def test_a_long_noisy_run_stays_finite(kind):
+    """A soak test: 2·10⁵ periods with noise on every input and measurement (10⁶ with
+    NONHOLO_SOAK_STEPS=1000000): states, commands and metrics stay finite."""
+    steps = int(os.environ.get("NONHOLO_SOAK_STEPS", "200000"))
+    period = 0.005 if kind != "mpc" else 0.05
+    steps = steps if kind != "mpc" else steps // 50
+    reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.4, laps=math.ceil(0.4 * steps * period / (2 * math.pi)) + 1)
+    run = nh.simulate(nh.TRACKERS[kind](reference), reference=reference, period=period, duration=steps * period,
+                      input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02), seed=3)
+    metrics = {k: v for k, v in vars(run.metrics).items() if k != "time_to_goal"}  # NaN: never at the goal
+    assert finite(run.states) and finite(run.commands) and finite(list(metrics.values()))
+    assert run.metrics.max_position_error < 0.5
