@@ -226,3 +226,32 @@ def test_a_time_a_rounding_past_the_end_samples_the_end():
     assert LINE.sample(LINE.duration + 1e-12).x == end.x
     with pytest.raises(nh.InvalidInputError, match=r"^t\[0\]=4.001 must be in \[0, 4.0\] \[s\]$"):
         LINE.sample(4.001)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: nh.plan_flat((0, 0, 0, 0.5), (1e300, 0, 0, 0.5), 10.0), "goal.x=1e300 must be within ±1e100 [m]"),
+        (lambda: nh.plan_flat((0, 0, 0, 1e300), (5, 0, 0, 0.5), 10.0), "start.v=1e300 must be <= 1e100 [m/s]"),
+        (lambda: nh.FlatnessTracker.from_damping(LINE, zeta=1.0, omega_n=1e300),
+         "omega_n=1e300 must be <= 1e50 [rad/s] (k_p = omega_n^2)"),
+        (lambda: parse_scenario('map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\nmargin = 1e308\n'
+                                '[robot]\nradius = 1e308\n', source="s.toml"),
+         "s.toml: robot.radius=1e308 must be in [1e-100, 1e100] [m]"),
+        (lambda: parse_scenario('map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\n'
+                                '[robot]\nv_max = 1e-300\n', source="s.toml"),
+         "s.toml: robot.v_max=1e-300 must be >= 1e-100 [m/s] (inf for no bound)"),
+    ],
+)
+def test_errors_name_the_parameter_that_is_wrong(call, message):
+    # Each once blamed another one: tf, kpx=inf, robot.radius=inf, or none at all.
+    with pytest.raises(nh.InvalidInputError) as info:
+        call()
+    assert str(info.value) == message
+
+
+def test_the_demo_names_its_own_options(capsys, tmp_path):
+    from nonholo.cli import main
+
+    assert main(["demo", "--park-time", "nan", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == "nonholo demo: --park-time=nan must be a finite number >= 0 [s]"

@@ -47,6 +47,8 @@ def track_and_park(
 def demo(args: argparse.Namespace) -> int:
     """Plans the lecture's case, time-scales it (lecture's rescaling and time-optimal), runs the
     chosen reference open loop; writes PNG and CSV."""
+    if not (math.isfinite(args.park_time) and args.park_time >= 0):
+        raise InvalidInputError(f"--park-time={args.park_time!r} must be a finite number >= 0 [s]")
     out = _output_folder(args.out, ("demo.png", "tracking.png", "trajectory.csv"))
     robot = Robot(v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max, omega_dot_max=args.omega_dot_max)
     plan = plan_flat(args.start, args.goal, args.tf)

@@ -2,7 +2,7 @@
 //! with its wheel-speed limit, and the footprint. Time scaling, the trackers, the MPC, the
 //! plant and the navigator all take this one object; none keeps a limit of its own.
 
-use crate::error::{positive, positive_or_inf, Result};
+use crate::error::{magnitude, positive_or_inf, Result};
 use crate::model::DiffDrive;
 
 /// Below this speed [m/s] and turn rate [rad/s] a command counts as rest: the run is parked,
@@ -34,13 +34,14 @@ impl Default for Robot {
 }
 
 impl Robot {
-    /// Every bound > 0 or inf; the radius finite and > 0. The errors name the field.
+    /// Every bound in [1e-100, 1e100] or inf; the radius in [1e-100, 1e100] \[m\]. The errors
+    /// name the field.
     pub fn validate(&self) -> Result<()> {
         positive_or_inf("v_max", self.v_max, "m/s")?;
         positive_or_inf("omega_max", self.omega_max, "rad/s")?;
         positive_or_inf("a_max", self.a_max, "m/s^2")?;
         positive_or_inf("omega_dot_max", self.omega_dot_max, "rad/s^2")?;
-        positive("radius", self.radius, "m")?;
+        magnitude("radius", self.radius, "m")?;
         Ok(())
     }
 

@@ -26,7 +26,19 @@ impl FlatnessGains {
     /// k_p = ω_n², k_d = 2ζω_n.
     pub fn from_damping(zeta: f64, omega_n: f64) -> Result<Self> {
         gain("zeta", zeta)?;
+        // k_p = ω_n² and k_d = 2ζω_n are gains: at most 1e100, so ω_n at most 1e50.
+        let largest = crate::error::LARGEST.sqrt();
+        if omega_n.is_finite() && omega_n > largest {
+            return Err(crate::Error::invalid("omega_n", omega_n, format!("<= {largest:e} [rad/s] (k_p = omega_n^2)")));
+        }
         gain("omega_n", omega_n)?;
+        if 2.0 * zeta * omega_n > crate::error::LARGEST {
+            return Err(crate::Error::invalid(
+                "zeta",
+                zeta,
+                format!("<= {:e} (k_d = 2 zeta omega_n)", crate::error::LARGEST / (2.0 * omega_n)),
+            ));
+        }
         let (kp, kd) = (omega_n * omega_n, 2.0 * zeta * omega_n);
         Ok(FlatnessGains { kpx: kp, kdx: kd, kpy: kp, kdy: kd })
     }

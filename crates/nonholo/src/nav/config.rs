@@ -156,6 +156,9 @@ impl NavConfig {
         self.robot.validate()?;
         positive("v_max", self.robot.v_max, "m/s")?;
         non_negative("margin", self.margin, "m")?;
+        if self.margin > crate::error::LARGEST {
+            return Err(Error::invalid("margin", self.margin, format!("<= {:e} [m]", crate::error::LARGEST)));
+        }
         positive("replan_deviation", self.replan_deviation, "m")?;
         positive("goal_tolerance[0]", self.goal_tolerance[0], "m")?;
         positive("goal_tolerance[1]", self.goal_tolerance[1], "rad")?;
