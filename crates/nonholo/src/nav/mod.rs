@@ -346,10 +346,15 @@ impl Navigator {
                 break;
             }
             self.next_obstacle += 1;
-            self.map = self.map.with_disc(o.x, o.y, o.radius);
-            match self.map.inflations([self.config.robot.radius + self.config.margin, self.config.robot.radius]) {
-                Ok([inflated, footprint]) => (self.inflated, self.footprint) = (inflated, footprint),
-                Err(e) => return self.fail(Failure::Map(e)),
+            self.map.add_disc(o.x, o.y, o.radius);
+            // Each layer updated around the disc alone: the cost of an obstacle is its cells'.
+            let (radius, margin) = (self.config.robot.radius, self.config.margin);
+            let updated = self
+                .inflated
+                .add_inflated_disc(o.x, o.y, o.radius, radius + margin)
+                .and_then(|()| self.footprint.add_inflated_disc(o.x, o.y, o.radius, radius));
+            if let Err(e) = updated {
+                return self.fail(Failure::Map(e));
             }
             self.planner.invalidate();
             if self.plan_blocked() {

@@ -289,19 +289,77 @@ impl OccupancyGrid {
         Ok(distance)
     }
 
-    /// The grid with a disc of `radius` \[m\] about (x, y) marked occupied (an obstacle that
-    /// appears).
-    pub fn with_disc(&self, x: f64, y: f64, radius: f64) -> Self {
-        let mut grid = self.clone();
-        for row in 0..self.height {
-            for col in 0..self.width {
-                let [cx, cy] = self.centre_of((col, row));
-                if (cx - x).hypot(cy - y) <= radius {
-                    grid.cells[row * self.width + col] = Occupancy::Occupied;
+    /// The cells whose centres lie within `radius` \[m\] of the world point (x, y), found in
+    /// the disc's bounding box (not over the whole grid).
+    fn disc_cells(&self, x: f64, y: f64, radius: f64) -> Vec<Cell> {
+        let (s, c) = self.origin.theta.sin_cos();
+        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
+        let (u, v) = ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution);
+        let r = radius / self.resolution;
+        let span = |centre: f64, cells: usize| {
+            let lo = (centre - r - 1.0).floor().clamp(0.0, cells as f64) as usize;
+            let hi = (centre + r + 1.0).ceil().clamp(0.0, cells as f64) as usize;
+            lo..hi
+        };
+        let (columns, rows) = (span(u, self.width), span(v, self.height));
+        rows.flat_map(|row| columns.clone().map(move |col| (col, row)))
+            .filter(|&cell| {
+                let [cx, cy] = self.centre_of(cell);
+                (cx - x).hypot(cy - y) <= radius
+            })
+            .collect()
+    }
+
+    /// Marks a disc of `radius` \[m\] about (x, y) occupied (an obstacle that appears); the
+    /// work is in proportion to the disc's cells.
+    pub fn add_disc(&mut self, x: f64, y: f64, radius: f64) {
+        for (col, row) in self.disc_cells(x, y, radius) {
+            self.cells[row * self.width + col] = Occupancy::Occupied;
+        }
+    }
+
+    /// Updates this grid, an inflation by `inflation` \[m\] of some map, for a disc of
+    /// `radius` \[m\] about (x, y) that appears on that map: the disc's cells occupied and the
+    /// free cells within `inflation` of them too; the same grid as inflating the map with the
+    /// disc anew, at a cost in proportion to the cells within `inflation` of the disc. Its
+    /// distance transform runs on a window around the disc, wide enough that the window's own
+    /// edge (which the transform counts as blocked) is farther than `inflation` from every
+    /// cell it updates.
+    pub fn add_inflated_disc(&mut self, x: f64, y: f64, radius: f64, inflation: f64) -> Result<()> {
+        crate::error::non_negative("radius", inflation, "m")?;
+        let disc = self.disc_cells(x, y, radius);
+        let Some(&(first_col, first_row)) = disc.first() else { return Ok(()) };
+        let (mut lo, mut hi) = ((first_col, first_row), (first_col, first_row));
+        for &(col, row) in &disc {
+            (lo, hi) = ((lo.0.min(col), lo.1.min(row)), (hi.0.max(col), hi.1.max(row)));
+        }
+        let reach = (inflation / self.resolution).ceil() as usize + 1;
+        let pad = 2 * reach + 1;
+        // The window: the disc's box grown by `pad` cells each way (it may pass the grid's edge).
+        let (w, h) = (hi.0 - lo.0 + 1 + 2 * pad, hi.1 - lo.1 + 1 + 2 * pad);
+        let mut cells = buffer(w * h, w, h)?;
+        cells.resize(w * h, Occupancy::Free);
+        for &(col, row) in &disc {
+            cells[(row - lo.1 + pad) * w + (col - lo.0 + pad)] = Occupancy::Occupied;
+        }
+        let window = OccupancyGrid { width: w, height: h, resolution: self.resolution, origin: self.origin, cells };
+        let squared = window.squared_clearance()?;
+        let limit = (inflation / self.resolution).powi(2);
+        for &(col, row) in &disc {
+            self.cells[row * self.width + col] = Occupancy::Occupied;
+        }
+        // The cells within `reach` of the disc's box, those of the grid.
+        let rows = lo.1.saturating_sub(reach)..(hi.1 + reach + 1).min(self.height);
+        for row in rows {
+            for col in lo.0.saturating_sub(reach)..(hi.0 + reach + 1).min(self.width) {
+                let k = row * self.width + col;
+                let d2 = squared[(row + pad - lo.1) * w + (col + pad - lo.0)];
+                if self.cells[k] == Occupancy::Free && d2 as f64 <= limit {
+                    self.cells[k] = Occupancy::Occupied;
                 }
             }
         }
-        grid
+        Ok(())
     }
 }
 
@@ -336,6 +394,43 @@ mod tests {
                     let nearest = blocked.map(|(c, r)| ((c - col).pow(2) + (r - row).pow(2)) as u64).min().unwrap();
                     assert_eq!(clearance[row as usize * w + col as usize], nearest, "case {case}, cell ({col}, {row})");
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod discs {
+    use super::{Occupancy, OccupancyGrid};
+    use crate::geometry::Pose;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// Adding a disc to an inflated grid gives, cell for cell, the inflation of the map with
+    /// the disc; on random clutter, origins with yaw, discs over the edge and off the map.
+    #[test]
+    fn an_inflated_disc_equals_inflating_anew() {
+        let mut rng = StdRng::seed_from_u64(9);
+        for case in 0..200 {
+            let (w, h) = (rng.random_range(5..60), rng.random_range(5..60));
+            let cells: Vec<Occupancy> = (0..w * h)
+                .map(|_| match rng.random_range(0..20) {
+                    0 => Occupancy::Occupied,
+                    1 => Occupancy::Unknown,
+                    _ => Occupancy::Free,
+                })
+                .collect();
+            let origin =
+                Pose::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0), rng.random_range(-3.0..3.0));
+            let mut map = OccupancyGrid::new(w, h, 0.1, origin, cells).unwrap();
+            let inflation = rng.random_range(0.0..0.8);
+            let mut inflated = map.inflated(inflation).unwrap();
+            for _ in 0..3 {
+                let centre = map.centre_of((rng.random_range(0..w), rng.random_range(0..h)));
+                let (x, y) = (centre[0] + rng.random_range(-1.0..1.0), centre[1] + rng.random_range(-1.0..1.0));
+                let radius = rng.random_range(0.0..1.0);
+                map.add_disc(x, y, radius);
+                inflated.add_inflated_disc(x, y, radius, inflation).unwrap();
+                assert_eq!(inflated, map.inflated(inflation).unwrap(), "case {case}");
             }
         }
     }
