@@ -255,3 +255,12 @@ def test_the_demo_names_its_own_options(capsys, tmp_path):
 
     assert main(["demo", "--park-time", "nan", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.strip() == "nonholo demo: --park-time=nan must be a finite number >= 0 [s]"
+
+
+@pytest.mark.parametrize(("period", "max_time"), [(60.0, 60.0), (0.02, 1.0), (0.3, 1.0)])
+def test_a_run_records_nothing_past_max_time(period, max_time, tmp_path):
+    text = (f'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\nperiod = {period}\n'
+            f'max_time = {max_time}\n')
+    result = navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
+    assert result.status == "failed" and result.failure == f"not parked after max_time={max_time!r} s"
+    assert result.t[-1] <= max_time + 1e-9

@@ -425,11 +425,12 @@ impl Navigator {
         if mode == NavMode::Done {
             return mode;
         }
-        self.state = advance(&self.state, applied, self.config.period);
-        self.t += self.config.period;
-        if self.t > self.config.max_time {
+        // The run ends at max_time: a period that would pass it (beyond rounding) is not driven.
+        if self.t + self.config.period > self.config.max_time + 1e-9 * self.config.period {
             return self.fail(Failure::OutOfTime(self.config.max_time));
         }
+        self.state = advance(&self.state, applied, self.config.period);
+        self.t += self.config.period;
         self.mode
     }
 
