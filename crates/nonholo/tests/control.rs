@@ -56,7 +56,7 @@ fn laws_match_independent_formulas() {
     let goal = Pose::new(1.0, -2.0, 0.7);
     let (k1, k2, k3) = (0.6, 1.7, 0.9);
     let posture = PostureRegulator::new(goal, AicardiGains { k1, k2, k3 }, robot).unwrap();
-    for _ in 0..500 {
+    for _ in 0..100_000 {
         let t = rng.random_range(0.0..reference.duration());
         let x = random_state(&mut rng);
         let s = reference.sample(t);
@@ -93,6 +93,53 @@ fn laws_match_independent_formulas() {
         assert!((v - k1 * rho * alpha.cos()).abs() < 1e-12);
         let expected = k2 * alpha + k1 * alpha.sin() * alpha.cos() / alpha * (alpha + k3 * delta);
         assert!((w - expected).abs() < 1e-9, "{w} vs {expected}");
+    }
+}
+
+/// At 10⁵ seeded random times and states each, every controller's command (MPC's at 2000) is
+/// finite and within its robot's bounds on V, ω and the wheel speeds, and the saturation
+/// keeps the law's curvature.
+#[test]
+fn commands_are_finite_and_within_the_robot_at_scale() {
+    let mut rng = StdRng::seed_from_u64(2);
+    let reference = lecture();
+    let drive = nonholo::DiffDrive::new(0.05, 0.3, 12.0).unwrap();
+    let robot = Robot { v_max: 0.6, omega_max: 1.2, drive: Some(drive), ..Robot::default() };
+    let goal = Pose::new(5.0, 5.0, -PI / 2.0);
+    let r = || reference.clone();
+    // (controller, cases, whether its law is on (V, ω) — the flatness law is on (a, ω))
+    let mut controllers: Vec<(Box<dyn Controller>, usize, bool)> = vec![
+        (Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap()), 100_000, false),
+        (Box::new(PurePursuit::new(r(), PursuitSettings::default(), robot).unwrap()), 100_000, true),
+        (Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap()), 100_000, true),
+        (Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap()), 100_000, true),
+        (Box::new(PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap()), 100_000, true),
+        (
+            Box::new(MpcTracker::new(r(), MpcSettings { horizon: 5, ..Default::default() }, robot).unwrap()),
+            2_000,
+            false,
+        ),
+    ];
+    for (controller, cases, on_v_omega) in controllers.iter_mut() {
+        for _ in 0..*cases {
+            let t = rng.random_range(-1.0..reference.duration() + 5.0);
+            let x = [
+                rng.random_range(-2.0..7.0),
+                rng.random_range(-2.0..7.0),
+                rng.random_range(-4.0..4.0),
+                rng.random_range(-1.0..1.5),
+            ];
+            let [v, omega] = controller.command(t, &x);
+            assert!(v.is_finite() && omega.is_finite(), "t={t} x={x:?}");
+            assert!(robot.admits([v, omega], 1e-12), "{v} {omega} at t={t} x={x:?}");
+            if *on_v_omega {
+                // The command is the law scaled by one factor in (0, 1]: the same curvature.
+                let [lv, lw] = controller.law(t, &x).unwrap();
+                let size = lv.abs().max(lw.abs());
+                assert!(v.abs() <= lv.abs() * (1.0 + 1e-12) && omega.abs() <= lw.abs() * (1.0 + 1e-12));
+                assert!((lv * omega - lw * v).abs() <= 1e-9 * size * size.max(1.0), "{lv} {lw} -> {v} {omega}");
+            }
+        }
     }
 }
 
