@@ -176,8 +176,18 @@ def test_a_long_noisy_run_stays_finite(kind):
     period = 0.005 if kind != "mpc" else 0.05
     steps = steps if kind != "mpc" else steps // 50
     reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.4, laps=math.ceil(0.4 * steps * period / (2 * math.pi)) + 1)
-    run = nh.simulate(nh.TRACKERS[kind](reference), reference=reference, period=period, duration=steps * period,
-                      input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02), seed=3)
+    import resource
+
+    def soak():
+        return nh.simulate(nh.TRACKERS[kind](reference), reference=reference, period=period, duration=steps * period,
+                           input_noise=(0.05, 0.1), measurement_noise=(0.01, 0.01, 0.02, 0.02), seed=3)
+
+    run = soak()
+    # Memory stays flat: a second run of the same length raises the peak by little (no leak).
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    del run
+    run = soak()
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss <= 1.1 * peak + 20_000  # [kB]
     metrics = {k: v for k, v in vars(run.metrics).items() if k != "time_to_goal"}  # NaN: never at the goal
     assert finite(run.states) and finite(run.commands) and finite(list(metrics.values()))
     assert run.metrics.max_position_error < 0.5
