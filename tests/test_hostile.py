@@ -264,3 +264,15 @@ def test_a_run_records_nothing_past_max_time(period, max_time, tmp_path):
     result = navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
     assert result.status == "failed" and result.failure == f"not parked after max_time={max_time!r} s"
     assert result.t[-1] <= max_time + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("table", "field"),
+    [("[robot]\nv_max = " + "1" * 400, "robot.v_max"), ('[controller]\nkind = "kanayama"\nkx = ' + "1" * 400, "controller.kx"),
+     ("period = " + "1" * 400, "period")],
+)
+def test_integers_too_large_for_a_float_are_refused_in_scenarios(table, field, tmp_path):
+    text = f'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [3.0, 1.0, 0.0]\n{table}\n'
+    with pytest.raises(nh.InvalidInputError) as info:
+        navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
+    assert str(info.value) == f"s.toml: {field}={'1' * 57}... must be a number within the floats' range"

@@ -19,7 +19,10 @@ def number(name: str, value: Any) -> float:
     """`value` as a float: a real number (numpy's included), not a bool or a string."""
     if isinstance(value, bool) or not isinstance(value, _numbers.Real):
         raise InvalidInputError(f"{name}={_short(value)} must be a number")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise InvalidInputError(f"{name}={_short(value)} must be a number within the floats' range") from None
 
 
 def numbers(name: str, values: Any, size: int | None = None, layout: str = "") -> list[float]:

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from nonholo import _core
+from nonholo._args import number, numbers
 from nonholo.control import TRACKERS
 from nonholo.errors import InvalidInputError
 from nonholo.maps import BUILTIN, Map, builtin_map, load_map
@@ -95,10 +96,10 @@ class _Reader:
             if default is None:
                 raise self.error(f"missing field '{where}{name}' (a number)")
             return default
-        value = table[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(f"{where}{name}={value!r} must be a number")
-        return float(value)
+        try:
+            return number(f"{where}{name}", table[name])
+        except InvalidInputError as error:
+            raise self.error(str(error)) from None
 
     def vector(self, table: dict[str, Any], name: str, size: int, layout: str, default: tuple | None = None) -> tuple:
         if name not in table:
@@ -109,7 +110,10 @@ class _Reader:
         if (not isinstance(value, list) or len(value) != size
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
             raise self.error(f"{name}={value!r} must be {layout}")
-        return tuple(float(v) for v in value)
+        try:
+            return tuple(number(f"{name}[{i}]", v) for i, v in enumerate(value))
+        except InvalidInputError as error:
+            raise self.error(str(error)) from None
 
     def table(self, name: str) -> dict[str, Any]:
         value = self.data.get(name, {})
@@ -270,7 +274,10 @@ def tracker_spec(scenario: Scenario) -> _core.TrackerSpec:
         if error is not None:
             raise error
     try:
-        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, kind)(**scenario.gains)
+        settings = {key: numbers(f"controller.{key}", value) if isinstance(value, list) else
+                    value if isinstance(value, int) and isinstance(defaults[key], int) else number(f"controller.{key}", value)
+                    for key, value in scenario.gains.items()}
+        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, kind)(**settings)
     except InvalidInputError as error:
         raise scenario_error(scenario, error) from None
     return spec
