@@ -61,28 +61,25 @@ def test_a_navigator_busy_running_makes_the_other_thread_wait():
     assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr
 
 
-def test_long_native_calls_release_the_gil_so_two_threads_run_side_by_side():
-    # The lecture's rescaling on a fine clock table takes a few hundred ms: two threads run two
-    # of them in about the time of one (held under the GIL they would take twice as long).
+def test_long_native_calls_release_the_gil_so_python_threads_run_beside_them():
+    # While a long native call (the lecture's rescaling on a fine clock table) runs in one
+    # thread, this thread keeps counting: the call does not hold the GIL. Held, the count would
+    # stay near 0 until it returns. Compared with the count in the same time alone, so that a
+    # loaded machine slows both alike.
     import threading
     import time
 
     import nonholo as nh
 
     plan = nh.plan_flat(nh.LECTURE_START, nh.LECTURE_GOAL, nh.LECTURE_TF)
-
-    def call():
-        plan.rescaled(v_max=0.5, omega_max=1.0, grid=1_000_000)
-
-    def elapsed(threads: int) -> float:
-        workers = [threading.Thread(target=call) for _ in range(threads)]
-        start = time.perf_counter()
-        for w in workers:
-            w.start()
-        for w in workers:
-            w.join()
-        return time.perf_counter() - start
-
-    call()
-    one, two = min(elapsed(1) for _ in range(3)), min(elapsed(2) for _ in range(3))
-    assert two < 1.5 * one, (one, two)
+    worker = threading.Thread(target=lambda: plan.rescaled(v_max=0.5, omega_max=1.0, grid=2_000_000))
+    start = time.perf_counter()
+    worker.start()
+    beside = 0
+    while worker.is_alive():
+        beside += 1
+    elapsed = time.perf_counter() - start
+    alone, until = 0, time.perf_counter() + elapsed
+    while time.perf_counter() < until:
+        alone += 1
+    assert beside > 0.2 * alone, (beside, alone, elapsed)

@@ -300,7 +300,13 @@ impl FlatTrajectory {
             )));
         }
         let omega_peak = omegas.into_iter().fold(0.0, f64::max);
-        Ok(HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak))
+        HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak).ok_or_else(|| {
+            Error::Infeasible(format!(
+                "the flat trajectory turns at up to {omega_peak:.3e} rad/s, too fast to follow its heading over \
+                 tf={:?} s: change tf or the boundary speeds",
+                self.tf
+            ))
+        })
     }
 
     /// The continuous heading θ(t) \[rad\], θ(0) = start.θ.

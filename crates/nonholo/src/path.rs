@@ -106,7 +106,7 @@ pub fn curve_point(d: [[f64; 2]; 4], heading: &HeadingTable, u: f64) -> PathPoin
 
 /// The heading table of a regular curve given by its derivatives `[z, ż, z̈, z⃛](u)`, from
 /// `start` \[rad\]; its turn rate is bounded from `samples` uniform samples. `None` when a
-/// sampled turn rate is not finite (a scale beyond double precision).
+/// sampled turn rate is not finite (a scale beyond double precision) or too large to tabulate.
 pub fn curve_heading(
     derivatives: &dyn Fn(f64) -> [[f64; 2]; 4],
     domain: (f64, f64),
@@ -123,7 +123,7 @@ pub fn curve_heading(
         let d = derivatives(u);
         d[1][1].atan2(d[1][0])
     };
-    Some(HeadingTable::new(domain, start, &raw, max_rate))
+    HeadingTable::new(domain, start, &raw, max_rate)
 }
 
 /// The continuous branch of a heading given by atan2 over a domain: unwrapped values at
@@ -136,17 +136,22 @@ pub struct HeadingTable {
 
 impl HeadingTable {
     /// The table of `raw(u)` (an atan2 in (−π, π]) unwrapped from `start` \[rad\] at u0;
-    /// `max_rate` bounds |dθ/du| on the domain.
-    pub fn new(domain: (f64, f64), start: f64, raw: &dyn Fn(f64) -> f64, max_rate: f64) -> Self {
+    /// `max_rate` bounds |dθ/du| on the domain. `None` when the heading turns so much that the
+    /// table would need more than [`crate::error::MAX_STEPS`] intervals.
+    pub fn new(domain: (f64, f64), start: f64, raw: &dyn Fn(f64) -> f64, max_rate: f64) -> Option<Self> {
         let span = domain.1 - domain.0;
-        let intervals = ((max_rate * span / (std::f64::consts::PI / 4.0)).ceil() as usize).max(128);
+        let intervals = (max_rate * span / (std::f64::consts::PI / 4.0)).ceil().max(128.0);
+        if intervals.is_nan() || intervals > crate::error::MAX_STEPS as f64 {
+            return None;
+        }
+        let intervals = intervals as usize;
         let mut knots = Vec::with_capacity(intervals + 1);
         let mut previous = start;
         for u in uniform_knots(domain, intervals) {
             previous = unwrap_near(raw(u), previous);
             knots.push(previous);
         }
-        HeadingTable { domain, knots }
+        Some(HeadingTable { domain, knots })
     }
 
     /// The continuous heading at u whose atan2 value is `raw` \[rad\].

@@ -99,3 +99,11 @@ fn figure_eight_heading_repeats_each_lap() {
         }
     }
 }
+
+/// A heading that turns too fast to tabulate (the table would need 10¹³ knots, 80 TB) is
+/// refused before anything is allocated: found by the fuzz tests as an abort.
+#[test]
+fn a_heading_too_fast_to_tabulate_is_refused() {
+    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| 0.0, 1e12).is_none());
+    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| 0.0, 1.0).is_some());
+}

@@ -50,7 +50,8 @@ impl SplinePath {
             knots,
             points,
             curvature,
-            heading: HeadingTable::new((0.0, 1.0), start_heading, &|_| start_heading, 0.0),
+            heading: HeadingTable::new((0.0, 1.0), start_heading, &|_| start_heading, 0.0)
+                .expect("a constant heading needs 128 intervals"),
         };
         path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start_heading, 64 * path.points.len())
             .ok_or_else(|| Error::Infeasible("the spline through the waypoints stops or turns in place".into()))?;
