@@ -170,9 +170,10 @@ def test_mutated_map_files_load_or_are_refused(tmp_path, data):
 
 @pytest.mark.parametrize("kind", sorted(nh.TRACKERS))
 def test_a_long_noisy_run_stays_finite(kind):
-    """A soak test: 2·10⁵ periods with noise on every input and measurement (10⁶ with
-    NONHOLO_SOAK_STEPS=1000000): states, commands and metrics stay finite."""
-    steps = int(os.environ.get("NONHOLO_SOAK_STEPS", "200000"))
+    """A soak test: 10⁶ periods (MPC: 2·10⁴) with noise on every input and measurement, twice:
+    states, commands and metrics stay finite and the memory peak does not grow
+    (NONHOLO_SOAK_STEPS sets the length)."""
+    steps = int(os.environ.get("NONHOLO_SOAK_STEPS", "1000000"))
     period = 0.005 if kind != "mpc" else 0.05
     steps = steps if kind != "mpc" else steps // 50
     reference = nh.circle((0.0, 0.0), radius=1.0, speed=0.4, laps=math.ceil(0.4 * steps * period / (2 * math.pi)) + 1)
@@ -191,3 +192,21 @@ def test_a_long_noisy_run_stays_finite(kind):
     metrics = {k: v for k, v in vars(run.metrics).items() if k != "time_to_goal"}  # NaN: never at the goal
     assert finite(run.states) and finite(run.commands) and finite(list(metrics.values()))
     assert run.metrics.max_position_error < 0.5
+
+
+@settings(max_examples=min(EXAMPLES, 8), derandomize=True, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["--v-max", "--omega-max", "--a-max", "--tf", "--period", "--omega-n", "--dt", "--park-time"]),
+       st.sampled_from(["nan", "inf", "-1", "0", "1e300", "1e-300", "abc", "0.3"]))
+def test_the_demo_exits_0_or_2_on_hostile_options(tmp_path, option, value):
+    import contextlib
+    import io
+
+    from nonholo.cli import main
+
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            code = main(["demo", option, value, "--out", str(tmp_path)])
+        except SystemExit as exit:  # argparse refusing a value that is not a number
+            code = exit.code
+    assert code in (0, 2)

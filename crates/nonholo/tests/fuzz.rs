@@ -1,6 +1,7 @@
 //! Property-based fuzzing of the core's public functions (proptest): on hostile numbers (NaN,
 //! ±inf, ±0, subnormals, 1e±300) each call returns a finite result or an `Error`, and never
-//! panics. `PROPTEST_CASES=100000 cargo test -p nonholo --test fuzz` runs it longer.
+//! panics. The seed is fixed (CI runs the same cases each time) unless PROPTEST_RNG_SEED says
+//! otherwise; `PROPTEST_CASES=100000 cargo test -p nonholo --test fuzz` runs it longer.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -12,6 +13,17 @@ use nonholo::sim::{closed_loop, ClosedLoopOptions, Noise};
 use nonholo::timing::{time_optimal, OptimalOptions};
 use nonholo::{DiffDrive, PathTrajectory, Pose, Robot, Trajectory};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// The default configuration (PROPTEST_CASES and the rest from the environment) with a fixed
+/// seed unless PROPTEST_RNG_SEED is set.
+fn config() -> ProptestConfig {
+    let mut config = ProptestConfig::default();
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = RngSeed::Fixed(20_261_221);
+    }
+    config
+}
 
 fn wild() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -48,6 +60,8 @@ fn finite(values: &[f64]) -> bool {
 }
 
 proptest! {
+    #![proptest_config(config())]
+
     #[test]
     fn flat_plans_are_finite_or_refused(s in prop::array::uniform4(wild()), g in prop::array::uniform4(wild()), tf in wild()) {
         let (start, goal) = (FlatState::new(s[0], s[1], s[2], s[3]), FlatState::new(g[0], g[1], g[2], g[3]));
