@@ -18,7 +18,7 @@ from nonholo.maps import load_map
 from nonholo.scenario import parse_scenario
 
 EXAMPLES = int(os.environ.get("NONHOLO_FUZZ_EXAMPLES", "150"))
-FUZZ = settings(max_examples=EXAMPLES, derandomize=True, deadline=None,
+FUZZ = settings(max_examples=EXAMPLES, derandomize=True, deadline=30_000,  # ms: no example may hang
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 TYPED = (nh.InvalidInputError, nh.InfeasibleError)
 

@@ -10,7 +10,8 @@ from typing import Any
 from nonholo.errors import InvalidInputError
 
 
-def _short(value: Any) -> str:
+def short(value: Any) -> str:
+    """The repr of `value`, cut to 60 characters for an error message."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -18,19 +19,19 @@ def _short(value: Any) -> str:
 def number(name: str, value: Any) -> float:
     """`value` as a float: a real number (numpy's included), not a bool or a string."""
     if isinstance(value, bool) or not isinstance(value, _numbers.Real):
-        raise InvalidInputError(f"{name}={_short(value)} must be a number")
+        raise InvalidInputError(f"{name}={short(value)} must be a number")
     try:
         return float(value)
     except OverflowError:
-        raise InvalidInputError(f"{name}={_short(value)} must be a number within the floats' range") from None
+        raise InvalidInputError(f"{name}={short(value)} must be a number within the floats' range") from None
 
 
 def numbers(name: str, values: Any, size: int | None = None, layout: str = "") -> list[float]:
     """`values` as floats: a sequence of real numbers (of `size`, shown as `layout`)."""
     what = f"{size} numbers {layout}".strip() if size is not None else "a sequence of numbers"
     if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-        raise InvalidInputError(f"{name}={_short(values)} must be {what}")
+        raise InvalidInputError(f"{name}={short(values)} must be {what}")
     out = [number(f"{name}[{i}]", v) for i, v in enumerate(values)]
     if size is not None and len(out) != size:
-        raise InvalidInputError(f"{name}={_short(values)} must be {what}")
+        raise InvalidInputError(f"{name}={short(values)} must be {what}")
     return out

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from PIL import Image
 
 from nonholo import _core
+from nonholo._args import short
 from nonholo.errors import InvalidInputError
 
 BUILTIN = ("office", "maze", "parking")
@@ -97,13 +98,8 @@ def _field(meta: dict[str, Any], name: str, source: str, kind: type | tuple[type
     value = meta[name]
     kinds = kind if isinstance(kind, tuple) else (kind,)
     if not isinstance(value, kinds) or isinstance(value, bool) and bool not in kinds:
-        raise InvalidInputError(f"{source}: {name}={_short(value)} must be {allowed}")
+        raise InvalidInputError(f"{source}: {name}={short(value)} must be {allowed}")
     return value
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _finite(value: Any, name: str, source: str, allowed: str) -> float:
@@ -113,7 +109,7 @@ def _finite(value: Any, name: str, source: str, allowed: str) -> float:
     except OverflowError:
         number = math.inf
     if not math.isfinite(number):
-        raise InvalidInputError(f"{source}: {name}={_short(value)} must be {allowed}")
+        raise InvalidInputError(f"{source}: {name}={short(value)} must be {allowed}")
     return number
 
 
@@ -144,17 +140,17 @@ def load_map(path: str | Path) -> Map:
         raise InvalidInputError(f"{path}: expected a mapping with {', '.join(_REQUIRED)}")
     unknown = [str(key) for key in meta if key not in _KNOWN]
     if unknown:
-        raise InvalidInputError(f"{path}: unknown field '{_short(unknown[0])[1:-1]}'; allowed: {', '.join(_KNOWN)}")
+        raise InvalidInputError(f"{path}: unknown field '{short(unknown[0])[1:-1]}'; allowed: {', '.join(_KNOWN)}")
     image_name = _field(meta, "image", str(path), str, "an image file name")
     resolution = _finite(_field(meta, "resolution", str(path), (int, float), "a number of metres per cell"),
                          "resolution", str(path), "a finite number of metres per cell")
     origin = _field(meta, "origin", str(path), list, "[x, y, yaw]")
     if len(origin) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin):
-        raise InvalidInputError(f"{path}: origin={_short(origin)} must be [x, y, yaw]")
+        raise InvalidInputError(f"{path}: origin={short(origin)} must be [x, y, yaw]")
     origin = [_finite(v, "origin", str(path), "[x, y, yaw] of finite numbers") for v in origin]
     mode = meta.get("mode", "trinary")
     if mode != "trinary":
-        raise InvalidInputError(f"{path}: mode={_short(mode)} is not supported; allowed: 'trinary'")
+        raise InvalidInputError(f"{path}: mode={short(mode)} is not supported; allowed: 'trinary'")
     image_path = path.parent / str(image_name)
     if not image_path.is_file():
         raise InvalidInputError(f"{path}: image '{image_name}' does not exist next to it")
@@ -163,7 +159,7 @@ def load_map(path: str | Path) -> Map:
                   for name, default in (("occupied_thresh", 0.65), ("free_thresh", 0.196))}
     negate = _field(meta, "negate", str(path), (int, bool), "0 or 1", 0)
     if negate not in (0, 1):
-        raise InvalidInputError(f"{path}: negate={_short(negate)} must be 0 or 1")
+        raise InvalidInputError(f"{path}: negate={short(negate)} must be 0 or 1")
     try:
         with Image.open(image_path) as image:
             pixels = _pixels(image)

@@ -86,6 +86,15 @@ pub fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
 /// A 1-D and a 2-D array (times and states, values and coordinates).
 pub type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
+/// One array (n, N) of a field of N values of each of `items` (a state, a command).
+pub fn column<'py, T, const N: usize>(
+    py: Python<'py>,
+    items: &[T],
+    field: impl Fn(&T) -> [f64; N],
+) -> Bound<'py, PyArray2<f64>> {
+    rows(py, N, items.iter().flat_map(field).collect())
+}
+
 /// Rows of `width` values as a (n, width) array.
 pub fn rows<'py>(py: Python<'py>, width: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
     let n = data.len() / width;

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::PyDict;
 
-use crate::convert::{count, fixed, invalid, noise, pose, rows, to_py, Q_LAYOUT, R_LAYOUT};
+use crate::convert::{column, count, fixed, invalid, noise, pose, rows, to_py, Q_LAYOUT, R_LAYOUT};
 use crate::maps::OccupancyGrid;
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
@@ -183,14 +183,13 @@ impl Navigator {
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let steps = navigator.steps();
-        let column = |f: &dyn Fn(&nav::NavStep) -> Vec<f64>, width| rows(py, width, steps.iter().flat_map(f).collect());
         let out = PyDict::new(py);
         out.set_item("t", steps.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py))?;
-        out.set_item("states", column(&|s| s.state.to_vec(), 4))?;
-        out.set_item("estimates", column(&|s| s.estimate.to_vec(), 4))?;
-        out.set_item("commands", column(&|s| s.command.to_vec(), 2))?;
-        out.set_item("limited", column(&|s| s.limited.to_vec(), 2))?;
-        out.set_item("applied", column(&|s| s.applied.to_vec(), 2))?;
+        out.set_item("states", column(py, steps, |s| s.state))?;
+        out.set_item("estimates", column(py, steps, |s| s.estimate))?;
+        out.set_item("commands", column(py, steps, |s| s.command))?;
+        out.set_item("limited", column(py, steps, |s| s.limited))?;
+        out.set_item("applied", column(py, steps, |s| s.applied))?;
         out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
         Ok(out)
     }

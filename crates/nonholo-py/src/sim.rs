@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::control::{Controller, PythonController};
-use crate::convert::{count, fixed, invalid, noise, pose, rows, samples_to_array, to_py};
+use crate::convert::{column, count, fixed, invalid, noise, pose, samples_to_array, to_py};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
 
@@ -71,15 +71,13 @@ pub fn simulate<'py>(
 
 fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
     let steps = &run.steps;
-    let column =
-        |f: &dyn Fn(&nonholo::sim::Step) -> Vec<f64>, width| rows(py, width, steps.iter().flat_map(f).collect());
     let out = PyDict::new(py);
     out.set_item("t", steps.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py))?;
-    out.set_item("states", column(&|s| s.state.to_vec(), 4))?;
-    out.set_item("measured", column(&|s| s.measured.to_vec(), 4))?;
-    out.set_item("commands", column(&|s| s.command.to_vec(), 2))?;
-    out.set_item("limited", column(&|s| s.limited.to_vec(), 2))?;
-    out.set_item("applied", column(&|s| s.applied.to_vec(), 2))?;
+    out.set_item("states", column(py, steps, |s| s.state))?;
+    out.set_item("measured", column(py, steps, |s| s.measured))?;
+    out.set_item("commands", column(py, steps, |s| s.command))?;
+    out.set_item("limited", column(py, steps, |s| s.limited))?;
+    out.set_item("applied", column(py, steps, |s| s.applied))?;
     out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
     out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
     let m = run.metrics;
@@ -104,7 +102,7 @@ fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
         (None, None)
     } else {
         let samples: Vec<Sample> = run.tracked.iter().map(|(sample, _)| *sample).collect();
-        let errors = rows(py, 2, run.tracked.iter().flat_map(|(_, errors)| *errors).collect());
+        let errors = column(py, &run.tracked, |(_, errors)| *errors);
         (Some(samples_to_array(py, &samples)), Some(errors))
     };
     out.set_item("reference", samples)?;

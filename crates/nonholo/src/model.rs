@@ -136,25 +136,26 @@ impl DiffDrive {
     }
 
     /// (V, ω) scaled down together until both wheels are within the limit: the curvature
-    /// ω/V, hence the path, is kept.
+    /// ω/V, hence the path, is kept. Scaled from (V, ω) over its largest component, so that
+    /// neither huge commands nor tiny limits overflow or underflow.
     pub fn saturate(&self, v: f64, omega: f64) -> [f64; 2] {
-        let scale = self.scale_within(v, omega);
-        [v * scale, omega * scale]
-    }
-
-    /// The largest s in [0, 1] with both wheels of s·(V, ω) within the limit; the wheel speeds
-    /// are taken of (V, ω) over its largest component, so that huge commands do not overflow.
-    pub fn scale_within(&self, v: f64, omega: f64) -> f64 {
         let size = v.abs().max(omega.abs());
         if size == 0.0 {
-            return 1.0;
+            return [v, omega];
         }
-        let [left, right] = self.wheel_speeds(v / size, omega / size);
-        let peak = left.abs().max(right.abs());
-        if peak * size <= self.wheel_speed_max {
-            1.0
+        let unit = [v / size, omega / size];
+        let factor = self.unit_factor(unit);
+        if factor < size {
+            [unit[0] * factor, unit[1] * factor]
         } else {
-            (self.wheel_speed_max / peak) / size
+            [v, omega]
         }
+    }
+
+    /// The largest f with both wheels of f·`unit` within the limit (`unit` of largest
+    /// component 1, so that the wheel speeds stay finite).
+    pub fn unit_factor(&self, unit: [f64; 2]) -> f64 {
+        let [left, right] = self.wheel_speeds(unit[0], unit[1]);
+        self.wheel_speed_max / left.abs().max(right.abs())
     }
 }

@@ -74,8 +74,7 @@ impl Robot {
             factor = factor.min(self.omega_max / unit[1].abs());
         }
         if let Some(drive) = self.drive {
-            let [left, right] = drive.wheel_speeds(unit[0], unit[1]);
-            factor = factor.min(drive.wheel_speed_max() / left.abs().max(right.abs()));
+            factor = factor.min(drive.unit_factor(unit));
         }
         Some((unit, size, factor))
     }
