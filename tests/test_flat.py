@@ -53,7 +53,12 @@ def test_rest_to_rest_keeps_the_prescribed_headings():
     assert abs(nh.wrap_angle(end.theta[0] - math.pi / 2)) < 1e-9
     assert abs(nh.wrap_angle(end.theta[1] + math.pi / 2)) < 1e-9
     s = plan.sample(np.linspace(0, 8, 2001))
-    assert np.all(np.isfinite(s.as_array()))
+    # Finite everywhere but the curvature at the rest ends, where it is infinite (κ ~ s^(-1/2)
+    # as the heading turns out of rest), never NaN.
+    moving = s.v > 0
+    assert not np.any(np.isnan(s.as_array()))
+    assert np.all(np.isfinite(np.delete(s.as_array(), [8, 9], axis=1)))
+    assert np.all(np.isfinite(s.kappa[moving])) and np.all(np.isfinite(s.dkappa_ds[moving]))
     assert np.max(np.abs(np.diff(s.theta))) < 0.05, "θ is continuous"
 
 

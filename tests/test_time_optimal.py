@@ -25,25 +25,27 @@ def test_result_describes_the_profile():
     assert result.speed[0] == pytest.approx(0.5) and result.speed[-1] == pytest.approx(0.5)
     assert set(result.active) <= {"none", "v_max", "omega_max", "a_max", "omega_dot_max", "wheel_speed_max"}
     assert {"v_max", "omega_max", "a_max"} <= set(result.active)
-    assert result.between_ratio <= 1.01 and result.compute_time > 0
+    assert result.certified and result.caveat is None and result.compute_time > 0
     s = result.trajectory.sample(np.linspace(0, result.duration, 30001))
-    assert np.abs(s.v).max() <= 0.5 * 1.01 and np.abs(s.omega).max() <= 1.01 and np.abs(s.a).max() <= 0.5 * 1.01
+    assert np.abs(s.v).max() <= 0.5 * (1 + 1e-6) and np.abs(s.omega).max() <= 1 + 1e-6
+    assert np.abs(s.a).max() <= 0.5 * (1 + 1e-6) and np.abs(s.omega_dot).max() <= 2 * (1 + 1e-6)
 
 
-def test_between_ratio_is_the_worst_bound_ratio_and_absent_when_unchecked():
+def test_knots_only_is_faster_and_says_so():
     plan = lecture_plan()
-    result = plan.time_optimal(ROBOT)
-    s = result.trajectory.sample(np.linspace(0, result.duration, 200001))
-    # ω̇ stays well inside its bound on this path, so V, ω and a set the worst ratio.
-    worst = max(np.abs(s.v).max() / 0.5, np.abs(s.omega).max() / 1.0, np.abs(s.a).max() / 0.5)
-    assert result.between_ratio == pytest.approx(worst, abs=1e-4)
-    assert plan.time_optimal(ROBOT, between_tolerance=math.inf).between_ratio is None
+    everywhere, knots = plan.time_optimal(ROBOT), plan.time_optimal(ROBOT, hold="knots")
+    assert knots.caveat == "the bounds were imposed at the knots only (Hold::AtKnots)" and not knots.certified
+    # Holding the bounds between knots costs at most 0.1 % of the duration.
+    assert knots.duration <= everywhere.duration <= knots.duration * 1.001
 
 
 def test_rest_to_rest_on_a_straight_line_is_the_trapezoid():
     plan = nh.plan_flat((0, 0, 0.3, 0), (4 * math.cos(0.3), 4 * math.sin(0.3), 0.3, 0), 10.0)
-    result = plan.time_optimal(nh.Robot(v_max=1.0, a_max=0.5, omega_max=math.inf, omega_dot_max=math.inf))
-    assert result.duration == pytest.approx(4.0 / 1.0 + 1.0 / 0.5, rel=1e-5)
+    robot = nh.Robot(v_max=1.0, a_max=0.5, omega_max=math.inf, omega_dot_max=math.inf)
+    # The flat plan's parameter is its time, so its speed varies along u and the enclosures
+    # cost a little (within the 0.1 % promised); at the knots alone the law is the trapezoid.
+    assert plan.time_optimal(robot).duration == pytest.approx(4.0 / 1.0 + 1.0 / 0.5, rel=1e-3)
+    assert plan.time_optimal(robot, hold="knots").duration == pytest.approx(4.0 / 1.0 + 1.0 / 0.5, rel=1e-4)
 
 
 def test_wheel_speed_limit_of_a_drive():
@@ -69,6 +71,9 @@ def test_a_slow_start_begins_at_the_fastest_speed_the_bounds_allow():
         (dict(robot=ROBOT.replace(v_max=float("inf"))), nh.InvalidInputError, "v_max=inf must be finite [m/s]"),
         (dict(v_end=-1.0), nh.InvalidInputError, "v_end=-1.0 must be >= 0 [m/s]"),
         (dict(grid=1), nh.InvalidInputError, "grid=1 must be >= 2 (intervals)"),
+        (dict(hold="between"), nh.InvalidInputError, "hold='between' must be one of 'everywhere', 'knots'"),
+        (dict(tolerance=0.0), nh.InvalidInputError, "tolerance=0.0 must be > 0 [fraction of a bound] (inf for no bound)"),
+        (dict(a_lat_max=-1.0), nh.InvalidInputError, "a_lat_max=-1.0 must be > 0 [m/s^2] (inf for no bound)"),
         (dict(robot=dict(v_max=0.5)), nh.InvalidInputError, "robot must be a nonholo.Robot, got dict"),
     ],
 )

@@ -17,6 +17,17 @@ from nonholo.control import (
 )
 from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import AT_REST, DiffDrive, Robot, extended_step, unicycle_step, wrap_angle
+from nonholo.path import (
+    Path,
+    PathGeometry,
+    arc_path,
+    clothoid_path,
+    compose,
+    curvature_path,
+    line_path,
+    plan_path,
+    waypoint_path,
+)
 from nonholo.sim import Metrics, SimResult, simulate
 from nonholo.trajectory import (
     FIELDS,
@@ -45,6 +56,15 @@ __all__ = [
     "KanayamaTracker",
     "LqrTracker",
     "Metrics",
+    "Path",
+    "PathGeometry",
+    "arc_path",
+    "clothoid_path",
+    "compose",
+    "curvature_path",
+    "line_path",
+    "plan_path",
+    "waypoint_path",
     "MpcTracker",
     "PostureRegulator",
     "PurePursuit",

@@ -3,21 +3,26 @@
 from __future__ import annotations
 
 import csv
+import pathlib
 from dataclasses import dataclass
-from pathlib import Path
-from typing import NamedTuple
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
-from nonholo._args import number, numbers
+from nonholo._args import number, numbers, short
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
 
-FIELDS = ("t", "x", "y", "theta", "v", "omega", "a", "xd", "yd", "xdd", "ydd")
+if TYPE_CHECKING:
+    from nonholo.path import Path
+
+FIELDS = ("t", "x", "y", "theta", "v", "omega", "a", "omega_dot", "kappa", "dkappa_ds", "xd", "yd", "xdd", "ydd")
 """Columns of a sample, in order: time [s], pose [m, m, rad], V [m/s], ω [rad/s], a [m/s²],
-ẋ, ẏ [m/s], ẍ, ÿ [m/s²]."""
+ω̇ [rad/s²], the path's curvature κ [1/m] and dκ/ds [1/m²] (infinite at a rest end where the
+heading turns), ẋ, ẏ [m/s], ẍ, ÿ [m/s²]."""
 
 
 class State(NamedTuple):
@@ -46,6 +51,9 @@ class TrajectorySample:
     v: NDArray[np.float64]
     omega: NDArray[np.float64]
     a: NDArray[np.float64]
+    omega_dot: NDArray[np.float64]
+    kappa: NDArray[np.float64]
+    dkappa_ds: NDArray[np.float64]
     xd: NDArray[np.float64]
     yd: NDArray[np.float64]
     xdd: NDArray[np.float64]
@@ -61,7 +69,7 @@ class TrajectorySample:
         return np.column_stack([self.x, self.y, self.theta])
 
     def as_array(self) -> NDArray[np.float64]:
-        """All fields, shape (n, 11), columns in the order of :data:`FIELDS`."""
+        """All fields, shape (n, 14), columns in the order of :data:`FIELDS`."""
         return np.column_stack([getattr(self, f) for f in FIELDS])
 
 
@@ -69,13 +77,14 @@ _CSV_ROWS = 65536
 """Rows converted to Python floats at a time when writing CSV."""
 
 
-def _times(t: ArrayLike) -> NDArray[np.float64]:
+def _times(t: ArrayLike, name: str = "t", what: str = "times [s]") -> NDArray[np.float64]:
+    """``t`` as a contiguous 1-D float64 array (a scalar as one value)."""
     try:
         times = np.asarray(t, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"t={t!r:.60} must be a number or a 1-D array of times [s]") from None
+        raise InvalidInputError(f"{name}={short(t)} must be a number or a 1-D array of {what}") from None
     if times.ndim > 1:
-        raise InvalidInputError(f"t has shape {times.shape}, expected a scalar or a 1-D array of times [s]")
+        raise InvalidInputError(f"{name} has shape {times.shape}, expected a scalar or a 1-D array of {what}")
     return np.ascontiguousarray(np.atleast_1d(times))
 
 
@@ -99,6 +108,13 @@ class Trajectory:
         """Length of the geometric path [m]."""
         return self._core.length
 
+    @property
+    def path(self) -> Path:
+        """The geometric path, without its timing law."""
+        from nonholo.path import Path  # the path module builds on this one
+
+        return Path(self._core.path)
+
     def sample(self, t: ArrayLike) -> TrajectorySample:
         """Samples at times ``t`` [s], a scalar or 1-D array with values in [0, duration]."""
         return TrajectorySample.from_array(self._core.sample(_times(t)))
@@ -107,9 +123,9 @@ class Trajectory:
         """Samples at 0, dt, 2dt, … and at the final time."""
         return TrajectorySample.from_array(self._core.table(number("dt", dt)))
 
-    def to_csv(self, path: str | Path, dt: float) -> Path:
+    def to_csv(self, path: str | pathlib.Path, dt: float) -> pathlib.Path:
         """Writes :meth:`table` at step ``dt`` [s] as CSV with a header of :data:`FIELDS`."""
-        path = Path(path)
+        path = pathlib.Path(path)
         with path.open("w", newline="") as f:
             writer = csv.writer(f)
             writer.writerow(FIELDS)
@@ -124,48 +140,17 @@ class Trajectory:
         return Trajectory(self._core.rescaled(v_max=number("v_max", v_max), omega_max=number("omega_max", omega_max),
                                               grid=grid))
 
-    def time_optimal(
-        self,
-        robot: Robot,
-        *,
-        v_start: float | None = None,
-        v_end: float | None = None,
-        grid: int = 1000,
-        between_tolerance: float = 0.01,
-        switch_rounds: int = 1,
-        slow_start: bool = False,
-    ) -> TimeOptimalResult:
-        """The fastest timing law on the same path within ``robot``'s bounds: |V| ≤ v_max
-        [m/s], |ω| ≤ omega_max [rad/s], |a| ≤ a_max [m/s²], |ω̇| ≤ omega_dot_max [rad/s²] and
-        its drive's wheel-speed limit (TOPP-RA reachability analysis on ``grid`` intervals,
-        refined where the active bound switches and where a bound is exceeded between knots by
-        more than ``between_tolerance``). ``v_start``/``v_end`` [m/s] default to this
-        reference's speeds at its ends; with ``slow_start`` the law may start slower than
-        ``v_start``, at the fastest speed the bounds allow there (replanning in motion). A
-        bound that cannot be met raises :class:`InfeasibleError`.
-        """
-        if not isinstance(robot, Robot):
-            raise InvalidInputError(f"robot must be a nonholo.Robot, got {type(robot).__name__}")
+    def time_optimal(self, robot: Robot, *, v_start: float | None = None, v_end: float | None = None,
+                     **options: Any) -> TimeOptimalResult:
+        """The fastest timing law on the same path within ``robot``'s bounds, from ``v_start`` to
+        ``v_end`` [m/s], which default to this reference's speeds at its ends; the options are
+        those of :meth:`nonholo.path.Path.time_optimal`."""
         ends = self.sample([0.0, self.duration]).v
-        trajectory, times, arc_length, active, between, refinements, elapsed = self._core.time_optimal(
+        return self.path.time_optimal(
             robot,
-            v_start=float(ends[0]) if v_start is None else number("v_start", v_start),
-            v_end=float(ends[1]) if v_end is None else number("v_end", v_end),
-            grid=grid,
-            between_tolerance=number("between_tolerance", between_tolerance),
-            switch_rounds=switch_rounds,
-            slow_start=bool(slow_start),
-        )
-        result = Trajectory(trajectory)
-        return TimeOptimalResult(
-            trajectory=result,
-            knot_times=times,
-            arc_length=arc_length,
-            speed=result.sample(times).v,
-            active=tuple(active),
-            between_ratio=between,
-            refinements=refinements,
-            compute_time=elapsed,
+            v_start=float(ends[0]) if v_start is None else v_start,
+            v_end=float(ends[1]) if v_end is None else v_end,
+            **options,
         )
 
     def uniform(self, duration: float) -> Trajectory:
@@ -182,27 +167,57 @@ class Trajectory:
         return f"Trajectory(duration={self.duration:.6g} s, length={self.length:.6g} m)"
 
 
-@dataclass(frozen=True)
 class TimeOptimalResult:
-    """A time-optimal timing law: the trajectory and how it was found."""
+    """A time-optimal timing law and how it was found; each array is made when first read."""
 
-    trajectory: Trajectory
-    """The reference on the same path under the optimal law."""
-    knot_times: NDArray[np.float64]
-    """Times of the grid knots [s]."""
-    arc_length: NDArray[np.float64]
-    """Arc length s at the knots [m]: with :attr:`speed`, the speed profile V(s)."""
-    speed: NDArray[np.float64]
-    """V at the knots [m/s]."""
-    active: tuple[str, ...]
-    """Name of the bound active at each knot (``"v_max"``, ``"a_max"``, …, ``"none"``)."""
-    between_ratio: float | None
-    """Largest |value|/bound between knots (≤ 1 + between_tolerance); None when not checked
-    (``between_tolerance=inf``)."""
-    refinements: int
-    """Rounds of local grid refinement."""
-    compute_time: float
-    """Wall time of the native computation [s]."""
+    def __init__(self, core: _core.TimeOptimalResult) -> None:
+        self._core = core
+
+    @cached_property
+    def trajectory(self) -> Trajectory:
+        """The reference on the same path under the optimal law."""
+        return Trajectory(self._core.trajectory)
+
+    @cached_property
+    def knot_times(self) -> NDArray[np.float64]:
+        """Times of the grid knots [s]."""
+        return self._core.knot_times
+
+    @cached_property
+    def arc_length(self) -> NDArray[np.float64]:
+        """Arc length s at the knots [m]: with :attr:`speed`, the speed profile V(s)."""
+        return self._core.arc_length
+
+    @cached_property
+    def speed(self) -> NDArray[np.float64]:
+        """V at the knots [m/s]."""
+        return self._core.speed
+
+    @cached_property
+    def active(self) -> tuple[str, ...]:
+        """Name of the bound active at each knot (``"v_max"``, ``"a_max"``, …, ``"none"``)."""
+        return tuple(self._core.active)
+
+    @property
+    def caveat(self) -> str | None:
+        """None when every bound holds at every instant of the law (within 1e-6); otherwise why
+        it holds at the grid knots only."""
+        return self._core.caveat
+
+    @property
+    def certified(self) -> bool:
+        """Whether every bound holds at every instant of the law."""
+        return self.caveat is None
+
+    @property
+    def refinements(self) -> int:
+        """Rounds of local grid refinement."""
+        return self._core.refinements
+
+    @property
+    def compute_time(self) -> float:
+        """Wall time of the native computation [s]."""
+        return self._core.compute_time
 
     @property
     def duration(self) -> float:

@@ -83,6 +83,11 @@ pub fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
     Ok(Pose::new(x, y, theta))
 }
 
+/// The values of a 1-D float64 array, which must be contiguous.
+pub fn slice<'a>(array: &'a numpy::PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    array.as_slice().map_err(|_| invalid(format!("{name} must be a contiguous 1-D float64 array")))
+}
+
 /// A 1-D and a 2-D array (times and states, values and coordinates).
 pub type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 

@@ -6,6 +6,7 @@ mod convert;
 mod maps;
 mod model;
 mod nav;
+mod path;
 mod sim;
 mod trajectory;
 
@@ -24,6 +25,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TIMINGS", nonholo::nav::Timing::ALL.map(|t| t.name()).to_vec())?;
     m.add("AT_REST", nonholo::robot::AT_REST)?;
     m.add_class::<trajectory::Trajectory>()?;
+    m.add_class::<path::Path>()?;
+    m.add_class::<path::TimeOptimalResult>()?;
     m.add_class::<model::DiffDrive>()?;
     m.add_class::<model::Robot>()?;
     m.add_class::<control::Controller>()?;
@@ -35,6 +38,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(trajectory::line, m)?,
         wrap_pyfunction!(trajectory::circle, m)?,
         wrap_pyfunction!(trajectory::figure_eight, m)?,
+        wrap_pyfunction!(path::waypoint_path, m)?,
+        wrap_pyfunction!(path::curvature_path, m)?,
+        wrap_pyfunction!(path::line_path, m)?,
+        wrap_pyfunction!(path::arc_path, m)?,
+        wrap_pyfunction!(path::clothoid_path, m)?,
+        wrap_pyfunction!(path::plan_path, m)?,
         wrap_pyfunction!(model::unicycle_step, m)?,
         wrap_pyfunction!(model::extended_step, m)?,
         wrap_pyfunction!(model::wrap_angle, m)?,

@@ -3,13 +3,13 @@
 use std::sync::Arc;
 
 use nonholo::flat::{self, Basis, FlatOptions, FlatState};
-use nonholo::timing::{time_optimal, LectureRescaling, OptimalOptions, UniformLaw};
+use nonholo::timing::{LectureRescaling, UniformLaw};
 use nonholo::{ArcLength, PathTrajectory, Trajectory as _};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use crate::convert::{count, fixed, invalid, rows, samples_to_array, to_py, ArrayPair};
-use crate::model::Robot;
+use crate::convert::{count, fixed, invalid, rows, samples_to_array, slice, to_py, ArrayPair};
+use crate::path::Path;
 
 /// A time-parameterized reference: a geometric path composed with a timing law.
 #[pyclass(module = "nonholo._core", frozen)]
@@ -31,15 +31,21 @@ impl Trajectory {
         ArcLength::new(self.inner.path().as_ref()).length()
     }
 
-    /// Samples at the times `t` \[s\] (each in [0, duration]): array (n, 11) with columns
-    /// t, x, y, θ, V, ω, a, ẋ, ẏ, ẍ, ÿ.
+    /// The geometric path.
+    #[getter]
+    fn path(&self) -> Path {
+        Path::of(self.inner.path().clone())
+    }
+
+    /// Samples at the times `t` \[s\] (each in [0, duration]): array (n, 14) with columns
+    /// t, x, y, θ, V, ω, a, ω̇, κ, dκ/ds, ẋ, ẏ, ẍ, ÿ.
     fn sample<'py>(&self, py: Python<'py>, t: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let times = t.as_slice().map_err(|_| invalid("t must be a contiguous 1-D float64 array".into()))?;
+        let times = slice(&t, "t")?;
         let samples = py.detach(|| self.inner.sample_checked(times)).map_err(to_py)?;
         Ok(samples_to_array(py, &samples))
     }
 
-    /// Samples at 0, dt, 2dt, … and the final time: array (n, 11).
+    /// Samples at 0, dt, 2dt, … and the final time: array (n, 14).
     fn table<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let samples = py.detach(|| self.inner.table(dt)).map_err(to_py)?;
         Ok(samples_to_array(py, &samples))
@@ -52,59 +58,6 @@ impl Trajectory {
         let (path, law) = (self.inner.path().clone(), self.inner.law().clone());
         let law = py.detach(|| LectureRescaling::new(path, law, v_max, omega_max, grid)).map_err(to_py)?;
         Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
-    }
-
-    /// The time-optimal law on the same path within the robot's bounds (|V| ≤ v_max,
-    /// |ω| ≤ omega_max, |a| ≤ a_max, |ω̇| ≤ omega_dot_max, the drive's wheel-speed limit) from
-    /// v_start to v_end [m/s] (slow_start: or slower at the start, where the bounds do not
-    /// allow v_start). Returns (trajectory, knot times \[s\], arc length at the knots \[m\],
-    /// active bound names per knot, largest bound ratio between knots or None when unchecked,
-    /// refinement rounds, compute time \[s\]).
-    #[pyo3(signature = (robot, *, v_start, v_end, grid, between_tolerance, switch_rounds, slow_start))]
-    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
-    fn time_optimal<'py>(
-        &self,
-        py: Python<'py>,
-        robot: &Robot,
-        v_start: f64,
-        v_end: f64,
-        grid: &Bound<'py, PyAny>,
-        between_tolerance: f64,
-        switch_rounds: &Bound<'py, PyAny>,
-        slow_start: bool,
-    ) -> PyResult<(
-        Trajectory,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Vec<&'static str>,
-        Option<f64>,
-        usize,
-        f64,
-    )> {
-        let robot = robot.inner;
-        let (grid, switch_rounds) = (count("grid", grid)?, count("switch_rounds", switch_rounds)?);
-        let options = OptimalOptions { grid, between_tolerance, switch_rounds, slow_start, ..Default::default() };
-        let path = self.inner.path().clone();
-        let (result, arc) = py
-            .detach(|| {
-                let result = time_optimal(path.as_ref(), &robot, v_start, v_end, options)?;
-                let table = ArcLength::new(path.as_ref());
-                let arc: Vec<f64> = result.law.knots().iter().map(|&u| table.s_at(path.as_ref(), u)).collect();
-                Ok::<_, nonholo::Error>((result, arc))
-            })
-            .map_err(to_py)?;
-        let times = result.law.knot_times().to_vec();
-        let active = result.active.iter().map(|b| b.name()).collect();
-        let trajectory = Trajectory { inner: self.inner.with_law(Arc::new(result.law)) };
-        Ok((
-            trajectory,
-            times.into_pyarray(py),
-            arc.into_pyarray(py),
-            active,
-            result.between_ratio,
-            result.refinements,
-            result.elapsed.as_secs_f64(),
-        ))
     }
 
     /// The same path at the constant speed L/duration.

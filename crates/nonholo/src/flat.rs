@@ -10,7 +10,8 @@
 //! ω = (q × q̇)/|q|² are regular everywhere, rest endpoints included.
 
 use crate::error::{finite, non_negative, positive, Error, Result};
-use crate::path::{curve_rates, HeadingTable, Path, PathPoint, PathRates};
+use crate::interval::taylor;
+use crate::path::{curve_rate_bounds, curve_rates, HeadingTable, Path, PathPoint, PathRates, RateBounds};
 
 /// A boundary state of the extended unicycle: position \[m\], heading \[rad\], speed [m/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -97,6 +98,17 @@ impl Poly {
 
     fn derivative(&self) -> Poly {
         Poly(std::array::from_fn(|k| if k + 1 < COEFFICIENTS { (k + 1) as f64 * self.0[k + 1] } else { 0.0 }))
+    }
+
+    /// The Taylor coefficients at c: p(c + τ) = Σ t_k τ^k (Horner's shift).
+    fn taylor_at(&self, c: f64) -> [f64; COEFFICIENTS] {
+        let mut t = self.0;
+        for i in 0..COEFFICIENTS - 1 {
+            for j in (i..COEFFICIENTS - 1).rev() {
+                t[j] += c * t[j + 1];
+            }
+        }
+        t
     }
 
     /// The quotient of division by t (the constant term, zero by construction, is dropped).
@@ -271,11 +283,17 @@ impl FlatTrajectory {
 
     /// m(t) and ṁ(t) of the factorization ż = m·q.
     fn rest_factor(&self, t: f64) -> (f64, f64) {
+        let m = self.rest_polynomial();
+        (m.eval(t), m.derivative().eval(t))
+    }
+
+    /// m as a polynomial: 1, t, t_f − t or t(t_f − t).
+    fn rest_polynomial(&self) -> Poly {
         match (self.rest_start, self.rest_goal) {
-            (false, false) => (1.0, 0.0),
-            (true, false) => (t, 1.0),
-            (false, true) => (self.tf - t, -1.0),
-            (true, true) => (t * (self.tf - t), self.tf - 2.0 * t),
+            (false, false) => Poly::from_slice(&[1.0]),
+            (true, false) => Poly::from_slice(&[0.0, 1.0]),
+            (false, true) => Poly::from_slice(&[self.tf, -1.0]),
+            (true, true) => Poly::from_slice(&[0.0, self.tf, -1.0]),
         }
     }
 
@@ -340,5 +358,13 @@ impl Path for FlatTrajectory {
         let (m, m_rate) = self.rest_factor(t);
         let [q, qd, qdd] = [&self.q, &self.qd, &self.qdd].map(|pair| Poly::eval_pair(pair, t));
         curve_rates(m, m_rate, q, qd, qdd)
+    }
+
+    /// From the Taylor expansions of m and q at the middle of [t0, t1].
+    fn rate_bounds(&self, t0: f64, t1: f64) -> Option<RateBounds> {
+        let (c, r) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+        let [m, m_rate, _] = taylor(&self.rest_polynomial().taylor_at(c), r);
+        let [[qx, qdx, qddx], [qy, qdy, qddy]] = self.q.map(|p| taylor(&p.taylor_at(c), r));
+        curve_rate_bounds(m, m_rate, [qx, qy], [qdx, qdy], [qddx, qddy])
     }
 }

@@ -18,6 +18,7 @@ pub mod control;
 pub mod error;
 pub mod flat;
 pub mod geometry;
+pub mod interval;
 pub mod model;
 pub mod nav;
 pub mod path;

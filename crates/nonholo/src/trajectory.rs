@@ -24,6 +24,12 @@ pub struct Sample {
     pub omega: f64,
     /// Tangential acceleration a = V̇ [m/s²].
     pub a: f64,
+    /// Turn acceleration ω̇ [rad/s²].
+    pub omega_dot: f64,
+    /// Curvature κ = dθ/ds of the path [1/m] (0 where the path is at rest and does not turn).
+    pub kappa: f64,
+    /// Its derivative dκ/ds [1/m²].
+    pub dkappa_ds: f64,
     /// ẋ [m/s].
     pub xd: f64,
     /// ẏ [m/s].
@@ -35,14 +41,15 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Number of fields, in the order t, x, y, θ, V, ω, a, ẋ, ẏ, ẍ, ÿ.
-    pub const FIELDS: usize = 11;
+    /// Number of fields, in the order t, x, y, θ, V, ω, a, ω̇, κ, dκ/ds, ẋ, ẏ, ẍ, ÿ.
+    pub const FIELDS: usize = 14;
 
     /// The sample at path point `p` reached at time t with rate u̇ and ü.
     pub fn from_path(t: f64, p: &PathPoint, rate: f64, accel: f64) -> Sample {
         let v = p.ds_du * rate;
         let omega = p.dtheta_du * rate;
         let a = p.d2s_du2 * rate * rate + p.ds_du * accel;
+        let [kappa, dkappa_ds] = p.rates().curvature();
         let (sin, cos) = p.theta.sin_cos();
         Sample {
             t,
@@ -52,6 +59,9 @@ impl Sample {
             v,
             omega,
             a,
+            omega_dot: p.d2theta_du2 * rate * rate + p.dtheta_du * accel,
+            kappa,
+            dkappa_ds,
             xd: v * cos,
             yd: v * sin,
             xdd: a * cos - v * omega * sin,
@@ -61,7 +71,22 @@ impl Sample {
 
     /// The fields as an array, in the order of [`Sample::FIELDS`].
     pub fn to_array(&self) -> [f64; Sample::FIELDS] {
-        [self.t, self.x, self.y, self.theta, self.v, self.omega, self.a, self.xd, self.yd, self.xdd, self.ydd]
+        [
+            self.t,
+            self.x,
+            self.y,
+            self.theta,
+            self.v,
+            self.omega,
+            self.a,
+            self.omega_dot,
+            self.kappa,
+            self.dkappa_ds,
+            self.xd,
+            self.yd,
+            self.xdd,
+            self.ydd,
+        ]
     }
 }
 

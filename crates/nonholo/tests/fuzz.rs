@@ -59,6 +59,14 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
+/// A sample's fields are finite, but for the curvature where the path is at rest: there it is
+/// infinite if the heading turns (κ ~ s^(-1/2) from a rest start), never NaN.
+fn sample_finite(s: &nonholo::Sample) -> bool {
+    let at_rest_curvature = |k: f64| if s.v == 0.0 { !k.is_nan() } else { k.is_finite() };
+    let others = [s.t, s.x, s.y, s.theta, s.v, s.omega, s.a, s.omega_dot, s.xd, s.yd, s.xdd, s.ydd];
+    finite(&others) && at_rest_curvature(s.kappa) && at_rest_curvature(s.dkappa_ds)
+}
+
 proptest! {
     #![proptest_config(config())]
 
@@ -69,7 +77,7 @@ proptest! {
             let reference = PathTrajectory::from_flat(plan);
             for k in 0..=20 {
                 let sample = reference.sample(reference.duration() * f64::from(k) / 20.0);
-                prop_assert!(finite(&sample.to_array()), "{:?}", sample);
+                prop_assert!(sample_finite(&sample), "{:?}", sample);
             }
         }
     }
@@ -118,7 +126,7 @@ proptest! {
             let reference = PathTrajectory::new(path, Arc::new(result.law));
             prop_assert!(reference.duration().is_finite() && reference.duration() > 0.0);
             for k in 0..=20 {
-                prop_assert!(finite(&reference.sample(reference.duration() * f64::from(k) / 20.0).to_array()));
+                prop_assert!(sample_finite(&reference.sample(reference.duration() * f64::from(k) / 20.0)));
             }
         }
     }

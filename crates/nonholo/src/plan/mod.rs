@@ -7,4 +7,4 @@ pub mod smooth;
 
 pub use astar::{astar, astar_on, GridPath, SearchGrid};
 pub use grid::{Cell, Occupancy, OccupancyGrid, Thresholds};
-pub use smooth::{smooth_path, SplinePath};
+pub use smooth::{plan_path, smooth_path};

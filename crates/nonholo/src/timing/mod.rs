@@ -5,9 +5,13 @@
 
 use std::sync::Arc;
 
+pub mod constraint;
+pub mod lateral;
 pub mod optimal;
 
-pub use optimal::{time_optimal, ActiveBound, OptimalOptions, TimeOptimal};
+pub use constraint::{Constraint, Row};
+pub use lateral::LateralAccelerationBound;
+pub use optimal::{time_optimal, time_optimal_under, Hold, OptimalOptions, TimeOptimal};
 
 use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
 use crate::path::{ArcLength, Path};
@@ -100,6 +104,10 @@ impl TimingLaw for PhaseProfile {
         let du = self.u[k + 1] - self.u[k];
         let accel = (self.rate2[k + 1] - self.rate2[k]) / (2.0 * du);
         let rate0 = self.rate2[k].sqrt();
+        if t >= self.duration() {
+            // The end exactly, not by the last interval's (maybe very short) quadratic.
+            return [self.u[k + 1], self.rate2[k + 1].sqrt(), accel];
+        }
         let tau = t - self.t[k];
         let u = (self.u[k] + rate0 * tau + 0.5 * accel * tau * tau).min(self.u[k + 1]);
         [u, (rate0 + accel * tau).max(0.0), accel]

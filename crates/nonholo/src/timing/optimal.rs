@@ -1,73 +1,63 @@
-//! Time-optimal timing law of a path under velocity and acceleration bounds.
+//! Time-optimal timing law of a path under velocity and acceleration bounds that hold at every
+//! instant, not only at grid knots.
 //!
 //! With x = u̇² and the path's ds/du = σ, dθ/du = θ′, every bound of the unicycle is linear in
-//! (ü, x): V² = σ²x, ω² = θ′²x, wheel speeds (σ ± bθ′/2)²x (velocity caps on x), and
-//! a = σ′x + σü, ω̇ = θ″x + θ′ü (acceleration rows). On a grid with x linear in u between
-//! knots (ü constant on each interval), the reachability analysis of TOPP-RA (Pham & Pham
-//! 2018, "A new approach to time-optimal path parameterization based on reachability
+//! (ü, x) (see [`super::constraint`]). On a grid with x linear in u between knots (ü constant
+//! on each interval, which is the law returned), the reachability analysis of TOPP-RA (Pham &
+//! Pham 2018, "A new approach to time-optimal path parameterization based on reachability
 //! analysis") gives the optimum: a backward pass computes the controllable set K_i of x at
 //! each knot by a two-variable linear program, a forward pass takes the largest ü that stays
-//! controllable. The bounds hold exactly at every knot (the last one too). The passes are implicit in ü (the row
-//! is imposed where it acts), which keeps them stable at inflection points, where the ω̇ bound
-//! is stiff. The grid is refined locally where the active bound
-//! switches (a switch inside an interval costs O(Δu²) of time) and where a bound is broken at
-//! an interval's midpoint by more than the tolerance.
+//! controllable. The passes are implicit in ü, which keeps them stable at inflection points,
+//! where the ω̇ bound is stiff.
+//!
+//! Between knots a bound is held by its enclosure over the interval: a velocity cap from the
+//! largest rate there, and an acceleration row |α·ü + β·x| ≤ b at every corner of the box of
+//! α, β and x (x between its knot values): α·ü + β·x is multilinear in them, so its extremes
+//! over the box are corners. The grid has knots at the path's breakpoints, so that each
+//! interval is smooth, and is refined where the active bound switches.
 
 use std::time::{Duration, Instant};
 
+use super::constraint::{robot_constraints, Constraint};
 use crate::error::{count_in, non_negative, positive, positive_or_inf, Error, Result, MAX_STEPS};
-use crate::path::{Path, PathRates};
+use crate::path::{Path, PathRates, RateBounds};
 use crate::quadrature::uniform_knots;
 use crate::robot::Robot;
 use crate::timing::PhaseProfile;
-
-/// The bound that limits the profile at a knot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ActiveBound {
-    /// No bound is active (the profile is between two limiting arcs).
-    None,
-    /// |V| = v_max.
-    Speed,
-    /// |ω| = omega_max.
-    TurnRate,
-    /// A wheel at its speed limit.
-    WheelSpeed,
-    /// |a| = a_max.
-    Acceleration,
-    /// |ω̇| = omega_dot_max.
-    TurnAcceleration,
-}
-
-impl ActiveBound {
-    /// The name of the bound's parameter (`"none"` for none).
-    pub fn name(&self) -> &'static str {
-        match self {
-            ActiveBound::None => "none",
-            ActiveBound::Speed => "v_max",
-            ActiveBound::TurnRate => "omega_max",
-            ActiveBound::WheelSpeed => "wheel_speed_max",
-            ActiveBound::Acceleration => "a_max",
-            ActiveBound::TurnAcceleration => "omega_dot_max",
-        }
-    }
-}
 
 /// Intervals narrower than this fraction of the domain are not split further.
 const MIN_WIDTH: f64 = 1e-9;
 /// Parts an interval is split into when refined.
 const SPLIT: usize = 16;
+/// Knots graded towards each end of the path, at 1/16, 1/256, … of the first interval.
+const END_GRADING: usize = 5;
+/// The relative excess of a bound that is let pass (rounding, the width of an end interval).
+const SLACK: f64 = 1e-6;
+
+/// Where the bounds are imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hold {
+    /// At every instant of the law, by the enclosures of the path's rates on each interval.
+    Everywhere,
+    /// At the knots only (TOPP-RA's collocation): faster to solve, exceeded between knots by
+    /// O(Δu).
+    AtKnots,
+}
 
 /// Options of [`time_optimal`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalOptions {
-    /// Number of uniform grid intervals before refinement, ≥ 2.
+    /// Number of uniform grid intervals before refinement, ≥ 2 (the path's breakpoints are
+    /// added).
     pub grid: usize,
-    /// Largest excess of a bound allowed between knots (0.01: within 1 %), checked at each
-    /// interval's midpoint and far end; intervals beyond it are split. `f64::INFINITY`
-    /// switches this refinement off.
-    pub between_tolerance: f64,
-    /// Rounds of splitting the intervals where the active bound switches (0: none).
-    pub switch_rounds: usize,
+    /// Where the bounds hold.
+    pub hold: Hold,
+    /// Rounds of refinement (0: none): an interval is split where the active bound switches
+    /// inside it, or where the enclosure of the active bound is looser than `tolerance`.
+    pub rounds: usize,
+    /// The looseness an enclosure may have where its bound is active, relative to the bound:
+    /// the price, in duration, of holding the bounds between knots.
+    pub tolerance: f64,
     /// Largest number of grid intervals the refinement may reach.
     pub max_grid: usize,
     /// `v_start` is the speed the robot has, and the law may start slower: where the bounds do
@@ -78,7 +68,14 @@ pub struct OptimalOptions {
 
 impl Default for OptimalOptions {
     fn default() -> Self {
-        OptimalOptions { grid: 1000, between_tolerance: 0.01, switch_rounds: 1, max_grid: 1_000_000, slow_start: false }
+        OptimalOptions {
+            grid: 1000,
+            hold: Hold::Everywhere,
+            rounds: 2,
+            tolerance: 1e-3,
+            max_grid: 1_000_000,
+            slow_start: false,
+        }
     }
 }
 
@@ -87,11 +84,13 @@ impl Default for OptimalOptions {
 pub struct TimeOptimal {
     /// The timing law (a phase-plane profile on the final grid).
     pub law: PhaseProfile,
-    /// The bound active at each knot.
-    pub active: Vec<ActiveBound>,
-    /// Largest ratio |value|/bound between knots (at interval midpoints and far ends); `None`
-    /// when not checked (`between_tolerance` infinite).
-    pub between_ratio: Option<f64>,
+    /// The name of the bound active at each knot (`"none"` where none is).
+    pub active: Vec<&'static str>,
+    /// The speed V at each knot [m/s].
+    pub speed: Vec<f64>,
+    /// `None` when every bound holds at every instant of the law; otherwise why it is only
+    /// guaranteed at the knots.
+    pub caveat: Option<String>,
     /// Rounds of local grid refinement.
     pub refinements: usize,
     /// Wall time of the computation.
@@ -99,100 +98,262 @@ pub struct TimeOptimal {
 }
 
 /// An interval [lo, hi] of x = u̇².
-type Interval = [f64; 2];
+type Reach = [f64; 2];
 
-/// A grid knot: parameter, path derivatives, velocity cap on x and the bound that sets it.
+/// A grid knot: its parameter and the path's rates there.
 #[derive(Clone, Copy)]
 struct Knot {
     u: f64,
     rates: PathRates,
-    cap: f64,
-    cap_bound: ActiveBound,
 }
 
-/// Appends the knots at `us` to `knots`.
-fn push_knots(knots: &mut Vec<Knot>, path: &dyn Path, us: impl Iterator<Item = f64>, caps: &VelocityCaps) {
-    let us: Vec<f64> = us.collect();
-    let mut rates = Vec::with_capacity(us.len());
-    path.extend_rates(&us, &mut rates);
-    knots.extend(us.into_iter().zip(rates).map(|(u, rates)| {
-        let (cap, cap_bound) = caps.at(&rates);
-        Knot { u, rates, cap, cap_bound }
-    }));
-}
-
-/// The acceleration rows of an interval [a, b] of width Δu in discrete form. With ü constant,
-/// x_b = x_a + 2Δu·ü, and a row |α·ü + β·x| ≤ bound (α, β = σ, σ′ for a; θ′, θ″ for ω̇)
-/// becomes c·x_b = e·x_a ± 2Δu·bound, that is x_b ∈ [g·x_a − R, g·x_a + R]. Rows 0 and 1 are
-/// knot a's (acceleration, turn acceleration); an end interval (N = 4) also carries b's as
-/// rows 2 and 3: the last because no interval follows its end, the first because at a rest
-/// end (σ = 0) a's rows do not bound ü. A row that does not involve x_b (c = 0) caps x_a; a
-/// row with no bound is vacuous (g = 1, R = ∞).
+/// A row of a stage in discrete form: with ü = (x_b − x_a)/(2Δu), a corner of an acceleration
+/// row becomes c·x_b = e·x_a ± 2Δu·bound, that is x_b ∈ [g·x_a − R, g·x_a + R].
 #[derive(Clone, Copy)]
-struct Stage<const N: usize> {
-    gain: [f64; N],
-    inv_gain: [f64; N],
-    span: [f64; N],
-    /// x_a ≤ this, from the cap, the rows with c = 0, and each pair of rows together.
-    x_max: f64,
+struct StageRow {
+    gain: f64,
+    inv_gain: f64,
+    span: f64,
+    constraint: usize,
 }
 
-impl<const N: usize> Stage<N> {
-    #[inline(always)]
-    fn new(a: &Knot, b: &Knot, robot: &Robot) -> Self {
-        let step = 2.0 * (b.u - a.u);
-        let mut stage = Stage { gain: [1.0; N], inv_gain: [1.0; N], span: [f64::INFINITY; N], x_max: a.cap };
-        let bounds = [robot.a_max * step, robot.omega_dot_max * step];
-        let (ra, rb) = (&a.rates, &b.rates);
-        let rows = [
-            (ra.ds_du, ra.d2s_du2, rb.ds_du, rb.d2s_du2),
-            (ra.dtheta_du, ra.d2theta_du2, rb.dtheta_du, rb.d2theta_du2),
-        ];
-        for (k, (alpha_a, beta_a, alpha_b, beta_b)) in rows.into_iter().enumerate() {
-            // a: α_a·(x_b − x_a) + β_a·2Δu·x_a; b: α_b·(x_b − x_a) + β_b·2Δu·x_b.
-            stage.set_row(k, alpha_a, alpha_a - beta_a * step, bounds[k]);
-            if N == 4 {
-                stage.set_row(k + 2, alpha_b + beta_b * step, alpha_b, bounds[k]);
+/// The interval between two knots: its rows (a range of the solver's row arena), the cap on
+/// x over it with the constraint that sets it, and the cap on x_a from the rows themselves.
+#[derive(Clone, Copy)]
+struct Stage {
+    rows: (usize, usize),
+    cap: (f64, Option<usize>),
+    x_max: f64,
+    /// The enclosure of the rates over the interval.
+    bounds: RateBounds,
+    /// Whether the path enclosed its rates there (else the bounds hold at the knots only).
+    enclosed: bool,
+}
+
+/// The grid, its stages and the constraints: everything one solve needs.
+struct Grid<'a> {
+    path: &'a dyn Path,
+    constraints: &'a [&'a dyn Constraint],
+    hold: Hold,
+    knots: Vec<Knot>,
+    stages: Vec<Stage>,
+    rows: Vec<StageRow>,
+    /// The cap on x at each knot, and the constraint that sets it.
+    caps: Vec<(f64, Option<usize>)>,
+    /// The first interval the path could not enclose, if any.
+    unenclosed: Option<(f64, f64)>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(path: &'a dyn Path, constraints: &'a [&'a dyn Constraint], hold: Hold, us: Vec<f64>) -> Self {
+        let mut rates = Vec::with_capacity(us.len());
+        path.extend_rates(&us, &mut rates);
+        let knots: Vec<Knot> = us.into_iter().zip(rates).map(|(u, rates)| Knot { u, rates }).collect();
+        let mut grid = Grid::empty(path, constraints, hold, knots.len());
+        grid.knots = knots;
+        for i in 0..grid.knots.len() - 1 {
+            grid.push_stage(grid.knots[i], grid.knots[i + 1]);
+        }
+        grid.set_caps();
+        grid
+    }
+
+    fn empty(path: &'a dyn Path, constraints: &'a [&'a dyn Constraint], hold: Hold, capacity: usize) -> Self {
+        Grid {
+            path,
+            constraints,
+            hold,
+            knots: Vec::with_capacity(capacity),
+            stages: Vec::with_capacity(capacity),
+            rows: Vec::with_capacity(4 * capacity),
+            caps: Vec::new(),
+            unenclosed: None,
+        }
+    }
+
+    /// The grid with interval i split into `parts[i]` equal parts; the other intervals' stages
+    /// are kept.
+    fn refine(&self, parts: &[usize]) -> Self {
+        let inside: Vec<f64> = parts
+            .iter()
+            .enumerate()
+            .filter(|(_, &p)| p > 1)
+            .flat_map(|(i, &p)| {
+                let (a, b) = (self.knots[i].u, self.knots[i + 1].u);
+                (1..p).map(move |k| a + (b - a) * k as f64 / p as f64)
+            })
+            .collect();
+        let mut rates = Vec::with_capacity(inside.len());
+        self.path.extend_rates(&inside, &mut rates);
+        let mut added = inside.into_iter().zip(rates).map(|(u, rates)| Knot { u, rates });
+        let mut grid = Grid::empty(self.path, self.constraints, self.hold, self.knots.len() + added.len());
+        for (i, &p) in parts.iter().enumerate() {
+            grid.knots.push(self.knots[i]);
+            if p == 1 {
+                let mut stage = self.stages[i];
+                let rows = &self.rows[stage.rows.0..stage.rows.1];
+                stage.rows = (grid.rows.len(), grid.rows.len() + rows.len());
+                grid.rows.extend_from_slice(rows);
+                grid.stages.push(stage);
+                if !stage.enclosed {
+                    grid.unenclosed.get_or_insert((self.knots[i].u, self.knots[i + 1].u));
+                }
+                continue;
+            }
+            for _ in 1..p {
+                let knot = added.next().expect("one knot per part");
+                grid.push_stage(*grid.knots.last().expect("the interval's start"), knot);
+                grid.knots.push(knot);
+            }
+            grid.push_stage(*grid.knots.last().expect("the last part's start"), self.knots[i + 1]);
+        }
+        grid.knots.push(self.knots[self.knots.len() - 1]);
+        grid.set_caps();
+        grid
+    }
+
+    /// Builds and appends the stage of the interval [a, b].
+    fn push_stage(&mut self, a: Knot, b: Knot) {
+        // Each enclosure with the ends of the interval its corners are imposed at.
+        let at = |k: &Knot| RateBounds::at(&k.rates);
+        let (sides, enclosed) = match self.hold {
+            Hold::AtKnots => ([(at(&a), [true, false]), (at(&b), [false, true])], true),
+            Hold::Everywhere => {
+                let bounds = self.path.rate_bounds(a.u, b.u);
+                if bounds.is_none() {
+                    self.unenclosed.get_or_insert((a.u, b.u));
+                }
+                let enclosed = bounds.is_some();
+                let bounds = bounds.unwrap_or_else(|| at(&a).hull(at(&b)));
+                ([(bounds, [true, true]), (bounds, [false, false])], enclosed)
+            }
+        };
+        let sides = if self.hold == Hold::AtKnots { &sides[..] } else { &sides[..1] };
+        let mut stage = self.stage(a.u, b.u, sides);
+        stage.bounds = sides.iter().skip(1).fold(sides[0].0, |hull, side| hull.hull(side.0));
+        stage.enclosed = enclosed;
+        self.stages.push(stage);
+    }
+
+    /// A knot's cap: its own point's (at knots), or the caps of the intervals on either side.
+    fn set_caps(&mut self) {
+        let n = self.stages.len();
+        self.caps =
+            match self.hold {
+                Hold::AtKnots => self.knots.iter().map(|k| self.cap(&RateBounds::at(&k.rates))).collect(),
+                Hold::Everywhere => (0..=n)
+                    .map(|i| {
+                        let sides = [i.checked_sub(1), (i < n).then_some(i)];
+                        sides
+                            .into_iter()
+                            .flatten()
+                            .map(|s| self.stages[s].cap)
+                            .fold((f64::INFINITY, None), |best, side| if side.0 < best.0 { side } else { best })
+                    })
+                    .collect(),
+            };
+    }
+
+    /// The cap on x over rates in `bounds`, and the constraint that sets it.
+    fn cap(&self, bounds: &RateBounds) -> (f64, Option<usize>) {
+        self.constraints.iter().enumerate().fold((f64::INFINITY, None), |best, (k, constraint)| {
+            let cap = constraint.cap(bounds);
+            if cap < best.0 {
+                (cap, Some(k))
+            } else {
+                best
+            }
+        })
+    }
+
+    /// The stage of [u_a, u_b] from enclosures of the rates, each imposed at the ends marked
+    /// (x at a, x at b).
+    fn stage(&mut self, u_a: f64, u_b: f64, sides: &[(RateBounds, [bool; 2])]) -> Stage {
+        let step = 2.0 * (u_b - u_a);
+        let start = self.rows.len();
+        let cap = sides.iter().map(|(bounds, _)| self.cap(bounds)).fold((f64::INFINITY, None), |best, side| {
+            if side.0 < best.0 {
+                side
+            } else {
+                best
+            }
+        });
+        let mut stage = Stage { rows: (start, start), cap, x_max: f64::INFINITY, bounds: sides[0].0, enclosed: true };
+        for (k, constraint) in self.constraints.iter().enumerate() {
+            for (bounds, at) in sides {
+                let Some(row) = constraint.row(bounds) else { continue };
+                let bound = row.bound * step;
+                for alpha in corners(row.alpha.lo, row.alpha.hi) {
+                    for beta in corners(row.beta.lo, row.beta.hi) {
+                        // x at a: α·(x_b − x_a) + β·2Δu·x_a; x at b: α·(x_b − x_a) + β·2Δu·x_b.
+                        if at[0] {
+                            self.push_row(&mut stage, alpha, alpha - beta * step, bound, k);
+                        }
+                        if at[1] && !(at[0] && beta == 0.0) {
+                            self.push_row(&mut stage, alpha + beta * step, alpha, bound, k);
+                        }
+                    }
+                }
             }
         }
+        stage.rows.1 = self.rows.len();
         // Two rows' ranges of x_b overlap where |g_j − g_k|·x_a ≤ R_j + R_k.
-        for j in 0..N {
-            for k in j + 1..N {
-                let gap = (stage.gain[j] - stage.gain[k]).abs();
-                let overlap = (stage.span[j] + stage.span[k]) / gap;
-                if overlap < stage.x_max {
-                    stage.x_max = overlap;
+        let rows = &self.rows[stage.rows.0..stage.rows.1];
+        for (j, first) in rows.iter().enumerate() {
+            for second in &rows[j + 1..] {
+                let (reach, gap) = (first.span + second.span, (first.gain - second.gain).abs());
+                if reach < stage.x_max * gap {
+                    stage.x_max = reach / gap;
                 }
             }
         }
         stage
     }
 
-    /// Sets row k to c·x_b = e·x_a ± bound (`bound` = 2Δu times the bound; none if infinite).
-    #[inline(always)]
-    fn set_row(&mut self, k: usize, c: f64, e: f64, bound: f64) {
-        if !bound.is_finite() {
-            return;
-        }
+    /// Adds the row c·x_b = e·x_a ± bound of constraint k (a row with c = 0 caps x_a instead).
+    /// (With β = 0 the rows at a and at b coincide, and only one is added.)
+    fn push_row(&mut self, stage: &mut Stage, c: f64, e: f64, bound: f64, k: usize) {
         if c == 0.0 {
             if e != 0.0 {
-                self.x_max = self.x_max.min(bound / e.abs());
+                stage.x_max = stage.x_max.min(bound / e.abs());
             }
             return;
         }
         let inv_c = 1.0 / c;
-        (self.gain[k], self.inv_gain[k], self.span[k]) = (e * inv_c, c / e, bound * inv_c.abs());
+        self.rows.push(StageRow { gain: e * inv_c, inv_gain: c / e, span: bound * inv_c.abs(), constraint: k });
     }
 
-    /// The x at knot a from which some ü keeps every row and reaches `next` at knot b: the
-    /// linear program in (x_a, x_b), per row x_a ∈ [(next_lo − R)/g, (next_hi + R)/g].
-    #[inline(always)]
-    fn controllable(&self, next: Interval) -> Option<Interval> {
-        let (mut low, mut high) = (0.0, self.x_max);
-        for k in 0..N {
-            let inv_gain = self.inv_gain[k];
-            let (mut lo, mut hi) = ((next[0] - self.span[k]) * inv_gain, (next[1] + self.span[k]) * inv_gain);
-            if inv_gain < 0.0 {
+    /// How much looser than at the knots constraint k is held on interval i from x_a to x_b,
+    /// relative to its bound: 1 − √(cap over the interval / the larger cap of its ends) for a
+    /// cap, the
+    /// spread of α·ü + β·x over the enclosure for a row.
+    fn looseness(&self, i: usize, k: usize, x_a: f64, x_b: f64) -> f64 {
+        let (constraint, stage) = (self.constraints[k], &self.stages[i]);
+        let (a, b) = (&self.knots[i], &self.knots[i + 1]);
+        let at_ends = constraint.cap(&RateBounds::at(&a.rates)).max(constraint.cap(&RateBounds::at(&b.rates)));
+        let mut loose = 0.0;
+        if at_ends.is_finite() && at_ends > 0.0 {
+            loose = 1.0 - (constraint.cap(&stage.bounds) / at_ends).sqrt();
+        }
+        if let Some(row) = constraint.row(&stage.bounds) {
+            let accel = (x_b - x_a) / (2.0 * (b.u - a.u));
+            let spread = (row.alpha.hi - row.alpha.lo) * accel.abs() + (row.beta.hi - row.beta.lo) * x_a.max(x_b);
+            loose = f64::max(loose, spread / row.bound);
+        }
+        loose
+    }
+
+    fn name(&self, constraint: Option<usize>) -> &'static str {
+        constraint.map_or("none", |k| self.constraints[k].name())
+    }
+
+    /// The x at knot a of `stage` from which some ü keeps every row and reaches `next` at knot
+    /// b: the linear program in (x_a, x_b), per row x_a ∈ [(next_lo − R)/g, (next_hi + R)/g].
+    fn controllable(&self, stage: &Stage, x_cap: f64, next: Reach) -> Option<Reach> {
+        let (mut low, mut high) = (0.0, stage.x_max.min(x_cap));
+        for row in &self.rows[stage.rows.0..stage.rows.1] {
+            let (mut lo, mut hi) = ((next[0] - row.span) * row.inv_gain, (next[1] + row.span) * row.inv_gain);
+            if row.inv_gain < 0.0 {
                 (lo, hi) = (hi, lo);
             }
             // g = 0 gives 1/g = ±∞ and maybe a NaN bound, which the comparisons skip: the
@@ -207,12 +368,11 @@ impl<const N: usize> Stage<N> {
         (low <= high * (1.0 + 1e-12) + 1e-300).then_some([low, if high > low { high } else { low }])
     }
 
-    /// The largest x_b that every row allows from x_a, within `next`.
-    #[inline(always)]
-    fn reach(&self, x: f64, next: Interval) -> f64 {
+    /// The largest x_b that every row of `stage` allows from x_a, within `next`.
+    fn reach(&self, stage: &Stage, x: f64, next: Reach) -> f64 {
         let mut best = next[1];
-        for k in 0..N {
-            let top = self.gain[k] * x + self.span[k];
+        for row in &self.rows[stage.rows.0..stage.rows.1] {
+            let top = row.gain * x + row.span;
             if top < best {
                 best = top;
             }
@@ -224,67 +384,18 @@ impl<const N: usize> Stage<N> {
         }
     }
 
-    /// The acceleration row among `rows` at its bound from x_a to x_b, or none.
-    fn active_row(&self, x_a: f64, x_b: f64, rows: std::ops::Range<usize>) -> ActiveBound {
-        const KINDS: [ActiveBound; 2] = [ActiveBound::Acceleration, ActiveBound::TurnAcceleration];
-        rows.into_iter()
-            .find(|&k| (x_b - self.gain[k] * x_a).abs() >= (1.0 - 1e-6) * self.span[k])
-            .map_or(ActiveBound::None, |k| KINDS[k % 2])
+    /// The constraint of a row of `stage` at its bound from x_a to x_b, or none.
+    fn active_row(&self, stage: &Stage, x_a: f64, x_b: f64) -> Option<usize> {
+        self.rows[stage.rows.0..stage.rows.1]
+            .iter()
+            .find(|row| (x_b - row.gain * x_a).abs() >= (1.0 - 1e-6) * row.span)
+            .map(|row| row.constraint)
     }
 }
 
-/// The velocity bounds per unit of u̇: a point's cap on x is 1/max((σ/v_max)², (θ′/ω_max)²,
-/// ((|σ| + b|θ′|/2)/(r·w_max))²).
-#[derive(Clone, Copy)]
-struct VelocityCaps {
-    per_speed: f64,
-    per_turn: f64,
-    /// The wheel's ratio per |σ| and per |θ′| (zero without a drive limit).
-    per_wheel: [f64; 2],
-}
-
-impl VelocityCaps {
-    fn new(robot: &Robot) -> Self {
-        let per_wheel = robot.drive.map_or([0.0; 2], |d| {
-            let per_speed = 1.0 / (d.wheel_speed_max() * d.wheel_radius());
-            [per_speed, 0.5 * d.track_width() * per_speed]
-        });
-        VelocityCaps { per_speed: 1.0 / robot.v_max, per_turn: 1.0 / robot.omega_max, per_wheel }
-    }
-
-    /// The cap on x at a path point, and the bound that sets it.
-    fn at(&self, p: &PathRates) -> (f64, ActiveBound) {
-        let (speed, turn) = (p.ds_du.abs(), p.dtheta_du.abs());
-        let wheel = self.per_wheel[0] * speed + self.per_wheel[1] * turn;
-        let (speed, turn) = (speed * self.per_speed, turn * self.per_turn);
-        let (mut ratio, mut bound) =
-            if turn > speed { (turn, ActiveBound::TurnRate) } else { (speed, ActiveBound::Speed) };
-        if wheel > ratio {
-            (ratio, bound) = (wheel, ActiveBound::WheelSpeed);
-        }
-        if ratio == 0.0 {
-            bound = ActiveBound::None;
-        }
-        (1.0 / (ratio * ratio), bound)
-    }
-}
-
-/// The largest ratio |value|/bound at a point with x = u̇² and ü, and its bound.
-fn worst_ratio(p: &PathRates, x: f64, accel: f64, robot: &Robot) -> (f64, ActiveBound) {
-    let rate = x.max(0.0).sqrt();
-    let wheel = robot.drive.map_or(0.0, |d| {
-        let [l, r] = d.wheel_speeds(p.ds_du * rate, p.dtheta_du * rate);
-        l.abs().max(r.abs()) / d.wheel_speed_max()
-    });
-    [
-        ((p.ds_du * rate).abs() / robot.v_max, ActiveBound::Speed),
-        ((p.dtheta_du * rate).abs() / robot.omega_max, ActiveBound::TurnRate),
-        (wheel, ActiveBound::WheelSpeed),
-        ((p.d2s_du2 * x + p.ds_du * accel).abs() / robot.a_max, ActiveBound::Acceleration),
-        ((p.d2theta_du2 * x + p.dtheta_du * accel).abs() / robot.omega_dot_max, ActiveBound::TurnAcceleration),
-    ]
-    .into_iter()
-    .fold((0.0, ActiveBound::None), |m, c| if c.0 > m.0 { c } else { m })
+/// The corners of an enclosure: one value for a point, both ends otherwise.
+fn corners(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
+    std::iter::once(lo).chain((hi != lo).then_some(hi))
 }
 
 /// x at an end of the path for a speed v [m/s]; `None` where the parameterization is at rest
@@ -299,47 +410,40 @@ fn end_condition(p: &PathRates, v: f64, name: &str) -> Result<Option<f64>> {
     Ok(Some((v / p.ds_du).powi(2)))
 }
 
+/// The ends of a solve: the x at each end (`None`: free at a rest end), the speeds asked for,
+/// and whether the start may be slower.
+struct Ends {
+    x: [Option<f64>; 2],
+    v: [f64; 2],
+    slow_start: bool,
+}
+
 /// The optimal x_k on one grid and the bound active at each knot: backward pass of
 /// controllable sets, forward greedy pass.
-fn solve_grid(
-    knots: &[Knot],
-    robot: &Robot,
-    ends: [Option<f64>; 2],
-    v_ends: [f64; 2],
-    slow_start: bool,
-    sets: &mut Vec<Interval>,
-) -> Result<(Vec<f64>, Vec<ActiveBound>)> {
-    let n = knots.len() - 1;
-    let last = ends[1].map_or([0.0, knots[n].cap], |x| [x, x]);
-    if last[0] > knots[n].cap * (1.0 + 1e-12) {
-        let bound = knots[n].cap_bound.name();
+fn solve_grid(grid: &Grid, ends: &Ends, sets: &mut Vec<Reach>) -> Result<(Vec<f64>, Vec<Option<usize>>)> {
+    let n = grid.knots.len() - 1;
+    let caps = &grid.caps;
+    let last = ends.x[1].map_or([0.0, caps[n].0], |x| [x, x]);
+    if last[0] > caps[n].0 * (1.0 + SLACK) {
         return Err(Error::Infeasible(format!(
-            "v_end={:?} m/s exceeds the bound {bound} at the end of the path",
-            v_ends[1]
+            "v_end={:?} m/s exceeds the bound {} at the end of the path",
+            ends.v[1],
+            grid.name(caps[n].1)
         )));
     }
     sets.clear();
     sets.resize(n + 1, [0.0; 2]);
     sets[n] = last;
-    // Backward pass; the interior stages are kept, last first, for the forward pass.
-    let unreachable = |i: usize| {
-        Error::Infeasible(format!(
-            "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
-            knots[i].u, v_ends[1]
-        ))
-    };
-    let last_stage = Stage::<4>::new(&knots[n - 1], &knots[n], robot);
-    sets[n - 1] = last_stage.controllable(sets[n]).ok_or_else(|| unreachable(n - 1))?;
-    let mut interior = Vec::with_capacity(n - 2);
-    for i in (1..n - 1).rev() {
-        let stage = Stage::<2>::new(&knots[i], &knots[i + 1], robot);
-        sets[i] = stage.controllable(sets[i + 1]).ok_or_else(|| unreachable(i))?;
-        interior.push(stage);
+    for i in (0..n).rev() {
+        sets[i] = grid.controllable(&grid.stages[i], caps[i].0, sets[i + 1]).ok_or_else(|| {
+            Error::Infeasible(format!(
+                "no timing law meets the bounds: from u={:?} the path cannot reach its end at v_end={:?} m/s",
+                grid.knots[i].u, ends.v[1]
+            ))
+        })?;
     }
-    let first_stage = Stage::<4>::new(&knots[0], &knots[1], robot);
-    sets[0] = first_stage.controllable(sets[1]).ok_or_else(|| unreachable(0))?;
-    let x0 = match ends[0] {
-        Some(x) if slow_start => x.min(sets[0][1]).min(knots[0].cap),
+    let x0 = match ends.x[0] {
+        Some(x) if ends.slow_start => x.min(sets[0][1]).min(caps[0].0),
         Some(x) => x,
         None if sets[0][1].is_finite() => sets[0][1],
         None => {
@@ -348,39 +452,32 @@ fn solve_grid(
             ))
         }
     };
-    if x0 > knots[0].cap * (1.0 + 1e-12) {
-        let bound = knots[0].cap_bound.name();
+    if x0 > caps[0].0 * (1.0 + SLACK) {
         return Err(Error::Infeasible(format!(
-            "v_start={:?} m/s exceeds the bound {bound} at the start of the path",
-            v_ends[0]
+            "v_start={:?} m/s exceeds the bound {} at the start of the path",
+            ends.v[0],
+            grid.name(caps[0].1)
         )));
     }
-    if x0 > sets[0][1] * (1.0 + 1e-9) + 1e-300 || x0 < sets[0][0] * (1.0 - 1e-9) {
+    if x0 > sets[0][1] * (1.0 + SLACK) + 1e-300 || x0 < sets[0][0] * (1.0 - 1e-9) {
         return Err(Error::Infeasible(format!(
             "v_start={:?} m/s cannot be brought within the bounds in time: the path allows at most {:?} m/s there",
-            v_ends[0],
-            sets[0][1].sqrt() * knots[0].rates.ds_du
+            ends.v[0],
+            sets[0][1].sqrt() * grid.knots[0].rates.ds_du
         )));
     }
     // Forward, with the bound at each knot: a velocity cap, else an acceleration row at its
-    // limit (the last knot: the far rows of the last interval).
+    // limit (the last knot: the last interval's).
     let (mut x, mut active) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
-    let bound_at = |i: usize, x: f64, row| if x >= knots[i].cap * (1.0 - 1e-6) { knots[i].cap_bound } else { row };
     x.push(x0);
-    let mut advance = |i: usize, x_a: f64, next: f64, row| {
-        active.push(bound_at(i, x_a, row));
+    let mut row = None;
+    for (i, stage) in grid.stages.iter().enumerate() {
+        let next = grid.reach(stage, x[i], sets[i + 1]);
+        row = grid.active_row(stage, x[i], next);
+        active.push(if x[i] >= caps[i].0 * (1.0 - 1e-6) { caps[i].1 } else { row });
         x.push(next);
-        next
-    };
-    let next = first_stage.reach(x0, sets[1]);
-    let mut xi = advance(0, x0, next, first_stage.active_row(x0, next, 0..2));
-    for (i, stage) in (1..n - 1).zip(interior.iter().rev()) {
-        let next = stage.reach(xi, sets[i + 1]);
-        xi = advance(i, xi, next, stage.active_row(xi, next, 0..2));
     }
-    let next = last_stage.reach(xi, sets[n]);
-    advance(n - 1, xi, next, last_stage.active_row(xi, next, 0..2));
-    active.push(bound_at(n, next, last_stage.active_row(xi, next, 2..4)));
+    active.push(if x[n] >= caps[n].0 * (1.0 - 1e-6) { caps[n].1 } else { row });
     Ok((x, active))
 }
 
@@ -394,78 +491,87 @@ pub fn time_optimal(
     v_end: f64,
     options: OptimalOptions,
 ) -> Result<TimeOptimal> {
-    let clock = Instant::now();
     robot.validate()?;
     positive("v_max", robot.v_max, "m/s")?;
+    let constraints = robot_constraints(robot);
+    let constraints: Vec<&dyn Constraint> = constraints.iter().map(|c| c.as_ref()).collect();
+    time_optimal_under(path, &constraints, v_start, v_end, options)
+}
+
+/// The time-optimal timing law of `path` under any set of `constraints` (which must cap the
+/// speed somewhere for the law to be finite), from `v_start` to `v_end` [m/s].
+pub fn time_optimal_under(
+    path: &dyn Path,
+    constraints: &[&dyn Constraint],
+    v_start: f64,
+    v_end: f64,
+    options: OptimalOptions,
+) -> Result<TimeOptimal> {
+    let clock = Instant::now();
     non_negative("v_start", v_start, "m/s")?;
     non_negative("v_end", v_end, "m/s")?;
     count_in("grid", options.grid, 2..=MAX_STEPS, "(intervals)")?;
-    positive_or_inf("between_tolerance", options.between_tolerance, "")?;
+    positive_or_inf("tolerance", options.tolerance, "fraction of a bound")?;
     let domain = path.domain();
-    let ends = [
-        end_condition(&path.rates(domain.0), v_start, "v_start")?,
-        end_condition(&path.rates(domain.1), v_end, "v_end")?,
-    ];
-    let check_between = options.between_tolerance.is_finite();
-    let caps = VelocityCaps::new(robot);
-    let mut knots = Vec::with_capacity(options.grid + 1);
-    push_knots(&mut knots, path, uniform_knots(domain, options.grid), &caps);
-    let midpoint = |a: &Knot, b: &Knot| path.rates(0.5 * (a.u + b.u));
-    let mut mids: Vec<PathRates> =
-        if check_between { knots.windows(2).map(|w| midpoint(&w[0], &w[1])).collect() } else { Vec::new() };
-    let mut sets = Vec::with_capacity(knots.len());
+    let ends = Ends {
+        x: [
+            end_condition(&path.rates(domain.0), v_start, "v_start")?,
+            end_condition(&path.rates(domain.1), v_end, "v_end")?,
+        ],
+        v: [v_start, v_end],
+        slow_start: options.slow_start,
+    };
+    let mut us: Vec<f64> = uniform_knots(domain, options.grid).collect();
+    let narrowest = MIN_WIDTH * (domain.1 - domain.0);
+    // Graded ends: an end speed at a cap is held over an end interval only as narrow as this.
+    let first = (domain.1 - domain.0) / options.grid as f64;
+    for k in 1..=END_GRADING {
+        let offset = first * (SPLIT as f64).powi(-(k as i32));
+        if offset > 2.0 * narrowest {
+            us.extend([domain.0 + offset, domain.1 - offset]);
+        }
+    }
+    us.extend(path.breakpoints().into_iter().filter(|&b| b > domain.0 && b < domain.1));
+    us.sort_by(f64::total_cmp);
+    us.dedup_by(|b, a| *b - *a <= narrowest && *b != domain.1);
+    let mut grid = Grid::new(path, constraints, options.hold, us);
+    let mut sets = Vec::with_capacity(grid.knots.len());
     let mut refinements = 0;
     loop {
-        let (x, active) = solve_grid(&knots, robot, ends, [v_start, v_end], options.slow_start, &mut sets)?;
-        let n = knots.len() - 1;
-        // Between knots: at each interval's midpoint and at its far end, with its own ü.
-        let between: Vec<f64> = if check_between {
-            (0..n)
-                .map(|i| {
-                    let accel = (x[i + 1] - x[i]) / (2.0 * (knots[i + 1].u - knots[i].u));
-                    let mid = worst_ratio(&mids[i], 0.5 * (x[i] + x[i + 1]), accel, robot).0;
-                    mid.max(worst_ratio(&knots[i + 1].rates, x[i + 1], accel, robot).0)
-                })
-                .collect()
-        } else {
-            Vec::new()
+        let (x, active) = solve_grid(&grid, &ends, &mut sets)?;
+        let n = grid.knots.len() - 1;
+        // Parts per interval: 16 where the active bound switches, as many as bring the active
+        // bound's enclosure within the tolerance where it is looser.
+        let parts_for = |i: usize| {
+            if refinements >= options.rounds || grid.knots[i + 1].u - grid.knots[i].u <= narrowest {
+                return 1;
+            }
+            let loose = [active[i], active[i + 1]]
+                .into_iter()
+                .flatten()
+                .filter(|_| options.hold == Hold::Everywhere)
+                .map(|k| grid.looseness(i, k, x[i], x[i + 1]))
+                .fold(0.0, f64::max);
+            let parts = if active[i] != active[i + 1] { SPLIT } else { 1 };
+            parts.max((loose / options.tolerance).ceil().min(SPLIT as f64) as usize)
         };
-        let narrowest = MIN_WIDTH * (domain.1 - domain.0);
-        let refining = check_between || refinements < options.switch_rounds;
-        let split: Vec<bool> = (0..if refining { n } else { 0 })
-            .map(|i| {
-                knots[i + 1].u - knots[i].u > narrowest
-                    && ((check_between && between[i] > 1.0 + options.between_tolerance)
-                        || (refinements < options.switch_rounds && active[i] != active[i + 1]))
-            })
-            .collect();
-        let added = split.iter().filter(|&&s| s).count() * (SPLIT - 1);
+        let parts: Vec<usize> = (0..n).map(parts_for).collect();
+        let added: usize = parts.iter().map(|p| p - 1).sum();
         if added == 0 || n + added > options.max_grid {
-            let between_ratio = check_between.then(|| between.iter().copied().fold(0.0, f64::max));
-            let law = PhaseProfile::from_squared_rates(knots.iter().map(|k| k.u).collect(), x)?;
-            return Ok(TimeOptimal { law, active, between_ratio, refinements, elapsed: clock.elapsed() });
+            let caveat = match (options.hold, grid.unenclosed) {
+                (Hold::AtKnots, _) => Some("the bounds were imposed at the knots only (Hold::AtKnots)".to_string()),
+                (Hold::Everywhere, Some((a, b))) => Some(format!(
+                    "the path gives no enclosure of its derivatives on [{a:?}, {b:?}] (and maybe elsewhere): the \
+                     bounds hold at the knots there"
+                )),
+                (Hold::Everywhere, None) => None,
+            };
+            let speed = grid.knots.iter().zip(&x).map(|(k, x)| k.rates.ds_du * x.max(0.0).sqrt()).collect();
+            let active = active.iter().map(|&k| grid.name(k)).collect();
+            let law = PhaseProfile::from_squared_rates(grid.knots.iter().map(|k| k.u).collect(), x)?;
+            return Ok(TimeOptimal { law, active, speed, caveat, refinements, elapsed: clock.elapsed() });
         }
-        let (mut new_knots, mut new_mids) = (Vec::with_capacity(n + added + 1), Vec::with_capacity(n + added));
-        for i in 0..n {
-            let (a, b) = (knots[i], knots[i + 1]);
-            let start = new_knots.len();
-            new_knots.push(a);
-            if !split[i] {
-                if check_between {
-                    new_mids.push(mids[i]);
-                }
-                continue;
-            }
-            let inside = (1..SPLIT).map(|k| a.u + (b.u - a.u) * k as f64 / SPLIT as f64);
-            push_knots(&mut new_knots, path, inside, &caps);
-            if check_between {
-                let pieces: Vec<Knot> = new_knots[start..].iter().copied().chain([b]).collect();
-                new_mids.extend(pieces.windows(2).map(|w| midpoint(&w[0], &w[1])));
-            }
-        }
-        new_knots.push(knots[n]);
-        knots = new_knots;
-        mids = new_mids;
+        grid = grid.refine(&parts);
         refinements += 1;
     }
 }

@@ -7,7 +7,14 @@
 
 use crate::error::{count_in, finite, finite_each, magnitude, Error, Result};
 use crate::geometry::unwrap_near;
+use crate::interval::{cos_range, sin_range, Interval};
 use crate::quadrature::{uniform_knots, Cumulative};
+
+mod curvature;
+mod spline;
+
+pub use curvature::{CurvaturePath, Piece};
+pub use spline::SplinePath;
 
 /// A point of a path with the derivatives a timing law needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -29,11 +36,6 @@ pub struct PathPoint {
 }
 
 impl PathPoint {
-    /// Curvature κ = dθ/ds [1/m] (infinite where ds/du = 0 and dθ/du ≠ 0).
-    pub fn curvature(&self) -> f64 {
-        self.dtheta_du / self.ds_du
-    }
-
     /// The derivatives alone.
     pub fn rates(&self) -> PathRates {
         PathRates { ds_du: self.ds_du, d2s_du2: self.d2s_du2, dtheta_du: self.dtheta_du, d2theta_du2: self.d2theta_du2 }
@@ -53,6 +55,56 @@ pub struct PathRates {
     pub d2theta_du2: f64,
 }
 
+/// Enclosures of a path's derivatives over an interval of its parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateBounds {
+    /// ds/du.
+    pub ds_du: Interval,
+    /// d²s/du².
+    pub d2s_du2: Interval,
+    /// dθ/du.
+    pub dtheta_du: Interval,
+    /// d²θ/du².
+    pub d2theta_du2: Interval,
+}
+
+impl RateBounds {
+    /// The bounds of a single point's rates.
+    pub fn at(p: &PathRates) -> Self {
+        RateBounds {
+            ds_du: Interval::point(p.ds_du),
+            d2s_du2: Interval::point(p.d2s_du2),
+            dtheta_du: Interval::point(p.dtheta_du),
+            d2theta_du2: Interval::point(p.d2theta_du2),
+        }
+    }
+
+    /// The smallest bounds holding both.
+    pub fn hull(self, other: RateBounds) -> Self {
+        RateBounds {
+            ds_du: self.ds_du.hull(other.ds_du),
+            d2s_du2: self.d2s_du2.hull(other.d2s_du2),
+            dtheta_du: self.dtheta_du.hull(other.dtheta_du),
+            d2theta_du2: self.d2theta_du2.hull(other.d2theta_du2),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        [self.ds_du, self.d2s_du2, self.dtheta_du, self.d2theta_du2].iter().all(|r| r.is_finite())
+    }
+}
+
+impl PathRates {
+    /// Curvature κ = dθ/ds = θ′/σ [1/m] and dκ/ds = (θ″σ − θ′σ′)/σ³ [1/m²]. Where the
+    /// parameterization is at rest (σ = 0) they are infinite if the heading turns there, and 0
+    /// if it does not.
+    pub fn curvature(&self) -> [f64; 2] {
+        let (sigma, turn) = (self.ds_du, self.dtheta_du);
+        let ratio = |num: f64, den: f64| if num == 0.0 { 0.0 } else { num / den };
+        [ratio(turn, sigma), ratio(self.d2theta_du2 * sigma - turn * self.d2s_du2, sigma.powi(3))]
+    }
+}
+
 /// A geometric path over the parameter interval `domain()`.
 pub trait Path: Send + Sync {
     /// The parameter interval (u0, u1).
@@ -68,6 +120,42 @@ pub trait Path: Send + Sync {
     fn extend_rates(&self, u: &[f64], out: &mut Vec<PathRates>) {
         out.extend(u.iter().map(|&u| self.rates(u)));
     }
+
+    /// Whether the parameter is the arc length itself (ds/du = 1), so that s = u − u0.
+    fn by_arc_length(&self) -> bool {
+        false
+    }
+
+    /// Parameters inside the domain, increasing, where the derivatives may jump (a spline's
+    /// knots, where its third derivative does; a clothoid's ends). A timing grid puts knots
+    /// there, so that each of its intervals lies on one smooth piece.
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Enclosures of the rates over [u0, u1], or `None` when the path cannot bound them there
+    /// (the time scaling then holds its bounds at the knots only, and says so).
+    fn rate_bounds(&self, _u0: f64, _u1: f64) -> Option<RateBounds> {
+        None
+    }
+}
+
+/// The hull of `piece(a, b)` over the pieces of [u0, u1] cut at `breakpoints` (increasing),
+/// for a path whose enclosure holds on one smooth piece.
+pub(crate) fn across_pieces(
+    breakpoints: &[f64],
+    (u0, u1): (f64, f64),
+    piece: impl Fn(f64, f64) -> Option<RateBounds>,
+) -> Option<RateBounds> {
+    let inside = &breakpoints[breakpoints.partition_point(|&b| b <= u0)..breakpoints.partition_point(|&b| b < u1)];
+    let mut hull: Option<RateBounds> = None;
+    let mut from = u0;
+    for &to in inside.iter().chain(std::iter::once(&u1)) {
+        let bounds = piece(from, to)?;
+        hull = Some(hull.map_or(bounds, |h| h.hull(bounds)));
+        from = to;
+    }
+    hull
 }
 
 /// The rates of a planar curve whose velocity is dz/du = m(u)·q(u), m ≥ 0 a scalar factor
@@ -87,6 +175,31 @@ pub fn curve_rates(m: f64, m_rate: f64, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]
         dtheta_du,
         d2theta_du2: ((q[0] * qdd[1] - q[1] * qdd[0]) - 2.0 * dtheta_du * dot) * inv_norm2,
     }
+}
+
+/// Enclosures of [`curve_rates`] from enclosures of m, ṁ, q, q′ and q″ over an interval;
+/// `None` where q may vanish or a bound is not finite.
+pub fn curve_rate_bounds(
+    m: Interval,
+    m_rate: Interval,
+    q: [Interval; 2],
+    qd: [Interval; 2],
+    qdd: [Interval; 2],
+) -> Option<RateBounds> {
+    let norm2 = q[0].square() + q[1].square();
+    let inv_norm2 = norm2.recip_positive()?;
+    let norm = norm2.sqrt();
+    let inv_norm = norm.recip_positive()?;
+    let cross = q[0] * qd[1] - q[1] * qd[0];
+    let dot = q[0] * qd[0] + q[1] * qd[1];
+    let dtheta_du = cross * inv_norm2;
+    let bounds = RateBounds {
+        ds_du: m * norm,
+        d2s_du2: m_rate * norm + m * dot * inv_norm,
+        dtheta_du,
+        d2theta_du2: ((q[0] * qdd[1] - q[1] * qdd[0]) - dtheta_du * dot * 2.0) * inv_norm2,
+    };
+    bounds.is_finite().then_some(bounds)
 }
 
 /// The point at u of a regular curve (m = 1) from its derivatives `[z, ż, z̈, z⃛]` and the
@@ -228,6 +341,18 @@ impl Path for FigureEight {
         let d = self.derivatives(u.clamp(0.0, self.duration));
         curve_rates(1.0, 0.0, d[1], d[2], d[3])
     }
+
+    /// From the exact ranges of the sines and cosines of ż, z̈, z⃛ over [u0, u1].
+    fn rate_bounds(&self, u0: f64, u1: f64) -> Option<RateBounds> {
+        let (w, a) = (2.0 * std::f64::consts::PI / self.period, self.size);
+        let (s1, c1) = (sin_range(w * u0, w * u1), cos_range(w * u0, w * u1));
+        let (s2, c2) = (sin_range(2.0 * w * u0, 2.0 * w * u1), cos_range(2.0 * w * u0, 2.0 * w * u1));
+        let one = Interval::point(1.0);
+        let q = [c1 * (a * w), c2 * (a * w)];
+        let qd = [s1 * (-a * w * w), s2 * (-2.0 * a * w * w)];
+        let qdd = [c1 * (-a * w.powi(3)), c2 * (-4.0 * a * w.powi(3))];
+        curve_rate_bounds(one, Interval::point(0.0), q, qd, qdd)
+    }
 }
 
 /// A straight segment by arc length, from (x, y) along heading θ for `length` \[m\].
@@ -256,6 +381,14 @@ impl Path for Segment {
         let s = s.clamp(0.0, self.length);
         let (sin, cos) = self.theta.sin_cos();
         PathPoint { x: self.x + s * cos, y: self.y + s * sin, theta: self.theta, ds_du: 1.0, ..Default::default() }
+    }
+
+    fn by_arc_length(&self) -> bool {
+        true
+    }
+
+    fn rate_bounds(&self, _u0: f64, _u1: f64) -> Option<RateBounds> {
+        Some(RateBounds::at(&self.rates(0.0)))
     }
 }
 
@@ -302,35 +435,60 @@ impl Path for CircularArc {
             d2theta_du2: 0.0,
         }
     }
+
+    fn by_arc_length(&self) -> bool {
+        true
+    }
+
+    fn rate_bounds(&self, _u0: f64, _u1: f64) -> Option<RateBounds> {
+        Some(RateBounds::at(&self.rates(0.0)))
+    }
 }
 
-/// Arc length s(u) of a path and its inverse u(s).
+/// Arc length s(u) of a path and its inverse u(s): the parameter itself on a path by arc
+/// length, a quadrature table otherwise.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ArcLength {
-    table: Cumulative,
+pub enum ArcLength {
+    /// s = u − u0 on [u0, u1].
+    Parameter((f64, f64)),
+    /// s(u) by Gauss–Legendre quadrature of ds/du.
+    Table(Cumulative),
 }
 
 impl ArcLength {
     /// Knot intervals of the table.
     pub const INTERVALS: usize = 256;
 
-    /// Tabulates the arc length of `path`.
+    /// The arc length of `path`.
     pub fn new(path: &dyn Path) -> Self {
-        ArcLength { table: Cumulative::new(&|u| path.rates(u).ds_du, path.domain(), Self::INTERVALS) }
+        if path.by_arc_length() {
+            ArcLength::Parameter(path.domain())
+        } else {
+            ArcLength::Table(Cumulative::new(&|u| path.rates(u).ds_du, path.domain(), Self::INTERVALS))
+        }
     }
 
     /// Total length L \[m\].
     pub fn length(&self) -> f64 {
-        self.table.total()
+        match self {
+            ArcLength::Parameter((u0, u1)) => u1 - u0,
+            ArcLength::Table(table) => table.total(),
+        }
     }
 
     /// s(u) \[m\].
     pub fn s_at(&self, path: &dyn Path, u: f64) -> f64 {
-        self.table.at(&|u| path.rates(u).ds_du, u)
+        match self {
+            ArcLength::Parameter((u0, u1)) => u.clamp(*u0, *u1) - u0,
+            ArcLength::Table(table) => table.at(&|u| path.rates(u).ds_du, u),
+        }
     }
 
     /// u(s): the parameter at arc length s \[m\].
     pub fn u_at(&self, path: &dyn Path, s: f64) -> f64 {
-        self.table.inverse(&|u| path.rates(u).ds_du, s)
+        match self {
+            ArcLength::Parameter((u0, u1)) => (u0 + s).clamp(*u0, *u1),
+            ArcLength::Table(table) => table.inverse(&|u| path.rates(u).ds_du, s),
+        }
     }
 }
