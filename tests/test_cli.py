@@ -89,9 +89,12 @@ def test_readme_test_command_is_what_ci_runs():
     assert command in ci
 
 
-def test_readme_python_example_runs(tmp_path, monkeypatch):
-    readme = (ROOT / "README.md").read_text()
-    code = readme.split("```python\n")[1].split("```")[0]
+README_EXAMPLES = [block.split("```")[0] for block in (ROOT / "README.md").read_text().split("```python\n")[1:]]
+
+
+@pytest.mark.parametrize("code", README_EXAMPLES, ids=[f"example {i + 1}" for i in range(len(README_EXAMPLES))])
+def test_readme_python_examples_run(code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     exec(compile(code, "README.md", "exec"), {})
-    assert (tmp_path / "lecture.csv").stat().st_size > 1000
+    if "to_csv" in code:
+        assert (tmp_path / "lecture.csv").stat().st_size > 1000

@@ -78,3 +78,19 @@ def test_bad_bounds(kwargs, message):
     with pytest.raises(nh.InvalidInputError) as info:
         lecture_plan().rescaled(**kwargs)
     assert str(info.value) == message
+
+
+@pytest.mark.parametrize("grid", [2, 4, 10, 20, 100])
+def test_the_rescaled_clock_agrees_with_the_path_at_any_grid(grid):
+    """The clock's integrand has kinks where the active bound switches: tabulated adaptively,
+    the duration is the oracle's at every grid, positions do not jump, and the sampled V is the
+    speed along the sampled positions."""
+    plan = lecture_plan()
+    scaled = plan.rescaled(v_max=0.5, omega_max=1.0, grid=grid)
+    assert scaled.duration == pytest.approx(stretch_oracle(plan, 0.5, 1.0, n=400000), rel=1e-6)
+    t = np.linspace(0, scaled.duration, 200001)
+    s = scaled.sample(t)
+    step = np.hypot(np.diff(s.x), np.diff(s.y))
+    assert step.max() <= 0.5 * (t[1] - t[0]) * (1 + 1e-6), "no jump: never faster than v_max between samples"
+    mid_speed = 0.5 * (s.v[1:] + s.v[:-1])
+    np.testing.assert_allclose(step / (t[1] - t[0]), mid_speed, rtol=1e-4, atol=1e-6)

@@ -20,7 +20,12 @@ pub fn uniform_knots(domain: (f64, f64), intervals: usize) -> impl Iterator<Item
     (0..=n).map(move |k| domain.0 + (domain.1 - domain.0) * k as f64 / n as f64)
 }
 
-/// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on uniform knots.
+/// The fewest uniform intervals an adaptive table starts from: the halving test cannot see a
+/// feature that falls between the Gauss nodes of an interval and of its halves (a bound active
+/// over a short stretch), so the start must resolve it.
+pub const ADAPTIVE_START: usize = 1024;
+
+/// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on knots.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cumulative {
     knots: Vec<f64>,
@@ -35,6 +40,40 @@ impl Cumulative {
         values.push(0.0);
         for (k, w) in knots.windows(2).enumerate() {
             values.push(values[k] + gauss_legendre(f, w[0], w[1]));
+        }
+        Cumulative { knots, values }
+    }
+
+    /// Tabulates F from `intervals` (at least [`ADAPTIVE_START`]) uniform intervals of
+    /// `domain`, each halved until its 5-point Gauss–Legendre integral agrees with that of its
+    /// halves to `tolerance` relative to the whole (its share of it): for an integrand with
+    /// kinks, such as the minimum of several bounds, where a uniform table is off. At most
+    /// [`crate::error::MAX_STEPS`] intervals.
+    pub fn adaptive(f: &dyn Fn(f64) -> f64, domain: (f64, f64), intervals: usize, tolerance: f64) -> Self {
+        let coarse: Vec<f64> = uniform_knots(domain, intervals.max(ADAPTIVE_START)).collect();
+        let total: f64 = coarse.windows(2).map(|w| gauss_legendre(f, w[0], w[1])).sum();
+        let per_length = tolerance * total.abs() / (domain.1 - domain.0);
+        let (mut knots, mut values) = (vec![domain.0], vec![0.0]);
+        for w in coarse.windows(2) {
+            // Depth-first over halves, left first, so that knots come in order.
+            let mut pending = vec![(w[0], w[1], gauss_legendre(f, w[0], w[1]))];
+            while let Some((a, b, whole)) = pending.pop() {
+                let m = 0.5 * (a + b);
+                let (left, right) = (gauss_legendre(f, a, m), gauss_legendre(f, m, b));
+                let settled = (whole - left - right).abs() <= per_length * (b - a)
+                    || b - a <= 1e-12 * (domain.1 - domain.0)
+                    || knots.len() + pending.len() >= crate::error::MAX_STEPS;
+                if settled {
+                    for (end, part) in [(m, left), (b, right)] {
+                        let previous = values[values.len() - 1];
+                        knots.push(end);
+                        values.push(previous + part);
+                    }
+                } else {
+                    pending.push((m, b, right));
+                    pending.push((a, m, left));
+                }
+            }
         }
         Cumulative { knots, values }
     }

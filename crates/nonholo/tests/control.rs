@@ -434,7 +434,7 @@ fn bad_settings_name_the_parameter() {
         message(
             LqrTracker::new(reference.clone(), LqrWeights { period: 1e-9, ..Default::default() }, agile()).map(|_| ())
         ),
-        "period=1e-9 must be >= 2.011e-6 [s] (20.110452482536566 s in at most 10000000 steps)"
+        format!("period=1e-9 must be >= 2.011e-6 [s] ({:?} s in at most 10000000 steps)", reference.duration())
     );
     let mut park = PostureRegulator::new(Pose::default(), AicardiGains::default(), Robot::default()).unwrap();
     let mut run =

@@ -174,11 +174,16 @@ impl TimingLaw for UniformLaw {
     }
 }
 
+/// The relative accuracy of the lecture rescaling's clock.
+pub const CLOCK_TOLERANCE: f64 = 1e-10;
+
 /// The lecture's bound-enforcing rescaling of a nominal law (Siciliano et al. 2010, §11.5.3):
 /// Ṽ = min(V, V_max, ω_max·V/|ω|) at every point of the path, i.e. the nominal u̇ divided by
 /// r(u) = max(1, V/V_max, |ω|/ω_max). The path is unchanged, and the bounds hold exactly at
 /// every sample, since u̇ is evaluated where it is sampled; only the clock t(u) = ∫ du/u̇ is
-/// tabulated (`grid` Gauss–Legendre intervals).
+/// tabulated, adaptively from `grid` intervals to a relative [`CLOCK_TOLERANCE`] (its
+/// integrand has kinks where the active bound switches), so that the positions and the
+/// sampled V agree at any grid.
 ///
 /// At a rest end of the path (V = 0) the stretch r stays finite, so the duration is finite.
 pub struct LectureRescaling {
@@ -211,7 +216,7 @@ impl LectureRescaling {
         }
         let mut law =
             LectureRescaling { path, nominal, v_max, omega_max, clock: Cumulative::new(&|_| 0.0, (u0, u1), 1) };
-        law.clock = Cumulative::new(&|u| 1.0 / law.phase_at(u)[0], (u0, u1), grid);
+        law.clock = Cumulative::adaptive(&|u| 1.0 / law.phase_at(u)[0], (u0, u1), grid, CLOCK_TOLERANCE);
         Ok(law)
     }
 }

@@ -124,8 +124,6 @@ struct Stage {
     rows: (usize, usize),
     cap: (f64, Option<usize>),
     x_max: f64,
-    /// The enclosure of the rates over the interval.
-    bounds: RateBounds,
     /// Whether the path enclosed its rates there (else the bounds hold at the knots only).
     enclosed: bool,
 }
@@ -159,13 +157,17 @@ impl<'a> Grid<'a> {
     }
 
     fn empty(path: &'a dyn Path, constraints: &'a [&'a dyn Constraint], hold: Hold, capacity: usize) -> Self {
+        let (mut stages, mut rows) = SPARE.with(|spare| spare.borrow_mut().pop()).unwrap_or_default();
+        stages.clear();
+        rows.clear();
+        stages.reserve(capacity);
         Grid {
             path,
             constraints,
             hold,
             knots: Vec::with_capacity(capacity),
-            stages: Vec::with_capacity(capacity),
-            rows: Vec::with_capacity(4 * capacity),
+            stages,
+            rows,
             caps: Vec::new(),
             unenclosed: None,
         }
@@ -230,7 +232,6 @@ impl<'a> Grid<'a> {
         };
         let sides = if self.hold == Hold::AtKnots { &sides[..] } else { &sides[..1] };
         let mut stage = self.stage(a.u, b.u, sides);
-        stage.bounds = sides.iter().skip(1).fold(sides[0].0, |hull, side| hull.hull(side.0));
         stage.enclosed = enclosed;
         self.stages.push(stage);
     }
@@ -271,14 +272,9 @@ impl<'a> Grid<'a> {
     fn stage(&mut self, u_a: f64, u_b: f64, sides: &[(RateBounds, [bool; 2])]) -> Stage {
         let step = 2.0 * (u_b - u_a);
         let start = self.rows.len();
-        let cap = sides.iter().map(|(bounds, _)| self.cap(bounds)).fold((f64::INFINITY, None), |best, side| {
-            if side.0 < best.0 {
-                side
-            } else {
-                best
-            }
-        });
-        let mut stage = Stage { rows: (start, start), cap, x_max: f64::INFINITY, bounds: sides[0].0, enclosed: true };
+        // At the knots, each knot has its own cap; else the interval's holds at both of its ends.
+        let cap = if self.hold == Hold::Everywhere { self.cap(&sides[0].0) } else { (f64::INFINITY, None) };
+        let mut stage = Stage { rows: (start, start), cap, x_max: f64::INFINITY, enclosed: true };
         for (k, constraint) in self.constraints.iter().enumerate() {
             for (bounds, at) in sides {
                 let Some(row) = constraint.row(bounds) else { continue };
@@ -328,14 +324,15 @@ impl<'a> Grid<'a> {
     /// cap, the
     /// spread of α·ü + β·x over the enclosure for a row.
     fn looseness(&self, i: usize, k: usize, x_a: f64, x_b: f64) -> f64 {
-        let (constraint, stage) = (self.constraints[k], &self.stages[i]);
+        let constraint = self.constraints[k];
         let (a, b) = (&self.knots[i], &self.knots[i + 1]);
+        let Some(bounds) = self.path.rate_bounds(a.u, b.u) else { return 0.0 };
         let at_ends = constraint.cap(&RateBounds::at(&a.rates)).max(constraint.cap(&RateBounds::at(&b.rates)));
         let mut loose = 0.0;
         if at_ends.is_finite() && at_ends > 0.0 {
-            loose = 1.0 - (constraint.cap(&stage.bounds) / at_ends).sqrt();
+            loose = 1.0 - (constraint.cap(&bounds) / at_ends).sqrt();
         }
-        if let Some(row) = constraint.row(&stage.bounds) {
+        if let Some(row) = constraint.row(&bounds) {
             let accel = (x_b - x_a) / (2.0 * (b.u - a.u));
             let spread = (row.alpha.hi - row.alpha.lo) * accel.abs() + (row.beta.hi - row.beta.lo) * x_a.max(x_b);
             loose = f64::max(loose, spread / row.bound);
@@ -391,6 +388,33 @@ impl<'a> Grid<'a> {
             .find(|row| (x_b - row.gain * x_a).abs() >= (1.0 - 1e-6) * row.span)
             .map(|row| row.constraint)
     }
+}
+
+impl Drop for Grid<'_> {
+    /// Hands the stage and row arrays to the next solve on this thread (small ones only).
+    fn drop(&mut self) {
+        let buffers = (std::mem::take(&mut self.stages), std::mem::take(&mut self.rows));
+        let bytes = buffers.0.capacity() * std::mem::size_of::<Stage>()
+            + buffers.1.capacity() * std::mem::size_of::<StageRow>();
+        if bytes <= SPARE_BYTES {
+            SPARE.with(|spare| {
+                let mut spare = spare.borrow_mut();
+                if spare.len() < 2 {
+                    spare.push(buffers);
+                }
+            });
+        }
+    }
+}
+
+/// Largest buffers kept for the next solve on a thread.
+const SPARE_BYTES: usize = 4 << 20;
+
+thread_local! {
+    /// The arrays of earlier solves on this thread. A solve's arrays are a few hundred kB, which
+    /// the allocator would hand back to the system and fault in again at every call: that cost
+    /// as much as the solve itself at 1000 knots.
+    static SPARE: std::cell::RefCell<Vec<(Vec<Stage>, Vec<StageRow>)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// The corners of an enclosure: one value for a point, both ends otherwise.
