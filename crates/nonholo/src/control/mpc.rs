@@ -1,17 +1,17 @@
 //! Linear time-varying model predictive control: over a horizon of N control periods, the
-//! error dynamics linearized along the reference ([`super::lqr::error_dynamics`]) predict
-//! e_1..e_N from the input deviations δu_0..δu_{N−1}; the condensed quadratic program
-//! min Σ eᵀQe + δuᵀRδu subject to the robot's |V| ≤ v_max, |ω| ≤ omega_max and rate bounds
-//! |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt (each where finite) is solved by Clarabel (Goulart & Chen 2024,
-//! an interior-point solver), and the first input is applied (receding horizon).
+//! error dynamics linearized along the reference ([`super::lqr::error_dynamics`]),
+//! e_{k+1} = A_k e_k + B_k δu_k, and the quadratic program min Σ eᵀQe + δuᵀRδu subject to the
+//! robot's |V| ≤ v_max, |ω| ≤ omega_max and rate bounds |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt
+//! (each where finite); the first input is applied (receding horizon).
 //!
-//! The solver and its matrices are built once; each tick fills the condensed problem in
-//! preallocated matrices and updates the solver's data in place. Clarabel is an
-//! interior-point method and has no warm start; the data update is what is reused.
+//! The QP is sparse, not condensed: the errors are variables beside the inputs and the
+//! dynamics are equality constraints, so that the cost is diagonal and the KKT matrix banded,
+//! its size linear in N. Clarabel (Goulart & Chen 2024, an interior-point solver) factorises
+//! it with a fixed symbolic pattern; each tick writes the new A_k, B_k and bounds into the
+//! solver's data in place (P and q never change).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
 
 use super::lqr::{error_dynamics, tracking_error};
 use super::{gain, reference_at, Controller, Reference};
@@ -19,8 +19,7 @@ use crate::error::{count_in, positive, Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
-/// The longest horizon \[control periods\]: the condensed QP is dense (its matrices grow as
-/// N², tens of MB at the limit) and is solved at every tick.
+/// The longest horizon \[control periods\].
 pub const MAX_HORIZON: usize = 1000;
 
 /// Settings of the MPC tracker.
@@ -43,55 +42,100 @@ impl Default for MpcSettings {
     }
 }
 
+/// Variables per step: δu_k (2), then e_{k+1} (3).
+const STRIDE: usize = 5;
+
+/// Column of input i of step k.
+fn input_col(k: usize, i: usize) -> usize {
+    STRIDE * k + i
+}
+
+/// Column of component j of the error e_k, k ≥ 1.
+fn error_col(k: usize, j: usize) -> usize {
+    STRIDE * (k - 1) + 2 + j
+}
+
+/// Where each tick's entries of the constraint matrix sit among its CSC values (`None` for an
+/// entry the error dynamics never make nonzero).
+struct Slots {
+    /// −A_k (k ≥ 1), row-major 3×3, in the dynamics rows of step k.
+    a: Vec<[Option<usize>; 9]>,
+    /// −B_k, row-major 3×2.
+    b: Vec<[Option<usize>; 6]>,
+}
+
 /// The MPC tracker.
 pub struct MpcTracker {
     reference: Reference,
     settings: MpcSettings,
     robot: Robot,
     solver: DefaultSolver<f64>,
-    /// Scratch of the condensed problem, reused every tick.
-    hessian: DMatrix<f64>,
-    gradient: DVector<f64>,
-    constraints: DMatrix<f64>,
-    bounds: Vec<f64>,
-    prediction: Vec<Matrix3xX<f64>>,
-    /// Q·G_k.
-    weighted: Matrix3xX<f64>,
-    /// Buffers of the data handed to the solver.
-    p_values: Vec<f64>,
-    q_values: Vec<f64>,
+    slots: Slots,
+    /// The constraint matrix's values (CSC order) and the right-hand side, written each tick.
     a_values: Vec<f64>,
+    rhs: Vec<f64>,
     /// The previous command and its time [s].
     previous: Option<(f64, [f64; 2])>,
+    status: SolverStatus,
     failures: usize,
 }
 
-/// Upper triangle of a dense symmetric matrix, every entry stored (fixed sparsity).
-fn upper_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
-    let n = m.ncols();
-    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
-    for j in 0..n {
-        for i in 0..=j {
-            rowval.push(i);
-            nzval.push(m[(i, j)]);
+/// The constraint matrix: its triplets (row, col, value) in CSC order, and where the entries
+/// of each step's −A_k, −B_k are; inequality rows follow the 3N dynamics rows. Only the entries
+/// that the error dynamics can make nonzero are stored (fewer entries, less fill-in).
+fn constraint_matrix(n: usize, limit: [bool; 2], rate: [bool; 2]) -> (CscMatrix<f64>, Slots, usize) {
+    let (a_pattern, b_pattern) = error_dynamics(1.0, 1.0, 1.0);
+    // (row, col, value, tag): tag 1 + 9k + 3i + j for A_k[i][j], 1 + 9n + 6k + 2i + j for B_k.
+    let mut triplets: Vec<(usize, usize, f64, usize)> = Vec::new();
+    for k in 0..n {
+        for i in 0..3 {
+            triplets.push((3 * k + i, error_col(k + 1, i), 1.0, 0));
+            for j in (0..2).filter(|&j| b_pattern[(i, j)] != 0.0) {
+                triplets.push((3 * k + i, input_col(k, j), 0.0, 1 + 9 * n + 6 * k + 2 * i + j));
+            }
+            if k > 0 {
+                for j in (0..3).filter(|&j| a_pattern[(i, j)] != 0.0) {
+                    triplets.push((3 * k + i, error_col(k, j), 0.0, 1 + 9 * k + 3 * i + j));
+                }
+            }
         }
-        colptr.push(rowval.len());
     }
-    CscMatrix::new(n, n, colptr, rowval, nzval)
-}
-
-fn upper_values(m: &DMatrix<f64>, out: &mut Vec<f64>) {
-    out.clear();
-    for j in 0..m.ncols() {
-        out.extend((0..=j).map(|i| m[(i, j)]));
+    let mut row = 3 * n;
+    for k in 0..n {
+        for i in 0..2 {
+            for sign in [1.0, -1.0].into_iter().filter(|_| limit[i]) {
+                triplets.push((row, input_col(k, i), sign, 0));
+                row += 1;
+            }
+            for sign in [1.0, -1.0].into_iter().filter(|_| rate[i]) {
+                triplets.push((row, input_col(k, i), sign, 0));
+                if k > 0 {
+                    triplets.push((row, input_col(k - 1, i), -sign, 0));
+                }
+                row += 1;
+            }
+        }
     }
-}
-
-fn dense_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
-    let (rows, cols) = m.shape();
-    let colptr = (0..=cols).map(|j| j * rows).collect();
-    let rowval = (0..cols).flat_map(|_| 0..rows).collect();
-    CscMatrix::new(rows, cols, colptr, rowval, m.as_slice().to_vec())
+    triplets.sort_by_key(|&(r, c, _, _)| (c, r));
+    let mut slots = Slots { a: vec![[None; 9]; n], b: vec![[None; 6]; n] };
+    for (position, &(_, _, _, tag)) in triplets.iter().enumerate() {
+        match tag {
+            0 => {}
+            t if t <= 9 * n => slots.a[(t - 1) / 9][(t - 1) % 9] = Some(position),
+            t => slots.b[(t - 1 - 9 * n) / 6][(t - 1 - 9 * n) % 6] = Some(position),
+        }
+    }
+    let cols = STRIDE * n;
+    let mut colptr = vec![0; cols + 1];
+    for &(_, c, _, _) in &triplets {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..cols {
+        colptr[c + 1] += colptr[c];
+    }
+    let rowval = triplets.iter().map(|t| t.0).collect();
+    let nzval = triplets.iter().map(|t| t.2).collect();
+    (CscMatrix::new(row, cols, colptr, rowval, nzval), slots, row)
 }
 
 impl MpcTracker {
@@ -107,110 +151,102 @@ impl MpcTracker {
             gain(&format!("r[{i}]"), r)?;
         }
         robot.validate()?;
-        let n = 2 * settings.horizon;
-        let finite = [robot.v_max, robot.omega_max, robot.a_max, robot.omega_dot_max];
-        let rows = settings.horizon * 2 * finite.iter().filter(|b| b.is_finite()).count();
-        let hessian = DMatrix::identity(n, n);
-        let constraints = DMatrix::zeros(rows, n);
-        let bounds = vec![1.0; rows];
+        let n = settings.horizon;
+        let limit = [robot.v_max.is_finite(), robot.omega_max.is_finite()];
+        let rate = [robot.a_max.is_finite(), robot.omega_dot_max.is_finite()];
+        let (a, slots, rows) = constraint_matrix(n, limit, rate);
+        let cols = STRIDE * n;
+        let weights: Vec<f64> = (0..cols)
+            .map(|c| if c % STRIDE < 2 { settings.r[c % STRIDE] } else { settings.q[c % STRIDE - 2] })
+            .collect();
+        let p = CscMatrix::new(cols, cols, (0..=cols).collect(), (0..cols).collect(), weights);
+        // Tighter than Clarabel's default gap (1e-8), which leaves the plan's flat directions
+        // a few 1e-6 from the optimum; it costs one or two more iterations.
         let solver_settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
+            .tol_gap_abs(1e-11)
+            .tol_gap_rel(1e-11)
             .build()
             .map_err(|e| Error::Infeasible(format!("MPC solver settings: {e}")))?;
-        let solver = DefaultSolver::new(
-            &upper_csc(&hessian),
-            &vec![0.0; n],
-            &dense_csc(&constraints),
-            &bounds,
-            &[NonnegativeConeT(rows)],
-            solver_settings,
-        )
-        .map_err(|e| Error::Infeasible(format!("MPC solver: {e}")))?;
+        let a_values = a.nzval.clone();
+        let rhs = vec![0.0; rows];
+        let cones = [ZeroConeT(3 * n), NonnegativeConeT(rows - 3 * n)];
+        let solver = DefaultSolver::new(&p, &vec![0.0; cols], &a, &rhs, &cones, solver_settings)
+            .map_err(|e| Error::Infeasible(format!("MPC solver: {e}")))?;
         Ok(MpcTracker {
             reference,
             settings,
             robot,
             solver,
-            hessian,
-            gradient: DVector::zeros(n),
-            constraints,
-            bounds,
-            prediction: vec![Matrix3xX::zeros(n); settings.horizon],
-            weighted: Matrix3xX::zeros(n),
-            p_values: Vec::new(),
-            q_values: Vec::new(),
-            a_values: Vec::new(),
+            slots,
+            a_values,
+            rhs,
             previous: None,
+            status: SolverStatus::Unsolved,
             failures: 0,
         })
     }
 
-    /// Fills the condensed QP for the error e0 at time t, the first command at most the rates
-    /// times `elapsed` \[s\] from `previous`, the later ones the rates times the step.
+    /// Writes the QP for the error e0 at time t, the first command at most the rates times
+    /// `elapsed` \[s\] from `previous`, the later ones the rates times the step.
     fn build(&mut self, t: f64, e0: &nalgebra::Vector3<f64>, previous: [f64; 2], elapsed: f64) {
         let s = self.settings;
         let (n, dt) = (s.horizon, s.period);
-        let q = Matrix3::from_diagonal(&nalgebra::Vector3::from(s.q));
-        self.hessian.fill(0.0);
-        self.gradient.fill(0.0);
-        for k in 0..n {
-            self.hessian[(2 * k, 2 * k)] = s.r[0];
-            self.hessian[(2 * k + 1, 2 * k + 1)] = s.r[1];
-        }
-        // e_{k+1} = Φ_{k+1} e0 + G_{k+1} z, built forward.
         let robot = self.robot;
         let limit = [robot.v_max, robot.omega_max];
-        let mut row = 0;
-        let mut phi = Matrix3::identity();
+        let mut row = 3 * n;
+        let mut before = previous;
         for k in 0..n {
             let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
             let (a, b) = error_dynamics(r.v, r.omega, dt);
-            // G_{k+1} = A_k G_k + [0 … B_k … 0], in place.
-            let (done, rest) = self.prediction.split_at_mut(k);
-            let g = &mut rest[0];
-            match done.last() {
-                Some(previous) => g.gemm(1.0, &a, previous, 0.0),
-                None => g.fill(0.0),
+            for i in 0..3 {
+                for j in 0..2 {
+                    if let Some(slot) = self.slots.b[k][2 * i + j] {
+                        self.a_values[slot] = -b[(i, j)];
+                    }
+                }
+                for j in (0..3).filter(|_| k > 0) {
+                    if let Some(slot) = self.slots.a[k][3 * i + j] {
+                        self.a_values[slot] = -a[(i, j)];
+                    }
+                }
+                // e_1 = A_0 e0 + B_0 δu_0: the known part on the right.
+                self.rhs[3 * k + i] = if k == 0 { (a * e0)[i] } else { 0.0 };
             }
-            g.view_mut((0, 2 * k), (3, 2)).copy_from(&b);
-            phi = a * phi;
-            let free = phi * e0;
-            self.weighted.gemm(1.0, &q, g, 0.0);
-            self.hessian.gemm_tr(1.0, g, &self.weighted, 1.0);
-            self.gradient.gemv_tr(1.0, &self.weighted, &free, 1.0);
             // Bounds on u_k = u_d + δu_k, then the finite rate bounds against u_{k−1}.
             let ud = [r.v, r.omega];
             let step = if k == 0 { elapsed } else { dt };
             let rate = [robot.a_max * step, robot.omega_dot_max * step];
-            let before = if k == 0 {
-                previous
-            } else {
-                let p = reference_at(self.reference.as_ref(), t + (k - 1) as f64 * dt);
-                [p.v, p.omega]
-            };
             for i in 0..2 {
-                let col = 2 * k + i;
                 for sign in [1.0, -1.0].into_iter().filter(|_| limit[i].is_finite()) {
-                    self.constraints.row_mut(row).fill(0.0);
-                    self.constraints[(row, col)] = sign;
-                    self.bounds[row] = limit[i] - sign * ud[i];
+                    self.rhs[row] = limit[i] - sign * ud[i];
                     row += 1;
                 }
-                if rate[i].is_finite() {
-                    // ±(u_k − u_{k−1}) ≤ rate, u_k − u_{k−1} = (ud_k + δu_k) − (ud_{k−1} + δu_{k−1}).
-                    for sign in [1.0, -1.0] {
-                        self.constraints.row_mut(row).fill(0.0);
-                        self.constraints[(row, col)] = sign;
-                        if k > 0 {
-                            self.constraints[(row, col - 2)] = -sign;
-                        }
-                        self.bounds[row] = rate[i] - sign * (ud[i] - before[i]);
-                        row += 1;
-                    }
+                // ±(u_k − u_{k−1}) ≤ rate, u_k − u_{k−1} = (ud_k + δu_k) − (ud_{k−1} + δu_{k−1}).
+                for sign in [1.0, -1.0].into_iter().filter(|_| rate[i].is_finite()) {
+                    self.rhs[row] = rate[i] - sign * (ud[i] - before[i]);
+                    row += 1;
                 }
             }
+            before = ud;
         }
+    }
+
+    /// Interior-point iterations of the last tick's QP.
+    pub fn iterations(&self) -> u32 {
+        self.solver.solution.iterations
+    }
+
+    /// The status of the last tick's QP.
+    pub fn status(&self) -> SolverStatus {
+        self.status
+    }
+
+    /// The last tick's plan: per step k of the horizon, the input deviation δu_k (δV, δω) and
+    /// the predicted error e_{k+1} (e_x, e_y, e_θ) it leads to.
+    pub fn plan(&self) -> Vec<[f64; 5]> {
+        self.solver.solution.x.chunks_exact(STRIDE).map(|c| [c[0], c[1], c[2], c[3], c[4]]).collect()
     }
 }
 
@@ -225,21 +261,14 @@ impl Controller for MpcTracker {
             _ => ([state[3], s.omega], self.settings.period),
         };
         self.build(t, &e0, previous, elapsed);
-        upper_values(&self.hessian, &mut self.p_values);
-        self.q_values.clear();
-        self.q_values.extend_from_slice(self.gradient.as_slice());
-        self.a_values.clear();
-        self.a_values.extend_from_slice(self.constraints.as_slice());
-        let r1 = self.solver.update_P(&self.p_values);
-        let r2 = self.solver.update_q(&self.q_values);
-        let r3 = self.solver.update_A(&self.a_values);
-        let r4 = self.solver.update_b(&self.bounds);
-        let updated = r1.is_ok() && r2.is_ok() && r3.is_ok() && r4.is_ok();
-        if updated {
+        let updated = self.solver.update_A(&self.a_values).is_ok() && self.solver.update_b(&self.rhs).is_ok();
+        self.status = if updated {
             self.solver.solve();
-        }
-        let solved =
-            updated && matches!(self.solver.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+            self.solver.solution.status
+        } else {
+            SolverStatus::Unsolved
+        };
+        let solved = matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
         let command = if solved {
             [s.v + self.solver.solution.x[0], s.omega + self.solver.solution.x[1]]
         } else {

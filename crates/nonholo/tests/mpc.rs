@@ -1,0 +1,194 @@
+//! The MPC's sparse QP gives the solution of the condensed problem, solved here independently:
+//! in closed form where no bound is active, and by a projected gradient on the dual where
+//! bounds on V, ω and their rates are, on seeded random problems; where the QP is infeasible,
+//! both say so.
+
+use std::sync::Arc;
+
+use clarabel::solver::SolverStatus;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nonholo::control::lqr::{error_dynamics, tracking_error};
+use nonholo::control::mpc::{MpcSettings, MpcTracker};
+use nonholo::control::{reference_at, Controller};
+use nonholo::flat::{self, FlatOptions, FlatState};
+use nonholo::{PathTrajectory, Robot, Trajectory};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+
+/// The condensed problem min ½zᵀHz + gᵀz, Cz ≤ d over z = (δu_0, …, δu_{N−1}), built from the
+/// same model: e_{k+1} = Φ_{k+1}e0 + G_{k+1}z.
+struct Condensed {
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    c: DMatrix<f64>,
+    d: DVector<f64>,
+}
+
+fn condensed(
+    reference: &dyn Trajectory,
+    t: f64,
+    e0: Vector3<f64>,
+    s: MpcSettings,
+    robot: &Robot,
+    previous: [f64; 2],
+) -> Condensed {
+    let (n, dt) = (s.horizon, s.period);
+    let q = Matrix3::from_diagonal(&Vector3::from(s.q));
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    let mut g = DVector::zeros(2 * n);
+    for k in 0..n {
+        h[(2 * k, 2 * k)] = 2.0 * s.r[0];
+        h[(2 * k + 1, 2 * k + 1)] = 2.0 * s.r[1];
+    }
+    let (mut big_g, mut phi) = (DMatrix::<f64>::zeros(3, 2 * n), Matrix3::identity());
+    let (mut rows, mut bounds) = (Vec::new(), Vec::new());
+    let limit = [robot.v_max, robot.omega_max];
+    let mut before = previous;
+    for k in 0..n {
+        let r = reference_at(reference, t + k as f64 * dt);
+        let (a, b) = error_dynamics(r.v, r.omega, dt);
+        big_g = DMatrix::from_fn(3, 3, |i, j| a[(i, j)]) * big_g;
+        big_g.view_mut((0, 2 * k), (3, 2)).copy_from(&DMatrix::from_fn(3, 2, |i, j| b[(i, j)]));
+        phi = a * phi;
+        let free = DVector::from_column_slice((phi * e0).as_slice());
+        let q = DMatrix::from_fn(3, 3, |i, j| q[(i, j)]);
+        h += 2.0 * big_g.transpose() * &q * &big_g;
+        g += 2.0 * big_g.transpose() * &q * free;
+        let ud = [r.v, r.omega];
+        let rate = [robot.a_max * dt, robot.omega_dot_max * dt];
+        for i in 0..2 {
+            for sign in [1.0, -1.0] {
+                if limit[i].is_finite() {
+                    let mut row = DVector::zeros(2 * n);
+                    row[2 * k + i] = sign;
+                    rows.push(row);
+                    bounds.push(limit[i] - sign * ud[i]);
+                }
+                if rate[i].is_finite() {
+                    let mut row = DVector::zeros(2 * n);
+                    row[2 * k + i] = sign;
+                    if k > 0 {
+                        row[2 * k + i - 2] = -sign;
+                    }
+                    rows.push(row);
+                    bounds.push(rate[i] - sign * (ud[i] - before[i]));
+                }
+            }
+        }
+        before = ud;
+    }
+    let c = DMatrix::from_fn(rows.len(), 2 * n, |i, j| rows[i][j]);
+    Condensed { h, g, c, d: DVector::from_vec(bounds) }
+}
+
+/// The minimizer: accelerated projected gradient on the dual, max over λ ≥ 0 of
+/// −½(g + Cᵀλ)ᵀH⁻¹(g + Cᵀλ) − dᵀλ, z = −H⁻¹(g + Cᵀλ), then the KKT system solved exactly
+/// on the active set it found (checked: multipliers ≥ 0, every row feasible).
+fn solve(p: &Condensed) -> DVector<f64> {
+    let h_inv = p.h.clone().try_inverse().expect("H is positive definite");
+    let primal = |lambda: &DVector<f64>| -&h_inv * (&p.g + p.c.transpose() * lambda);
+    if p.c.nrows() == 0 {
+        return primal(&DVector::zeros(0));
+    }
+    let m = &p.c * &h_inv * p.c.transpose();
+    let step = 1.0 / m.symmetric_eigenvalues().max();
+    let (mut lambda, mut previous) = (DVector::zeros(p.c.nrows()), DVector::zeros(p.c.nrows()));
+    for k in 0..200_000 {
+        let momentum = k as f64 / (k as f64 + 3.0);
+        let y = &lambda + (&lambda - &previous) * momentum;
+        let gradient = &p.c * primal(&y) - &p.d;
+        previous = lambda;
+        lambda = (y + gradient * step).map(|v| v.max(0.0));
+    }
+    let z = primal(&lambda);
+    let slack = &p.d - &p.c * &z;
+    let active: Vec<usize> = (0..p.c.nrows()).filter(|&i| lambda[i] > 1e-9 || slack[i].abs() < 1e-7).collect();
+    let (n, m) = (p.h.nrows(), active.len());
+    let mut kkt = DMatrix::zeros(n + m, n + m);
+    let mut rhs = DVector::zeros(n + m);
+    kkt.view_mut((0, 0), (n, n)).copy_from(&p.h);
+    rhs.rows_mut(0, n).copy_from(&(-&p.g));
+    for (r, &i) in active.iter().enumerate() {
+        for j in 0..n {
+            kkt[(n + r, j)] = p.c[(i, j)];
+            kkt[(j, n + r)] = p.c[(i, j)];
+        }
+        rhs[n + r] = p.d[i];
+    }
+    let Some(exact) = kkt.clone().lu().solve(&rhs) else { return z };
+    let polished = exact.rows(0, n).into_owned();
+    let multipliers_ok = exact.rows(n, m).iter().all(|&l| l >= -1e-9);
+    let feasible = (&p.d - &p.c * &polished).iter().all(|&s| s >= -1e-9);
+    if multipliers_ok && feasible {
+        polished
+    } else {
+        z
+    }
+}
+
+fn random_case(rng: &mut StdRng) -> (Arc<dyn Trajectory>, f64, [f64; 4]) {
+    loop {
+        let state = |rng: &mut StdRng| {
+            FlatState::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), 0.6)
+        };
+        let (start, goal) = (state(rng), state(rng));
+        if let Ok(plan) = flat::plan(start, goal, rng.random_range(10.0..20.0), FlatOptions::default()) {
+            let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::from_flat(plan));
+            let t = rng.random_range(0.0..5.0);
+            let s = reference.sample(t);
+            let off = [rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(-0.4..0.4)];
+            return (reference, t, [s.x + off[0], s.y + off[1], s.theta + off[2], s.v]);
+        }
+    }
+}
+
+fn compare(robot: Robot, seed: u64, want_active: bool) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let (mut active, mut infeasible) = (0, 0);
+    for case in 0..12 {
+        let (reference, t, state) = random_case(&mut rng);
+        let settings = MpcSettings { horizon: rng.random_range(2..6), period: 0.1, ..Default::default() };
+        let mut mpc = MpcTracker::new(reference.clone(), settings, robot).unwrap();
+        mpc.command(t, &state);
+        let s = reference_at(reference.as_ref(), t);
+        let e0 = tracking_error(&s, &state);
+        let problem = condensed(reference.as_ref(), t, e0, settings, &robot, [state[3], s.omega]);
+        let expected = solve(&problem);
+        let plan = mpc.plan();
+        if mpc.status() == SolverStatus::PrimalInfeasible {
+            // The reference outruns the bounds faster than the rates let it follow: the dual
+            // ascent finds no feasible point either.
+            assert!((&problem.d - &problem.c * &expected).min() < -1e-3, "case {case}");
+            infeasible += 1;
+            continue;
+        }
+        assert_eq!(mpc.status(), SolverStatus::Solved, "case {case}");
+        for k in 0..settings.horizon {
+            for i in 0..2 {
+                let (got, want) = (plan[k][i], expected[2 * k + i]);
+                assert!((got - want).abs() < 1e-6, "case {case}, step {k}, input {i}: {got} vs {want}");
+            }
+        }
+        let slack = &problem.d - &problem.c * &expected;
+        active += slack.iter().any(|s| s.abs() < 1e-7) as usize;
+    }
+    assert_eq!(active > 0, want_active, "{active} of 12 cases had an active bound");
+    assert!(infeasible <= 3, "{infeasible} of 12 cases infeasible");
+}
+
+#[test]
+fn without_active_bounds_the_plan_is_the_least_squares_one() {
+    let loose = Robot {
+        v_max: 100.0,
+        omega_max: 100.0,
+        a_max: f64::INFINITY,
+        omega_dot_max: f64::INFINITY,
+        ..Robot::default()
+    };
+    compare(loose, 1, false);
+}
+
+#[test]
+fn with_active_bounds_on_inputs_and_rates_the_plan_is_the_qps() {
+    let tight = Robot { v_max: 0.9, omega_max: 0.8, a_max: 0.8, omega_dot_max: 2.0, ..Robot::default() };
+    compare(tight, 2, true);
+}
