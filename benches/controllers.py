@@ -1,7 +1,8 @@
-"""Controllers: per-tick cost natively and from Python against plain-Python laws, and the
-tracking metrics of every tracker on the fixed suite with seeded noise.
+"""Controllers: per-tick cost natively and from Python against plain-Python laws, the MPC's
+tick over its horizon against OSQP (PyPI ``osqp``) on the same sparse QP, and the tracking
+metrics of every tracker on the fixed suite with seeded noise.
 
-    python benches/controllers.py [--write]
+    pip install osqp && python benches/controllers.py [--write]
 
 The native column comes from `cargo bench -p nonholo --bench controllers`, run here. The
 plain-Python baselines compute the same Kanayama and flatness laws within the same robot's
@@ -13,7 +14,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import subprocess
+import time
+from importlib.metadata import version
 from pathlib import Path
 
 import nonholo as nh
@@ -90,6 +94,80 @@ def per_call(command, calls: int = CALLS) -> float:
     return timed(run, 5)[0] / calls
 
 
+def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200) -> float:
+    """Median time [s] of one MPC tick from Python at 50 Hz along the plan, 5 cm off."""
+    mpc = nh.MpcTracker(plan, robot=robot, horizon=horizon, period=0.02)
+    s = plan.sample(np.linspace(0.0, 4.0, ticks))
+    states = [(x + 0.05, y - 0.03, th + 0.05, v) for x, y, th, v in zip(s.x, s.y, s.theta, s.v, strict=True)]
+    times = []
+    for t, state in zip(s.t, states, strict=True):
+        start = time.perf_counter()
+        mpc.command(float(t), state)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def osqp_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200) -> float:
+    """Median time [s] of one tick of the same sparse QP in OSQP from Python: errors and inputs
+    as variables, the dynamics as equalities, bounds on V, ω and their rates, warm-started from
+    the previous tick, the linearization rebuilt at every tick."""
+    import osqp
+    import scipy.sparse as sp
+
+    dt, n = 0.02, horizon
+    q, r = [10.0, 10.0, 1.0], [0.1, 0.1]
+    rates = math.isfinite(robot.a_max)
+    cols = 5 * n
+    weights = np.array([r[c % 5] if c % 5 < 2 else q[c % 5 - 2] for c in range(cols)])
+
+    def problem(t: float, e0: np.ndarray, previous: tuple[float, float]):
+        rows, cols_, vals, lower, upper = [], [], [], [], []
+        s = plan.sample(np.minimum(t + dt * np.arange(n), plan.duration))
+        for k in range(n):
+            a = np.array([[1, s.omega[k] * dt, 0], [-s.omega[k] * dt, 1, s.v[k] * dt], [0, 0, 1]])
+            b = np.array([[dt, 0], [0, 0], [0, dt]])
+            for i in range(3):
+                row = 3 * k + i
+                rows.append(row), cols_.append(5 * k + 2 + i), vals.append(1.0)
+                for j in range(2):
+                    rows.append(row), cols_.append(5 * k + j), vals.append(-b[i, j])
+                if k > 0:
+                    for j in range(3):
+                        rows.append(row), cols_.append(5 * (k - 1) + 2 + j), vals.append(-a[i, j])
+                rhs = (a @ e0)[i] if k == 0 else 0.0
+                lower.append(rhs), upper.append(rhs)
+        row = 3 * n
+        for k in range(n):
+            ud, before = (s.v[k], s.omega[k]), previous if k == 0 else (s.v[k - 1], s.omega[k - 1])
+            for i, (limit, rate) in enumerate([(robot.v_max, robot.a_max * dt), (robot.omega_max, robot.omega_dot_max * dt)]):
+                rows.append(row), cols_.append(5 * k + i), vals.append(1.0)
+                lower.append(-limit - ud[i]), upper.append(limit - ud[i])
+                row += 1
+                if rates:
+                    rows.append(row), cols_.append(5 * k + i), vals.append(1.0)
+                    if k > 0:
+                        rows.append(row), cols_.append(5 * (k - 1) + i), vals.append(-1.0)
+                    lower.append(-rate - (ud[i] - before[i])), upper.append(rate - (ud[i] - before[i]))
+                    row += 1
+        a = sp.csc_matrix((vals, (rows, cols_)), shape=(row, cols))
+        return a, np.array(lower), np.array(upper)
+
+    s = plan.sample(np.linspace(0.0, 4.0, ticks))
+    solver = osqp.OSQP()
+    a, lower, upper = problem(0.0, np.array([0.05, -0.03, 0.05]), (s.v[0], s.omega[0]))
+    solver.setup(sp.diags(weights).tocsc(), np.zeros(cols), a, lower, upper, verbose=False, warm_starting=True,
+                 eps_abs=1e-6, eps_rel=1e-6)
+    previous, times = (s.v[0], s.omega[0]), []
+    for t in s.t:
+        start = time.perf_counter()
+        a, lower, upper = problem(float(t), np.array([0.05, -0.03, 0.05]), previous)
+        solver.update(Ax=a.data, l=lower, u=upper)
+        result = solver.solve()
+        times.append(time.perf_counter() - start)
+        previous = (s.v[0] + result.x[0], s.omega[0] + result.x[1])
+    return statistics.median(times)
+
+
 def native_table() -> dict[str, float]:
     out = subprocess.run(["cargo", "bench", "-q", "-p", "nonholo", "--bench", "controllers"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
@@ -119,8 +197,9 @@ def main() -> None:
         "Tracking the lecture's flat plan; median of 5 (7 natively) repeats of 20 000 calls (200 for MPC). "
         f"{machine()}. Reproduce: `python benches/controllers.py`.",
         "",
-        "| controller | native [ns] | from Python [ns] | plain-Python law [ns] | plain Python / from Python |",
-        "|---|---:|---:|---:|---:|",
+        "| controller | native [ns] | from Python [ns] | `command_many`, per state [ns] | plain-Python law [ns] "
+        "| plain Python / from Python |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
     for name, controller in python_side.items():
         calls = 200 if name.startswith("mpc") else CALLS
@@ -128,7 +207,27 @@ def main() -> None:
         baseline = per_call(baselines[name].command) if name in baselines else math.nan
         ratio = f"{baseline / from_python:.1f}×" if name in baselines else "—"
         base = f"{1e9 * baseline:.0f}" if name in baselines else "—"
-        lines.append(f"| {name} | {native[name]:.0f} | {1e9 * from_python:.0f} | {base} | {ratio} |")
+        ts = np.linspace(0.0, 15.0, calls)
+        states = np.array([(0.01 * (k % 7), 0.02 * (k % 5), 0.1 * (k % 3), 0.4) for k in range(calls)])
+        batch = timed(lambda c=controller, ts=ts, states=states: c.command_many(ts, states), 5)[0] / calls
+        lines.append(f"| {name} | {native[name]:.0f} | {1e9 * from_python:.0f} | {1e9 * batch:.0f} | {base} | {ratio} |")
+    no_rates = ROBOT.replace(a_max=math.inf, omega_dot_max=math.inf)
+    lines += [
+        "",
+        "## MPC over its horizon, against OSQP",
+        "",
+        "One tick at 50 Hz along the lecture's flat plan, 5 cm off, the linearization rebuilt at every tick; "
+        "median of 200 ticks. nonholo: the sparse QP in Clarabel, from Python. OSQP "
+        f"{version('osqp')} from Python on the same sparse QP (its matrix built with scipy at each tick, "
+        "warm-started). Reproduce: `pip install osqp && python benches/controllers.py`.",
+        "",
+        "| horizon | nonholo, V and ω bounds [µs] | with rate bounds [µs] | OSQP, with rate bounds [µs] | OSQP / nonholo |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    for horizon in (5, 10, 20, 40):
+        plain, rated, other = mpc_tick(plan, no_rates, horizon), mpc_tick(plan, ROBOT, horizon), osqp_tick(plan, ROBOT, horizon)
+        lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * rated:.0f} | {1e6 * other:.0f} | {other / rated:.2f} |")
+        print(lines[-1], flush=True)
     lines += [
         "",
         "## Tracking on the fixed suite",

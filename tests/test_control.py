@@ -244,3 +244,56 @@ def test_python_defaults_are_the_cores(controller, kind):
         assert default == value, name
     if kind == "posture":
         assert PARK == core
+
+
+@pytest.mark.parametrize("kind", ["flatness", "pure_pursuit", "lqr", "kanayama", "mpc"])
+def test_command_many_is_the_same_calls_in_order(optimal, kind):
+    """A batch of ticks gives what as many calls of ``command`` give, to the last bit, for
+    controllers that keep state between ticks (the flatness tracker integrates its speed, the
+    MPC bounds its rates against its previous command)."""
+    rng = np.random.default_rng(3)
+    ts = np.linspace(0.0, optimal.duration, 300)
+    s = optimal.sample(ts)
+    states = np.column_stack([s.x, s.y, s.theta, s.v]) + rng.normal(0.0, [0.05, 0.05, 0.05, 0.02], size=(300, 4))
+    batch = nh.TRACKERS[kind](optimal).command_many(ts, states)
+    one = nh.TRACKERS[kind](optimal)
+    calls = np.array([one.command(t, state) for t, state in zip(ts, states, strict=True)])
+    assert batch.shape == (300, 2) and np.array_equal(batch, calls)
+    # The state read in place from a tuple, a list or a float64 array: one answer.
+    tracker = nh.TRACKERS[kind](optimal)
+    first = tracker.command(1.0, tuple(states[0]))
+    for form in (list(states[0]), states[0]):
+        tracker.reset()
+        assert tracker.command(1.0, form) == first
+
+
+@pytest.mark.parametrize(
+    ("ts", "states", "message"),
+    [
+        (np.zeros(3), np.zeros((2, 4)), "states has shape (2, 4), expected (3, 4): one [x, y, theta, v] per time"),
+        (np.zeros(2), [[0, 0, 0, 0], [0, math.nan, 0, 0]], "states[1, 1]=NaN must be finite"),
+        ([0.0, math.inf], np.zeros((2, 4)), "ts[1]=inf must be finite"),
+        (np.zeros((2, 2)), np.zeros((2, 4)), "ts has shape (2, 2), expected 1 dimensions"),
+    ],
+)
+def test_command_many_refuses_bad_arrays_by_name(optimal, ts, states, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.KanayamaTracker(optimal).command_many(ts, states)
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize(
+    ("t", "state", "message"),
+    [
+        (True, (0, 0, 0, 0), "t=True must be a number"),
+        ("1", (0, 0, 0, 0), "t='1' must be a number"),
+        (1.0, "abcd", "state[0]='a' must be a number"),
+        (1.0, 5.0, "state=5.0 must be a sequence of numbers"),
+        (1.0, np.zeros(3), "state has 3 values, expected 4: [x, y, theta, v]"),
+        (1.0, (0, 0, 0, 1e400), "state[3]=inf must be finite"),
+    ],
+)
+def test_a_command_names_what_is_wrong_with_its_arguments(optimal, t, state, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.KanayamaTracker(optimal).command(t, state)
+    assert str(info.value) == message

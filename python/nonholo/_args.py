@@ -7,6 +7,9 @@ import numbers as _numbers
 from collections.abc import Iterable
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from nonholo.errors import InvalidInputError
 
 
@@ -35,3 +38,14 @@ def numbers(name: str, values: Any, size: int | None = None, layout: str = "") -
     if size is not None and len(out) != size:
         raise InvalidInputError(f"{name}={short(values)} must be {what}")
     return out
+
+
+def floats(name: str, values: Any, ndim: int) -> NDArray[np.float64]:
+    """`values` as a contiguous float64 array of `ndim` dimensions."""
+    try:
+        array = np.ascontiguousarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}={short(values)} must be an array of numbers") from None
+    if array.ndim != ndim:
+        raise InvalidInputError(f"{name} has shape {array.shape}, expected {ndim} dimensions")
+    return array

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
-from nonholo._args import number, numbers
+from nonholo._args import floats, number, numbers
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
 from nonholo.trajectory import Trajectory
@@ -49,18 +49,23 @@ class Controller:
     def _build(self) -> _core.Controller:
         raise NotImplementedError
 
-    def command(self, t: float, state: Sequence[float]) -> tuple[float, float]:
-        """The command (V [m/s], ω [rad/s]) at time ``t`` [s] for the measured (x, y, θ, V)."""
-        v, omega = self._native.command(number("t", t), numbers("state", state))
-        return v, omega
+    def command(self, t: float, state: Sequence[float] | NDArray[np.float64]) -> tuple[float, float]:
+        """The command (V [m/s], ω [rad/s]) at time ``t`` [s] for the measured (x, y, θ, V): a
+        tuple, a list or a float64 array, read in place."""
+        return self._native.command(t, state)
 
-    def law(self, t: float, state: Sequence[float]) -> tuple[float, float] | None:
+    def command_many(self, ts: ArrayLike, states: ArrayLike) -> NDArray[np.float64]:
+        """The commands at times ``ts`` (n,) [s] for the measured ``states`` (n, 4), in order, as
+        n calls of :meth:`command` would give them (the controller keeps its state between
+        them): array (n, 2) of (V, ω), computed without the GIL."""
+        return self._native.command_many(floats("ts", ts, 1), floats("states", states, 2))
+
+    def law(self, t: float, state: Sequence[float] | NDArray[np.float64]) -> tuple[float, float] | None:
         """The law at time ``t`` [s] and the measured (x, y, θ, V), as a pure function, before
         the robot's bounds: (V, ω), or (a [m/s²], ω) for the flatness tracker (it integrates
         a into its speed command); None for the MPC and the switch (their command depends on
         their earlier ones)."""
-        law = self._native.law(number("t", t), numbers("state", state))
-        return None if law is None else (law[0], law[1])
+        return self._native.law(t, state)
 
     def reset(self) -> None:
         """Forgets internal state (integrators, previous commands, the switch's mode)."""

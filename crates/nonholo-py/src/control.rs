@@ -9,7 +9,9 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 
-use crate::convert::{count, finite, finite_each, fixed, invalid, pose, rows, to_py, ArrayPair, Q_LAYOUT, R_LAYOUT};
+use crate::convert::{
+    count, finite_array, fixed, invalid, pose, real, rows, slice, state4, to_py, ArrayPair, Q_LAYOUT, R_LAYOUT,
+};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
 
@@ -50,21 +52,52 @@ impl Controller {
 
 #[pymethods]
 impl Controller {
-    /// The command (V [m/s], ω [rad/s]) at time t \[s\] for the measured [x, y, θ, V].
-    fn command(&self, py: Python<'_>, t: f64, state: Vec<f64>) -> PyResult<[f64; 2]> {
-        let state: [f64; 4] = fixed("state", state, "[x, y, theta, v]")?;
-        finite([("t", t)])?;
-        finite_each("state", &state)?;
-        self.with(py, |c| c.command(t, &state))
+    /// The command (V [m/s], ω [rad/s]) at time t \[s\] for the measured (x, y, θ, V), a
+    /// tuple, list or float64 array.
+    fn command(&self, py: Python<'_>, t: &Bound<'_, PyAny>, state: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+        let t = real(|| "t".into(), t)?;
+        let state = state4(state)?;
+        let [v, omega] = self.with(py, |c| c.command(t, &state))?;
+        Ok((v, omega))
+    }
+
+    /// The commands at the times `ts` \[s\] (n,) for the states (n, 4), in order, as n calls of
+    /// `command` would give them: array (n, 2).
+    fn command_many<'py>(
+        &self,
+        py: Python<'py>,
+        ts: numpy::PyReadonlyArray1<'py, f64>,
+        states: numpy::PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let times = slice(&ts, "ts")?;
+        let states = states.as_array();
+        if states.shape() != [times.len(), 4] {
+            let shape = states.shape();
+            return Err(invalid(format!(
+                "states has shape ({}, {}), expected ({}, 4): one [x, y, theta, v] per time",
+                shape[0],
+                shape[1],
+                times.len()
+            )));
+        }
+        finite_array("ts", &ts.as_array())?;
+        finite_array("states", &states)?;
+        let states: Vec<[f64; 4]> = states.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
+        let mut guard = self.lock(py)?;
+        let controller = guard
+            .as_mut()
+            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))?;
+        let commands: Vec<f64> =
+            py.detach(|| times.iter().zip(&states).flat_map(|(&t, state)| controller.command(t, state)).collect());
+        Ok(rows(py, 2, commands))
     }
 
     /// The law at (t, state) before the robot's bounds: (V, ω), or (a, ω) for the flatness
     /// tracker; None for a controller whose command depends on its earlier ones.
-    fn law(&self, py: Python<'_>, t: f64, state: Vec<f64>) -> PyResult<Option<[f64; 2]>> {
-        let state: [f64; 4] = fixed("state", state, "[x, y, theta, v]")?;
-        finite([("t", t)])?;
-        finite_each("state", &state)?;
-        self.with(py, |c| c.law(t, &state))
+    fn law(&self, py: Python<'_>, t: &Bound<'_, PyAny>, state: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64)>> {
+        let t = real(|| "t".into(), t)?;
+        let state = state4(state)?;
+        Ok(self.with(py, |c| c.law(t, &state))?.map(|[v, omega]| (v, omega)))
     }
 
     /// Forgets the controller's internal state.

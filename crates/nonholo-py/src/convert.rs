@@ -83,6 +83,85 @@ pub fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
     Ok(Pose::new(x, y, theta))
 }
 
+/// The repr of a Python value cut to 60 characters, for an error message.
+fn shown(value: &Bound<'_, PyAny>) -> String {
+    let text = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+    if text.chars().count() <= 60 {
+        text
+    } else {
+        text.chars().take(57).chain("...".chars()).collect()
+    }
+}
+
+/// A finite real number (an int or a float, not a bool); the error names `name()`, which is
+/// only made for an error.
+pub fn real(name: impl Fn() -> String, value: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let number = if value.is_instance_of::<pyo3::types::PyBool>() { None } else { value.extract::<f64>().ok() };
+    match number {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(v) => Err(to_py(nonholo::Error::invalid(name(), v, "finite"))),
+        None => Err(invalid(format!("{}={} must be a number", name(), shown(value)))),
+    }
+}
+
+/// The elements of a float64 array are finite; the error names the first that is not by its
+/// index, `name[i, j]` (the name is only made for an error).
+pub fn finite_array<D: numpy::ndarray::Dimension>(
+    name: &str,
+    array: &numpy::ndarray::ArrayView<'_, f64, D>,
+) -> PyResult<()> {
+    let Some(flat) = array.iter().position(|v| !v.is_finite()) else { return Ok(()) };
+    let value = array.iter().nth(flat).copied().unwrap_or(f64::NAN);
+    // The index of the flat position in row-major order.
+    let mut rest = flat;
+    let mut index: Vec<String> = array
+        .shape()
+        .iter()
+        .rev()
+        .map(|&n| {
+            let i = rest % n;
+            rest /= n;
+            i.to_string()
+        })
+        .collect();
+    index.reverse();
+    Err(to_py(nonholo::Error::invalid(format!("{name}[{}]", index.join(", ")), value, "finite")))
+}
+
+/// A state [x, y, θ, V] of finite numbers from a tuple, a list or a float64 array, read in
+/// place (the controllers' tick).
+pub fn state4<'py>(value: &Bound<'py, PyAny>) -> PyResult<[f64; 4]> {
+    const NAME: &str = "state";
+    let wrong_length = |n: usize| {
+        let noun = if n == 1 { "value" } else { "values" };
+        invalid(format!("{NAME} has {n} {noun}, expected 4: [x, y, theta, v]"))
+    };
+    let four = |len: usize, get: &dyn Fn(usize) -> PyResult<Bound<'py, PyAny>>| -> PyResult<[f64; 4]> {
+        if len != 4 {
+            return Err(wrong_length(len));
+        }
+        let item = |i: usize| real(|| format!("{NAME}[{i}]"), &get(i)?);
+        Ok([item(0)?, item(1)?, item(2)?, item(3)?])
+    };
+    if let Ok(tuple) = value.cast::<pyo3::types::PyTuple>() {
+        return four(tuple.len(), &|i| tuple.get_item(i));
+    }
+    if let Ok(list) = value.cast::<pyo3::types::PyList>() {
+        return four(list.len(), &|i| list.get_item(i));
+    }
+    if let Ok(array) = value.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
+        let values = array.as_slice().map_err(|_| invalid(format!("{NAME} must be a contiguous float64 array")))?;
+        let state: [f64; 4] = values.try_into().map_err(|_| wrong_length(values.len()))?;
+        finite_each(NAME, &state)?;
+        return Ok(state);
+    }
+    let values: Vec<Bound<'py, PyAny>> = value
+        .try_iter()
+        .and_then(|items| items.collect::<PyResult<Vec<_>>>())
+        .map_err(|_| invalid(format!("{NAME}={} must be a sequence of numbers", shown(value))))?;
+    four(values.len(), &|i| Ok(values[i].clone()))
+}
+
 /// The values of a 1-D float64 array, which must be contiguous.
 pub fn slice<'a>(array: &'a numpy::PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
     array.as_slice().map_err(|_| invalid(format!("{name} must be a contiguous 1-D float64 array")))

@@ -49,7 +49,7 @@ pub struct Actuation {
     pub limited: [f64; 2],
     /// The motion input: the limited command plus the input noise.
     pub applied: [f64; 2],
-    /// Whether a limit changed the issued command.
+    /// Whether a limit changed the issued command (by more than rounding, 1e-12 relative).
     pub saturated: bool,
 }
 
@@ -116,7 +116,10 @@ impl Plant {
         let limited = self.limited(issued);
         self.previous = limited;
         let applied = [limited[0] + self.normal(self.noise.input[0]), limited[1] + self.normal(self.noise.input[1])];
-        Actuation { issued, limited, applied, saturated: limited != issued }
+        // A change within rounding is not saturation: a controller limiting its command over the
+        // time since its previous one (t − t0) may differ from the period by an ulp.
+        let changed = (0..2).any(|i| (limited[i] - issued[i]).abs() > 1e-12 * issued[i].abs().max(1.0));
+        Actuation { issued, limited, applied, saturated: changed }
     }
 }
 
