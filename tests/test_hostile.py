@@ -201,9 +201,10 @@ def test_an_mpc_whose_qp_fails_says_so_in_the_result():
     robot = nh.Robot(v_max=0.5, a_max=5e-4)
     run = nh.simulate(nh.MpcTracker(LINE, robot=robot), reference=LINE, initial=(0.0, 0.0, 0.0, 2.0), duration=0.5)
     assert run.metrics.solver_failures > 0
+    assert run.solver_failed.sum() == run.metrics.solver_failures and run.solver_failed[0], "per tick, from the first"
     assert np.all(np.abs(run.commands[:, 0]) <= 0.5)
     clean = nh.simulate(nh.MpcTracker(LINE), reference=LINE)
-    assert clean.metrics.solver_failures == 0
+    assert clean.metrics.solver_failures == 0 and not clean.solver_failed.any()
 
 
 def test_the_cli_refuses_an_empty_out_and_says_when_it_replaces_files(tmp_path, capsys):

@@ -68,6 +68,9 @@ class SimResult:
     """The motion input (n, 2): the limited command plus the input noise."""
     saturated: NDArray[np.bool_]
     """Whether a bound clipped the command, (n,)."""
+    solver_failed: NDArray[np.bool_]
+    """Whether the controller's solver failed that period (the MPC's QP infeasible or at its
+    iteration cap), (n,); ``metrics.solver_failures`` counts them."""
     modes: tuple[str, ...]
     """The controller's phase per period: 'track', 'park' or 'align'."""
     reference: TrajectorySample | None
@@ -153,6 +156,7 @@ def simulate(
         limited=out["limited"],
         applied=out["applied"],
         saturated=np.asarray(out["saturated"], dtype=bool),
+        solver_failed=np.asarray(out["solver_failed"], dtype=bool),
         modes=tuple(out["modes"]),
         reference=None if out["reference"] is None else TrajectorySample.from_array(out["reference"]),
         errors=out["errors"],

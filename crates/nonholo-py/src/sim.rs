@@ -13,7 +13,7 @@ use crate::trajectory::Trajectory;
 
 /// Closed-loop run of `controller` on the plant of its robot (a native controller's own; for
 /// a Python controller, `robot` or the default). Returns a dict of named results: t (n,),
-/// states, measured (n, 4), commands, limited, applied (n, 2), saturated (n,), modes, metrics,
+/// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed (n,), modes, metrics,
 /// stopped_at_goal, and with a reference its samples (n, 11) at the step times and the errors
 /// (n, 2): distance, heading (else None).
 #[pyfunction]
@@ -79,6 +79,7 @@ fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
     out.set_item("limited", column(py, steps, |s| s.limited))?;
     out.set_item("applied", column(py, steps, |s| s.applied))?;
     out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
+    out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
     out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
     let m = run.metrics;
     let metrics = PyDict::new(py);

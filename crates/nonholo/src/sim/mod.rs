@@ -99,6 +99,9 @@ pub struct Step {
     pub applied: [f64; 2],
     /// Whether a limit changed the command that reached the actuators.
     pub saturated: bool,
+    /// Whether the controller's solver failed this period (its QP infeasible or at its
+    /// iteration cap: the MPC then commands the reference's inputs within the robot).
+    pub solver_failed: bool,
     /// The controller's mode.
     pub mode: Mode,
 }
@@ -179,14 +182,17 @@ pub fn closed_loop(
     for k in 0..=steps {
         let t = (k as f64 * options.period).min(options.duration);
         let measured = plant.measure(&state);
+        let failures = controller.failures();
         let command = controller.command(t, &measured);
+        let solver_failed = controller.failures() > failures;
         if !command.iter().all(|c| c.is_finite()) {
             return Err(crate::Error::Infeasible(format!(
                 "the controller returned a non-finite command {command:?} at t={t:?} s"
             )));
         }
         let Actuation { limited, applied, saturated, .. } = plant.actuate(command);
-        record.push(Step { t, state, measured, command, limited, applied, saturated, mode: controller.mode() });
+        let mode = controller.mode();
+        record.push(Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode });
         if let (Some(goal), Some([tol_p, tol_h])) = (goal, options.stop_at_goal) {
             let [p, h] = pose_of_state(&state).error_to(&goal);
             if p <= tol_p && h <= tol_h && limited.iter().all(|c| c.abs() < AT_REST) {
