@@ -94,9 +94,9 @@ def per_call(command, calls: int = CALLS) -> float:
     return timed(run, 5)[0] / calls
 
 
-def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200) -> float:
+def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200, nonlinear: bool = False) -> float:
     """Median time [s] of one MPC tick from Python at 50 Hz along the plan, 5 cm off."""
-    mpc = nh.MpcTracker(plan, robot=robot, horizon=horizon, period=0.02)
+    mpc = nh.MpcTracker(plan, robot=robot, horizon=horizon, period=0.02, nonlinear=nonlinear)
     s = plan.sample(np.linspace(0.0, 4.0, ticks))
     states = [(x + 0.05, y - 0.03, th + 0.05, v) for x, y, th, v in zip(s.x, s.y, s.theta, s.v, strict=True)]
     times = []
@@ -228,6 +228,32 @@ def main() -> None:
         plain, rated, other = mpc_tick(plan, no_rates, horizon), mpc_tick(plan, ROBOT, horizon), osqp_tick(plan, ROBOT, horizon)
         lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * rated:.0f} | {1e6 * other:.0f} | {other / rated:.2f} |")
         print(lines[-1], flush=True)
+    lines += [
+        "",
+        "## Linear and nonlinear MPC from far off the reference",
+        "",
+        "Horizon 20 at 0.05 s on the suite's robot, starting at rest 0.5 m beside the reference's start and turned "
+        "by the angle shown; RMS and final distance to the reference [cm], median tick from Python [µs]. "
+        "The nonlinear MPC makes one real-time iteration per tick on the error's nonlinear dynamics. "
+        "Reproduce: `python benches/controllers.py`.",
+        "",
+        "| reference | heading off | linear RMS / final | nonlinear RMS / final | linear tick | nonlinear tick |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    far = {"line": nh.line((0, 0, 0), length=12.0, speed=0.5),
+           "circle": nh.circle((0, 0), radius=1.5, speed=0.5, laps=2), "lecture": references()["lecture"]}
+    for ref_name, reference in far.items():
+        for turn in (math.pi / 2, 2.5):
+            s0 = reference.sample(0.0)
+            start = (s0.x[0] - 0.5 * math.sin(s0.theta[0]), s0.y[0] + 0.5 * math.cos(s0.theta[0]), s0.theta[0] + turn, 0.0)
+            cells = []
+            for nonlinear in (False, True):
+                run = nh.simulate(nh.MpcTracker(reference, horizon=20, nonlinear=nonlinear, robot=ROBOT),
+                                  reference=reference, initial=start, period=0.05)
+                cells.append(f"{100 * run.metrics.rms_position_error:.1f} / {100 * run.metrics.final_position_error:.2f}")
+            ticks = [mpc_tick(reference, ROBOT, 20, nonlinear=nonlinear) for nonlinear in (False, True)]
+            lines.append(f"| {ref_name} | {math.degrees(turn):.0f}° | {cells[0]} | {cells[1]} | {1e6 * ticks[0]:.0f} | "
+                         f"{1e6 * ticks[1]:.0f} |")
     lines += [
         "",
         "## Tracking on the fixed suite",

@@ -297,3 +297,19 @@ def test_a_command_names_what_is_wrong_with_its_arguments(optimal, t, state, mes
     with pytest.raises(nh.InvalidInputError) as info:
         nh.KanayamaTracker(optimal).command(t, state)
     assert str(info.value) == message
+
+
+@pytest.mark.parametrize("offset", [(0.5, math.pi / 2), (-0.5, -math.pi / 2), (0.5, 2.5)])
+def test_the_nonlinear_mpc_tracks_better_from_far_off(offset):
+    """0.5 m and 90° (or 143°) off a line and a circle, where the linearization along the
+    reference is poor: the real-time-iteration MPC has the lower RMS error, both end on it."""
+    robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+    for reference in (nh.line((0, 0, 0), length=12.0, speed=0.5), nh.circle((0, 0), radius=1.5, speed=0.5, laps=2)):
+        s0 = reference.sample(0.0)
+        start = (s0.x[0] - offset[0] * math.sin(s0.theta[0]), s0.y[0] + offset[0] * math.cos(s0.theta[0]),
+                 s0.theta[0] + offset[1], 0.0)
+        runs = [nh.simulate(nh.MpcTracker(reference, horizon=20, nonlinear=nonlinear, robot=robot),
+                            reference=reference, initial=start, period=0.05) for nonlinear in (False, True)]
+        linear, rti = (r.metrics for r in runs)
+        assert rti.rms_position_error < linear.rms_position_error, (linear, rti)
+        assert rti.final_position_error < 0.03 and rti.solver_failures == 0

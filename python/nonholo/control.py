@@ -153,23 +153,26 @@ class KanayamaTracker(Controller):
 
 
 class MpcTracker(Controller):
-    """Linear time-varying MPC over ``horizon`` periods of ``period`` [s] on the error dynamics
-    linearized along the reference, Q = diag(q), R = diag(r), within the robot's bounds on V,
-    ω and their rates (the finite ones), solved by Clarabel each tick."""
+    """MPC over ``horizon`` periods of ``period`` [s] on the tracking error's dynamics,
+    Q = diag(q), R = diag(r), within the robot's bounds on V, ω and their rates (the finite
+    ones), a sparse QP solved by Clarabel each tick. Linear time-varying (the dynamics
+    linearized along the reference) by default; ``nonlinear=True`` predicts with the nonlinear
+    error dynamics by real-time iteration (Diehl, Bock & Schlöder 2005: one Gauss–Newton step per
+    tick, linearized at the previous plan), better far from the reference."""
 
     def __init__(
         self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),
-        r: Sequence[float] = (0.1, 0.1), robot: Robot | None = None,
+        r: Sequence[float] = (0.1, 0.1), nonlinear: bool = False, robot: Robot | None = None,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r)
+        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r, nonlinear=nonlinear)
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
         s = self.settings
         return _core.mpc_tracker(
             self.reference._core, self.robot, horizon=s["horizon"], period=number("period", s["period"]),
-            q=numbers("q", s["q"]), r=numbers("r", s["r"]),
+            q=numbers("q", s["q"]), r=numbers("r", s["r"]), nonlinear=bool(s["nonlinear"]),
         )
 
 

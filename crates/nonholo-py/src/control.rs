@@ -217,9 +217,10 @@ pub fn kanayama_tracker(reference: &Trajectory, robot: &Robot, kx: f64, ky: f64,
     Ok(Controller::wrap(control::KanayamaTracker::new(reference_of(reference), gains, robot.inner).map_err(to_py)?))
 }
 
-/// Linear time-varying MPC solved by Clarabel, within the robot's bounds.
+/// Model predictive control solved by Clarabel, within the robot's bounds: linear time-varying,
+/// or nonlinear by real-time iteration.
 #[pyfunction]
-#[pyo3(signature = (reference, robot, *, horizon, period, q, r))]
+#[pyo3(signature = (reference, robot, *, horizon, period, q, r, nonlinear))]
 pub fn mpc_tracker(
     reference: &Trajectory,
     robot: &Robot,
@@ -227,10 +228,11 @@ pub fn mpc_tracker(
     period: f64,
     q: Vec<f64>,
     r: Vec<f64>,
+    nonlinear: bool,
 ) -> PyResult<Controller> {
     let horizon = count("horizon", horizon)?;
     let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
-    let settings = control::MpcSettings { horizon, period, q, r };
+    let settings = control::MpcSettings { horizon, period, q, r, nonlinear };
     Ok(Controller::wrap(control::MpcTracker::new(reference_of(reference), settings, robot.inner).map_err(to_py)?))
 }
 

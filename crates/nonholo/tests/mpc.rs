@@ -192,3 +192,44 @@ fn with_active_bounds_on_inputs_and_rates_the_plan_is_the_qps() {
     let tight = Robot { v_max: 0.9, omega_max: 0.8, a_max: 0.8, omega_dot_max: 2.0, ..Robot::default() };
     compare(tight, 2, true);
 }
+
+/// A reference at constant speed along a path.
+fn along(path: impl nonholo::Path + 'static, speed: f64) -> Arc<dyn Trajectory> {
+    let (u0, u1) = path.domain();
+    let law = nonholo::PhaseProfile::new(vec![u0, u1], &[speed, speed]).unwrap();
+    Arc::new(PathTrajectory::new(Arc::new(path), Arc::new(law)))
+}
+
+/// RMS and final distance to the reference [m] of an MPC run from `offset` (lateral [m],
+/// heading [rad]) off the reference's start.
+fn run(reference: &Arc<dyn Trajectory>, nonlinear: bool, offset: [f64; 2], robot: Robot) -> (f64, f64, usize) {
+    use nonholo::sim::{closed_loop, ClosedLoopOptions};
+    let settings = MpcSettings { horizon: 20, period: 0.05, nonlinear, ..Default::default() };
+    let mut mpc = MpcTracker::new(reference.clone(), settings, robot).unwrap();
+    let s0 = reference.sample(0.0);
+    let (sin, cos) = s0.theta.sin_cos();
+    let initial = [s0.x - offset[0] * sin, s0.y + offset[0] * cos, s0.theta + offset[1], 0.0];
+    let options = ClosedLoopOptions { period: 0.05, duration: reference.duration(), ..Default::default() };
+    let result = closed_loop(&mut mpc, initial, Some(reference.as_ref()), None, &options).unwrap();
+    (result.metrics.rms_position_error, result.metrics.final_position_error, result.metrics.solver_failures)
+}
+
+#[test]
+fn the_nonlinear_mpc_recovers_better_from_far_off_the_reference() {
+    use nonholo::path::{CircularArc, Segment};
+    let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, ..Robot::default() };
+    let line = along(Segment::new(0.0, 0.0, 0.0, 12.0).unwrap(), 0.5);
+    let circle = along(
+        CircularArc::new([0.0, 0.0], 1.5, -std::f64::consts::FRAC_PI_2, 4.0 * std::f64::consts::PI).unwrap(),
+        0.5,
+    );
+    for (name, reference) in [("line", &line), ("circle", &circle)] {
+        for offset in [[0.5, std::f64::consts::FRAC_PI_2], [-0.5, -std::f64::consts::FRAC_PI_2], [0.5, 2.5]] {
+            let (linear_rms, linear_end, linear_failures) = run(reference, false, offset, robot);
+            let (rti_rms, rti_end, rti_failures) = run(reference, true, offset, robot);
+            assert_eq!((linear_failures, rti_failures), (0, 0));
+            assert!(rti_rms < linear_rms, "{name} from {offset:?}: RMS {rti_rms} (nonlinear) vs {linear_rms}");
+            assert!(rti_end < 0.03 && linear_end < 0.05, "{name} from {offset:?}: ends {rti_end} and {linear_end} off");
+        }
+    }
+}

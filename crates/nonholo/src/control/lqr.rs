@@ -13,11 +13,33 @@ use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
-/// The error dynamics e_{k+1} = A e_k + B δu_k over one step `dt` \[s\] (explicit Euler) along
-/// a reference moving at V_d [m/s], ω_d [rad/s].
+/// One explicit-Euler step `dt` \[s\] of the tracking error's nonlinear dynamics along a reference
+/// moving at V_d [m/s], ω_d [rad/s], ė_x = ω_d e_y + (V_d + δV) cos e_θ − V_d,
+/// ė_y = −ω_d e_x + (V_d + δV) sin e_θ, ė_θ = δω, at the error `e` and input deviation `du`:
+/// the next error and the Jacobians A = ∂e_{k+1}/∂e_k, B = ∂e_{k+1}/∂δu_k there.
+pub fn error_step(
+    v_d: f64,
+    omega_d: f64,
+    dt: f64,
+    e: [f64; 3],
+    du: [f64; 2],
+) -> (Vector3<f64>, Matrix3<f64>, Matrix3x2<f64>) {
+    let v = v_d + du[0];
+    let (sin, cos) = e[2].sin_cos();
+    let next = Vector3::new(
+        e[0] + dt * (omega_d * e[1] + v * cos - v_d),
+        e[1] + dt * (-omega_d * e[0] + v * sin),
+        e[2] + dt * du[1],
+    );
+    let a = Matrix3::new(1.0, omega_d * dt, -v * sin * dt, -omega_d * dt, 1.0, v * cos * dt, 0.0, 0.0, 1.0);
+    let b = Matrix3x2::new(cos * dt, 0.0, sin * dt, 0.0, 0.0, dt);
+    (next, a, b)
+}
+
+/// The error dynamics e_{k+1} = A e_k + B δu_k linearized along the reference (at e = 0,
+/// δu = 0) over one step `dt` \[s\] at V_d [m/s], ω_d [rad/s].
 pub fn error_dynamics(v_d: f64, omega_d: f64, dt: f64) -> (Matrix3<f64>, Matrix3x2<f64>) {
-    let a = Matrix3::new(1.0, omega_d * dt, 0.0, -omega_d * dt, 1.0, v_d * dt, 0.0, 0.0, 1.0);
-    let b = Matrix3x2::new(dt, 0.0, 0.0, 0.0, 0.0, dt);
+    let (_, a, b) = error_step(v_d, omega_d, dt, [0.0; 3], [0.0; 2]);
     (a, b)
 }
 

@@ -4,6 +4,11 @@
 //! robot's |V| ≤ v_max, |ω| ≤ omega_max and rate bounds |ΔV| ≤ a_max·dt, |Δω| ≤ omega_dot_max·dt
 //! (each where finite); the first input is applied (receding horizon).
 //!
+//! With `nonlinear`, the model is the error's nonlinear dynamics itself: each tick makes one
+//! Gauss–Newton step of the nonlinear program (real-time iteration, Diehl, Bock & Schlöder
+//! 2005), linearized at the previous tick's plan shifted by the time elapsed, rather than at the
+//! reference; far from the reference (a large heading error) the linearization there is poor.
+//!
 //! The QP is sparse, not condensed: the errors are variables beside the inputs and the
 //! dynamics are equality constraints, so that the cost is diagonal and the KKT matrix banded,
 //! its size linear in N. Clarabel (Goulart & Chen 2024, an interior-point solver) factorises
@@ -13,7 +18,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
 
-use super::lqr::{error_dynamics, tracking_error};
+use super::lqr::{error_step, tracking_error};
 use super::{gain, reference_at, Controller, Reference};
 use crate::error::{count_in, positive, Error, Result};
 use crate::model::ExtendedState;
@@ -34,11 +39,14 @@ pub struct MpcSettings {
     pub q: [f64; 3],
     /// R diagonal on (δV, δω).
     pub r: [f64; 2],
+    /// Whether to predict with the nonlinear error dynamics (real-time iteration) instead of
+    /// their linearization along the reference.
+    pub nonlinear: bool,
 }
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        MpcSettings { horizon: 10, period: 0.05, q: [10.0, 10.0, 1.0], r: [0.1, 0.1] }
+        MpcSettings { horizon: 10, period: 0.05, q: [10.0, 10.0, 1.0], r: [0.1, 0.1], nonlinear: false }
     }
 }
 
@@ -76,6 +84,10 @@ pub struct MpcTracker {
     rhs: Vec<f64>,
     /// The previous command and its time [s].
     previous: Option<(f64, [f64; 2])>,
+    /// The time [s] of the previous tick's plan (δu_k, e_{k+1}), kept in `guess`: the nonlinear
+    /// prediction is linearized there.
+    guess_time: Option<f64>,
+    guess: Vec<[f64; 5]>,
     status: SolverStatus,
     failures: usize,
 }
@@ -84,7 +96,7 @@ pub struct MpcTracker {
 /// of each step's −A_k, −B_k are; inequality rows follow the 3N dynamics rows. Only the entries
 /// that the error dynamics can make nonzero are stored (fewer entries, less fill-in).
 fn constraint_matrix(n: usize, limit: [bool; 2], rate: [bool; 2]) -> (CscMatrix<f64>, Slots, usize) {
-    let (a_pattern, b_pattern) = error_dynamics(1.0, 1.0, 1.0);
+    let (_, a_pattern, b_pattern) = error_step(1.0, 1.0, 1.0, [0.5; 3], [0.5; 2]);
     // (row, col, value, tag): tag 1 + 9k + 3i + j for A_k[i][j], 1 + 9n + 6k + 2i + j for B_k.
     let mut triplets: Vec<(usize, usize, f64, usize)> = Vec::new();
     for k in 0..n {
@@ -183,9 +195,26 @@ impl MpcTracker {
             a_values,
             rhs,
             previous: None,
+            guess_time: None,
+            guess: vec![[0.0; 5]; n],
             status: SolverStatus::Unsolved,
             failures: 0,
         })
+    }
+
+    /// The point the prediction is linearized at for step k, (e_k, δu_k): zero (the
+    /// reference) for the linear model; for the nonlinear one, the previous plan shifted by the
+    /// steps elapsed since it (its last step repeated), from the measured error e0.
+    fn linearization(&self, t: f64, k: usize, e0: &nalgebra::Vector3<f64>) -> ([f64; 3], [f64; 2]) {
+        let (Some(t0), true) = (self.guess_time, self.settings.nonlinear) else {
+            return ([0.0; 3], [0.0; 2]);
+        };
+        let plan = &self.guess;
+        let shift = ((t - t0) / self.settings.period).round().max(0.0) as usize;
+        let step = |j: usize| plan[(j + shift).min(plan.len() - 1)];
+        let du = [step(k)[0], step(k)[1]];
+        let e = if k == 0 { [e0[0], e0[1], e0[2]] } else { [step(k - 1)[2], step(k - 1)[3], step(k - 1)[4]] };
+        (e, du)
     }
 
     /// Writes the QP for the error e0 at time t, the first command at most the rates times
@@ -199,7 +228,10 @@ impl MpcTracker {
         let mut before = previous;
         for k in 0..n {
             let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
-            let (a, b) = error_dynamics(r.v, r.omega, dt);
+            // e_{k+1} ≈ next + A (e_k − ē_k) + B (δu_k − δū_k) at the linearization point.
+            let (e_bar, du_bar) = self.linearization(t, k, e0);
+            let (next, a, b) = error_step(r.v, r.omega, dt, e_bar, du_bar);
+            let offset = next - a * nalgebra::Vector3::from(e_bar) - b * nalgebra::Vector2::from(du_bar);
             for i in 0..3 {
                 for j in 0..2 {
                     if let Some(slot) = self.slots.b[k][2 * i + j] {
@@ -211,8 +243,8 @@ impl MpcTracker {
                         self.a_values[slot] = -a[(i, j)];
                     }
                 }
-                // e_1 = A_0 e0 + B_0 δu_0: the known part on the right.
-                self.rhs[3 * k + i] = if k == 0 { (a * e0)[i] } else { 0.0 };
+                // e_1 = A_0 e0 + B_0 δu_0 + offset: the known part on the right.
+                self.rhs[3 * k + i] = offset[i] + if k == 0 { (a * e0)[i] } else { 0.0 };
             }
             // Bounds on u_k = u_d + δu_k, then the finite rate bounds against u_{k−1}.
             let ud = [r.v, r.omega];
@@ -269,6 +301,13 @@ impl Controller for MpcTracker {
             SolverStatus::Unsolved
         };
         let solved = matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        self.guess_time = None;
+        if solved && self.settings.nonlinear {
+            for (step, x) in self.guess.iter_mut().zip(self.solver.solution.x.chunks_exact(STRIDE)) {
+                step.copy_from_slice(x);
+            }
+            self.guess_time = Some(t);
+        }
         let command = if solved {
             [s.v + self.solver.solution.x[0], s.omega + self.solver.solution.x[1]]
         } else {
@@ -283,6 +322,7 @@ impl Controller for MpcTracker {
 
     fn reset(&mut self) {
         self.previous = None;
+        self.guess_time = None;
         self.failures = 0;
     }
 
