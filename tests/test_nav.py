@@ -240,6 +240,7 @@ def test_bad_scenarios_name_the_file_and_the_field(text, message, tmp_path):
         (BASE + '[controller]\nkind = "kanayama"\nkx = "a"\n', "s.toml: controller.kx='a' must be a number"),
         (BASE + '[controller]\nkind = "mpc"\nhorizon = 2.5\n', "s.toml: controller.horizon=2.5 must be an integer >= 1"),
         (BASE + '[controller]\nkind = "mpc"\nhorizon = 0\n', "s.toml: controller.horizon=0 must be >= 1 [control periods]"),
+        (BASE + '[controller]\nkind = "mpc"\nnonlinear = 1\n', "s.toml: controller.nonlinear=1 must be true or false"),
         (BASE + "[park]\nk1 = -1.0\n", "s.toml: park.k1=-1.0 must be finite and > 0"),
         (BASE + "[noise]\ninput = [-0.1, 0.0]\n", "s.toml: noise.input[0]=-0.1 must be >= 0 [m/s, rad/s]"),
         (BASE + "[replan]\ndeviation = 0.0\n", "s.toml: replan.deviation=0.0 must be > 0 [m]"),

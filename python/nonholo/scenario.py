@@ -242,7 +242,11 @@ def scenario_error(scenario: Scenario, error: InvalidInputError) -> InvalidInput
 def _setting_error(scenario: Scenario, key: str, value: Any, default: Any) -> InvalidInputError | None:
     """Why `value` cannot be the setting `key` whose default is `default`, or None."""
     number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if isinstance(default, list):
+    if isinstance(default, bool):
+        if isinstance(value, bool):
+            return None
+        what = "true or false"
+    elif isinstance(default, list):
         if isinstance(value, list) and len(value) == len(default) and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
         ):

@@ -167,6 +167,7 @@ pub fn controller_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::Py
     mpc.set_item("horizon", m.horizon)?;
     mpc.set_item("q", m.q.to_vec())?;
     mpc.set_item("r", m.r.to_vec())?;
+    mpc.set_item("nonlinear", m.nonlinear)?;
     all.set_item("mpc", mpc)?;
     all.set_item("posture", table(&[("k1", a.k1), ("k2", a.k2), ("k3", a.k3)])?)?;
     Ok(all)

@@ -86,15 +86,21 @@ impl TrackerSpec {
         Self::checked(nav::TrackerSpec::Kanayama(gains))
     }
 
-    /// Linear time-varying MPC with its own prediction step.
+    /// MPC with its own prediction step, linear time-varying or nonlinear (real-time iteration).
     #[staticmethod]
-    #[pyo3(signature = (*, horizon = None, q = None, r = None))]
-    fn mpc(horizon: Option<&Bound<'_, PyAny>>, q: Option<Vec<f64>>, r: Option<Vec<f64>>) -> PyResult<Self> {
+    #[pyo3(signature = (*, horizon = None, q = None, r = None, nonlinear = None))]
+    fn mpc(
+        horizon: Option<&Bound<'_, PyAny>>,
+        q: Option<Vec<f64>>,
+        r: Option<Vec<f64>>,
+        nonlinear: Option<bool>,
+    ) -> PyResult<Self> {
         let d = control::MpcSettings::default();
         let horizon = horizon.map(|h| count("horizon", h)).transpose()?.unwrap_or(d.horizon);
         let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
         let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
-        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q, r, ..d }))
+        let nonlinear = nonlinear.unwrap_or(d.nonlinear);
+        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q, r, nonlinear, ..d }))
     }
 
     /// The tracker's name: 'flatness', 'pure_pursuit', 'lqr', 'kanayama' or 'mpc'.
