@@ -28,7 +28,7 @@ from nonholo.path import (
     plan_path,
     waypoint_path,
 )
-from nonholo.sim import Metrics, SimResult, simulate
+from nonholo.sim import Metrics, SimResult, simulate, simulate_many
 from nonholo.trajectory import (
     FIELDS,
     LECTURE_GOAL,
@@ -71,6 +71,7 @@ __all__ = [
     "SimResult",
     "TrackThenPark",
     "simulate",
+    "simulate_many",
     "circle",
     "figure_eight",
     "line",

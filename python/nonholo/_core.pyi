@@ -185,6 +185,20 @@ def simulate(
     seed: int,
     stop_at_goal: list[float] | None,
 ) -> dict[str, Any]: ...
+def simulate_many(
+    controllers: list[Controller],
+    initials: NDArray[np.float64],
+    seeds: list[int],
+    *,
+    reference: Trajectory | None,
+    goal: list[float] | None,
+    period: float,
+    duration: float,
+    input_noise: list[float],
+    measurement_noise: list[float],
+    delay: int,
+    stop_at_goal: list[float] | None,
+) -> list[dict[str, Any]]: ...
 def line(x: float, y: float, theta: float, *, length: float, speed: float) -> Trajectory: ...
 def circle(cx: float, cy: float, *, radius: float, speed: float, laps: float) -> Trajectory: ...
 def figure_eight(cx: float, cy: float, *, size: float, period: float, laps: int) -> Trajectory: ...

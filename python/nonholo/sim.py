@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from nonholo import _core
-from nonholo._args import number, numbers
+from nonholo._args import floats, number, numbers
 from nonholo.control import Controller
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
@@ -121,6 +121,59 @@ def simulate(
     controller of your own runs on ``robot`` (default ``Robot()``). ``stop_at_goal``
     (position [m], heading [rad]) ends the run once within it and at rest.
     """
+    initial, goal, duration = _defaults(initial, reference, goal, duration)
+    target = controller._native if isinstance(controller, Controller) else controller
+    out = _core.simulate(
+        target,
+        numbers("initial", initial),
+        robot=robot,
+        seed=seed,
+        **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),
+    )
+    return _result(out)
+
+
+def simulate_many(
+    controllers: Sequence[Controller],
+    *,
+    initial: ArrayLike | None = None,
+    seeds: Sequence[int] | None = None,
+    reference: Trajectory | None = None,
+    goal: Sequence[float] | None = None,
+    period: float = 0.02,
+    duration: float | None = None,
+    input_noise: Sequence[float] = (0.0, 0.0),
+    measurement_noise: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    delay: int = 0,
+    stop_at_goal: Sequence[float] | None = None,
+) -> list[SimResult]:
+    """Runs each of the native ``controllers`` (one object per run, nonholo's own classes) as
+    :func:`simulate` would, in parallel over the cores: run i starts at ``initial[i]`` ((n, 4),
+    or one state for all; default the reference's start) with noise from ``seeds[i]`` (default
+    0, 1, …, n − 1); the other settings are shared. The results equal those of the runs one by
+    one, to the last bit.
+    """
+    n = len(controllers)
+    if initial is None:
+        initial, goal, duration = _defaults(None, reference, goal, duration)
+    else:
+        _, goal, duration = _defaults((0.0,) * 4, reference, goal, duration)
+    one = np.ndim(initial) == 1
+    initials = floats("initial", np.tile(floats("initial", initial, 1), (n, 1)) if one else initial, 2)
+    if not all(isinstance(c, Controller) for c in controllers):
+        raise InvalidInputError("controllers must be nonholo controllers (a controller of your own runs with simulate)")
+    seeds = list(range(n)) if seeds is None else [int(s) for s in seeds]
+    outs = _core.simulate_many(
+        [c._native for c in controllers], initials, seeds,
+        **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),
+    )
+    return [_result(out) for out in outs]
+
+
+def _defaults(
+    initial: Sequence[float] | None, reference: Trajectory | None, goal: Sequence[float] | None, duration: float | None
+) -> tuple[Sequence[float], Sequence[float] | None, float]:
+    """The initial state, goal and duration, defaulting to the reference's start, end and duration."""
     if initial is None:
         if reference is None:
             raise InvalidInputError("initial=None must be a state (x, y, theta, v) when there is no reference")
@@ -133,11 +186,15 @@ def simulate(
         if reference is None:
             raise InvalidInputError("duration=None must be a number [s] when there is no reference")
         duration = reference.duration
-    target = controller._native if isinstance(controller, Controller) else controller
-    out = _core.simulate(
-        target,
-        numbers("initial", initial),
-        robot=robot,
+    return initial, goal, duration
+
+
+def _settings(
+    reference: Trajectory | None, goal: Sequence[float] | None, period: float, duration: float,
+    input_noise: Sequence[float], measurement_noise: Sequence[float], delay: int, stop_at_goal: Sequence[float] | None,
+) -> dict[str, Any]:
+    """The run's settings as the core takes them, each checked by name."""
+    return dict(
         reference=None if reference is None else reference._core,
         goal=None if goal is None else numbers("goal", goal),
         period=number("period", period),
@@ -145,9 +202,11 @@ def simulate(
         input_noise=numbers("input_noise", input_noise),
         measurement_noise=numbers("measurement_noise", measurement_noise),
         delay=delay,
-        seed=seed,
         stop_at_goal=None if stop_at_goal is None else numbers("stop_at_goal", stop_at_goal),
     )
+
+
+def _result(out: dict[str, Any]) -> SimResult:
     return SimResult(
         t=out["t"],
         states=out["states"],

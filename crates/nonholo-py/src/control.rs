@@ -29,7 +29,7 @@ impl Controller {
 
     /// The controller, locked; a thread that waits for it releases the GIL meanwhile (the
     /// holder may be a `simulate` running without the GIL).
-    fn lock<'a>(&'a self, py: Python<'_>) -> PyResult<MutexGuard<'a, Option<Box<dyn control::Controller>>>> {
+    pub fn lock<'a>(&'a self, py: Python<'_>) -> PyResult<MutexGuard<'a, Option<Box<dyn control::Controller>>>> {
         self.inner
             .lock_py_attached(py)
             .map_err(|_| PyRuntimeError::new_err("the controller is unusable: a call on it panicked; build a new one"))

@@ -1,6 +1,6 @@
 //! Closed-loop simulation of a native or a Python controller on the one plant.
 
-use nonholo::sim::{closed_loop, ClosedLoop, ClosedLoopOptions};
+use nonholo::sim::{closed_loop, closed_loop_many, ClosedLoop, ClosedLoopOptions, Run};
 use nonholo::Sample;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -34,14 +34,8 @@ pub fn simulate<'py>(
     seed: &Bound<'py, PyAny>,
     stop_at_goal: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = ClosedLoopOptions {
-        period,
-        duration,
-        noise: noise(input_noise, measurement_noise)?,
-        delay: count("delay", delay)?,
-        seed: count("seed", seed)? as u64,
-        stop_at_goal: stop_at_goal.map(|s| fixed("stop_at_goal", s, "[position, heading]")).transpose()?,
-    };
+    let seed = count("seed", seed)? as u64;
+    let options = run_options(period, duration, input_noise, measurement_noise, delay, seed, stop_at_goal)?;
     let initial: [f64; 4] = fixed("initial", initial, "[x, y, theta, v]")?;
     let goal = goal.map(|g| pose(g, "goal")).transpose()?;
     let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
@@ -67,6 +61,97 @@ pub fn simulate<'py>(
         run.map_err(to_py)?
     };
     results(py, &run)
+}
+
+/// Closed-loop runs of native `controllers`, each from its row of `initials` (n, 4) with its
+/// seed, in parallel over the cores without the GIL; the other settings as `simulate`'s.
+/// Returns a list of the runs' results as `simulate` gives them.
+#[pyfunction]
+#[pyo3(signature = (controllers, initials, seeds, *, reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_many<'py>(
+    py: Python<'py>,
+    controllers: Vec<Bound<'py, PyAny>>,
+    initials: numpy::PyReadonlyArray2<'py, f64>,
+    seeds: Vec<u64>,
+    reference: Option<&Trajectory>,
+    goal: Option<Vec<f64>>,
+    period: f64,
+    duration: f64,
+    input_noise: Vec<f64>,
+    measurement_noise: Vec<f64>,
+    delay: &Bound<'py, PyAny>,
+    stop_at_goal: Option<Vec<f64>>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let options = run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?;
+    let initials = initials.as_array();
+    let n = controllers.len();
+    if initials.shape() != [n, 4] || seeds.len() != n {
+        let shape = initials.shape();
+        return Err(invalid(format!(
+            "initials has shape ({}, {}) and seeds {} values for {n} controllers: one [x, y, theta, v] and one seed each",
+            shape[0],
+            shape[1],
+            seeds.len()
+        )));
+    }
+    crate::convert::finite_array("initials", &initials)?;
+    let goal = goal.map(|g| pose(g, "goal")).transpose()?;
+    let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
+    let natives = controllers
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            c.cast::<Controller>().map_err(|_| {
+                invalid(format!(
+                    "controllers[{i}] is not a native controller (nonholo's trackers and regulators); run a controller \
+                     of your own with simulate"
+                ))
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    for (i, c) in natives.iter().enumerate() {
+        if let Some(j) = natives[..i].iter().position(|d| d.is(c)) {
+            return Err(invalid(format!(
+                "controllers[{i}] is controllers[{j}]: each run needs a controller of its own"
+            )));
+        }
+    }
+    let borrowed: Vec<_> = natives.iter().map(|c| c.borrow()).collect();
+    let mut guards = borrowed.iter().map(|c| c.lock(py)).collect::<PyResult<Vec<_>>>()?;
+    let mut runs = guards
+        .iter_mut()
+        .zip(initials.rows())
+        .zip(&seeds)
+        .map(|((guard, initial), &seed)| {
+            let controller = guard
+                .as_mut()
+                .ok_or_else(|| invalid("a controller was moved into another controller; build a new one".into()))?;
+            Ok(Run { controller: controller.as_mut(), initial: [initial[0], initial[1], initial[2], initial[3]], seed })
+        })
+        .collect::<PyResult<Vec<Run<'_>>>>()?;
+    let outcomes = py.detach(|| closed_loop_many(&mut runs, reference, goal, &options));
+    outcomes.into_iter().map(|run| results(py, &run.map_err(to_py)?)).collect()
+}
+
+/// The settings of a run, each checked by name (the period and duration by the core).
+fn run_options(
+    period: f64,
+    duration: f64,
+    input_noise: Vec<f64>,
+    measurement_noise: Vec<f64>,
+    delay: &Bound<'_, PyAny>,
+    seed: u64,
+    stop_at_goal: Option<Vec<f64>>,
+) -> PyResult<ClosedLoopOptions> {
+    Ok(ClosedLoopOptions {
+        period,
+        duration,
+        noise: noise(input_noise, measurement_noise)?,
+        delay: count("delay", delay)?,
+        seed,
+        stop_at_goal: stop_at_goal.map(|s| fixed("stop_at_goal", s, "[position, heading]")).transpose()?,
+    })
 }
 
 fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {

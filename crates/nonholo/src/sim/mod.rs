@@ -1,8 +1,10 @@
 //! Simulation: open-loop runs of the models along a reference, and closed-loop runs of a
 //! controller through the [`Plant`] (zero-order hold, delay, the robot's limits, seeded noise).
 
+pub mod batch;
 pub mod plant;
 
+pub use batch::{closed_loop_many, Run};
 pub use plant::{advance, Actuation, Noise, Plant};
 
 use crate::control::{pose_of, pose_of_state, reference_at, Controller, Mode};

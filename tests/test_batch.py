@@ -1,0 +1,59 @@
+"""Many runs at once: a batch equals its runs one by one, to the last bit."""
+
+import math
+
+import nonholo as nh
+import numpy as np
+import pytest
+
+ROBOT = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0).time_optimal(
+        ROBOT.replace(v_max=0.5, omega_max=1.0, a_max=0.5, omega_dot_max=2.0)).trajectory
+
+
+@pytest.mark.parametrize("kind", ["flatness", "kanayama", "mpc"])
+def test_a_batch_is_its_runs_one_by_one(reference, kind):
+    rng = np.random.default_rng(4)
+    n = 6
+    s0 = reference.sample(0.0)
+    initials = np.column_stack([s0.x[0] + rng.normal(0, 0.1, n), s0.y[0] + rng.normal(0, 0.1, n),
+                                s0.theta[0] + rng.normal(0, 0.2, n), np.full(n, 0.5)])
+    seeds = [11, 3, 7, 0, 5, 9]
+    settings = dict(reference=reference, period=0.02, input_noise=(0.02, 0.05), measurement_noise=(0.01,) * 4,
+                    delay=1)
+    batch = nh.simulate_many([nh.TRACKERS[kind](reference, robot=ROBOT) for _ in range(n)], initial=initials,
+                             seeds=seeds, **settings)
+    assert len(batch) == n
+    for i, run in enumerate(batch):
+        one = nh.simulate(nh.TRACKERS[kind](reference, robot=ROBOT), initial=initials[i], seed=seeds[i], **settings)
+        assert np.array_equal(run.states, one.states) and np.array_equal(run.commands, one.commands)
+        assert run.metrics == one.metrics
+    # Different seeds give different runs.
+    assert not np.array_equal(batch[0].states, batch[1].states)
+
+
+def test_one_initial_state_for_all_and_default_seeds(reference):
+    runs = nh.simulate_many([nh.KanayamaTracker(reference, robot=ROBOT) for _ in range(3)], reference=reference,
+                            input_noise=(0.02, 0.05))
+    for seed, run in enumerate(runs):
+        one = nh.simulate(nh.KanayamaTracker(reference, robot=ROBOT), reference=reference, input_noise=(0.02, 0.05),
+                          seed=seed)
+        assert np.array_equal(run.states, one.states)
+
+
+def test_a_batch_refuses_what_it_cannot_run(reference):
+    tracker = nh.KanayamaTracker(reference, robot=ROBOT)
+    with pytest.raises(nh.InvalidInputError, match=r"controllers\[1\] is controllers\[0\]: each run needs a"):
+        nh.simulate_many([tracker, tracker], reference=reference)
+    with pytest.raises(nh.InvalidInputError, match="a controller of your own runs with simulate"):
+        nh.simulate_many([object()], reference=reference)
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.simulate_many([nh.KanayamaTracker(reference)], initial=np.zeros((2, 4)), reference=reference)
+    assert str(info.value) == ("initials has shape (2, 4) and seeds 1 values for 1 controllers: one [x, y, theta, v] "
+                               "and one seed each")
+    with pytest.raises(nh.InvalidInputError, match=r"initials\[0, 2\]=NaN must be finite"):
+        nh.simulate_many([nh.KanayamaTracker(reference)], initial=[[0, 0, math.nan, 0]], reference=reference)
