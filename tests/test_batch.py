@@ -34,6 +34,9 @@ def test_a_batch_is_its_runs_one_by_one(reference, kind):
         assert run.metrics == one.metrics
     # Different seeds give different runs.
     assert not np.array_equal(batch[0].states, batch[1].states)
+    metrics = nh.simulate_many([nh.TRACKERS[kind](reference, robot=ROBOT) for _ in range(n)], initial=initials,
+                               seeds=seeds, trajectories=False, **settings)
+    assert metrics == [run.metrics for run in batch]
 
 
 def test_one_initial_state_for_all_and_default_seeds(reference):

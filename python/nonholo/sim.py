@@ -146,12 +146,14 @@ def simulate_many(
     measurement_noise: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     delay: int = 0,
     stop_at_goal: Sequence[float] | None = None,
-) -> list[SimResult]:
+    trajectories: bool = True,
+) -> list[SimResult] | list[Metrics]:
     """Runs each of the native ``controllers`` (one object per run, nonholo's own classes) as
     :func:`simulate` would, in parallel over the cores: run i starts at ``initial[i]`` ((n, 4),
     or one state for all; default the reference's start) with noise from ``seeds[i]`` (default
     0, 1, …, n − 1); the other settings are shared. The results equal those of the runs one by
-    one, to the last bit.
+    one, to the last bit. With ``trajectories=False`` only each run's :class:`Metrics` come back
+    (the runs' arrays are the costly part of a large batch).
     """
     n = len(controllers)
     if initial is None:
@@ -166,7 +168,10 @@ def simulate_many(
     outs = _core.simulate_many(
         [c._native for c in controllers], initials, seeds,
         **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),
+        trajectories=bool(trajectories),
     )
+    if not trajectories:
+        return [Metrics(**out["metrics"]) for out in outs]
     return [_result(out) for out in outs]
 
 

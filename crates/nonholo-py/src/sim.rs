@@ -65,9 +65,10 @@ pub fn simulate<'py>(
 
 /// Closed-loop runs of native `controllers`, each from its row of `initials` (n, 4) with its
 /// seed, in parallel over the cores without the GIL; the other settings as `simulate`'s.
-/// Returns a list of the runs' results as `simulate` gives them.
+/// Returns a list of the runs' results as `simulate` gives them, or (`trajectories` false) of
+/// their metrics and whether each stopped at the goal only.
 #[pyfunction]
-#[pyo3(signature = (controllers, initials, seeds, *, reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal))]
+#[pyo3(signature = (controllers, initials, seeds, *, reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal, trajectories))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -82,6 +83,7 @@ pub fn simulate_many<'py>(
     measurement_noise: Vec<f64>,
     delay: &Bound<'py, PyAny>,
     stop_at_goal: Option<Vec<f64>>,
+    trajectories: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let options = run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?;
     let initials = initials.as_array();
@@ -131,7 +133,20 @@ pub fn simulate_many<'py>(
         })
         .collect::<PyResult<Vec<Run<'_>>>>()?;
     let outcomes = py.detach(|| closed_loop_many(&mut runs, reference, goal, &options));
-    outcomes.into_iter().map(|run| results(py, &run.map_err(to_py)?)).collect()
+    outcomes
+        .into_iter()
+        .map(|run| {
+            let run = run.map_err(to_py)?;
+            if trajectories {
+                results(py, &run)
+            } else {
+                let out = PyDict::new(py);
+                out.set_item("metrics", metrics(py, &run)?)?;
+                out.set_item("stopped_at_goal", run.stopped_at_goal)?;
+                Ok(out)
+            }
+        })
+        .collect()
 }
 
 /// The settings of a run, each checked by name (the period and duration by the core).
@@ -154,18 +169,8 @@ fn run_options(
     })
 }
 
-fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
-    let steps = &run.steps;
-    let out = PyDict::new(py);
-    out.set_item("t", steps.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py))?;
-    out.set_item("states", column(py, steps, |s| s.state))?;
-    out.set_item("measured", column(py, steps, |s| s.measured))?;
-    out.set_item("commands", column(py, steps, |s| s.command))?;
-    out.set_item("limited", column(py, steps, |s| s.limited))?;
-    out.set_item("applied", column(py, steps, |s| s.applied))?;
-    out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
-    out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
-    out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
+/// A run's metrics by name.
+fn metrics<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
     let m = run.metrics;
     let metrics = PyDict::new(py);
     for (name, value) in [
@@ -182,7 +187,22 @@ fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
         metrics.set_item(name, value)?;
     }
     metrics.set_item("solver_failures", m.solver_failures)?;
-    out.set_item("metrics", metrics)?;
+    Ok(metrics)
+}
+
+fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
+    let steps = &run.steps;
+    let out = PyDict::new(py);
+    out.set_item("t", steps.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py))?;
+    out.set_item("states", column(py, steps, |s| s.state))?;
+    out.set_item("measured", column(py, steps, |s| s.measured))?;
+    out.set_item("commands", column(py, steps, |s| s.command))?;
+    out.set_item("limited", column(py, steps, |s| s.limited))?;
+    out.set_item("applied", column(py, steps, |s| s.applied))?;
+    out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
+    out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
+    out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
+    out.set_item("metrics", metrics(py, run)?)?;
     out.set_item("stopped_at_goal", run.stopped_at_goal)?;
     let (samples, errors) = if run.tracked.is_empty() {
         (None, None)
