@@ -44,8 +44,53 @@ def typed_or(call):
 
 
 def sampled(trajectory) -> bool:
+    """Finite samples, but for the curvature where the path is at rest: there it may be ±inf
+    (κ ~ s^(-1/2) out of a rest start), never NaN."""
     s = trajectory.sample(np.linspace(0.0, trajectory.duration, 50))
-    return finite(s.as_array()) and trajectory.duration > 0 and math.isfinite(trajectory.duration)
+    table = s.as_array()
+    moving = s.v != 0
+    curvature_ok = finite(table[moving][:, [8, 9]]) and not np.isnan(table[:, [8, 9]]).any()
+    return (finite(np.delete(table, [8, 9], axis=1)) and curvature_ok and trajectory.duration > 0
+            and math.isfinite(trajectory.duration))
+
+
+def geometry_ok(path) -> bool:
+    g = path.geometry(np.linspace(0.0, path.length, 20))
+    return all(finite(getattr(g, f)) for f in ("s", "x", "y", "theta", "kappa", "dkappa_ds")) and path.length > 0
+
+
+FUZZ_ROBOT = nh.Robot(v_max=1.0, omega_max=0.6, a_max=0.5, omega_dot_max=0.3)
+
+
+def timed_ok(path) -> bool:
+    """The path's time-optimal law rest to rest is refused by type, or finite, and certified or
+    saying why not."""
+    law = typed_or(lambda: path.time_optimal(FUZZ_ROBOT, grid=50, rounds=1))
+    return law is None or ((law.certified or isinstance(law.caveat, str)) and sampled(law.trajectory))
+
+
+@FUZZ
+@given(st.lists(st.tuples(wild, wild), min_size=0, max_size=5), st.one_of(st.none(), st.tuples(
+    st.one_of(st.none(), wild), st.one_of(st.none(), wild))))
+def test_waypoint_paths_are_finite_or_refused(points, headings):
+    path = typed_or(lambda: nh.waypoint_path(points, headings=headings))
+    assert path is None or (geometry_ok(path) and timed_ok(path))
+
+
+@FUZZ
+@given(st.lists(st.tuples(wild, wild), min_size=0, max_size=6), st.lists(wild, min_size=3, max_size=3))
+def test_curvature_paths_are_finite_or_refused(table, start):
+    s, kappa = [p[0] for p in table], [p[1] for p in table]
+    path = typed_or(lambda: nh.curvature_path(s, kappa, start=start))
+    assert path is None or (geometry_ok(path) and timed_ok(path))
+
+
+@FUZZ
+@given(wild, wild, wild, wild, st.lists(wild, min_size=3, max_size=3))
+def test_composed_primitives_are_finite_or_refused(length, radius, angle, kappa, start):
+    path = typed_or(lambda: nh.line_path(length, start=start) + nh.arc_path(radius, angle)
+                    + nh.clothoid_path(length, kappa, 0.0))
+    assert path is None or (geometry_ok(path) and timed_ok(path))
 
 
 @FUZZ

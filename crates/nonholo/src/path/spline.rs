@@ -32,7 +32,8 @@ impl SplinePath {
         let mut knots = vec![0.0];
         for w in points.windows(2) {
             let chord = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-            if chord.is_nan() || chord <= 0.0 {
+            // Closer than 1e-100 m is the same point: its spline's derivatives overflow.
+            if chord.is_nan() || chord < 1.0 / crate::error::LARGEST {
                 return Err(Error::Infeasible(format!(
                     "two consecutive waypoints coincide at ({:?}, {:?})",
                     w[0][0], w[0][1]
@@ -56,11 +57,39 @@ impl SplinePath {
             curvature,
             heading: HeadingTable::new((0.0, 1.0), 0.0, &|_| 0.0, 0.0).expect("a constant heading needs 128 intervals"),
         };
+        path.refuse_reversals()?;
         let tangent = path.derivatives(0.0)[1];
         let start = start_heading.unwrap_or(tangent[1].atan2(tangent[0]));
         path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start, 64 * path.points.len())
             .ok_or_else(|| Error::Infeasible("the spline through the waypoints stops or turns in place".into()))?;
         Ok(path)
+    }
+
+    /// Refuses a spline that stops or doubles back (a cusp: S′ = 0, where the heading flips and
+    /// a unicycle would have to stop and turn in place): its tangent sampled 64 times per piece
+    /// may neither vanish nor turn by more than a right angle between two samples.
+    fn refuse_reversals(&self) -> Result<()> {
+        const SAMPLES: usize = 64;
+        for i in 0..self.knots.len() - 1 {
+            let (a, b) = (self.knots[i], self.knots[i + 1]);
+            let mut previous: Option<[f64; 2]> = None;
+            for k in 0..=SAMPLES {
+                let u = a + (b - a) * k as f64 / SAMPLES as f64;
+                let d = self.derivatives_on(i, u);
+                let tangent = d[1];
+                let norm = tangent[0].hypot(tangent[1]);
+                let turned = previous.is_some_and(|p| p[0] * tangent[0] + p[1] * tangent[1] <= 0.0);
+                if norm.is_nan() || norm <= 1e-9 || turned {
+                    return Err(Error::Infeasible(format!(
+                        "the spline through the waypoints stops or doubles back near ({:?}, {:?}): a unicycle \
+                         would have to turn in place there; space the waypoints out or give the path in pieces",
+                        d[0][0], d[0][1]
+                    )));
+                }
+                previous = Some(tangent);
+            }
+        }
+        Ok(())
     }
 
     /// The waypoints.
