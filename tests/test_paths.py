@@ -231,3 +231,11 @@ def test_bad_paths_say_what_is_wrong(make, error, message):
         make()
     if message is not None:
         assert str(info.value) == message
+
+
+def test_a_spline_that_doubles_back_is_refused():
+    """Waypoints that reverse along a line make a cusp (S′ = 0, the heading flips): a unicycle
+    would have to stop and turn in place, so the spline is refused by name."""
+    with pytest.raises(nh.InfeasibleError, match="the spline through the waypoints stops or doubles back near"):
+        nh.waypoint_path([(0.0, 0.0), (0.0, 2.0), (0.0, 1.0)])
+    assert nh.waypoint_path([(0.0, 0.0), (0.0, 2.0), (1.0, 1.0)]).length > 2.0
