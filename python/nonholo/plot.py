@@ -14,9 +14,6 @@ from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 from nonholo.trajectory import Trajectory
 
-PLAN_COLOURS = ("tab:blue", "tab:purple", "tab:cyan", "tab:olive")
-"""The colours of successive plans in a navigation figure (the driven path is orange)."""
-
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], color: str, label: str) -> None:
     x, y, theta = pose[0], pose[1], pose[2]
@@ -106,44 +103,75 @@ def plot_closed_loop(
     return fig
 
 
-def _draw_map(ax: Axes, grid: Map) -> None:
-    shade = np.array([1.0, 0.15, 0.6])[grid.cells()]
-    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent(), interpolation="nearest")
+def _draw_map(ax: Axes, grid: Map, inflation: float = 0.0) -> None:
+    """The map (white free, black occupied, grey unknown) with its origin's yaw; with
+    ``inflation`` [m], the cells within it of an obstacle shaded light."""
+    from matplotlib.transforms import Affine2D
+
+    cells = grid.cells()
+    shade = np.array([1.0, 0.15, 0.6])[cells]
+    if inflation > 0:
+        inflated = grid.grid.inflated(inflation).cells()
+        shade = np.where((cells == 0) & (inflated != 0), 0.85, shade)
+    x0, y0, yaw = grid.origin
+    image = ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent(), interpolation="nearest")
+    if yaw:
+        image.set_transform(Affine2D().rotate_around(x0, y0, yaw) + ax.transData)
+        corners = Affine2D().rotate_around(x0, y0, yaw).transform(
+            [(e0, e1) for e0 in grid.extent()[:2] for e1 in grid.extent()[2:]])
+        ax.set_xlim(corners[:, 0].min(), corners[:, 0].max())
+        ax.set_ylim(corners[:, 1].min(), corners[:, 1].max())
 
 
 def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figure:
-    """The map, each A* path and smooth reference, the driven path with the robot's footprint
-    every ``footprint_every`` [s], the obstacles that appeared, and the goal."""
+    """The map with its inflation shaded, the driven path with the robot's footprint every
+    ``footprint_every`` [s], each plan above it (the first solid, the replans dashed), the
+    obstacles that appeared and the goal; under it V, ω and the mode over time."""
     from matplotlib.patches import Circle
 
     s = result.scenario
-    fig = Figure(figsize=(11, 7.5), layout="constrained")
-    ax = fig.add_subplot()
-    _draw_map(ax, result.final_map)
-    for k, plan in enumerate(result.plans):
-        ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 600))
-        label = "" if k else "A* path"
-        ax.plot(plan.grid_path[:, 0], plan.grid_path[:, 1], ":", color="tab:gray", lw=1, label=label)
-        ax.plot(ref.x, ref.y, "-", color=PLAN_COLOURS[k % len(PLAN_COLOURS)], lw=1.2, alpha=0.9,
-                label=f"plan {k} at t = {plan.t:.1f} s ({plan.reason})")
-    ax.plot(result.states[:, 0], result.states[:, 1], color="tab:orange", lw=1.6, label="driven")
+    fig = Figure(figsize=(12, 9), layout="constrained")
+    grid = fig.add_gridspec(2, 1, height_ratios=[3.2, 1])
+    ax, ax_u = fig.add_subplot(grid[0]), fig.add_subplot(grid[1])
+    _draw_map(ax, result.final_map, s.robot.radius + s.margin)
+    ax.plot([], [], "s", color="0.85", label=f"inflation ({s.robot.radius + s.margin:g} m)")
+    ax.plot(result.states[:, 0], result.states[:, 1], color="tab:orange", lw=2.2, alpha=0.6, label="driven", zorder=2)
     stride = max(1, int(round(footprint_every / s.period)))
     for state in result.states[::stride]:
-        ax.add_patch(Circle((state[0], state[1]), s.robot.radius, fill=False, color="tab:orange", lw=0.6))
+        ax.add_patch(Circle((state[0], state[1]), s.robot.radius, fill=False, color="tab:orange", lw=0.6, zorder=2))
         ax.plot([state[0], state[0] + s.robot.radius * np.cos(state[2])],
-                [state[1], state[1] + s.robot.radius * np.sin(state[2])], color="tab:orange", lw=0.6)
+                [state[1], state[1] + s.robot.radius * np.sin(state[2])], color="tab:orange", lw=0.6, zorder=2)
+    for k, plan in enumerate(result.plans):
+        ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 600))
+        first = k == 0
+        ax.plot(plan.grid_path[:, 0], plan.grid_path[:, 1], ":", color="tab:gray", lw=0.8, zorder=3,
+                label="A* path" if first else None)
+        replans = f"replans ({len(result.plans) - 1})" if k == 1 else None
+        ax.plot(ref.x, ref.y, "-" if first else "--", color="tab:blue" if first else "tab:purple",
+                lw=1.1, zorder=4, label="plan at t = 0" if first else replans)
     for o in s.obstacles:
-        ax.add_patch(Circle((o.x, o.y), o.radius, fill=False, color="tab:red", ls="--", lw=1))
+        ax.add_patch(Circle((o.x, o.y), o.radius, fill=False, color="tab:red", ls="--", lw=1, zorder=5))
         ax.annotate(f"appears at {o.t:g} s", (o.x, o.y + o.radius), color="tab:red", fontsize="small", ha="center",
                     va="bottom")
     _pose_arrow(ax, s.start, "tab:green", "start")
     _pose_arrow(ax, s.goal, "tab:red", "goal")
     m = result.summary
-    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
-           title=f"{s.map_name}: {result.status} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
-                 f"{m['final_heading_error']:.3f} rad, {result.metrics()['replans']} replan(s); "
-                 f"tracker {s.controller}, timing {s.timing}")
-    ax.legend(loc="upper left", fontsize="small", framealpha=0.9)
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax.set_title(f"{s.map_name}: {result.status} at t = {m['time']:.1f} s, final error {100 * m['final_position_error']:.1f} cm, "
+                 f"{m['final_heading_error']:.3f} rad, {result.metrics()['replans']} replan(s)\n"
+                 f"tracker {s.controller}, timing {s.timing}, seed {s.seed}", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0)
+    ax_u.plot(result.t, result.limited[:, 0], lw=1, label="V [m/s]")
+    ax_u.plot(result.t, result.limited[:, 1], lw=1, label="ω [rad/s]")
+    for bound, colour in [(s.robot.v_max, "tab:blue"), (s.robot.omega_max, "tab:orange")]:
+        if np.isfinite(bound):
+            ax_u.axhline(bound, color=colour, lw=0.6, ls=":")
+            ax_u.axhline(-bound, color=colour, lw=0.6, ls=":")
+    for plan in result.plans[1:]:
+        ax_u.axvline(plan.t, color="tab:purple", lw=0.6, ls="--")
+    ax_u.set(xlabel="t [s]", ylabel="command within the robot", xlim=(result.t[0], result.t[-1]))
+    ax_u.grid(alpha=0.3)
+    ax_u.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0)
     return fig
 
 
