@@ -63,7 +63,8 @@ def demo(args: argparse.Namespace) -> int:
     heading_error = abs(wrap_angle(states[-1, 2] - end.theta[0]))
 
     references = {"flat plan": plan, "lecture rescaling": lecture, "time-optimal to rest": optimal}
-    figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, driven=states)
+    figure = plot_time_scaling(references, v_max=args.v_max, omega_max=args.omega_max, a_max=args.a_max,
+                               omega_dot_max=args.omega_dot_max, driven=states)
     pose = ", ".join
     figure.suptitle(
         f"start ({pose(f'{v:.3g}' for v in args.start)}) → goal ({pose(f'{v:.3g}' for v in args.goal)}), "
@@ -90,7 +91,8 @@ def demo(args: argparse.Namespace) -> int:
     goal = (args.goal[0], args.goal[1], args.goal[2])
     run = track_and_park(scaled, goal, robot, period=args.period, omega_n=args.omega_n,
                          input_noise=tuple(args.input_noise), seed=args.seed, park_time=args.park_time)
-    figure = plot_closed_loop({"flatness tracker, then Aicardi parking": run})
+    figure = plot_closed_loop({"flatness tracker, then Aicardi parking": run}, v_max=args.v_max,
+                              omega_max=args.omega_max)
     figure.suptitle(
         f"closed loop at {1 / args.period:g} Hz, input noise σ = {tuple(args.input_noise)} (seed {args.seed})"
     )

@@ -29,37 +29,45 @@ def plot_time_scaling(
     *,
     v_max: float,
     omega_max: float,
+    a_max: float | None = None,
+    omega_dot_max: float | None = None,
     driven: NDArray[np.float64] | None = None,
     samples: int = 1500,
 ) -> Figure:
-    """Path (top), V(t) and ω(t) against their bounds, one line per reference.
+    """The path (left: the references share it, so it is drawn once), and V, ω, a, ω̇ over
+    time against their bounds, one line per reference.
 
     ``driven``: states (n, ≥2) of a run to draw on the path, e.g. the open-loop run.
     """
-    fig = Figure(figsize=(11, 7), layout="constrained")
-    grid = fig.add_gridspec(2, 2)
+    fig = Figure(figsize=(13, 7.5), layout="constrained")
+    grid = fig.add_gridspec(2, 3)
     ax_path = fig.add_subplot(grid[:, 0])
-    ax_v, ax_w = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    rates = [fig.add_subplot(grid[i, j]) for i in range(2) for j in (1, 2)]
+    first = next(iter(references.values()))
+    s = first.sample(np.linspace(0.0, first.duration, samples))
+    ax_path.plot(s.x, s.y, color="tab:blue", lw=1.5, label="path (every timing law's)")
+    panels = [("v", v_max, "V", "m/s"), ("omega", omega_max, "ω", "rad/s"), ("a", a_max, "a", "m/s²"),
+              ("omega_dot", omega_dot_max, "ω̇", "rad/s²")]
     for (name, reference), style in zip(references.items(), ["--", "-", ":", "-."], strict=False):
         s = reference.sample(np.linspace(0.0, reference.duration, samples))
         label = f"{name} (T = {reference.duration:.2f} s)"
-        ax_path.plot(s.x, s.y, style, label=name)
-        ax_v.plot(s.t, s.v, style, label=label)
-        ax_w.plot(s.t, s.omega, style, label=label)
+        for ax, (field, _, _, _) in zip(rates, panels, strict=True):
+            ax.plot(s.t, getattr(s, field), style, lw=1.2, label=label)
     if driven is not None:
-        ax_path.plot(driven[:, 0], driven[:, 1], color="k", lw=0.8, alpha=0.6, label="driven (open loop)")
-    first = next(iter(references.values())).sample([0.0, next(iter(references.values())).duration])
-    _pose_arrow(ax_path, first.pose[0], "tab:green", "start")
-    _pose_arrow(ax_path, first.pose[1], "tab:red", "goal")
+        ax_path.plot(driven[:, 0], driven[:, 1], color="k", lw=0.8, ls=":", label="driven (open loop)")
+    ends = first.sample([0.0, first.duration])
+    _pose_arrow(ax_path, ends.pose[0], "tab:green", "start")
+    _pose_arrow(ax_path, ends.pose[1], "tab:red", "goal")
     ax_path.set(xlabel="x [m]", ylabel="y [m]", title="path", aspect="equal")
     ax_path.legend(loc="best")
-    for ax, bound, name, unit in [(ax_v, v_max, "V", "m/s"), (ax_w, omega_max, "ω", "rad/s")]:
-        ax.axhline(bound, color="tab:red", lw=1, label=f"±{name}_max")
-        ax.axhline(-bound, color="tab:red", lw=1)
-        ax.set(xlabel="t [s]", ylabel=f"{name} [{unit}]")
+    for ax, (_, bound, symbol, unit) in zip(rates, panels, strict=True):
+        if bound is not None and np.isfinite(bound):
+            ax.axhline(bound, color="tab:red", lw=1, label=f"±{symbol}_max")
+            ax.axhline(-bound, color="tab:red", lw=1)
+        ax.set(xlabel="t [s]", ylabel=f"{symbol} [{unit}]")
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
-    ax_v.set_title("speed and turn rate against their bounds")
+    rates[0].legend(loc="best", fontsize="small")
+    rates[0].set_title("speed, turn rate and their rates against the bounds")
     return fig
 
 
@@ -77,9 +85,14 @@ def plot_closed_loop(
     ax_e, ax_h, ax_u = (fig.add_subplot(grid[i, 1]) for i in range(3))
     first = next(iter(runs.values()))
     if first.reference is not None:
-        ax_path.plot(first.reference.x, first.reference.y, "k--", lw=1, label="reference")
+        ax_path.plot(first.reference.x, first.reference.y, "k--", lw=1, label="reference", zorder=3)
     for name, run in runs.items():
-        ax_path.plot(run.states[:, 0], run.states[:, 1], lw=1.2, label=name)
+        ax_path.plot(run.states[:, 0], run.states[:, 1], lw=2, alpha=0.7, label=name)
+        parked = [i for i, mode in enumerate(run.modes) if mode != "track"]
+        if parked:
+            for ax in (ax_e, ax_h, ax_u):
+                ax.axvline(run.t[parked[0]], color="tab:gray", lw=0.8, ls="--")
+            ax_path.plot(*run.states[parked[0], :2], "s", color="tab:gray", label=f"hand-over to parking, {name}")
         if run.reference is not None:
             ax_e.semilogy(run.t, np.maximum(run.position_error, 1e-6), lw=1, label=name)
             ax_h.semilogy(run.t, np.maximum(run.heading_error, 1e-6), lw=1, label=name)
@@ -88,7 +101,7 @@ def plot_closed_loop(
     start, end = first.states[0], first.states[-1]
     _pose_arrow(ax_path, start[:3], "tab:green", "start")
     _pose_arrow(ax_path, end[:3], "tab:red", "end")
-    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="driven paths", aspect="equal")
+    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="driven paths", aspect="equal", adjustable="datalim")
     ax_path.legend(loc="best", fontsize="small")
     ax_e.set(ylabel="position error [m]", title="tracking errors (to the final pose after the reference ends)")
     ax_h.set(ylabel="heading error [rad]")
