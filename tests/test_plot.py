@@ -38,3 +38,18 @@ def test_the_navigation_figure_has_one_legend_entry_for_all_replans():
     assert not any(label.startswith("plan 1") for label in labels)
     assert "\n" in map_axes.get_title(), "the title is on two lines, not cut off"
     assert {t.get_text() for t in command_axes.get_legend().get_texts()} == {"V [m/s]", "ω [rad/s]"}
+
+
+def test_a_straight_run_is_not_drawn_as_a_strip():
+    import nonholo as nh
+    from nonholo.plot import plot_closed_loop
+
+    line = nh.line((0, 0, 0), length=10.0, speed=0.5)
+    run = nh.simulate(nh.KanayamaTracker(line), reference=line, initial=(0.0, 0.05, 0.0, 0.5))
+    fig = plot_closed_loop({"kanayama": run})
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()  # the equal aspect widens the limits when the figure is drawn
+    ax = fig.axes[0]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert (y1 - y0) > 0.5 * (x1 - x0), ((x0, x1), (y0, y1))
