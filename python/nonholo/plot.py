@@ -182,7 +182,9 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
             ax_u.axhline(-bound, color=colour, lw=0.6, ls=":")
     for plan in result.plans[1:]:
         ax_u.axvline(plan.t, color="tab:purple", lw=0.6, ls="--")
-    ax_u.set(xlabel="t [s]", ylabel="command within the robot", xlim=(result.t[0], result.t[-1]))
+    ax_u.set(xlabel="t [s]", ylabel="command within the robot")
+    if result.t[-1] > result.t[0]:
+        ax_u.set_xlim(result.t[0], result.t[-1])
     ax_u.grid(alpha=0.3)
     ax_u.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0)
     return fig
