@@ -100,8 +100,14 @@ impl PathRates {
     /// if it does not.
     pub fn curvature(&self) -> [f64; 2] {
         let (sigma, turn) = (self.ds_du, self.dtheta_du);
-        let ratio = |num: f64, den: f64| if num == 0.0 { 0.0 } else { num / den };
-        [ratio(turn, sigma), ratio(self.d2theta_du2 * sigma - turn * self.d2s_du2, sigma.powi(3))]
+        if sigma == 0.0 {
+            let at_rest = |num: f64| if num == 0.0 { 0.0 } else { num / sigma };
+            return [at_rest(turn), at_rest(-turn * self.d2s_du2)];
+        }
+        // One division by σ at a time: σ³ underflows where the parameter is slow (a figure
+        // eight of 1e-100 m run in 1e12 s), the geometry does not.
+        let kappa = turn / sigma;
+        [kappa, (self.d2theta_du2 / sigma - kappa * (self.d2s_du2 / sigma)) / sigma]
     }
 }
 
