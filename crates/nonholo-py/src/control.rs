@@ -36,18 +36,18 @@ impl Controller {
     }
 
     pub fn take(&self, py: Python<'_>) -> PyResult<Box<dyn control::Controller>> {
-        self.lock(py)?
-            .take()
-            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))
+        self.lock(py)?.take().ok_or_else(moved)
     }
 
     pub fn with<R>(&self, py: Python<'_>, f: impl FnOnce(&mut dyn control::Controller) -> R) -> PyResult<R> {
         let mut guard = self.lock(py)?;
-        let controller = guard
-            .as_mut()
-            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))?;
-        Ok(f(controller.as_mut()))
+        Ok(f(guard.as_mut().ok_or_else(moved)?.as_mut()))
     }
+}
+
+/// The error of a handle whose controller was moved into a composite (the switch).
+pub fn moved() -> PyErr {
+    invalid("this controller was moved into another controller; build a new one".into())
 }
 
 #[pymethods]
@@ -83,12 +83,9 @@ impl Controller {
         finite_array("ts", &ts.as_array())?;
         finite_array("states", &states)?;
         let states: Vec<[f64; 4]> = states.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
-        let mut guard = self.lock(py)?;
-        let controller = guard
-            .as_mut()
-            .ok_or_else(|| invalid("this controller was moved into another controller; build a new one".into()))?;
-        let commands: Vec<f64> =
-            py.detach(|| times.iter().zip(&states).flat_map(|(&t, state)| controller.command(t, state)).collect());
+        let commands: Vec<f64> = self.with(py, |controller| {
+            py.detach(|| times.iter().zip(&states).flat_map(|(&t, state)| controller.command(t, state)).collect())
+        })?;
         Ok(rows(py, 2, commands))
     }
 

@@ -6,7 +6,7 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::control::{Controller, PythonController};
+use crate::control::{moved, Controller, PythonController};
 use crate::convert::{column, count, fixed, invalid, noise, pose, samples_to_array, to_py};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
@@ -126,9 +126,7 @@ pub fn simulate_many<'py>(
         .zip(initials.rows())
         .zip(&seeds)
         .map(|((guard, initial), &seed)| {
-            let controller = guard
-                .as_mut()
-                .ok_or_else(|| invalid("a controller was moved into another controller; build a new one".into()))?;
+            let controller = guard.as_mut().ok_or_else(moved)?;
             Ok(Run { controller: controller.as_mut(), initial: [initial[0], initial[1], initial[2], initial[3]], seed })
         })
         .collect::<PyResult<Vec<Run<'_>>>>()?;

@@ -4,7 +4,7 @@
 //! Plain floating point (no directed rounding): an enclosure is exact up to a few ulps, which
 //! the time scaling's relative tolerance of 1e-6 covers.
 
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Sub};
 
 /// A closed interval [lo, hi] of the reals, lo ≤ hi.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,13 +78,6 @@ impl Sub for Interval {
     type Output = Interval;
     fn sub(self, other: Interval) -> Interval {
         Interval { lo: self.lo - other.hi, hi: self.hi - other.lo }
-    }
-}
-
-impl Neg for Interval {
-    type Output = Interval;
-    fn neg(self) -> Interval {
-        Interval { lo: -self.hi, hi: -self.lo }
     }
 }
 

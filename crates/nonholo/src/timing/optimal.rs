@@ -138,8 +138,6 @@ struct Grid<'a> {
     rows: Vec<StageRow>,
     /// The cap on x at each knot, and the constraint that sets it.
     caps: Vec<(f64, Option<usize>)>,
-    /// The first interval the path could not enclose, if any.
-    unenclosed: Option<(f64, f64)>,
 }
 
 impl<'a> Grid<'a> {
@@ -161,16 +159,7 @@ impl<'a> Grid<'a> {
         stages.clear();
         rows.clear();
         stages.reserve(capacity);
-        Grid {
-            path,
-            constraints,
-            hold,
-            knots: Vec::with_capacity(capacity),
-            stages,
-            rows,
-            caps: Vec::new(),
-            unenclosed: None,
-        }
+        Grid { path, constraints, hold, knots: Vec::with_capacity(capacity), stages, rows, caps: Vec::new() }
     }
 
     /// The grid with interval i split into `parts[i]` equal parts; the other intervals' stages
@@ -197,9 +186,6 @@ impl<'a> Grid<'a> {
                 stage.rows = (grid.rows.len(), grid.rows.len() + rows.len());
                 grid.rows.extend_from_slice(rows);
                 grid.stages.push(stage);
-                if !stage.enclosed {
-                    grid.unenclosed.get_or_insert((self.knots[i].u, self.knots[i + 1].u));
-                }
                 continue;
             }
             for _ in 1..p {
@@ -222,9 +208,6 @@ impl<'a> Grid<'a> {
             Hold::AtKnots => ([(at(&a), [true, false]), (at(&b), [false, true])], true),
             Hold::Everywhere => {
                 let bounds = self.path.rate_bounds(a.u, b.u);
-                if bounds.is_none() {
-                    self.unenclosed.get_or_insert((a.u, b.u));
-                }
                 let enclosed = bounds.is_some();
                 let bounds = bounds.unwrap_or_else(|| at(&a).hull(at(&b)));
                 ([(bounds, [true, true]), (bounds, [false, false])], enclosed)
@@ -239,32 +222,20 @@ impl<'a> Grid<'a> {
     /// A knot's cap: its own point's (at knots), or the caps of the intervals on either side.
     fn set_caps(&mut self) {
         let n = self.stages.len();
-        self.caps =
-            match self.hold {
-                Hold::AtKnots => self.knots.iter().map(|k| self.cap(&RateBounds::at(&k.rates))).collect(),
-                Hold::Everywhere => (0..=n)
-                    .map(|i| {
-                        let sides = [i.checked_sub(1), (i < n).then_some(i)];
-                        sides
-                            .into_iter()
-                            .flatten()
-                            .map(|s| self.stages[s].cap)
-                            .fold((f64::INFINITY, None), |best, side| if side.0 < best.0 { side } else { best })
-                    })
-                    .collect(),
-            };
+        self.caps = match self.hold {
+            Hold::AtKnots => self.knots.iter().map(|k| self.cap(&RateBounds::at(&k.rates))).collect(),
+            Hold::Everywhere => (0..=n)
+                .map(|i| {
+                    let sides = [i.checked_sub(1), (i < n).then_some(i)];
+                    sides.into_iter().flatten().map(|s| self.stages[s].cap).fold(NO_CAP, tighter)
+                })
+                .collect(),
+        };
     }
 
     /// The cap on x over rates in `bounds`, and the constraint that sets it.
     fn cap(&self, bounds: &RateBounds) -> (f64, Option<usize>) {
-        self.constraints.iter().enumerate().fold((f64::INFINITY, None), |best, (k, constraint)| {
-            let cap = constraint.cap(bounds);
-            if cap < best.0 {
-                (cap, Some(k))
-            } else {
-                best
-            }
-        })
+        self.constraints.iter().enumerate().map(|(k, c)| (c.cap(bounds), Some(k))).fold(NO_CAP, tighter)
     }
 
     /// The stage of [u_a, u_b] from enclosures of the rates, each imposed at the ends marked
@@ -273,7 +244,7 @@ impl<'a> Grid<'a> {
         let step = 2.0 * (u_b - u_a);
         let start = self.rows.len();
         // At the knots, each knot has its own cap; else the interval's holds at both of its ends.
-        let cap = if self.hold == Hold::Everywhere { self.cap(&sides[0].0) } else { (f64::INFINITY, None) };
+        let cap = if self.hold == Hold::Everywhere { self.cap(&sides[0].0) } else { NO_CAP };
         let mut stage = Stage { rows: (start, start), cap, x_max: f64::INFINITY, enclosed: true };
         for (k, constraint) in self.constraints.iter().enumerate() {
             for (bounds, at) in sides {
@@ -415,6 +386,18 @@ thread_local! {
     /// the allocator would hand back to the system and fault in again at every call: that cost
     /// as much as the solve itself at 1000 knots.
     static SPARE: std::cell::RefCell<Vec<(Vec<Stage>, Vec<StageRow>)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A cap on x with the constraint that sets it; none yet.
+const NO_CAP: (f64, Option<usize>) = (f64::INFINITY, None);
+
+/// The tighter of two caps (the first of equal ones).
+fn tighter(best: (f64, Option<usize>), cap: (f64, Option<usize>)) -> (f64, Option<usize>) {
+    if cap.0 < best.0 {
+        cap
+    } else {
+        best
+    }
 }
 
 /// The corners of an enclosure: one value for a point, both ends otherwise.
@@ -582,7 +565,9 @@ pub fn time_optimal_under(
         let parts: Vec<usize> = (0..n).map(parts_for).collect();
         let added: usize = parts.iter().map(|p| p - 1).sum();
         if added == 0 || n + added > options.max_grid {
-            let caveat = match (options.hold, grid.unenclosed) {
+            let unenclosed = grid.stages.iter().position(|stage| !stage.enclosed);
+            let unenclosed = unenclosed.map(|i| (grid.knots[i].u, grid.knots[i + 1].u));
+            let caveat = match (options.hold, unenclosed) {
                 (Hold::AtKnots, _) => Some("the bounds were imposed at the knots only (Hold::AtKnots)".to_string()),
                 (Hold::Everywhere, Some((a, b))) => Some(format!(
                     "the path gives no enclosure of its derivatives on [{a:?}, {b:?}] (and maybe elsewhere): the \
