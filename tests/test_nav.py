@@ -14,7 +14,7 @@ from nonholo.maps import Map, builtin_map
 from nonholo.nav import navigate
 from nonholo.scenario import default_scenario, load_scenario, parse_scenario
 
-SCENARIOS = sorted((ROOT / "examples").glob("[0-9][0-9]_*.toml"))
+SCENARIOS = sorted(p for p in (ROOT / "examples").glob("[0-9][0-9]_*.toml") if not p.name.endswith(".sweep.toml"))
 
 
 def clearance(result) -> float:

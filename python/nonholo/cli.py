@@ -18,9 +18,11 @@ from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import Robot, wrap_angle
 from nonholo.nav import navigate
 from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
+from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
 from nonholo.sim import SimResult, simulate
 from nonholo.suite import ROBOT, references
+from nonholo.sweep import load_sweep
 from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, Trajectory, plan_flat
 
 
@@ -167,6 +169,34 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.status == "done" else 1
 
 
+def sweep(args: argparse.Namespace) -> int:
+    """Runs a sweep (resuming from its table in --out); writes the run table, the summary and the figure."""
+    definition = load_sweep(args.sweep)
+    out = Path(args.out)
+    if not args.out.strip():
+        raise InvalidInputError(f"--out={args.out!r} must name a folder")
+    settings = definition.settings()
+    print(f"sweep {definition.source}: {len(settings)} settings × {definition.runs} runs, "
+          f"{'navigation' if definition.kind == 'navigate' else 'tracking then parking'}"
+          + (f", on Ray at {args.ray}" if args.ray else ""))
+    try:
+        result = run_sweep(definition, out, ray_address=args.ray, progress=not args.quiet)
+    except SweepInterrupted as interrupted:
+        print(f"nonholo sweep: {interrupted}", file=sys.stderr)
+        return 130
+    labels = [definition.label(s) for s in settings]
+    width = max(len("setting"), *map(len, labels)) + 2
+    print(f"{'setting':<{width}}{'success [95 %]':>20}{'final p50 [cm]':>16}{'final p95 [cm]':>16}{'RMS [cm]':>10}"
+          f"{'to goal p50 [s]':>17}")
+    for label, row in zip(labels, result.summary, strict=True):
+        rate = f"{row['success_rate']:.2f} [{row['success_low']:.2f}, {row['success_high']:.2f}]"
+        print(f"{label:<{width}}{rate:>20}{100 * row['final_position_error_p50']:>16.2f}"
+              f"{100 * row['final_position_error_p95']:>16.2f}{100 * row['rms_tracking_error_mean']:>10.2f}"
+              f"{row['time_to_goal_p50']:>17.2f}")
+    print("wrote " + ", ".join(map(str, result.files)))
+    return 0
+
+
 def _output_folder(text: str, files: Sequence[str]) -> Path:
     """The output folder, made if need be; says so when it replaces an earlier run's files."""
     if not text.strip():
@@ -226,6 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--timing", choices=TIMINGS, help="time the plans this way instead of as the scenario says")
     r.add_argument("--seed", type=_seed, help="seed of the noise instead of the scenario's")
     r.set_defaults(run=run)
+    w = commands.add_parser("sweep", help="Monte Carlo sweep: varied settings, seeded runs, statistics per setting")
+    w.add_argument("sweep", help="sweep TOML file")
+    w.add_argument("--out", default="out/sweep", help="output folder; a sweep resumes from its run table there "
+                   "(default out/sweep)")
+    w.add_argument("--ray", metavar="ADDRESS", help="run the tasks on the Ray cluster at ADDRESS ('auto', "
+                   "'ray://host:10001'), or 'local' to start one here")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(run=sweep)
     return parser
 
 

@@ -48,6 +48,11 @@ class NavResult:
     """The motion input (n, 2): the limited command plus the input noise."""
     modes: tuple[str, ...]
     """Mode per period: plan, turn (in place, before a plan made at rest), track, park, done, failed."""
+    reference: NDArray[np.float64]
+    """The reference pose tracked (n, 3): x [m], y [m], θ [rad]; NaN in the periods without one
+    (planning, turning in place, parking)."""
+    saturated: NDArray[np.bool_]
+    """Whether a limit of the robot changed the command, (n,)."""
     plans: tuple[Plan, ...]
     final_map: Map
     """The map with the obstacles that appeared."""
@@ -55,7 +60,8 @@ class NavResult:
     """'done' or 'failed'."""
     failure: str | None
     summary: dict[str, float]
-    """The core's summary numbers (time, final errors, driven length, time per phase)."""
+    """The core's summary numbers (time, final errors, driven length, time per phase, tracking
+    error, effort, saturated fraction)."""
 
     def metrics(self) -> dict[str, float | int | str | None]:
         """Summary numbers of the run, with its status, tracker, timing law, seed and number of plans."""
@@ -89,7 +95,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             obstacles=[[o.t, o.x, o.y, o.radius] for o in s.obstacles],
         )
     except InvalidInputError as error:
-        raise scenario_error(s, error) from None
+        raise scenario_error(s.source, error) from None
     last_report = time.monotonic()
     chunk = 2.0
     while True:
@@ -112,6 +118,8 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         limited=record["limited"],
         applied=record["applied"],
         modes=tuple(record["modes"]),
+        reference=record["reference"],
+        saturated=np.asarray(record["saturated"], dtype=bool),
         plans=plans,
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
+import json
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -13,6 +16,9 @@ from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 from nonholo.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from nonholo.runner import SweepResult
 
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], color: str, label: str) -> None:
@@ -218,3 +224,63 @@ def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: fl
         return trail, body, nose, title
 
     FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))
+
+
+def plot_sweep(result: SweepResult) -> Figure:
+    """A sweep against its last varied field (numbers on a numeric axis), one colour per
+    combination of the other varied fields: the success rate with its 95 % Wilson interval,
+    and the distributions of the final error, the RMS tracking error and the time to goal
+    (boxes: quartiles; whiskers: 5–95 %)."""
+    sweep, summary = result.sweep, result.summary
+    keys = list(sweep.vary)
+    along = sweep.vary[keys[-1]] if keys else [None]
+    groups = [dict(zip(keys[:-1], values, strict=True)) for values in itertools.product(*(sweep.vary[k] for k in keys[:-1]))]
+    numeric = bool(keys) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in along)
+    x = np.array(along, dtype=float) if numeric else np.arange(len(along), dtype=float)
+    spacing = float(np.min(np.diff(np.sort(x)))) if len(x) > 1 else 1.0
+    width = 0.8 * spacing / len(groups)
+    offsets = [(g - (len(groups) - 1) / 2) * width for g in range(len(groups))]
+    figure = Figure(figsize=(12, 8.5), layout="constrained")
+    axes = figure.subplots(2, 2)
+    ax = axes[0, 0]
+    for g, (group, offset) in enumerate(zip(groups, offsets, strict=True)):
+        rows = summary[g * len(along):(g + 1) * len(along)]
+        rate = np.array([row["success_rate"] for row in rows])
+        below = rate - np.array([row["success_low"] for row in rows])
+        above = np.array([row["success_high"] for row in rows]) - rate
+        label = ", ".join(f"{k} = {json.dumps(v)}" for k, v in group.items()) or None
+        ax.errorbar(x + offset, rate, yerr=[below, above], fmt="o-", capsize=3, color=f"C{g}", label=label)
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_ylabel("success rate (95 % interval)")
+    ax.set_title("parked within tolerance" + (", no collision, in time" if sweep.kind == "navigate" else ""), fontsize=10)
+    if len(groups) > 1:
+        ax.legend(fontsize=8, loc="lower left")
+    panels = [(axes[0, 1], "final_position_error", "final position error [m]", True),
+              (axes[1, 0], "rms_tracking_error", "RMS tracking error [m]", True),
+              (axes[1, 1], "time_to_goal", "time to goal [s] (runs that succeeded)", False)]
+    for ax, outcome, label, log in panels:
+        positive = True
+        for g, offset in enumerate(offsets):
+            values = [np.array([r[outcome] for r in result.runs
+                                if r["setting"] == g * len(along) + j and np.isfinite(r[outcome])]) for j in range(len(along))]
+            shown = [j for j, v in enumerate(values) if len(v)]
+            if shown:
+                colour = f"C{g}"
+                ax.boxplot([values[j] for j in shown], positions=x[shown] + offset, widths=0.85 * width, whis=(5, 95),
+                           manage_ticks=False, boxprops={"color": colour}, whiskerprops={"color": colour},
+                           capprops={"color": colour}, medianprops={"color": colour, "lw": 2},
+                           flierprops={"markersize": 2, "markeredgecolor": colour})
+            positive &= all(np.all(values[j] > 0) for j in shown)
+        if log and positive:
+            ax.set_yscale("log")
+        ax.set_ylabel(label)
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+        ax.set_xlabel(keys[-1] if keys else "")
+        if not numeric:
+            ax.set_xticks(x, [json.dumps(v) for v in along] if keys else ["the case"], fontsize=8)
+        ax.set_xlim(x.min() - 0.6 * spacing, x.max() + 0.6 * spacing)
+    figure.suptitle(f"sweep {sweep.source}: {len(summary)} settings × {sweep.runs} runs "
+                    f"(seeds {sweep.first_seed}–{sweep.first_seed + sweep.runs - 1}), "
+                    f"{'navigation' if sweep.kind == 'navigate' else 'tracking then parking'}")
+    return figure

@@ -39,6 +39,7 @@ PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
 TIMINGS = tuple(_core.TIMINGS)
 TOP = {"map", "start", "goal", "seed", "period", "max_time", "timing", "margin", "robot", "controller", "park",
        "noise", "replan", "tolerance", "obstacles"}
+"""The fields of a scenario file."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,9 @@ class Scenario:
     obstacles: tuple[Obstacle, ...] = ()
 
 
-class _Reader:
+class FieldReader:
+    """Reads the fields of a TOML file's tables, each checked, errors naming the file and the field."""
+
     def __init__(self, source: str, data: dict[str, Any]) -> None:
         self.source, self.data = source, data
 
@@ -122,7 +125,7 @@ class _Reader:
         return value
 
 
-def _load_scenario_map(reader: _Reader, folder: Path | None) -> tuple[str, Map]:
+def _load_scenario_map(reader: FieldReader, folder: Path | None) -> tuple[str, Map]:
     if "map" not in reader.data:
         raise reader.error(f"missing field 'map' (a built-in map {', '.join(map(repr, BUILTIN))} or a map_server YAML path)")
     name = reader.data["map"]
@@ -141,7 +144,7 @@ def _load_scenario_map(reader: _Reader, folder: Path | None) -> tuple[str, Map]:
         raise reader.error(f"map: {error}") from None
 
 
-def _robot(r: _Reader) -> Robot:
+def _robot(r: FieldReader) -> Robot:
     """The [robot] table: the core's defaults for what it leaves out; a drive needs its
     wheel_radius and track_width."""
     table = r.table("robot")
@@ -158,17 +161,21 @@ def _robot(r: _Reader) -> Robot:
 
 def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None = None) -> Scenario:
     """A scenario from TOML text; paths are relative to ``folder``."""
+    return scenario_from_data(read_toml(text, source), source=source, folder=folder)
+
+
+def read_toml(text: str, source: str) -> dict[str, Any]:
+    """The tables of TOML ``text``; ``source`` names it in the error."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InvalidInputError(f"{source}: not valid TOML ({error})") from None
-    r = _Reader(source, data)
-    r.keys(data, TOP, "")
-    map_name, grid = _load_scenario_map(r, folder)
-    robot = _robot(r)
-    timing = data.get("timing", "optimal")
-    if not isinstance(timing, str) or timing not in TIMINGS:
-        raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
+
+
+def control_fields(r: FieldReader) -> dict[str, Any]:
+    """The fields that a scenario shares with a tracking case, as :class:`Scenario` names them:
+    robot, controller (kind and gains), park, noise, seed, period and tolerance."""
+    data = r.data
     controller = r.table("controller")
     kind = controller.get("kind", "flatness")
     if not isinstance(kind, str) or kind not in TRACKERS:
@@ -177,6 +184,35 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     r.keys(park_table, set(PARK), "park")
     noise = r.table("noise")
     r.keys(noise, {"input", "measurement"}, "noise")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise r.error(f"seed={seed!r} must be an integer >= 0")
+    return dict(
+        robot=_robot(r),
+        controller=kind,
+        gains={k: v for k, v in controller.items() if k != "kind"},
+        park={k: r.number(park_table, k, "park.", default) for k, default in PARK.items()},
+        input_noise=r.vector(noise, "input", 2, "[sigma_v, sigma_omega]", (0.0, 0.0)),
+        measurement_noise=r.vector(noise, "measurement", 4, "[sigma_x, sigma_y, sigma_theta, sigma_v]", (0.0,) * 4),
+        seed=seed,
+        period=r.number(data, "period", "", 0.02),
+        tolerance=r.vector(data, "tolerance", 2, "[position, heading]", (0.05, 0.05)),
+    )
+
+
+CONTROL = {"robot", "controller", "park", "noise", "seed", "period", "tolerance"}
+"""The fields of :func:`control_fields`."""
+
+
+def scenario_from_data(data: dict[str, Any], *, source: str, folder: Path | None = None) -> Scenario:
+    """A scenario from the tables of its TOML file, each field checked; paths are relative to ``folder``."""
+    r = FieldReader(source, data)
+    r.keys(data, TOP, "")
+    map_name, grid = _load_scenario_map(r, folder)
+    control = control_fields(r)
+    timing = data.get("timing", "optimal")
+    if not isinstance(timing, str) or timing not in TIMINGS:
+        raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
     replan = r.table("replan")
     r.keys(replan, {"deviation"}, "replan")
     obstacles = data.get("obstacles", [])
@@ -188,29 +224,18 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
             raise r.error(f"obstacles[{i}] must be a table with t, x, y, radius")
         r.keys(o, {"t", "x", "y", "radius"}, f"obstacles[{i}]")
         parsed.append(Obstacle(*(r.number(o, k, f"obstacles[{i}].") for k in ("t", "x", "y", "radius"))))
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise r.error(f"seed={seed!r} must be an integer >= 0")
     return Scenario(
         source=source,
         map_name=map_name,
         map=grid,
         start=r.vector(data, "start", 3, "[x, y, theta]"),
         goal=r.vector(data, "goal", 3, "[x, y, theta]"),
-        robot=robot,
         margin=r.number(data, "margin", "", 0.05),
         timing=timing,
-        controller=kind,
-        gains={k: v for k, v in controller.items() if k != "kind"},
-        park={k: r.number(park_table, k, "park.", default) for k, default in PARK.items()},
-        input_noise=r.vector(noise, "input", 2, "[sigma_v, sigma_omega]", (0.0, 0.0)),
-        measurement_noise=r.vector(noise, "measurement", 4, "[sigma_x, sigma_y, sigma_theta, sigma_v]", (0.0,) * 4),
-        seed=seed,
-        period=r.number(data, "period", "", 0.02),
         max_time=r.number(data, "max_time", "", 120.0),
         replan_deviation=r.number(replan, "deviation", "replan.", 0.3),
-        tolerance=r.vector(data, "tolerance", 2, "[position, heading]", (0.05, 0.05)),
         obstacles=tuple(parsed),
+        **control,
     )
 
 
@@ -228,18 +253,19 @@ _FIELDS = {
 }
 
 
-def scenario_error(scenario: Scenario, error: InvalidInputError) -> InvalidInputError:
-    """The core's refusal of a scenario value, naming the file and the field as the file has it
-    (the core's error carries the field it refused: ``field``, ``value``, ``allowed``)."""
+def scenario_error(source: str, error: InvalidInputError) -> InvalidInputError:
+    """The core's refusal of a value of the scenario file ``source``, naming the file and the
+    field as the file has it (the core's error carries the field it refused: ``field``,
+    ``value``, ``allowed``)."""
     field = getattr(error, "field", None)
     if field is None:
-        return InvalidInputError(f"{scenario.source}: {error}")
+        return InvalidInputError(f"{source}: {error}")
     base, _, index = field.partition("[")
     name = _FIELDS.get(base, base) + (f"[{index}" if index else "")
-    return InvalidInputError(f"{scenario.source}: {name}={error.value} must be {error.allowed}")
+    return InvalidInputError(f"{source}: {name}={error.value} must be {error.allowed}")
 
 
-def _setting_error(scenario: Scenario, key: str, value: Any, default: Any) -> InvalidInputError | None:
+def _setting_error(source: str, key: str, value: Any, default: Any) -> InvalidInputError | None:
     """Why `value` cannot be the setting `key` whose default is `default`, or None."""
     number = isinstance(value, (int, float)) and not isinstance(value, bool)
     if isinstance(default, bool):
@@ -260,49 +286,66 @@ def _setting_error(scenario: Scenario, key: str, value: Any, default: Any) -> In
         return None
     else:
         what = "a number"
-    return InvalidInputError(f"{scenario.source}: controller.{key}={value!r} must be {what}")
+    return InvalidInputError(f"{source}: controller.{key}={value!r} must be {what}")
 
 
-def tracker_spec(scenario: Scenario) -> _core.TrackerSpec:
-    """The scenario's [controller] table as the core's typed tracker settings: each key and
-    its type checked against the tracker's settings, the navigator's defaults for the rest
-    (an LQR's gains are scheduled at the scenario's period, an MPC predicts at its own)."""
-    kind = scenario.controller
+def tracker_settings(source: str, kind: str, gains: dict[str, Any]) -> dict[str, Any]:
+    """A [controller] table's settings of tracker ``kind``, each key and its type checked
+    against the tracker's settings (its period is the scenario's, not the table's)."""
     defaults = {k: v for k, v in _core.controller_defaults()[kind].items() if k != "period"}
-    for key, value in scenario.gains.items():
+    for key, value in gains.items():
         if key not in defaults:
-            raise InvalidInputError(
-                f"{scenario.source}: controller.{key} is not a setting of '{kind}'; allowed: {', '.join(defaults)}"
-            )
-        error = _setting_error(scenario, key, value, defaults[key])
+            raise InvalidInputError(f"{source}: controller.{key} is not a setting of '{kind}'; allowed: {', '.join(defaults)}")
+        error = _setting_error(source, key, value, defaults[key])
         if error is not None:
             raise error
     try:
-        settings = {key: numbers(f"controller.{key}", value) if isinstance(value, list) else
-                    value if isinstance(value, int) and isinstance(defaults[key], int) else number(f"controller.{key}", value)
-                    for key, value in scenario.gains.items()}
-        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, kind)(**settings)
+        return {key: numbers(f"controller.{key}", value) if isinstance(value, list) else
+                value if isinstance(value, int) and isinstance(defaults[key], int) else number(f"controller.{key}", value)
+                for key, value in gains.items()}
     except InvalidInputError as error:
-        raise scenario_error(scenario, error) from None
+        raise scenario_error(source, error) from None
+
+
+def tracker_spec(scenario: Scenario) -> _core.TrackerSpec:
+    """The scenario's [controller] table as the core's typed tracker settings, the navigator's
+    defaults for the rest (an LQR's gains are scheduled at the scenario's period, an MPC
+    predicts at its own)."""
+    settings = tracker_settings(scenario.source, scenario.controller, scenario.gains)
+    try:
+        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, scenario.controller)(**settings)
+    except InvalidInputError as error:
+        raise scenario_error(scenario.source, error) from None
     return spec
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Reads a scenario TOML file."""
     path = Path(path)
+    return parse_scenario(read_text(path, "scenario"), source=str(path), folder=path.parent)
+
+
+def read_text(path: Path, what: str) -> str:
+    """The UTF-8 text of the ``what`` file at ``path``, or an error that says why not."""
     if not path.is_file():
-        raise InvalidInputError(f"scenario file '{path}' does not exist")
+        raise InvalidInputError(f"{what} file '{path}' does not exist")
     try:
-        text = path.read_bytes().decode("utf-8")
+        return path.read_bytes().decode("utf-8")
     except UnicodeDecodeError as error:
         raise InvalidInputError(f"{path}: not UTF-8 text (byte {error.start})") from None
-    return parse_scenario(text, source=str(path), folder=path.parent)
+
+
+DEFAULT_SCENARIO = "nonholo/scenarios/office.toml"
+
+
+def default_scenario_text() -> str:
+    """The TOML of the embedded default scenario."""
+    return (resources.files("nonholo") / "scenarios" / "office.toml").read_text()
 
 
 def default_scenario() -> Scenario:
     """The embedded default: across the office floor, with an obstacle that appears on the way."""
-    text = (resources.files("nonholo") / "scenarios" / "office.toml").read_text()
-    return parse_scenario(text, source="nonholo/scenarios/office.toml")
+    return parse_scenario(default_scenario_text(), source=DEFAULT_SCENARIO)
 
 
 __all__ = ["Obstacle", "Scenario", "default_scenario", "load_scenario", "parse_scenario", "scenario_error", "tracker_spec"]

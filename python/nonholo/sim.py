@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -131,6 +131,24 @@ def simulate(
         **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),
     )
     return _result(out)
+
+
+@overload
+def simulate_many(
+    controllers: Sequence[Controller], *, initial: ArrayLike | None = ..., seeds: Sequence[int] | None = ...,
+    reference: Trajectory | None = ..., goal: Sequence[float] | None = ..., period: float = ...,
+    duration: float | None = ..., input_noise: Sequence[float] = ..., measurement_noise: Sequence[float] = ...,
+    delay: int = ..., stop_at_goal: Sequence[float] | None = ..., trajectories: Literal[True] = ...,
+) -> list[SimResult]: ...
+
+
+@overload
+def simulate_many(
+    controllers: Sequence[Controller], *, initial: ArrayLike | None = ..., seeds: Sequence[int] | None = ...,
+    reference: Trajectory | None = ..., goal: Sequence[float] | None = ..., period: float = ...,
+    duration: float | None = ..., input_noise: Sequence[float] = ..., measurement_noise: Sequence[float] = ...,
+    delay: int = ..., stop_at_goal: Sequence[float] | None = ..., trajectories: Literal[False],
+) -> list[Metrics]: ...
 
 
 def simulate_many(

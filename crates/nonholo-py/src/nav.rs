@@ -185,7 +185,7 @@ impl Navigator {
     }
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
-    /// modes (n,).
+    /// modes (n,), reference (n, 3) pose while tracking (NaN in other modes), saturated (n,).
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let steps = navigator.steps();
@@ -197,6 +197,9 @@ impl Navigator {
         out.set_item("limited", column(py, steps, |s| s.limited))?;
         out.set_item("applied", column(py, steps, |s| s.applied))?;
         out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
+        let untracked = [f64::NAN; 3];
+        out.set_item("reference", column(py, steps, |s| s.reference.map_or(untracked, |r| [r.x, r.y, r.theta])))?;
+        out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
         Ok(out)
     }
 
@@ -218,7 +221,8 @@ impl Navigator {
     }
 
     /// Summary numbers of the run, named: time \[s\], final errors \[m, rad\], driven length
-    /// \[m\], time tracking and parking \[s\].
+    /// \[m\], time tracking and parking \[s\], RMS and largest tracking error \[m\], control
+    /// effort, saturated fraction.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let m = navigator.metrics();
@@ -230,6 +234,10 @@ impl Navigator {
             ("driven_length", m.driven_length),
             ("time_tracking", m.time_tracking),
             ("time_parking", m.time_parking),
+            ("rms_tracking_error", m.rms_tracking_error),
+            ("max_tracking_error", m.max_tracking_error),
+            ("control_effort", m.control_effort),
+            ("saturated_fraction", m.saturated_fraction),
         ] {
             out.set_item(name, value)?;
         }

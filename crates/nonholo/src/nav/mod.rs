@@ -25,9 +25,11 @@ pub use config::{NavConfig, Obstacle, Timing, TrackerSpec, FLATNESS_DAMPING};
 pub use planner::{AstarPlanner, Layer, Planner};
 pub use supervisor::{supervise, Failure, NavMode, Phase, Replan};
 
-use crate::control::{pose_of_state, reference_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark};
+use crate::control::{
+    pose_of, pose_of_state, reference_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark,
+};
 use crate::error::{Error, Result};
-use crate::geometry::wrap_angle;
+use crate::geometry::{wrap_angle, Pose};
 use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::path::Path;
 use crate::path::SplinePath;
@@ -99,6 +101,10 @@ pub struct NavStep {
     pub applied: [f64; 2],
     /// Mode in this period.
     pub mode: NavMode,
+    /// The reference pose at this period while tracking (None while planning, turning or parking).
+    pub reference: Option<Pose>,
+    /// Whether a limit of the robot changed the command this period.
+    pub saturated: bool,
 }
 
 /// Summary numbers of a run, from the true states.
@@ -114,6 +120,14 @@ pub struct NavMetrics {
     pub time_tracking: f64,
     /// Time spent parking \[s\].
     pub time_parking: f64,
+    /// RMS distance of the true position to the reference while tracking \[m\] (0 without tracking).
+    pub rms_tracking_error: f64,
+    /// Largest distance of the true position to the reference while tracking \[m\].
+    pub max_tracking_error: f64,
+    /// ∫ (V² + ω²) dt of the applied input \[m²/s, rad²/s\].
+    pub control_effort: f64,
+    /// Fraction of periods where a limit of the robot changed the command.
+    pub saturated_fraction: f64,
 }
 
 /// The navigator: call [`Navigator::step`] (or [`Navigator::run_until`]) until it is done.
@@ -227,6 +241,9 @@ impl Navigator {
             self.steps.iter().filter(|s| modes.contains(&s.mode)).count() as f64 * self.config.period
         };
         let [final_position_error, final_heading_error] = pose_of_state(&last.state).error_to(&g);
+        let tracking: Vec<f64> =
+            self.steps.iter().filter_map(|s| s.reference.map(|r| (s.state[0] - r.x).hypot(s.state[1] - r.y))).collect();
+        let period = self.config.period;
         NavMetrics {
             final_position_error,
             final_heading_error,
@@ -237,6 +254,14 @@ impl Navigator {
                 .sum(),
             time_tracking: time_in(&[NavMode::Plan, NavMode::Turn, NavMode::Track]),
             time_parking: time_in(&[NavMode::Park]),
+            rms_tracking_error: if tracking.is_empty() {
+                0.0
+            } else {
+                (tracking.iter().map(|e| e * e).sum::<f64>() / tracking.len() as f64).sqrt()
+            },
+            max_tracking_error: tracking.iter().copied().fold(0.0, f64::max),
+            control_effort: self.steps.iter().map(|s| (s.applied[0].powi(2) + s.applied[1].powi(2)) * period).sum(),
+            saturated_fraction: self.steps.iter().filter(|s| s.saturated).count() as f64 / self.steps.len() as f64,
         }
     }
 
@@ -401,13 +426,14 @@ impl Navigator {
         if !command.iter().all(|c| c.is_finite()) {
             return self.fail(Failure::Controller { t: self.t, command });
         }
-        if supervise(phase) == NavMode::Track {
-            if let Some(plan) = self.plans.last() {
-                let r = reference_at(plan.reference.as_ref(), local);
-                let off = (estimate[0] - r.x).hypot(estimate[1] - r.y);
-                if off > self.config.replan_deviation {
-                    self.pending = Some(Replan::Strayed(off));
-                }
+        let reference = match (supervise(phase), self.plans.last()) {
+            (NavMode::Track, Some(plan)) => Some(pose_of(&reference_at(plan.reference.as_ref(), local))),
+            _ => None,
+        };
+        if let Some(r) = reference {
+            let off = (estimate[0] - r.x).hypot(estimate[1] - r.y);
+            if off > self.config.replan_deviation {
+                self.pending = Some(Replan::Strayed(off));
             }
         }
         if self.heads_into_obstacle(&estimate, self.plant.limited(command)) {
@@ -420,8 +446,11 @@ impl Navigator {
         let actuation = self.plant.actuate(command);
         phase.parked_at_rest = parked && self.plant.previous().iter().all(|c| c.abs() < AT_REST);
         let mode = supervise(phase);
-        let (limited, applied) = (actuation.limited, actuation.applied);
-        self.steps.push(NavStep { t: self.t, state: self.state, estimate, command, limited, applied, mode });
+        let (limited, applied, saturated) = (actuation.limited, actuation.applied, actuation.saturated);
+        let reference = reference.filter(|_| mode == NavMode::Track);
+        let step =
+            NavStep { t: self.t, state: self.state, estimate, command, limited, applied, mode, reference, saturated };
+        self.steps.push(step);
         self.mode = mode;
         if mode == NavMode::Done {
             return mode;
@@ -448,6 +477,8 @@ impl Navigator {
             limited: zero,
             applied: zero,
             mode: NavMode::Failed,
+            reference: None,
+            saturated: false,
         };
         self.steps.push(step);
         self.mode
