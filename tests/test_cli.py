@@ -23,7 +23,7 @@ def test_demo_writes_figure_csv_and_summary(tmp_path):
     image = matplotlib.image.imread(out / "demo.png")
     assert image.shape[0] > 400 and image.shape[1] > 600
     assert np.std(image[..., :3]) > 0.05, "the figure is not blank"
-    data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True, skip_header=1)
     lecture = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0).rescaled(v_max=0.5, omega_max=1.0)
     assert 0.9 * lecture.duration < data["t"][-1] < 1.1 * lecture.duration
     assert (data["x"][-1], data["y"][-1], data["v"][-1]) == pytest.approx((5.0, 5.0, 0.0), abs=1e-9)
@@ -74,7 +74,9 @@ def test_compare_prints_every_tracker_on_every_reference(tmp_path):
                          capture_output=True, text=True, check=True)
     import json
 
-    rows = json.loads(out.read_text())
+    table = json.loads(out.read_text())
+    rows = table["runs"]
+    assert table["units"]["rms_position_error"] == "m" and set(table["units"]) == set(rows[0]) - {"reference", "tracker"}
     assert {r["tracker"] for r in rows} == set(nh.TRACKERS)
     assert len(rows) == len(nh.TRACKERS) * 6
     assert all(r["rms_position_error"] < 0.02 for r in rows), "every tracker within 2 cm RMS under the default noise"

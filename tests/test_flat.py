@@ -127,7 +127,7 @@ def test_cubic_at_rest_and_turning_in_place_are_refused():
 def test_table_and_csv_round_trip(tmp_path):
     plan = nh.plan_flat(**LECTURE)
     path = plan.to_csv(tmp_path / "plan.csv", 0.1)
-    data = np.genfromtxt(path, delimiter=",", names=True)
+    data = np.genfromtxt(path, delimiter=",", names=True, skip_header=1)
     assert data.dtype.names == nh.FIELDS
     assert len(data) == 151
     np.testing.assert_allclose(data["t"], np.linspace(0, 15, 151), atol=1e-12)

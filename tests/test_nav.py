@@ -14,7 +14,7 @@ from nonholo.maps import Map, builtin_map
 from nonholo.nav import navigate
 from nonholo.scenario import default_scenario, load_scenario, parse_scenario
 
-SCENARIOS = sorted(p for p in (ROOT / "examples").glob("[0-9][0-9]_*.toml") if not p.name.endswith(".sweep.toml"))
+SCENARIOS = sorted(p for p in (ROOT / "examples").glob("[0-9][0-9]_*.toml") if p.suffixes == [".toml"])  # not sweeps
 
 
 def clearance(result) -> float:
@@ -284,11 +284,14 @@ def test_start_or_goal_in_an_obstacle_is_refused(start, goal, message):
 def test_nonholo_run_writes_figure_metrics_and_animation(tmp_path):
     out = tmp_path / "run"
     run = subprocess.run([sys.executable, "-m", "nonholo.cli", "run", str(ROOT / "examples" / "04_parking.toml"),
-                          "--out", str(out), "--animate"], capture_output=True, text=True, check=True)
+                          "--out", str(out), "--animate", "--mcap"], capture_output=True, text=True, check=True)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "done" and "final_position_error" in run.stdout
+    assert metrics["units"]["final_position_error"] == "m" and metrics["units"]["time"] == "s"
+    assert (out / "run.csv").read_text().startswith("# units: t [s], x [m], y [m], theta [rad], v [m/s]")
     assert (out / "run.png").stat().st_size > 20_000
     assert (out / "run.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    assert (out / "bag" / "bag.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n" and (out / "bag" / "metadata.yaml").exists()
 
 
 def test_nonholo_run_overrides_tracker_timing_and_seed(tmp_path):

@@ -240,3 +240,12 @@ def test_ray_gives_the_numbers_of_the_local_run(tmp_path, monkeypatch):
         ray.shutdown()
     same = json.dumps  # NaN (a failed run's time to goal) equals itself as text
     assert same(on_ray.runs) == same(local.runs) and same(on_ray.summary) == same(local.summary)
+
+
+@pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("*.sweep.toml")), ids=lambda p: p.name)
+def test_the_example_sweeps_run(example, tmp_path):
+    """Each example sweep, at two runs per setting (the examples' own counts are for the figures)."""
+    text = re.sub(r"(?m)^runs = \d+", "runs = 2", example.read_text())
+    result = run_sweep(parse_sweep(text, source=example.name, folder=example.parent), tmp_path, progress=False)
+    assert len(result.runs) == 2 * len(result.sweep.settings())
+    assert all(row["success_rate"] >= 0.5 for row in result.summary[:1]), "the gentlest setting parks"

@@ -13,17 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
+from nonholo.bag import write_bag
 from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import Robot, wrap_angle
+from nonholo.nav import UNITS as NAV_UNITS
 from nonholo.nav import navigate
-from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling
+from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling, plot_tuning
 from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
+from nonholo.sim import UNITS as SIM_UNITS
 from nonholo.sim import SimResult, simulate
 from nonholo.suite import ROBOT, references
 from nonholo.sweep import load_sweep
 from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, Trajectory, plan_flat
+from nonholo.tune import load_tuning, tune
 
 
 def _state(text: Sequence[str]) -> State:
@@ -125,13 +129,15 @@ def compare(args: argparse.Namespace) -> int:
               f"{100 * m.final_position_error:>12.3f}{m.control_effort:>9.2f}{m.saturated_fraction:>11.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps(
-            [{"reference": r, "tracker": t, **dataclasses.asdict(m)} for r, t, m in rows], indent=1))
+            {"runs": [{"reference": r, "tracker": t, **dataclasses.asdict(m)} for r, t, m in rows], "units": SIM_UNITS},
+            indent=1))
         print(f"wrote {args.json}")
     return 0
 
 
 def run(args: argparse.Namespace) -> int:
-    """Navigates a scenario (the embedded default without a file); writes PNG, JSON (and GIF)."""
+    """Navigates a scenario (the embedded default without a file); writes the figure, the run
+    table (CSV with units), the metrics (JSON with a units block) and, if asked, the GIF."""
     scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
     if args.controller not in (None, scenario.controller):
         # The scenario's gains belong to its own tracker; another one runs with its defaults.
@@ -140,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, timing=args.timing)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
-    out = _output_folder(args.out, ("run.png", "metrics.json", "run.gif"))
+    out = _output_folder(args.out, ("run.png", "run.csv", "metrics.json", "run.gif", "bag"))
     started = time.monotonic()
 
     def progress(t: float, mode: str) -> None:
@@ -159,12 +165,15 @@ def run(args: argparse.Namespace) -> int:
                 "time_tracking", "time_parking"):
         value = metrics[key]
         print(f"  {key:<22}{value:.4f}" if isinstance(value, float) else f"  {key:<22}{value}")
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    units = {key: NAV_UNITS[key] for key in metrics if key in NAV_UNITS}
+    (out / "metrics.json").write_text(json.dumps({**metrics, "units": units}, indent=1))
     plot_navigation(result).savefig(out / "run.png", dpi=110)
-    written = [out / "run.png", out / "metrics.json"]
+    written = [out / "run.png", result.to_csv(out / "run.csv"), out / "metrics.json"]
     if args.animate:
         animate_navigation(result, str(out / "run.gif"))
         written.append(out / "run.gif")
+    if args.mcap:
+        written.append(write_bag(result, out / "bag", overwrite=True))
     print("wrote " + ", ".join(map(str, written)))
     return 0 if result.status == "done" else 1
 
@@ -194,6 +203,27 @@ def sweep(args: argparse.Namespace) -> int:
               f"{100 * row['final_position_error_p95']:>16.2f}{100 * row['rms_tracking_error_mean']:>10.2f}"
               f"{row['time_to_goal_p50']:>17.2f}")
     print("wrote " + ", ".join(map(str, result.files)))
+    return 0
+
+
+def tune_gains(args: argparse.Namespace) -> int:
+    """Tunes gains on training seeds, judges them on held-out seeds; writes tuned.toml and tune.png."""
+    tuning = load_tuning(args.tuning)
+    out = _output_folder(args.out, ("tuned.toml", "tune.png"))
+    print(f"tuning {tuning.kind} ({' and '.join(tuning.groups)} gains) on {tuning.source}: {tuning.trials} trials, "
+          f"{tuning.train_seeds} training seeds × {len(tuning.offsets)} offsets")
+    result = tune(tuning, progress=not args.quiet)
+    print(f"{'held out':<12}{'mean cost':>12}{'parked':>9}{'RMS [cm]':>10}{'final p95 [cm]':>16}")
+    for name, costs, outcomes in (("defaults", result.default_costs, result.default_outcomes),
+                                  ("tuned", result.tuned_costs, result.tuned_outcomes)):
+        parked = np.mean([o["success"] for o in outcomes])
+        rms = np.mean([o["rms_tracking_error"] for o in outcomes])
+        final = np.percentile([o["final_position_error"] for o in outcomes], 95)
+        print(f"{name:<12}{np.mean(costs):>12.4g}{100 * parked:>8.0f}%{100 * rms:>10.2f}{100 * final:>16.2f}")
+    (out / "tuned.toml").write_text(result.toml())
+    plot_tuning(result).savefig(out / "tune.png", dpi=110)
+    print(result.toml().rstrip())
+    print(f"wrote {out / 'tuned.toml'}, {out / 'tune.png'}")
     return 0
 
 
@@ -251,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", nargs="?", help="scenario TOML file (default: the embedded office scenario)")
     r.add_argument("--out", default="out/run", help="output folder (default out/run)")
     r.add_argument("--animate", action="store_true", help="also write an animated GIF of the run")
+    r.add_argument("--mcap", action="store_true", help="also write the run as a ROS 2 bag (MCAP) in OUT/bag, for "
+                   "Foxglove, RViz and ros2 bag")
     r.add_argument("--controller", choices=tuple(TRACKERS),
                    help="run this tracker (with its default gains) instead of the scenario's")
     r.add_argument("--timing", choices=TIMINGS, help="time the plans this way instead of as the scenario says")
@@ -264,6 +296,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "'ray://host:10001'), or 'local' to start one here")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(run=sweep)
+    t = commands.add_parser("tune", help="tune a tracker's and the parking gains by seeded batch simulation (optuna)")
+    t.add_argument("tuning", help="tuning TOML file")
+    t.add_argument("--out", default="out/tune", help="output folder (default out/tune)")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(run=tune_gains)
     return parser
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -73,6 +74,14 @@ class Map:
     def occupancy(self) -> NDArray[np.int8]:
         """map_server's OccupancyGrid data (height, width): 0 free, 100 occupied, −1 unknown."""
         return np.array([0, 100, -1], dtype=np.int8)[self.cells()]
+
+    def with_obstacles(self, discs: Sequence[Any]) -> Map:
+        """The map with ``discs`` occupied (anything with x, y and radius [m], such as a
+        scenario's obstacles)."""
+        grid = self.grid
+        for disc in discs:
+            grid = grid.with_disc(disc.x, disc.y, disc.radius)
+        return Map(grid=grid, source=self.source)
 
     def extent(self) -> tuple[float, float, float, float]:
         """(x0, x1, y0, y1) [m] of the map for an axis-aligned origin (for plotting)."""

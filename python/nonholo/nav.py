@@ -13,6 +13,7 @@ from nonholo import _core
 from nonholo.errors import InvalidInputError
 from nonholo.maps import Map
 from nonholo.scenario import Scenario, scenario_error, tracker_spec
+from nonholo.tables import Columns, Tabular, input_columns, state_columns
 from nonholo.trajectory import Trajectory
 
 
@@ -30,9 +31,18 @@ class Plan:
     """The reference on the smooth path, timed as the scenario says (its time starts at ``t``)."""
 
 
+UNITS = {
+    "time": "s", "final_position_error": "m", "final_heading_error": "rad", "driven_length": "m", "time_tracking": "s",
+    "time_parking": "s", "rms_tracking_error": "m", "max_tracking_error": "m", "control_effort": "m^2/s + rad^2/s",
+    "saturated_fraction": "", "seed": "", "plans": "", "replans": "",
+}
+"""The unit of each number of :meth:`NavResult.metrics`."""
+
+
 @dataclass(frozen=True)
-class NavResult:
-    """A navigation run, one row per control period."""
+class NavResult(Tabular):
+    """A navigation run, one row per control period (``to_csv``, ``to_parquet``: the table of
+    :meth:`columns`)."""
 
     scenario: Scenario
     t: NDArray[np.float64]
@@ -62,6 +72,18 @@ class NavResult:
     summary: dict[str, float]
     """The core's summary numbers (time, final errors, driven length, time per phase, tracking
     error, effort, saturated fraction)."""
+
+    def columns(self) -> Columns:
+        """The run as a table: t; the true state x, y, theta, v; estimate_*; command_v,
+        command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta and
+        position_error (NaN where no reference is tracked); saturated, mode."""
+        r = self.reference
+        error = np.hypot(self.states[:, 0] - r[:, 0], self.states[:, 1] - r[:, 1])
+        return {"t": ("s", self.t), **state_columns("", self.states), **state_columns("estimate_", self.estimates),
+                **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
+                **input_columns("applied_", self.applied), "reference_x": ("m", r[:, 0]), "reference_y": ("m", r[:, 1]),
+                "reference_theta": ("rad", r[:, 2]), "position_error": ("m", error), "saturated": ("", self.saturated),
+                "mode": ("", self.modes)}
 
     def metrics(self) -> dict[str, float | int | str | None]:
         """Summary numbers of the run, with its status, tracker, timing law, seed and number of plans."""

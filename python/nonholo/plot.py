@@ -19,6 +19,7 @@ from nonholo.trajectory import Trajectory
 
 if TYPE_CHECKING:
     from nonholo.runner import SweepResult
+    from nonholo.tune import TuneResult
 
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], color: str, label: str) -> None:
@@ -283,4 +284,39 @@ def plot_sweep(result: SweepResult) -> Figure:
     figure.suptitle(f"sweep {sweep.source}: {len(summary)} settings × {sweep.runs} runs "
                     f"(seeds {sweep.first_seed}–{sweep.first_seed + sweep.runs - 1}), "
                     f"{'navigation' if sweep.kind == 'navigate' else 'tracking then parking'}")
+    return figure
+
+
+def plot_tuning(result: TuneResult) -> Figure:
+    """A tuning: the training cost of each trial and the best so far, and the held-out runs'
+    cost, RMS tracking error and final error with the defaults and with the tuned gains."""
+    figure = Figure(figsize=(13, 4.2), layout="constrained")
+    axes = figure.subplots(1, 4)
+    costs = np.array(result.trial_costs)
+    ax = axes[0]
+    ax.plot(np.arange(1, len(costs) + 1), costs, ".", color="0.5", label="trial")
+    ax.plot(np.arange(1, len(costs) + 1), np.minimum.accumulate(costs), "-", color="C3", label="best so far")
+    ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("training cost")
+    ax.legend(fontsize=8)
+    held = [("cost", result.default_costs, result.tuned_costs),
+            ("RMS tracking error [m]", [o["rms_tracking_error"] for o in result.default_outcomes],
+             [o["rms_tracking_error"] for o in result.tuned_outcomes]),
+            ("final position error [m]", [o["final_position_error"] for o in result.default_outcomes],
+             [o["final_position_error"] for o in result.tuned_outcomes])]
+    success = [np.mean([o["success"] for o in outcomes]) for outcomes in (result.default_outcomes, result.tuned_outcomes)]
+    labels = [f"defaults\n({100 * success[0]:.0f} % parked)", f"tuned\n({100 * success[1]:.0f} % parked)"]
+    for ax, (name, default, tuned) in zip(axes[1:], held, strict=True):
+        ax.boxplot([default, tuned], whis=(5, 95), widths=0.5, flierprops={"markersize": 2})
+        ax.set_xticks([1, 2], labels, fontsize=8)
+        ax.set_ylabel(f"held-out {name}")
+        if min(min(default), min(tuned)) > 0:
+            ax.set_yscale("log")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    t = result.tuning
+    figure.suptitle(f"tuning {t.kind} ({' and '.join(t.groups)} gains) on {t.source}: {t.trials} trials on "
+                    f"{t.train_seeds} seeds × {len(t.offsets)} offsets; held out: {t.test_seeds} seeds × "
+                    f"{len(t.offsets)} offsets, mean cost {result.default_cost:.3g} → {result.tuned_cost:.3g}", fontsize=10)
     return figure

@@ -18,7 +18,7 @@ from tqdm import tqdm
 from nonholo.errors import InvalidInputError
 from nonholo.stats import STATISTICS, summarize
 from nonholo.sweep import OUTCOMES, Sweep, chunks, run_task
-from nonholo.tables import CsvTable, has_parquet, read_csv, write_csv, write_parquet
+from nonholo.tables import CsvTable, columns_of, has_parquet, read_csv, write_csv, write_parquet
 
 RUNS_FILE, SUMMARY_FILE, FIGURE_FILE = "runs.csv", "summary.csv", "sweep.png"
 TRACKING_CHUNK = 64
@@ -77,10 +77,11 @@ def run_sweep(sweep: Sweep, out: Path, *, ray_address: str | None = None, progre
     runs = [finished[key] for key in sorted(finished)]
     summary = [{"setting": i, **{k: json.dumps(v) for k, v in setting.items()},
                 **summarize([r for r in runs if r["setting"] == i])} for i, setting in enumerate(settings)]
-    files = [path, write_csv(out / SUMMARY_FILE, {k: "" for k in summary[0]} | _summary_units(), summary)]
+    summary_units = {k: "" for k in summary[0]} | _summary_units()
+    files = [path, write_csv(out / SUMMARY_FILE, columns_of(summary_units, summary))]
     if has_parquet():
-        files += [write_parquet(out / "runs.parquet", run_units(sweep), runs),
-                  write_parquet(out / "summary.parquet", {k: "" for k in summary[0]} | _summary_units(), summary)]
+        files += [write_parquet(out / "runs.parquet", columns_of(run_units(sweep), runs)),
+                  write_parquet(out / "summary.parquet", columns_of(summary_units, summary))]
     result = SweepResult(sweep, runs, summary, files)
     from nonholo.plot import plot_sweep
 

@@ -15,6 +15,7 @@ from nonholo._args import floats, number, numbers
 from nonholo.control import Controller
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
+from nonholo.tables import Columns, Tabular, input_columns, state_columns
 from nonholo.trajectory import Trajectory, TrajectorySample
 
 
@@ -50,9 +51,18 @@ class Metrics:
     reference's command."""
 
 
+UNITS = {
+    "rms_position_error": "m", "max_position_error": "m", "rms_heading_error": "rad", "max_heading_error": "rad",
+    "final_position_error": "m", "final_heading_error": "rad", "time_to_goal": "s", "control_effort": "m^2/s + rad^2/s",
+    "saturated_fraction": "", "solver_failures": "",
+}
+"""The unit of each field of :class:`Metrics`."""
+
+
 @dataclass(frozen=True)
-class SimResult:
-    """A closed-loop run: one row per control period."""
+class SimResult(Tabular):
+    """A closed-loop run: one row per control period (``to_csv``, ``to_parquet``: the table of
+    :meth:`columns`)."""
 
     t: NDArray[np.float64]
     """Times [s], (n,)."""
@@ -79,6 +89,20 @@ class SimResult:
     """(n, 2): distance [m] and |heading difference| [rad] to the reference."""
     metrics: Metrics
     stopped_at_goal: bool
+
+    def columns(self) -> Columns:
+        """The run as a table: t; the true state x, y, theta, v; measured_*; command_v,
+        command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta,
+        position_error, heading_error (with a reference); saturated, solver_failed, mode."""
+        columns: Columns = {"t": ("s", self.t), **state_columns("", self.states), **state_columns("measured_", self.measured),
+                            **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
+                            **input_columns("applied_", self.applied)}
+        if self.reference is not None and self.errors is not None:
+            columns |= {"reference_x": ("m", self.reference.x), "reference_y": ("m", self.reference.y),
+                        "reference_theta": ("rad", self.reference.theta), "position_error": ("m", self.errors[:, 0]),
+                        "heading_error": ("rad", self.errors[:, 1])}
+        return columns | {"saturated": ("", self.saturated), "solver_failed": ("", self.solver_failed),
+                          "mode": ("", self.modes)}
 
     @property
     def position_error(self) -> NDArray[np.float64]:

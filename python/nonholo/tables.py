@@ -1,6 +1,7 @@
 """Tables as files: CSV whose first line, a comment, gives each column's unit (read it with
 ``pandas.read_csv(path, comment="#")``, or a table of numbers alone with
-``numpy.genfromtxt(path, delimiter=",", names=True)``; a list is a cell of JSON text), and
+``numpy.genfromtxt(path, delimiter=",", names=True, skip_header=1)``; a list is a cell of JSON
+text), and
 Parquet, with the units in the schema's metadata, where pyarrow is installed.
 
 Numbers are written in their shortest exact form, so a table read back equals what was written.
@@ -16,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 UNITS_PREFIX = "# units: "
+CHUNK = 65536
+"""Rows converted to text at a time."""
 
 
 def has_parquet() -> bool:
@@ -27,7 +30,7 @@ def _cell(value: Any) -> Any:
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, float):
-        return repr(value)
+        return repr(float(value))
     if isinstance(value, (list, tuple, dict)):
         return json.dumps(value)
     return value
@@ -66,10 +69,57 @@ class CsvTable:
         self.close()
 
 
-def write_csv(path: Path, units: dict[str, str], rows: Iterable[dict[str, Any]]) -> Path:
-    """Writes ``rows`` (dicts with the columns of ``units``) as a CSV table."""
-    with CsvTable(path, units) as table:
-        table.write(rows)
+Columns = dict[str, tuple[str, Any]]
+"""A table by columns: each name with its unit and its values (an array or a sequence)."""
+
+
+STATE = (("x", "m"), ("y", "m"), ("theta", "rad"), ("v", "m/s"))
+"""The fields of an extended unicycle's state and their units."""
+
+
+def state_columns(prefix: str, states: Any) -> Columns:
+    """Columns ``<prefix>x``, ``…y``, ``…theta``, ``…v`` of states (n, 4)."""
+    return {f"{prefix}{name}": (unit, states[:, i]) for i, (name, unit) in enumerate(STATE)}
+
+
+def input_columns(prefix: str, inputs: Any) -> Columns:
+    """Columns ``<prefix>v`` [m/s] and ``<prefix>omega`` [rad/s] of inputs (n, 2)."""
+    return {f"{prefix}v": ("m/s", inputs[:, 0]), f"{prefix}omega": ("rad/s", inputs[:, 1])}
+
+
+def columns_of(units: dict[str, str], rows: Sequence[dict[str, Any]]) -> Columns:
+    """The columns of ``rows`` (dicts with the keys of ``units``)."""
+    return {name: (unit, [row[name] for row in rows]) for name, unit in units.items()}
+
+
+def write_parquet(path: Path, columns: Columns) -> Path:
+    """Writes ``columns`` as Parquet (needs pyarrow: ``pip install "nonholo[parquet]"``), each
+    unit in its field's metadata (``unit``); a list or a table in a cell is JSON text."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ImportError('writing Parquet needs pyarrow: pip install "nonholo[parquet]"') from None
+    values = {name: v.tolist() if hasattr(v, "tolist") else list(v) for name, (_, v) in columns.items()}
+    table = pa.table({name: [json.dumps(x) if isinstance(x, (list, tuple, dict)) else x for x in v]
+                      for name, v in values.items()})
+    fields = [field.with_metadata({"unit": columns[field.name][0]}) for field in table.schema]
+    pq.write_table(table.cast(pa.schema(fields)), path)
+    return path
+
+
+def write_csv(path: Path, columns: Columns) -> Path:
+    """Writes ``columns`` as CSV: the units line, the header, a row per entry; a list or a
+    table in a cell is JSON text."""
+    with path.open("w", newline="", encoding="utf-8") as file:
+        file.write(units_line({name: unit for name, (unit, _) in columns.items()}) + "\n")
+        writer = csv.writer(file)
+        writer.writerow(list(columns))
+        n = len(next(iter(columns.values()))[1]) if columns else 0
+        for start in range(0, n, CHUNK):  # as Python values a chunk at a time
+            chunk = [v[start:start + CHUNK] for _, v in columns.values()]
+            chunk = [c.tolist() if hasattr(c, "tolist") else list(c) for c in chunk]
+            writer.writerows([_cell(x) for x in row] for row in zip(*chunk, strict=True))
     return path
 
 
@@ -94,18 +144,20 @@ def _unit(cell: str) -> str:
     return "" if unit == "-" else unit
 
 
-def write_parquet(path: Path, units: dict[str, str], rows: Sequence[dict[str, Any]]) -> Path:
-    """Writes ``rows`` as a Parquet table (needs pyarrow), each column's unit in the schema's
-    field metadata (``unit``); lists and tables as JSON text."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+class Tabular:
+    """A result that is a table: ``columns()``, written by ``to_csv`` and ``to_parquet``."""
 
-    columns = {name: [row[name] if not isinstance(row[name], (list, tuple, dict)) else json.dumps(row[name])
-                      for row in rows] for name in units}
-    table = pa.table(columns)
-    fields = [field.with_metadata({"unit": units[field.name]}) for field in table.schema]
-    pq.write_table(table.cast(pa.schema(fields)), path)
-    return path
+    def columns(self) -> Columns:
+        raise NotImplementedError
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Writes :meth:`columns` as CSV with a units line (:mod:`nonholo.tables`)."""
+        return write_csv(Path(path), self.columns())
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Writes :meth:`columns` as Parquet, each unit in its field's metadata (needs pyarrow)."""
+        return write_parquet(Path(path), self.columns())
 
 
-__all__ = ["CsvTable", "has_parquet", "read_csv", "units_line", "write_csv", "write_parquet"]
+__all__ = ["STATE", "Columns", "CsvTable", "Tabular", "columns_of", "has_parquet", "input_columns", "read_csv",
+           "state_columns", "units_line", "write_csv", "write_parquet"]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import pathlib
 from dataclasses import dataclass
 from functools import cached_property
@@ -15,11 +14,15 @@ from nonholo import _core
 from nonholo._args import number, numbers, short
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
+from nonholo.tables import write_csv
 
 if TYPE_CHECKING:
     from nonholo.path import Path
 
 FIELDS = ("t", "x", "y", "theta", "v", "omega", "a", "omega_dot", "kappa", "dkappa_ds", "xd", "yd", "xdd", "ydd")
+UNITS = dict(zip(FIELDS, ("s", "m", "m", "rad", "m/s", "rad/s", "m/s^2", "rad/s^2", "1/m", "1/m^2", "m/s", "m/s",
+                          "m/s^2", "m/s^2"), strict=True))
+"""The unit of each field."""
 """Columns of a sample, in order: time [s], pose [m, m, rad], V [m/s], ω [rad/s], a [m/s²],
 ω̇ [rad/s²], the path's curvature κ [1/m] and dκ/ds [1/m²] (infinite at a rest end where the
 heading turns), ẋ, ẏ [m/s], ẍ, ÿ [m/s²]."""
@@ -73,10 +76,6 @@ class TrajectorySample:
         return np.column_stack([getattr(self, f) for f in FIELDS])
 
 
-_CSV_ROWS = 65536
-"""Rows converted to Python floats at a time when writing CSV."""
-
-
 def _times(t: ArrayLike, name: str = "t", what: str = "times [s]") -> NDArray[np.float64]:
     """``t`` as a contiguous 1-D float64 array (a scalar as one value)."""
     try:
@@ -124,15 +123,10 @@ class Trajectory:
         return TrajectorySample.from_array(self._core.table(number("dt", dt)))
 
     def to_csv(self, path: str | pathlib.Path, dt: float) -> pathlib.Path:
-        """Writes :meth:`table` at step ``dt`` [s] as CSV with a header of :data:`FIELDS`."""
-        path = pathlib.Path(path)
-        with path.open("w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(FIELDS)
-            table = self.table(dt).as_array()
-            for start in range(0, len(table), _CSV_ROWS):  # as Python floats a chunk at a time
-                writer.writerows(table[start:start + _CSV_ROWS].tolist())
-        return path
+        """Writes :meth:`table` at step ``dt`` [s] as CSV: a units line, a header of
+        :data:`FIELDS`, a row per sample (:mod:`nonholo.tables`)."""
+        table = self.table(dt).as_array()
+        return write_csv(pathlib.Path(path), {f: (UNITS[f], table[:, i]) for i, f in enumerate(FIELDS)})
 
     def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory:
         """The same path rescaled in time (the lecture's law) so that |V| ≤ v_max [m/s] and

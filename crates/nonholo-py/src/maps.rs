@@ -1,5 +1,6 @@
 //! Occupancy grids and A* on them.
 
+use nonholo::error::{coordinate, magnitude};
 use nonholo::plan::{Occupancy, Thresholds};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -90,6 +91,14 @@ impl OccupancyGrid {
     /// The grid with cells within `radius` \[m\] of a blocked cell blocked.
     fn inflated(&self, py: Python<'_>, radius: f64) -> PyResult<OccupancyGrid> {
         Ok(OccupancyGrid { inner: py.detach(|| self.inner.inflated(radius)).map_err(to_py)? })
+    }
+
+    /// A copy with the disc of `radius` \[m\] about (x, y) \[m\] occupied (an obstacle that appears).
+    fn with_disc(&self, x: f64, y: f64, radius: f64) -> PyResult<OccupancyGrid> {
+        let mut inner = self.inner.clone();
+        let (x, y) = (coordinate("x", x).map_err(to_py)?, coordinate("y", y).map_err(to_py)?);
+        inner.add_disc(x, y, magnitude("radius", radius, "m").map_err(to_py)?);
+        Ok(OccupancyGrid { inner })
     }
 
     /// The (column, row) of world point (x, y), or None off the map.

@@ -1,0 +1,222 @@
+"""Gain tuning by seeded batch simulation: optuna's TPE sampler (Bergstra et al. 2011) picks the
+tracker's and the parking regulator's gains that minimise a stated cost over a training set
+of seeds and start offsets; the result is judged against the defaults on held-out seeds.
+
+    [case]                      # a tracking case, as in a sweep (nonholo.sweep)
+    reference = "lecture"
+    [tune]
+    gains = ["controller", "park"]   # the tracker's gains, the Aicardi k1–k3, or both
+    offsets = [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]   # start offsets dx [m], dy [m], dθ [rad]
+    train_seeds = 8             # seeds 0 … 7 at each offset
+    test_seeds = 24             # held out: seeds 100 000 … at each offset
+    trials = 60
+    seed = 0                    # the sampler's
+    [tune.cost]                 # the cost of a run, averaged over the runs:
+    rms_tracking_error = 1.0    # × RMS distance to the reference [m]
+    final_position_error = 10.0 # × final distance to the goal [m]
+    failure = 1.0               # × 1 for a run that did not park within the tolerance
+    control_effort = 0.0        # × ∫ (V² + ω²) dt
+
+The searched ranges (log-uniform but for pure pursuit's lookahead time and the MPC horizon)
+are in :data:`SEARCH`. The flatness tracker is searched by damping ratio ζ and natural
+frequency ω_n (k_p = ω_n², k_d = 2ζω_n, both axes).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nonholo import _core
+from nonholo.errors import InvalidInputError
+from nonholo.scenario import PARK, FieldReader, read_text, read_toml
+from nonholo.sweep import tracking_case
+
+HELD_OUT = 100_000
+"""The first held-out seed: far from any training seed."""
+COST = {"rms_tracking_error": 1.0, "final_position_error": 10.0, "failure": 1.0, "control_effort": 0.0}
+"""The default weights of the cost."""
+SEARCH: dict[str, dict[str, tuple[float, float]]] = {
+    "flatness": {"zeta": (0.4, 2.0), "omega_n": (0.3, 6.0)},
+    "kanayama": {"kx": (0.1, 10.0), "ky": (0.5, 50.0), "ktheta": (0.2, 20.0)},
+    "lqr": {"q_x": (0.1, 1000.0), "q_y": (0.1, 1000.0), "q_theta": (0.01, 100.0), "r_v": (0.01, 100.0),
+            "r_omega": (0.01, 100.0)},
+    "mpc": {"horizon": (5, 30), "q_x": (0.1, 1000.0), "q_y": (0.1, 1000.0), "q_theta": (0.01, 100.0),
+            "r_v": (0.01, 10.0), "r_omega": (0.01, 10.0)},
+    "pure_pursuit": {"lookahead": (0.05, 1.0), "lookahead_time": (0.0, 1.0), "kv": (0.1, 10.0)},
+    "park": {"k1": (0.1, 3.0), "k2": (0.3, 8.0), "k3": (0.1, 5.0)},
+}
+"""The range searched for each gain, per tracker, and for parking."""
+LINEAR = {"lookahead_time", "horizon"}
+"""Gains searched on a linear scale (the others on a log scale)."""
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """A tuning problem (see the module's documentation)."""
+
+    source: str
+    case: dict[str, Any]
+    groups: tuple[str, ...]
+    offsets: tuple[tuple[float, float, float], ...]
+    train_seeds: int
+    test_seeds: int
+    trials: int
+    seed: int
+    cost: dict[str, float]
+
+    @property
+    def kind(self) -> str:
+        return str(self.case.get("controller", {}).get("kind", "flatness"))
+
+    def with_gains(self, gains: dict[str, Any]) -> dict[str, Any]:
+        """The case's table with ``gains`` (as a scenario names them: 'controller' and 'park'
+        tables) in place of its own."""
+        data = copy.deepcopy(self.case)
+        for table, values in gains.items():
+            data[table] = {**data.get(table, {}), **values}
+        return data
+
+    def evaluate(self, data: dict[str, Any], seeds: Sequence[int]) -> tuple[list[float], list[dict[str, Any]]]:
+        """The cost and the outcomes of each run of the case ``data``, at every offset and seed."""
+        outcomes = []
+        for offset in self.offsets:
+            case = tracking_case({**data, "offset": list(offset)}, source=self.source)
+            outcomes += case.run(seeds)
+        costs = [sum(w * (not o["success"] if name == "failure" else o[name]) for name, w in self.cost.items())
+                 for o in outcomes]
+        return costs, outcomes
+
+
+def scenario_gains(kind: str, params: dict[str, float]) -> dict[str, dict[str, Any]]:
+    """A trial's parameters as a scenario's tables: [controller] (kind and gains) and [park]."""
+    tracker: dict[str, Any] = {k: v for k, v in params.items() if k not in PARK}
+    if kind == "flatness" and tracker:
+        kp, kd = _core.flatness_gains_from_damping(zeta=tracker.pop("zeta"), omega_n=tracker.pop("omega_n"))
+        tracker = {"kpx": kp, "kdx": kd, "kpy": kp, "kdy": kd}
+    elif kind in ("lqr", "mpc") and tracker:
+        tracker = {**({"horizon": int(tracker["horizon"])} if kind == "mpc" else {}),
+                   "q": [tracker["q_x"], tracker["q_y"], tracker["q_theta"]], "r": [tracker["r_v"], tracker["r_omega"]]}
+    out: dict[str, dict[str, Any]] = {}
+    if tracker:
+        out["controller"] = {"kind": kind, **tracker}
+    park = {k: v for k, v in params.items() if k in PARK}
+    if park:
+        out["park"] = park
+    return out
+
+
+def parse_tuning(text: str, *, source: str = "<tuning>") -> Tuning:
+    """A tuning problem from TOML text, each field checked."""
+    data = read_toml(text, source)
+    r = FieldReader(source, data)
+    r.keys(data, {"case", "tune"}, "")
+    case, tune = r.table("case"), r.table("tune")
+    r.keys(tune, {"gains", "offsets", "train_seeds", "test_seeds", "trials", "seed", "cost"}, "tune")
+    tracking_case(case, source=source)  # the case checked now
+    groups = tune.get("gains", ["controller", "park"])
+    if not isinstance(groups, list) or not groups or not set(groups) <= {"controller", "park"}:
+        raise r.error(f"tune.gains={groups!r} must list 'controller', 'park' or both")
+    offsets = tune.get("offsets", [[0.0, 0.0, 0.0]])
+    if not isinstance(offsets, list) or not offsets:
+        raise r.error(f"tune.offsets={offsets!r} must be a non-empty list of [dx, dy, dtheta]")
+    parsed = tuple(r.vector({"offset": o}, "offset", 3, "[dx, dy, dtheta]") for o in offsets)
+    counts = {}
+    for name, default in (("train_seeds", 8), ("test_seeds", 24), ("trials", 60), ("seed", 0)):
+        value = tune.get(name, default)
+        if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
+            raise r.error(f"tune.{name}={value!r} must be an integer >= {0 if name == 'seed' else 1}")
+        counts[name] = value
+    weights = tune.get("cost", {})
+    if not isinstance(weights, dict):
+        raise r.error("tune.cost must be a table of weights")
+    r.keys(weights, set(COST), "tune.cost")
+    cost = {name: r.number(weights, name, "tune.cost.", default) for name, default in COST.items()}
+    if any(w < 0 for w in cost.values()) or not any(cost.values()):
+        raise r.error(f"tune.cost={cost} must be weights >= 0, not all 0")
+    return Tuning(source, case, tuple(groups), parsed, cost=cost, **counts)
+
+
+def load_tuning(path: str | Path) -> Tuning:
+    """Reads a tuning TOML file."""
+    path = Path(path)
+    return parse_tuning(read_text(path, "tuning"), source=str(path))
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The tuned gains, and both sets of gains judged on the held-out seeds."""
+
+    tuning: Tuning
+    gains: dict[str, dict[str, Any]]
+    """The tuned gains as a scenario's tables ([controller] and/or [park])."""
+    trial_costs: list[float]
+    """The training cost of each trial, in order."""
+    default_costs: list[float]
+    """The cost of each held-out run with the case's own gains (every offset, every seed)."""
+    default_outcomes: list[dict[str, Any]]
+    tuned_costs: list[float]
+    tuned_outcomes: list[dict[str, Any]]
+
+    @property
+    def default_cost(self) -> float:
+        """The defaults' mean cost on the held-out runs."""
+        return float(np.mean(self.default_costs))
+
+    @property
+    def tuned_cost(self) -> float:
+        return float(np.mean(self.tuned_costs))
+
+    def toml(self) -> str:
+        """The tuned gains as scenario-ready TOML tables."""
+        lines = [f"# Tuned by nonholo tune on {self.tuning.source}: held-out cost {self.tuned_cost:.6g} "
+                 f"(defaults {self.default_cost:.6g})."]
+        for table, values in self.gains.items():
+            lines += ["", f"[{table}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in values.items()]
+        return "\n".join(lines) + "\n"
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_toml_value, value)) + "]"
+    return repr(value)
+
+
+def tune(tuning: Tuning, *, progress: bool = True) -> TuneResult:
+    """Minimises the training cost over :data:`SEARCH` with optuna's seeded TPE sampler, then
+    evaluates the defaults and the tuned gains on the held-out seeds."""
+    try:
+        import optuna
+    except ImportError:
+        raise InvalidInputError("nonholo tune needs optuna: pip install 'nonholo[tune]'") from None
+    space = {**(SEARCH[tuning.kind] if "controller" in tuning.groups else {}),
+             **(SEARCH["park"] if "park" in tuning.groups else {})}
+    train = list(range(tuning.train_seeds))
+
+    def objective(trial: Any) -> float:
+        params = {name: (trial.suggest_int(name, int(lo), int(hi)) if name == "horizon" else
+                         trial.suggest_float(name, lo, hi, log=name not in LINEAR)) for name, (lo, hi) in space.items()}
+        costs, _ = tuning.evaluate(tuning.with_gains(scenario_gains(tuning.kind, params)), train)
+        cost = float(np.mean(costs))
+        return cost if math.isfinite(cost) else 1e9
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(sampler=optuna.samplers.TPESampler(seed=tuning.seed))
+    study.optimize(objective, n_trials=tuning.trials, show_progress_bar=progress)
+    gains = scenario_gains(tuning.kind, study.best_params)
+    held_out = list(range(HELD_OUT, HELD_OUT + tuning.test_seeds))
+    default = tuning.evaluate(tuning.case, held_out)
+    tuned = tuning.evaluate(tuning.with_gains(gains), held_out)
+    return TuneResult(tuning, gains, [t.value for t in study.trials if t.value is not None], *default, *tuned)
+
+
+__all__ = ["COST", "HELD_OUT", "SEARCH", "TuneResult", "Tuning", "load_tuning", "parse_tuning", "scenario_gains", "tune"]
