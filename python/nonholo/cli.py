@@ -28,6 +28,7 @@ from nonholo.suite import ROBOT, references
 from nonholo.sweep import load_sweep
 from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, Trajectory, plan_flat
 from nonholo.tune import load_tuning, tune
+from nonholo.viewer import write_viewer
 
 
 def _state(text: Sequence[str]) -> State:
@@ -146,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, timing=args.timing)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
-    out = _output_folder(args.out, ("run.png", "run.csv", "metrics.json", "run.gif", "bag"))
+    out = _output_folder(args.out, ("run.png", "run.csv", "metrics.json", "run.gif", "run.html", "bag"))
     started = time.monotonic()
 
     def progress(t: float, mode: str) -> None:
@@ -174,6 +175,8 @@ def run(args: argparse.Namespace) -> int:
         written.append(out / "run.gif")
     if args.mcap:
         written.append(write_bag(result, out / "bag", overwrite=True))
+    if args.html:
+        written.append(write_viewer(result, out / "run.html"))
     print("wrote " + ", ".join(map(str, written)))
     return 0 if result.status == "done" else 1
 
@@ -281,6 +284,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", nargs="?", help="scenario TOML file (default: the embedded office scenario)")
     r.add_argument("--out", default="out/run", help="output folder (default out/run)")
     r.add_argument("--animate", action="store_true", help="also write an animated GIF of the run")
+    r.add_argument("--html", action="store_true", help="also write run.html, a self-contained viewer of the run "
+                   "(map, plans, time slider, V, ω and error over time)")
     r.add_argument("--mcap", action="store_true", help="also write the run as a ROS 2 bag (MCAP) in OUT/bag, for "
                    "Foxglove, RViz and ros2 bag")
     r.add_argument("--controller", choices=tuple(TRACKERS),
