@@ -30,22 +30,36 @@ pub fn rk4_step<const N: usize>(f: impl Fn(f64, &[f64; N]) -> [f64; N], t: f64, 
     std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
 }
 
+/// 1/(k + 1) for k = 0, 1, …: the series below multiply by these instead of dividing.
+const RECIPROCALS: [f64; 22] = {
+    let mut r = [0.0; 22];
+    let mut k = 0;
+    while k < 22 {
+        r[k] = 1.0 / (k as f64 + 1.0);
+        k += 1;
+    }
+    r
+};
+
 /// ∫₀¹ e^{iφu} du and ∫₀¹ u e^{iφu} du as (re, im) pairs.
 ///
-/// Below |φ| = 1 the power series is summed (the closed forms cancel there); above, the
-/// closed forms are exact to rounding.
+/// Below |φ| = 1 the power series is summed (the closed forms cancel there) until its terms
+/// fall below 1e-17, a tenth of the sums' last bit (they are at least 0.4): a few terms at the
+/// turns of a control period. Above, the closed forms are exact to rounding.
 fn phase_integrals(phi: f64) -> ([f64; 2], [f64; 2]) {
     if phi.abs() < 1.0 {
         // Σ (iφ)^k / (k+1)!  and  Σ (iφ)^k / (k! (k+2)).
         let (mut e1, mut e2) = ([0.0, 0.0], [0.0, 0.0]);
         let mut power = [1.0, 0.0]; // (iφ)^k / k!
         for k in 0..20 {
-            let kf = k as f64;
-            e1[0] += power[0] / (kf + 1.0);
-            e1[1] += power[1] / (kf + 1.0);
-            e2[0] += power[0] / (kf + 2.0);
-            e2[1] += power[1] / (kf + 2.0);
-            power = [-power[1] * phi / (kf + 1.0), power[0] * phi / (kf + 1.0)];
+            let (first, second) = (RECIPROCALS[k], RECIPROCALS[k + 1]);
+            e1 = [e1[0] + power[0] * first, e1[1] + power[1] * first];
+            e2 = [e2[0] + power[0] * second, e2[1] + power[1] * second];
+            let step = phi * first;
+            power = [-power[1] * step, power[0] * step];
+            if power[0].abs() + power[1].abs() < 1e-17 {
+                break;
+            }
         }
         (e1, e2)
     } else {

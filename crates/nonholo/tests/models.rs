@@ -26,6 +26,26 @@ fn exact_unicycle_step_is_the_circular_arc() {
     assert!((next[0] - (1.0 + 0.3f64.cos())).abs() < 1e-15 && (next[1] - (2.0 + 0.3f64.sin())).abs() < 1e-15);
 }
 
+/// At the small turns of a control period, where the step sums a series: the chord in its
+/// half-angle form, 2(V/ω) sin(φ/2) along θ0 + φ/2 (no cancellation there), to the last bits.
+#[test]
+fn exact_unicycle_step_at_small_turns_is_the_chord_to_rounding() {
+    let mut rng = StdRng::seed_from_u64(2);
+    for _ in 0..2000 {
+        let theta0 = rng.random_range(-4.0..4.0);
+        let (v, h) = (rng.random_range(0.1..2.0), 0.02);
+        let phi = rng.random_range(-0.999f64..0.999) * 10f64.powi(-rng.random_range(0..9));
+        let omega = phi / h;
+        let next = unicycle_step_exact(&[0.0, 0.0, theta0], [v, omega], h);
+        let half = phi / 2.0;
+        let chord = v * h * half.sin() / half;
+        let expected = [chord * (theta0 + half).cos(), chord * (theta0 + half).sin()];
+        for i in 0..2 {
+            assert!((next[i] - expected[i]).abs() <= 2e-15 * v * h, "φ = {phi:e}: {next:?} vs {expected:?}");
+        }
+    }
+}
+
 fn rk4_fine<const N: usize>(
     step: impl Fn(&[f64; N], f64) -> [f64; N],
     state: [f64; N],
