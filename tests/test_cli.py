@@ -70,8 +70,13 @@ def test_example_runs_and_its_checks_hold(example, tmp_path):
 
 def test_compare_prints_every_tracker_on_every_reference(tmp_path):
     out = tmp_path / "compare.json"
-    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "compare", "--json", str(out)],
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "compare", "--json", str(out), "--out", str(tmp_path)],
                          capture_output=True, text=True, check=True)
+    from PIL import Image
+
+    with Image.open(tmp_path / "compare.png") as figure:
+        image = np.asarray(figure.convert("L"), dtype=float)
+    assert image.shape[1] > 1000 and image.std() > 10, "the figure is not blank"
     import json
 
     table = json.loads(out.read_text())

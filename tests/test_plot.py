@@ -53,3 +53,33 @@ def test_a_straight_run_is_not_drawn_as_a_strip():
     ax = fig.axes[0]
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     assert (y1 - y0) > 0.5 * (x1 - x0), ((x0, x1), (y0, y1))
+
+
+def reddish(frame):
+    r, g, b = (frame[..., i].astype(int) for i in range(3))
+    return int(np.sum((r > 180) & (g < 120) & (b < 120)))
+
+
+def test_the_animation_draws_obstacles_from_when_they_appear_plans_and_a_steady_frame(tmp_path):
+    from nonholo.nav import navigate
+    from nonholo.plot import animate_navigation, navigation_frames
+    from nonholo.scenario import default_scenario
+    from PIL import Image
+
+    result = navigate(default_scenario())
+    appears = result.scenario.obstacles[0].t
+    fps, speed = 10, 5.0
+    frames = navigation_frames(result, fps=fps, speed=speed)
+    times = [*result.t[::round(speed / (fps * result.scenario.period))], result.t[-1]]
+    assert len(frames) == len(times) and {f.shape for f in frames} == {frames[0].shape}
+    before = [f for f, t in zip(frames, times, strict=True) if t < appears]
+    after = [f for f, t in zip(frames, times, strict=True) if t >= appears]
+    assert max(map(reddish, before)) + 300 < min(map(reddish, after)), "the box is drawn from when it appears"
+    blue = np.all(np.abs(frames[0].astype(int) - [31, 119, 180]) < 30, axis=-1)
+    assert blue.sum() > 100, "the first plan is drawn from the start"
+    # The still parts do not move: the axis labels under the map are the same in every frame.
+    assert all(np.array_equal(f[-40:], frames[0][-40:]) for f in frames)
+    written = animate_navigation(result, str(tmp_path / "run.gif"))
+    assert written[0] == str(tmp_path / "run.gif")
+    with Image.open(tmp_path / "run.gif") as gif:
+        assert gif.n_frames == len(frames) and gif.size == frames[0].shape[1::-1]

@@ -19,7 +19,7 @@ from nonholo.errors import InfeasibleError, InvalidInputError
 from nonholo.model import Robot, wrap_angle
 from nonholo.nav import UNITS as NAV_UNITS
 from nonholo.nav import navigate
-from nonholo.plot import animate_navigation, plot_closed_loop, plot_navigation, plot_time_scaling, plot_tuning
+from nonholo.plot import animate_navigation, plot_closed_loop, plot_comparison, plot_navigation, plot_time_scaling, plot_tuning
 from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
 from nonholo.sim import UNITS as SIM_UNITS
@@ -114,7 +114,8 @@ def demo(args: argparse.Namespace) -> int:
 
 
 def compare(args: argparse.Namespace) -> int:
-    """Every tracker on the suite of references, same noise seed; prints a table."""
+    """Every tracker on the suite of references, same noise seed; prints a table, writes the figure."""
+    out = _output_folder(args.out, ("compare.png",))
     rows = []
     for ref_name, reference in references().items():
         for name, tracker in TRACKERS.items():
@@ -128,6 +129,9 @@ def compare(args: argparse.Namespace) -> int:
     for ref_name, name, m in rows:
         print(f"{ref_name:<15}{name:<14}{100 * m.rms_position_error:>10.3f}{100 * m.max_position_error:>10.3f}"
               f"{100 * m.final_position_error:>12.3f}{m.control_effort:>9.2f}{m.saturated_fraction:>11.2f}")
+    title = f"every tracker on the suite: period {args.period} s, input noise σ = {tuple(args.input_noise)}, seed {args.seed}"
+    plot_comparison({(r, t): m for r, t, m in rows}, title=title).savefig(out / "compare.png", dpi=110)
+    print(f"wrote {out / 'compare.png'}")
     if args.json:
         Path(args.json).write_text(json.dumps(
             {"runs": [{"reference": r, "tracker": t, **dataclasses.asdict(m)} for r, t, m in rows], "units": SIM_UNITS},
@@ -171,8 +175,7 @@ def run(args: argparse.Namespace) -> int:
     plot_navigation(result).savefig(out / "run.png", dpi=110)
     written = [out / "run.png", result.to_csv(out / "run.csv"), out / "metrics.json"]
     if args.animate:
-        animate_navigation(result, str(out / "run.gif"))
-        written.append(out / "run.gif")
+        written += [Path(p) for p in animate_navigation(result, str(out / "run.gif"))]
     if args.mcap:
         written.append(write_bag(result, out / "bag", overwrite=True))
     if args.html:
@@ -279,11 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--input-noise", nargs=2, type=float, default=[0.02, 0.05], metavar=("SIGMA_V", "SIGMA_OMEGA"))
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--json", help="also write the table as JSON to this file")
+    c.add_argument("--out", default="out/compare", help="output folder of the figure (default out/compare)")
     c.set_defaults(run=compare)
     r = commands.add_parser("run", help="navigate a map end to end (a scenario TOML, or the embedded default)")
     r.add_argument("scenario", nargs="?", help="scenario TOML file (default: the embedded office scenario)")
     r.add_argument("--out", default="out/run", help="output folder (default out/run)")
-    r.add_argument("--animate", action="store_true", help="also write an animated GIF of the run")
+    r.add_argument("--animate", action="store_true",
+                   help="also write an animated GIF of the run (and MP4 where ffmpeg is installed)")
     r.add_argument("--html", action="store_true", help="also write run.html, a self-contained viewer of the run "
                    "(map, plans, time slider, V, ω and error over time)")
     r.add_argument("--mcap", action="store_true", help="also write the run as a ROS 2 bag (MCAP) in OUT/bag, for "

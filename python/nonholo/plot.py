@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,7 +15,7 @@ from numpy.typing import NDArray
 
 from nonholo.maps import Map
 from nonholo.nav import NavResult
-from nonholo.sim import SimResult
+from nonholo.sim import Metrics, SimResult
 from nonholo.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -197,34 +198,110 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     return fig
 
 
-def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: float = 5.0) -> None:
-    """Writes a GIF of the run (``speed``× real time) to ``path``."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+def navigation_frames(result: NavResult, *, fps: int = 10, speed: float = 5.0) -> list[NDArray[np.uint8]]:
+    """Frames (RGB, h × w × 3) of the run at ``speed``× real time: the map as it was at the
+    start, each obstacle from when it appears, each plan from when it was made (the one in
+    force dashed blue, earlier ones pale), the driven path and the robot. The still parts are
+    drawn once and each frame draws only what moves on a copy of them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
     s = result.scenario
-    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    fig = Figure(figsize=(8, 5.5), dpi=100, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    _draw_map(ax, result.final_map)
+    _draw_map(ax, s.map, s.robot.radius + s.margin)
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]")
-    trail, = ax.plot([], [], color="tab:orange", lw=1.5)
-    body = Circle((0, 0), s.robot.radius, color="tab:orange", alpha=0.8)
-    ax.add_patch(body)
-    nose, = ax.plot([], [], color="k", lw=1.5)
-    title = ax.set_title("")
     _pose_arrow(ax, s.goal, "tab:red", "goal")
+    title = ax.set_title(" ", family="monospace")
+    canvas.draw()  # the layout, once: the frames must not jitter
+    fig.set_layout_engine("none")
+    obstacles = [ax.add_patch(Circle((o.x, o.y), o.radius, color="tab:red", alpha=0.8, animated=True))
+                 for o in s.obstacles]
+    plans = []
+    for plan in result.plans:
+        ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 300))
+        plans.append(ax.add_line(Line2D(ref.x, ref.y, ls="--", lw=1, color="tab:blue", animated=True)))
+    trail = ax.add_line(Line2D([], [], color="tab:orange", lw=1.5, animated=True))
+    body = ax.add_patch(Circle((0, 0), s.robot.radius, color="tab:orange", alpha=0.8, animated=True))
+    nose = ax.add_line(Line2D([], [], color="k", lw=1.5, animated=True))
+    title.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
     stride = max(1, int(round(speed / (fps * s.period))))
-    frames = list(range(0, len(result.t), stride)) + [len(result.t) - 1]
-
-    def draw(i: int):
+    frames = []
+    for i in [*range(0, len(result.t), stride), len(result.t) - 1]:
+        t = result.t[i]
+        canvas.restore_region(background)
+        for o, patch in zip(s.obstacles, obstacles, strict=True):
+            if o.t <= t:
+                ax.draw_artist(patch)
+        made = [k for k, plan in enumerate(result.plans) if plan.t <= t]
+        for k in made:
+            plans[k].set(color="tab:blue" if k == made[-1] else "#a5d8ff", alpha=1.0)
+            ax.draw_artist(plans[k])
         x, y, theta = result.states[i, :3]
         trail.set_data(result.states[: i + 1, 0], result.states[: i + 1, 1])
         body.center = (x, y)
         nose.set_data([x, x + 1.5 * s.robot.radius * np.cos(theta)], [y, y + 1.5 * s.robot.radius * np.sin(theta)])
-        title.set_text(f"t = {result.t[i]:5.1f} s   {result.modes[i]}")
-        return trail, body, nose, title
+        title.set_text(f"t = {t:6.1f} s   {result.modes[i]:<6}   plans {len(made):>2}")
+        for artist in (trail, body, nose, title):
+            ax.draw_artist(artist)
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+    return frames
 
-    FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))
+
+def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: float = 5.0) -> list[str]:
+    """Writes the run's frames (:func:`navigation_frames`) as a GIF to ``path``, and beside it
+    as MP4 (H.264) where ffmpeg is on the PATH; returns the files written."""
+    import shutil
+    import subprocess
+
+    from PIL import Image
+
+    frames = navigation_frames(result, fps=fps, speed=speed)
+    # One palette for every frame, from the first and the last (all colours appear by then).
+    palette = Image.fromarray(np.concatenate([frames[0], frames[-1]])).quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    written = [path]
+    if shutil.which("ffmpeg"):
+        mp4 = str(Path(path).with_suffix(".mp4"))
+        h, w = frames[0].shape[:2]
+        subprocess.run(["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
+                        "-r", str(fps), "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", mp4],
+                       input=b"".join(f.tobytes() for f in frames), check=True)
+        written.append(mp4)
+    return written
+
+
+def plot_comparison(metrics: dict[tuple[str, str], Metrics], *, title: str) -> Figure:
+    """Every tracker on every reference (``metrics`` by (reference, tracker)): grouped bars of
+    the RMS and the largest position error, the final error and the saturated fraction."""
+    references = list(dict.fromkeys(r for r, _ in metrics))
+    trackers = list(dict.fromkeys(t for _, t in metrics))
+    figure = Figure(figsize=(12, 7), layout="constrained")
+    axes = figure.subplots(2, 2, sharex=True)
+    panels = [(axes[0, 0], "rms_position_error", "RMS position error [m]", True),
+              (axes[0, 1], "max_position_error", "largest position error [m]", True),
+              (axes[1, 0], "final_position_error", "final position error [m]", True),
+              (axes[1, 1], "saturated_fraction", "periods saturated (fraction)", False)]
+    width = 0.8 / len(trackers)
+    x = np.arange(len(references))
+    for ax, name, label, log in panels:
+        for k, tracker in enumerate(trackers):
+            values = [getattr(metrics[(r, tracker)], name) for r in references]
+            ax.bar(x + (k - (len(trackers) - 1) / 2) * width, values, width, label=tracker, color=f"C{k}")
+        if log:
+            ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, axis="y")
+    for ax in axes[1]:
+        ax.set_xticks(x, references, rotation=20, ha="right")
+    axes[0, 0].legend(fontsize=8, ncols=len(trackers), loc="lower left", bbox_to_anchor=(0.0, 1.02))
+    figure.suptitle(title)
+    return figure
 
 
 def plot_sweep(result: SweepResult) -> Figure:
