@@ -219,7 +219,7 @@ def test_the_cli_refuses_an_empty_out_and_says_when_it_replaces_files(tmp_path, 
     assert main(["run", scenario, "--out", example]) == 0
     capsys.readouterr()
     assert main(["run", scenario, "--out", example]) == 0
-    assert f"replacing run.png, metrics.json of an earlier run in {example}" in capsys.readouterr().err
+    assert f"replacing run.png, run.csv, metrics.json of an earlier run in {example}" in capsys.readouterr().err
 
 
 def test_a_time_a_rounding_past_the_end_samples_the_end():

@@ -102,7 +102,7 @@ def test_bad_map_files_say_what_is_wrong(tmp_path):
     (tmp_path / "g.pgm").write_bytes(b"P5\n12 10\n255\n" + bytes(10))
     good = "image: g.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
     for extra, message in [
-        ("", r"g.yaml: image 'g.pgm' cannot be read \(image file is truncated"),
+        ("", r"g.yaml: image 'g.pgm' cannot be read \(failed to fill whole buffer\)$"),
         ("occupied_thresh: high\n", r"g.yaml: occupied_thresh='high' must be a number in \[0, 1\]$"),
         ("negate: maybe\n", r"g.yaml: negate='maybe' must be 0 or 1$"),
     ]:
@@ -110,7 +110,7 @@ def test_bad_map_files_say_what_is_wrong(tmp_path):
         with pytest.raises(nh.InvalidInputError, match=message):
             load_map(tmp_path / "g.yaml")
     (tmp_path / "o.yaml").write_text("image: g.pgm\nresolution: 0.05\norigin: [true, 0, 0]\n")
-    with pytest.raises(nh.InvalidInputError, match=r"o.yaml: origin=\[True, 0, 0\] must be \[x, y, yaw\]$"):
+    with pytest.raises(nh.InvalidInputError, match=r"o.yaml: origin=\[true, 0, 0\] must be \[x, y, yaw\]$"):
         load_map(tmp_path / "o.yaml")
     (tmp_path / "n.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes([254, 0, 254, 254]))
     (tmp_path / "n.yaml").write_text("image: n.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n")

@@ -1,5 +1,6 @@
 """Typed stubs of the native module (checked against it by tests/test_stubs.py)."""
 
+import os
 from typing import Any
 
 import numpy as np
@@ -206,16 +207,6 @@ def figure_eight(cx: float, cy: float, *, size: float, period: float, laps: int)
 
 class OccupancyGrid:
     def __init__(self, cells: NDArray[np.uint8], *, resolution: float, origin: list[float]) -> None: ...
-    @staticmethod
-    def from_image(
-        image: NDArray[np.uint8],
-        *,
-        resolution: float,
-        origin: list[float],
-        occupied_thresh: float,
-        free_thresh: float,
-        negate: bool,
-    ) -> OccupancyGrid: ...
     @property
     def resolution(self) -> float: ...
     @property
@@ -227,6 +218,7 @@ class OccupancyGrid:
     def centre_of(self, column: int, row: int) -> list[float]: ...
     def astar(self, start: list[float], goal: list[float]) -> tuple[NDArray[np.float64], float, int]: ...
 
+def load_map(path: str | os.PathLike[str]) -> OccupancyGrid: ...
 def astar_cells(
     free: NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
 ) -> tuple[NDArray[np.uint64], float, int, int] | None: ...

@@ -26,6 +26,7 @@ pub fn to_py(error: nonholo::Error) -> PyErr {
             }
         }),
         nonholo::Error::Infeasible(_) => InfeasibleError::new_err(message),
+        nonholo::Error::File(_) => InvalidInputError::new_err(message),
     }
 }
 

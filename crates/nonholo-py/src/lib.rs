@@ -59,6 +59,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(control::track_then_park, m)?,
         wrap_pyfunction!(sim::simulate, m)?,
         wrap_pyfunction!(sim::simulate_many, m)?,
+        wrap_pyfunction!(maps::load_map, m)?,
         wrap_pyfunction!(maps::astar_cells, m)?,
         wrap_pyfunction!(maps::astar_cells_many, m)?,
     ] {

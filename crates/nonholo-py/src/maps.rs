@@ -1,7 +1,7 @@
 //! Occupancy grids and A* on them.
 
 use nonholo::error::{coordinate, magnitude};
-use nonholo::plan::{Occupancy, Thresholds};
+use nonholo::plan::Occupancy;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -39,34 +39,6 @@ impl OccupancyGrid {
         }
         let grid = nonholo::plan::OccupancyGrid::new(width, height, resolution, pose(origin, "origin")?, values)
             .map_err(to_py)?;
-        Ok(OccupancyGrid { inner: grid })
-    }
-
-    /// From an image (height, width, channels) u8 with the top row first, as map_server reads it.
-    #[staticmethod]
-    #[pyo3(signature = (image, *, resolution, origin, occupied_thresh, free_thresh, negate))]
-    fn from_image(
-        image: numpy::PyReadonlyArray3<'_, u8>,
-        resolution: f64,
-        origin: Vec<f64>,
-        occupied_thresh: f64,
-        free_thresh: f64,
-        negate: bool,
-    ) -> PyResult<Self> {
-        let array = image.as_array();
-        let (height, width, channels) = array.dim();
-        let pixels: Vec<u8> = array.iter().copied().collect();
-        let thresholds = Thresholds { occupied: occupied_thresh, free: free_thresh, negate };
-        let grid = nonholo::plan::OccupancyGrid::from_image(
-            &pixels,
-            width,
-            height,
-            channels,
-            resolution,
-            pose(origin, "origin")?,
-            thresholds,
-        )
-        .map_err(to_py)?;
         Ok(OccupancyGrid { inner: grid })
     }
 
@@ -136,6 +108,12 @@ impl OccupancyGrid {
 /// A* on a boolean grid (height, width) of free cells, between (column, row) cells: (cells
 /// (n, 2) as (column, row), cost in cells, jump points expanded, cells labelled with their move
 /// count to the goal), or None when unreachable.
+/// The grid of a map_server YAML file and its image (the core's loader).
+#[pyfunction]
+pub fn load_map(py: Python<'_>, path: std::path::PathBuf) -> PyResult<OccupancyGrid> {
+    Ok(OccupancyGrid { inner: py.detach(|| nonholo::plan::load_map(&path)).map_err(to_py)? })
+}
+
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 pub fn astar_cells<'py>(

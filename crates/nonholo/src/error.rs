@@ -2,7 +2,8 @@
 //!
 //! Bad input is [`Error::InvalidInput`]: the message names the parameter, its value and what
 //! is allowed (`v_max=-1.0 must be > 0 [m/s]`). A well-posed problem without an answer is
-//! [`Error::Infeasible`], with the reason.
+//! [`Error::Infeasible`], with the reason. A file that is not what it should be is
+//! [`Error::File`], naming the file and the field.
 
 use std::ops::{Bound, RangeBounds};
 
@@ -22,6 +23,10 @@ pub enum Error {
     /// The input is valid but the problem has no answer (a bound that cannot be met, ...).
     #[error("{0}")]
     Infeasible(String),
+    /// A file that cannot be read as what it should be (a map_server YAML and its image):
+    /// the message names the file and what is wrong with it.
+    #[error("{0}")]
+    File(String),
 }
 
 /// Result of the core.
