@@ -85,7 +85,10 @@ pub fn simulate_many<'py>(
     stop_at_goal: Option<Vec<f64>>,
     trajectories: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let options = run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?;
+    let options = ClosedLoopOptions {
+        record: trajectories,
+        ..run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?
+    };
     let initials = initials.as_array();
     let n = controllers.len();
     if initials.shape() != [n, 4] || seeds.len() != n {
@@ -164,6 +167,7 @@ fn run_options(
         delay: count("delay", delay)?,
         seed,
         stop_at_goal: stop_at_goal.map(|s| fixed("stop_at_goal", s, "[position, heading]")).transpose()?,
+        record: true,
     })
 }
 

@@ -480,3 +480,62 @@ fn every_tracker_corrects_an_offset_start() {
         }
     }
 }
+
+/// A run's metrics are the same whether it keeps its record or not, and equal those written
+/// out here from the record: RMS and largest errors, effort, saturation, the final errors and
+/// the time from which the robot stays within the goal tolerance (scanned backwards).
+#[test]
+fn metrics_without_the_record_equal_those_computed_from_it() {
+    let reference = lecture();
+    let end = reference.sample(reference.duration());
+    let goal = Pose::new(end.x, end.y, end.theta);
+    let mut rng = StdRng::seed_from_u64(9);
+    for case in 0..12 {
+        let s0 = reference.sample(0.0);
+        let initial = [s0.x + rng.random_range(-0.3..0.3), s0.y + rng.random_range(-0.3..0.3), s0.theta, 0.3];
+        let options = ClosedLoopOptions {
+            period: 0.02,
+            duration: reference.duration() + 10.0,
+            noise: Noise { input: [0.05, 0.1], measurement: [0.005; 4] },
+            seed: case,
+            stop_at_goal: (case % 2 == 0).then_some([0.03, 0.05]),
+            ..Default::default()
+        };
+        let robot = Robot::default();
+        let tracker = || {
+            let flatness = FlatnessTracker::new(reference.clone(), FlatnessGains::default(), robot).unwrap();
+            let park = PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap();
+            TrackThenPark::new(Box::new(flatness), park, reference.duration(), 0.5, 0.0, [0.03, 0.05]).unwrap()
+        };
+        let full = closed_loop(&mut tracker(), initial, Some(reference.as_ref()), Some(goal), &options).unwrap();
+        let bare = closed_loop(
+            &mut tracker(),
+            initial,
+            Some(reference.as_ref()),
+            Some(goal),
+            &ClosedLoopOptions { record: false, ..options },
+        )
+        .unwrap();
+        assert!(bare.steps.is_empty() && bare.tracked.is_empty());
+        let (m, b) = (full.metrics, bare.metrics);
+        assert_eq!(format!("{m:?}"), format!("{b:?}"), "case {case}"); // NaN equals NaN as text
+        let n = full.steps.len() as f64;
+        let rms = (full.tracked.iter().map(|(_, [e, _])| e * e).sum::<f64>() / n).sqrt();
+        let largest = full.tracked.iter().map(|(_, [e, _])| *e).fold(0.0, f64::max);
+        let effort: f64 = full.steps.iter().map(|s| (s.applied[0].powi(2) + s.applied[1].powi(2)) * 0.02).sum();
+        let saturated = full.steps.iter().filter(|s| s.saturated).count() as f64 / n;
+        assert_eq!((m.rms_position_error, m.max_position_error), (rms, largest));
+        assert!((m.control_effort - effort).abs() <= 1e-12 * effort && m.saturated_fraction == saturated);
+        let tolerance = options.stop_at_goal.unwrap_or([0.05, 0.05]);
+        let within = |s: &nonholo::sim::Step| {
+            let (dx, dy) = (s.state[0] - goal.x, s.state[1] - goal.y);
+            dx.hypot(dy) <= tolerance[0] && wrap_angle(s.state[2] - goal.theta).abs() <= tolerance[1]
+        };
+        let expected = match full.steps.iter().rposition(|s| !within(s)) {
+            None => 0.0,
+            Some(i) if i + 1 < full.steps.len() => full.steps[i + 1].t,
+            Some(_) => f64::NAN,
+        };
+        assert!(m.time_to_goal == expected || (m.time_to_goal.is_nan() && expected.is_nan()), "case {case}");
+    }
+}

@@ -152,7 +152,7 @@ proptest! {
                                                noise in prop::array::uniform2(wild()), delay in 0usize..5, seed in any::<u64>()) {
         let reference = lecture();
         let mut tracker = KanayamaTracker::new(reference.clone(), KanayamaGains::default(), Robot::default()).unwrap();
-        let options = ClosedLoopOptions { period, duration, noise: Noise { input: noise, ..Noise::default() }, delay, seed, stop_at_goal: None };
+        let options = ClosedLoopOptions { period, duration, noise: Noise { input: noise, ..Noise::default() }, delay, seed, stop_at_goal: None, record: true };
         if let Ok(run) = closed_loop(&mut tracker, [0.0, 0.0, -PI / 2.0, 0.5], Some(reference.as_ref()), None, &options) {
             prop_assert!(run.steps.iter().all(|s| finite(&s.state) && finite(&s.command)));
         }

@@ -69,6 +69,8 @@ pub struct ClosedLoopOptions {
     /// Stop once within (position \[m\], heading \[rad\]) of the goal with the limited command
     /// at rest (below [`AT_REST`]), if set.
     pub stop_at_goal: Option<[f64; 2]>,
+    /// Keep the record of every period (else only the metrics, which are the same either way).
+    pub record: bool,
 }
 
 impl Default for ClosedLoopOptions {
@@ -80,6 +82,7 @@ impl Default for ClosedLoopOptions {
             delay: 0,
             seed: 0,
             stop_at_goal: None,
+            record: true,
         }
     }
 }
@@ -165,7 +168,7 @@ fn validate(options: &ClosedLoopOptions) -> Result<usize> {
 
 /// Runs `controller` in closed loop on its robot from `initial` `[x, y, θ, V]`, through the
 /// [`Plant`]; errors are measured against `reference` (if any) and the final pose against
-/// `goal` (if any).
+/// `goal` (if any). Without `options.record` the run keeps no record, only its metrics.
 pub fn closed_loop(
     controller: &mut dyn Controller,
     initial: ExtendedState,
@@ -177,7 +180,9 @@ pub fn closed_loop(
     crate::error::finite_each("initial", &initial)?;
     let mut plant =
         Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
-    let mut record = Vec::with_capacity(steps + 1);
+    let capacity = if options.record { steps + 1 } else { 0 };
+    let (mut record, mut tracked) = (Vec::with_capacity(capacity), Vec::with_capacity(capacity));
+    let mut tally = Tally::new(goal, options);
     let mut state = initial;
     let mut stopped = false;
     controller.reset();
@@ -194,7 +199,16 @@ pub fn closed_loop(
         }
         let Actuation { limited, applied, saturated, .. } = plant.actuate(command);
         let mode = controller.mode();
-        record.push(Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode });
+        let step = Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode };
+        let errors = reference.map(|reference| {
+            let r = reference_at(reference, t);
+            (r, tracking_errors(&state, &r))
+        });
+        tally.add(&step, errors.map(|(_, e)| e));
+        if options.record {
+            record.push(step);
+            tracked.extend(errors);
+        }
         if let (Some(goal), Some([tol_p, tol_h])) = (goal, options.stop_at_goal) {
             let [p, h] = pose_of_state(&state).error_to(&goal);
             if p <= tol_p && h <= tol_h && limited.iter().all(|c| c.abs() < AT_REST) {
@@ -208,55 +222,80 @@ pub fn closed_loop(
         // The last period is shortened so that the run ends at `duration`.
         state = advance(&state, applied, options.period.min(options.duration - t));
     }
-    let tracked: Vec<(Sample, [f64; 2])> = match reference {
-        Some(reference) => record
-            .iter()
-            .map(|s| {
-                let r = reference_at(reference, s.t);
-                (r, tracking_errors(&s.state, &r))
-            })
-            .collect(),
-        None => Vec::new(),
-    };
-    let metrics = Metrics { solver_failures: controller.failures(), ..metrics(&record, &tracked, goal, options) };
+    let metrics = Metrics { solver_failures: controller.failures(), ..tally.metrics() };
     Ok(ClosedLoop { steps: record, tracked, metrics, stopped_at_goal: stopped })
+}
+
+/// The metrics of a run, summed period by period (in order, so that they do not depend on
+/// whether the run keeps its record).
+struct Tally {
+    goal: Option<Pose>,
+    tolerance: [f64; 2],
+    period: f64,
+    periods: usize,
+    squared: [f64; 2],
+    largest: [f64; 2],
+    effort: f64,
+    saturated: usize,
+    last: ExtendedState,
+    /// The time from which every period so far was within the goal tolerance.
+    within_since: Option<f64>,
+}
+
+impl Tally {
+    fn new(goal: Option<Pose>, options: &ClosedLoopOptions) -> Self {
+        Tally {
+            goal,
+            tolerance: options.stop_at_goal.unwrap_or([0.05, 0.05]),
+            period: options.period,
+            periods: 0,
+            squared: [0.0; 2],
+            largest: [0.0; 2],
+            effort: 0.0,
+            saturated: 0,
+            last: [0.0; 4],
+            within_since: None,
+        }
+    }
+
+    fn add(&mut self, step: &Step, errors: Option<[f64; 2]>) {
+        self.periods += 1;
+        if let Some([e, h]) = errors {
+            self.squared = [self.squared[0] + e * e, self.squared[1] + h * h];
+            self.largest = [self.largest[0].max(e), self.largest[1].max(h)];
+        }
+        self.effort += (step.applied[0].powi(2) + step.applied[1].powi(2)) * self.period;
+        self.saturated += usize::from(step.saturated);
+        self.last = step.state;
+        if let Some(goal) = self.goal {
+            let [p, h] = pose_of_state(&step.state).error_to(&goal);
+            let within = p <= self.tolerance[0] && h <= self.tolerance[1];
+            self.within_since = if within { self.within_since.or(Some(step.t)) } else { None };
+        }
+    }
+
+    fn metrics(&self) -> Metrics {
+        let n = self.periods as f64;
+        let mut m = Metrics {
+            rms_position_error: (self.squared[0] / n).sqrt(),
+            rms_heading_error: (self.squared[1] / n).sqrt(),
+            max_position_error: self.largest[0],
+            max_heading_error: self.largest[1],
+            time_to_goal: f64::NAN,
+            control_effort: self.effort,
+            saturated_fraction: self.saturated as f64 / n,
+            ..Metrics::default()
+        };
+        if let Some(goal) = self.goal {
+            [m.final_position_error, m.final_heading_error] = pose_of_state(&self.last).error_to(&goal);
+            m.time_to_goal = self.within_since.unwrap_or(f64::NAN);
+        }
+        m
+    }
 }
 
 /// The distance \[m\] and the |wrapped heading difference| \[rad\] from a state to a reference
 /// sample.
 pub fn tracking_errors(state: &ExtendedState, reference: &Sample) -> [f64; 2] {
     pose_of_state(state).error_to(&pose_of(reference))
-}
-
-fn metrics(steps: &[Step], tracked: &[(Sample, [f64; 2])], goal: Option<Pose>, options: &ClosedLoopOptions) -> Metrics {
-    let mut m = Metrics { time_to_goal: f64::NAN, ..Metrics::default() };
-    let n = steps.len() as f64;
-    if !tracked.is_empty() {
-        let (mut sum_p, mut sum_h) = (0.0, 0.0);
-        for &(_, [e, h]) in tracked {
-            sum_p += e * e;
-            sum_h += h * h;
-            m.max_position_error = m.max_position_error.max(e);
-            m.max_heading_error = m.max_heading_error.max(h);
-        }
-        m.rms_position_error = (sum_p / n).sqrt();
-        m.rms_heading_error = (sum_h / n).sqrt();
-    }
-    if let (Some(goal), Some(last)) = (goal, steps.last()) {
-        [m.final_position_error, m.final_heading_error] = pose_of_state(&last.state).error_to(&goal);
-        let [tol_p, tol_h] = options.stop_at_goal.unwrap_or([0.05, 0.05]);
-        let within = |s: &Step| {
-            let [p, h] = pose_of_state(&s.state).error_to(&goal);
-            p <= tol_p && h <= tol_h
-        };
-        let outside_after = steps.iter().rposition(|s| !within(s));
-        m.time_to_goal = match outside_after {
-            None => 0.0,
-            Some(i) if i + 1 < steps.len() => steps[i + 1].t,
-            Some(_) => f64::NAN,
-        };
-    }
-    m.control_effort = steps.iter().map(|s| (s.applied[0].powi(2) + s.applied[1].powi(2)) * options.period).sum();
-    m.saturated_fraction = steps.iter().filter(|s| s.saturated).count() as f64 / n;
-    m
 }
