@@ -44,7 +44,7 @@ def lecture():
 
 
 def test_the_run_figure():
-    check("run.png", plot_navigation(navigate(default_scenario())), 2, ["command"])
+    check("run.png", plot_navigation(navigate(default_scenario())), 3, ["command", "tracking error"])
 
 
 def test_the_demo_figures(lecture):

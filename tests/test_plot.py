@@ -32,12 +32,13 @@ def test_the_navigation_figure_has_one_legend_entry_for_all_replans():
     result = navigate(default_scenario())
     assert len(result.plans) >= 2
     fig = plot_navigation(result)
-    map_axes, command_axes = fig.axes
+    map_axes, command_axes, error_axes = fig.axes
     labels = [t.get_text() for t in map_axes.get_legend().get_texts()]
     assert labels.count("plan at t = 0") == 1 and labels.count(f"replans ({len(result.plans) - 1})") == 1
     assert not any(label.startswith("plan 1") for label in labels)
     assert "\n" in map_axes.get_title(), "the title is on two lines, not cut off"
-    assert {t.get_text() for t in command_axes.get_legend().get_texts()} == {"V [m/s]", "ω [rad/s]"}
+    assert {t.get_text() for t in command_axes.get_legend().get_texts()} == {"V [m/s]", "ω [rad/s]", "tracking error [cm]"}
+    assert error_axes.get_ylabel().startswith("tracking error [cm]")
 
 
 def test_a_straight_run_is_not_drawn_as_a_strip():

@@ -147,7 +147,8 @@ def _draw_map(ax: Axes, grid: Map, inflation: float = 0.0) -> None:
 def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figure:
     """The map with its inflation shaded, the driven path with the robot's footprint every
     ``footprint_every`` [s], each plan above it (the first solid, the replans dashed), the
-    obstacles that appeared and the goal; under it V, ω and the mode over time."""
+    obstacles that appeared and the goal; under it V and ω against their bounds, and the
+    tracking error (where a reference is tracked) over time."""
     from matplotlib.patches import Circle
 
     s = result.scenario
@@ -191,10 +192,18 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     for plan in result.plans[1:]:
         ax_u.axvline(plan.t, color="tab:purple", lw=0.6, ls="--")
     ax_u.set(xlabel="t [s]", ylabel="command within the robot")
+    error = np.hypot(result.states[:, 0] - result.reference[:, 0], result.states[:, 1] - result.reference[:, 1])
+    ax_e = ax_u.twinx()
+    ax_e.plot(result.t, 100 * error, color="tab:red", lw=0.9, label="tracking error [cm]")
+    ax_e.set_ylabel("tracking error [cm] (while tracking)", color="tab:red")
+    ax_e.set_ylim(bottom=0)
     if result.t[-1] > result.t[0]:
         ax_u.set_xlim(result.t[0], result.t[-1])
     ax_u.grid(alpha=0.3)
-    ax_u.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0)
+    lines = ax_u.get_legend_handles_labels()
+    more = ax_e.get_legend_handles_labels()
+    ax_u.legend(lines[0] + more[0], lines[1] + more[1], loc="upper left", bbox_to_anchor=(1.06, 1.0), fontsize="small",
+                borderaxespad=0)
     return fig
 
 
