@@ -95,7 +95,9 @@ def main() -> None:
         measure_ours(*args.child)
         return
     lines = [
-        f"Batch closed loop, Kanayama's law on the plant, {STEPS} periods, metrics only; median wall time per "
+        "## Batch closed loop against numpy",
+        "",
+        f"Kanayama's law on the plant, {STEPS} periods, metrics only; median wall time per "
         f"robot-step ({machine()}). numpy: the same law, saturation, noise and exact step, vectorized over the "
         "robots. `python benches/batch.py`",
         "",
