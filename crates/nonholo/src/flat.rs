@@ -353,6 +353,10 @@ impl Path for FlatTrajectory {
         }
     }
 
+    fn pose(&self, t: f64) -> [f64; 3] {
+        [self.z[0].eval(t), self.z[1].eval(t), self.heading(t)]
+    }
+
     /// With u = t: ds/du = V = m|q|, d²s/du² = a, dθ/du = ω = (q × q̇)/|q|², d²θ/du² = ω̇.
     fn rates(&self, t: f64) -> PathRates {
         let (m, m_rate) = self.rest_factor(t);

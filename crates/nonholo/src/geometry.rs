@@ -4,10 +4,11 @@ use std::f64::consts::PI;
 
 /// Wraps an angle to [-π, π) \[rad\]. The remainder by 2π is exact at any magnitude (a run
 /// under huge noise can turn the robot through 1e298 rad; subtracting a rounded multiple of 2π
-/// there left garbage of that size).
+/// there left garbage of that size). Within one turn the remainder is the angle itself, and
+/// the (software) remainder is not computed.
 pub fn wrap_angle(angle: f64) -> f64 {
     let turn = 2.0 * PI;
-    let r = angle % turn;
+    let r = if angle.abs() < turn { angle } else { angle % turn };
     if r >= PI {
         r - turn
     } else if r < -PI {

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use crate::error::{finite, Error, Result};
 use crate::flat::FlatTrajectory;
+use crate::geometry::Pose;
 use crate::path::{Path, PathPoint};
 use crate::timing::{PhaseProfile, TimingLaw};
 
@@ -96,6 +97,11 @@ pub trait Trajectory: Send + Sync {
     fn duration(&self) -> f64;
     /// The sample at t \[s\], t clamped to [0, duration].
     fn sample(&self, t: f64) -> Sample;
+    /// The pose of [`Trajectory::sample`] at t \[s\]; a trajectory may compute it faster.
+    fn pose(&self, t: f64) -> Pose {
+        let s = self.sample(t);
+        Pose::new(s.x, s.y, s.theta)
+    }
 
     /// The samples at `times`, each of which must be finite and in [0, duration] (to 1e-9 of
     /// the duration, or of 1 s, for rounding).
@@ -168,5 +174,10 @@ impl Trajectory for PathTrajectory {
     fn sample(&self, t: f64) -> Sample {
         let [u, rate, accel] = self.law.at_time(t);
         Sample::from_path(t.clamp(0.0, self.duration()), &self.path.point(u), rate, accel)
+    }
+
+    fn pose(&self, t: f64) -> Pose {
+        let [x, y, theta] = self.path.pose(self.law.at_time(t)[0]);
+        Pose::new(x, y, theta)
     }
 }

@@ -1,4 +1,5 @@
-//! Path derivatives against finite differences of the positions and headings.
+//! Path derivatives against finite differences of the positions and headings; a path's pose
+//! alone equals its point's.
 
 use std::f64::consts::PI;
 
@@ -13,6 +14,7 @@ fn check(path: &dyn Path, name: &str) {
     for k in 1..200 {
         let u = u0 + (u1 - u0) * k as f64 / 200.0;
         let (a, p, b) = (path.point(u - h), path.point(u), path.point(u + h));
+        assert_eq!(path.pose(u), [p.x, p.y, p.theta], "{name}: the pose alone is the point's, to the bit");
         let speed = (b.x - a.x).hypot(b.y - a.y) / (2.0 * h);
         assert!((p.ds_du - speed).abs() < 1e-6 * (1.0 + speed), "{name} ds/du at {u}");
         assert!(

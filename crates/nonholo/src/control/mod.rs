@@ -69,6 +69,11 @@ pub fn reference_at(reference: &dyn Trajectory, t: f64) -> Sample {
     Sample { t, x: s.x, y: s.y, theta: s.theta, ..Sample::default() }
 }
 
+/// The pose of the reference at t (as [`reference_at`] gives it), computed alone.
+pub fn reference_pose_at(reference: &dyn Trajectory, t: f64) -> Pose {
+    reference.pose(t.clamp(0.0, reference.duration()))
+}
+
 /// The pose of a reference sample.
 pub fn pose_of(s: &Sample) -> Pose {
     Pose::new(s.x, s.y, s.theta)

@@ -26,7 +26,7 @@ pub use planner::{AstarPlanner, Layer, Planner};
 pub use supervisor::{supervise, Failure, NavMode, Phase, Replan};
 
 use crate::control::{
-    pose_of, pose_of_state, reference_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark,
+    pose_of_state, reference_pose_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark,
 };
 use crate::error::{Error, Result};
 use crate::geometry::{wrap_angle, Pose};
@@ -427,7 +427,7 @@ impl Navigator {
             return self.fail(Failure::Controller { t: self.t, command });
         }
         let reference = match (supervise(phase), self.plans.last()) {
-            (NavMode::Track, Some(plan)) => Some(pose_of(&reference_at(plan.reference.as_ref(), local))),
+            (NavMode::Track, Some(plan)) => Some(reference_pose_at(plan.reference.as_ref(), local)),
             _ => None,
         };
         if let Some(r) = reference {

@@ -122,6 +122,13 @@ pub trait Path: Send + Sync {
         self.point(u).rates()
     }
 
+    /// The position and heading `[x, y, θ]` at u, as [`Path::point`] gives them; a path may
+    /// compute them faster than the whole point.
+    fn pose(&self, u: f64) -> [f64; 3] {
+        let p = self.point(u);
+        [p.x, p.y, p.theta]
+    }
+
     /// The derivatives at each parameter of `u`, appended to `out` (one dynamic call for all).
     fn extend_rates(&self, u: &[f64], out: &mut Vec<PathRates>) {
         out.extend(u.iter().map(|&u| self.rates(u)));

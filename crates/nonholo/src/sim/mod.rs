@@ -7,7 +7,7 @@ pub mod plant;
 pub use batch::{closed_loop_many, Run};
 pub use plant::{advance, Actuation, Noise, Plant};
 
-use crate::control::{pose_of, pose_of_state, reference_at, Controller, Mode};
+use crate::control::{pose_of, pose_of_state, reference_at, reference_pose_at, Controller, Mode};
 use crate::error::{positive, Result};
 use crate::geometry::Pose;
 use crate::model::{extended_rate, rk4_step, unicycle_rate, ExtendedState, UnicycleState};
@@ -200,14 +200,19 @@ pub fn closed_loop(
         let Actuation { limited, applied, saturated, .. } = plant.actuate(command);
         let mode = controller.mode();
         let step = Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode };
-        let errors = reference.map(|reference| {
-            let r = reference_at(reference, t);
-            (r, tracking_errors(&state, &r))
-        });
-        tally.add(&step, errors.map(|(_, e)| e));
+        // Without the record, only the reference's pose (what the errors need) is computed.
+        let errors = match reference {
+            Some(reference) if options.record => {
+                let r = reference_at(reference, t);
+                tracked.push((r, tracking_errors(&state, &r)));
+                tracked.last().map(|(_, e)| *e)
+            }
+            Some(reference) => Some(pose_of_state(&state).error_to(&reference_pose_at(reference, t))),
+            None => None,
+        };
+        tally.add(&step, errors);
         if options.record {
             record.push(step);
-            tracked.extend(errors);
         }
         if let (Some(goal), Some([tol_p, tol_h])) = (goal, options.stop_at_goal) {
             let [p, h] = pose_of_state(&state).error_to(&goal);
