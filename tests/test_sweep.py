@@ -5,7 +5,6 @@ numbers, and Ray gives the numbers of the local run."""
 import dataclasses
 import json
 import math
-import os
 import re
 import signal
 import subprocess
@@ -222,13 +221,24 @@ def test_a_table_of_another_sweep_is_not_resumed(tmp_path):
      "controller.kx is not a setting of 'flatness'"),
     ("runs = 2\n[case]\nscenario = 'missing.toml'", "scenario file 'missing.toml' does not exist"),
     ("runs = 2\n[case]\nscenario = 'default'\n[vary]\n'robot.v_max' = [0.5, -1.0]", "robot.v_max=-1"),
+    ("runs = 2\n[case]\nreference = 'lecture'\nnoise = { input = [0.1, 0.1] }\n[vary]\n'noise.input.x' = [1]",
+     "s.toml (setting 0: noise.input.x = 1): 'noise.input' is not a table, so 'noise.input.x' cannot be varied"),
+    ("runs = 2\n[case]\nreference = 'lecture'\n[vary]\noffset = [[1e300, 0, 0]]",
+     "offset=[1e+300, 0.0, 0.0] must be within ±1e+100 [m, m, rad]"),
+    ("runs = 1000000\n[case]\nreference = 'lecture'\n[vary]\ndelay = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10]",
+     "11 settings × runs=1000000 is 1.1e+07 runs; at most 1e+07"),
 ])
 def test_a_bad_sweep_is_refused_before_any_run_naming_the_field(text, message):
     with pytest.raises(nh.InvalidInputError, match=re.escape(message)):
         parse_sweep(text, source="s.toml")
 
 
-@pytest.mark.skipif(os.environ.get("NONHOLO_SKIP_RAY") == "1", reason="NONHOLO_SKIP_RAY=1")
+def test_a_value_refused_in_a_run_is_named_with_its_setting(tmp_path):
+    sweep = parse_sweep("runs = 1\n[case]\nreference = 'lecture'\n[vary]\npark_time = [1.0, 1e300]", source="s.toml")
+    with pytest.raises(nh.InvalidInputError, match=re.escape("s.toml (setting 1: park_time = 1e+300): period=0.02 must be")):
+        run_sweep(sweep, tmp_path, progress=False)
+
+
 def test_ray_gives_the_numbers_of_the_local_run(tmp_path, monkeypatch):
     monkeypatch.setenv("RAY_AUTH_MODE", "disabled")  # a local test instance; read when Ray is imported
     ray = pytest.importorskip("ray")

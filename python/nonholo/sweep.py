@@ -54,6 +54,10 @@ from nonholo.trajectory import Trajectory
 
 TRACK = {*CONTROL, "reference", "offset", "park_time", "delay"}
 """The fields of a tracking case."""
+LARGEST = 1e100
+"""The largest offset [m, rad], as the core bounds a coordinate (squared distances stay finite)."""
+MAX_RUNS = 10_000_000
+"""The most runs a sweep may ask for (settings × runs)."""
 OUTCOMES = {
     "success": "",
     "final_position_error": "m",
@@ -148,8 +152,11 @@ def tracking_case(data: dict[str, Any], *, source: str) -> TrackingCase:
     park_time = r.number(data, "park_time", "", 20.0)
     if park_time < 0:
         raise r.error(f"park_time={park_time!r} must be >= 0 [s]")
+    offset = r.vector(data, "offset", 3, "[dx, dy, dtheta]", (0.0, 0.0, 0.0))
+    if any(abs(v) > LARGEST for v in offset):
+        raise r.error(f"offset={list(offset)} must be within ±{LARGEST:g} [m, m, rad]")
     case = TrackingCase(
-        source=source, reference_name=name, offset=r.vector(data, "offset", 3, "[dx, dy, dtheta]", (0.0, 0.0, 0.0)),
+        source=source, reference_name=name, offset=offset,
         park_time=park_time, delay=delay, **control_fields(r),
     )
     case.controllers(1)  # the gains checked now, not in the first run
@@ -190,9 +197,10 @@ class Sweep:
         """The runs of setting ``index`` as a picklable task (for a process or a Ray worker)."""
         setting = self.settings()[index]
         data = copy.deepcopy(self.case)
+        source = f"{self.source} (setting {index}: {self.label(setting)})"
         for key, value in setting.items():
-            _assign(data, key, value)
-        return Task(self.kind, data, f"{self.source} (setting {index}: {self.label(setting)})", self.folder)
+            _assign(data, key, value, source)
+        return Task(self.kind, data, source, self.folder)
 
 
 @dataclass(frozen=True)
@@ -212,10 +220,15 @@ class Task:
             _scenario(self.data, self.source, self.folder, 0)
 
     def run(self, seeds: Sequence[int]) -> list[dict[str, Any]]:
-        """The outcomes (:data:`OUTCOMES`) of one run per seed."""
-        if self.kind == "track":
-            return tracking_case(self.data, source=self.source).run(seeds)
-        return [_navigation_outcome(_scenario(self.data, self.source, self.folder, seed)) for seed in seeds]
+        """The outcomes (:data:`OUTCOMES`) of one run per seed; a value the runs refuse is
+        named with its setting."""
+        try:
+            if self.kind == "track":
+                return tracking_case(self.data, source=self.source).run(seeds)
+            return [_navigation_outcome(_scenario(self.data, self.source, self.folder, seed)) for seed in seeds]
+        except InvalidInputError as error:
+            message = str(error)
+            raise InvalidInputError(message if message.startswith(self.source) else f"{self.source}: {message}") from None
 
 
 def run_task(task: Task, seeds: Sequence[int]) -> list[dict[str, Any]]:
@@ -256,10 +269,12 @@ def _navigation_outcome(scenario: Any) -> dict[str, Any]:
     )
 
 
-def _assign(data: dict[str, Any], dotted: str, value: Any) -> None:
+def _assign(data: dict[str, Any], dotted: str, value: Any, source: str) -> None:
     *tables, name = dotted.split(".")
-    for table in tables:
+    for k, table in enumerate(tables):
         data = data.setdefault(table, {})
+        if not isinstance(data, dict):
+            raise InvalidInputError(f"{source}: '{'.'.join(tables[:k + 1])}' is not a table, so '{dotted}' cannot be varied")
     data[name] = value
 
 
@@ -282,6 +297,10 @@ def parse_sweep(text: str, *, source: str = "<sweep>", folder: Path | None = Non
                           f"{', '.join(sorted(allowed - {'seed'}))} (seeds come from runs and first_seed)")
         if not isinstance(values, list) or not values:
             raise r.error(f"vary.'{key}'={values!r} must be a non-empty list of values")
+    settings = math.prod(len(v) for v in vary.values())
+    if settings * counts["runs"] > MAX_RUNS:
+        total = settings * counts["runs"]
+        raise r.error(f"{settings} settings × runs={counts['runs']} is {total:.3g} runs; at most {MAX_RUNS:g}")
     sweep = Sweep(source, case, {k: list(v) for k, v in vary.items()}, counts["runs"], counts["first_seed"], folder)
     for i in range(len(sweep.settings())):
         sweep.task(i).check()
