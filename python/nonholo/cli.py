@@ -323,8 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InvalidInputError, InfeasibleError) as error:
         print(f"nonholo {args.command}: {error}", file=sys.stderr)
         return 2
-    except OSError as error:  # an output folder or file that cannot be written
-        print(f"nonholo {args.command}: cannot write '{error.filename}': {error.strerror}", file=sys.stderr)
+    except OSError as error:  # an output folder or file that cannot be written, a closed pipe
+        what = f"cannot write '{error.filename}'" if error.filename else "cannot write its output"
+        print(f"nonholo {args.command}: {what}: {error.strerror}", file=sys.stderr)
         return 2
 
 

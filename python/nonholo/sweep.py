@@ -92,7 +92,7 @@ class TrackingCase:
 
     @property
     def reference(self) -> Trajectory:
-        return _suite_reference(self.reference_name)
+        return _suite()[self.reference_name]
 
     def controllers(self, n: int) -> list[TrackThenPark]:
         """n fresh controllers of the case (one per run)."""
@@ -134,15 +134,16 @@ class TrackingCase:
 
 
 @functools.cache
-def _suite_reference(name: str) -> Trajectory:
-    return references()[name]
+def _suite() -> dict[str, Trajectory]:
+    """The suite's references, computed once (three are time-optimal solves)."""
+    return references()
 
 
 def tracking_case(data: dict[str, Any], *, source: str) -> TrackingCase:
     """A tracking case from its table (the fields of :data:`TRACK`), each checked."""
     r = FieldReader(source, data)
     r.keys(data, TRACK, "")
-    names = tuple(references())
+    names = tuple(_suite())
     name = data.get("reference")
     if name not in names:
         raise r.error(f"reference={name!r} must be one of the suite's references: {', '.join(map(repr, names))}")
@@ -188,6 +189,10 @@ class Sweep:
 
     def settings(self) -> list[dict[str, Any]]:
         """Each combination of the varied values, in order (the last field varies fastest)."""
+        return self._settings
+
+    @functools.cached_property
+    def _settings(self) -> list[dict[str, Any]]:
         return [dict(zip(self.vary, values, strict=True)) for values in itertools.product(*self.vary.values())]
 
     def label(self, setting: dict[str, Any]) -> str:
