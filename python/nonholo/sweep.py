@@ -40,6 +40,7 @@ from nonholo.scenario import (
     DEFAULT_SCENARIO,
     TOP,
     FieldReader,
+    Scenario,
     control_fields,
     default_scenario_text,
     read_text,
@@ -241,7 +242,7 @@ def run_task(task: Task, seeds: Sequence[int]) -> list[dict[str, Any]]:
     return task.run(seeds)
 
 
-def _scenario(data: dict[str, Any], source: str, folder: Path | None, seed: int) -> Any:
+def _scenario(data: dict[str, Any], source: str, folder: Path | None, seed: int) -> Scenario:
     """The navigation case's scenario with ``seed``: its file, overridden by the case's fields."""
     data = dict(data)
     name = data.pop("scenario")
@@ -263,7 +264,7 @@ def _scenario(data: dict[str, Any], source: str, folder: Path | None, seed: int)
     return scenario_from_data(base, source=base_source, folder=base_folder)
 
 
-def _navigation_outcome(scenario: Any) -> dict[str, Any]:
+def _navigation_outcome(scenario: Scenario) -> dict[str, Any]:
     result = navigate(scenario)
     m = result.metrics()
     success = result.status == "done"
