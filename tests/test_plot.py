@@ -1,12 +1,15 @@
 """Figures draw what happened: a rotated map origin is drawn rotated, the inflation shaded, one
 legend entry for the replans."""
 
+import os
+
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from nonholo import _core
 from nonholo.maps import Map
 from nonholo.plot import _draw_map
+from PIL import Image
 
 
 def test_a_rotated_origin_is_drawn_rotated_and_the_inflation_shaded():
@@ -84,3 +87,28 @@ def test_the_animation_draws_obstacles_from_when_they_appear_plans_and_a_steady_
     assert written[0] == str(tmp_path / "run.gif")
     with Image.open(tmp_path / "run.gif") as gif:
         assert gif.n_frames == len(frames) and gif.size == frames[0].shape[1::-1]
+
+
+def test_the_animation_is_also_an_mp4_where_ffmpeg_is_installed(tmp_path, monkeypatch):
+    """With an ffmpeg on the PATH (here the static one of imageio-ffmpeg), the frames are also an
+    H.264 MP4 of the same number of frames and size."""
+    import subprocess
+
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    from nonholo.nav import navigate
+    from nonholo.plot import animate_navigation
+    from nonholo.scenario import default_scenario
+
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "ffmpeg").symlink_to(imageio_ffmpeg.get_ffmpeg_exe())
+    monkeypatch.setenv("PATH", f"{bin_dir}:{os.environ['PATH']}")
+    result = navigate(default_scenario())
+    gif, mp4 = animate_navigation(result, str(tmp_path / "run.gif"))
+    assert mp4 == str(tmp_path / "run.mp4")
+    probe = subprocess.run([str(bin_dir / "ffmpeg"), "-i", mp4, "-map", "0:v", "-c", "copy", "-f", "null", "-"],
+                           capture_output=True, text=True)
+    frames = int(probe.stderr.rsplit("frame=", 1)[1].split()[0])
+    with Image.open(gif) as animation:
+        assert frames == animation.n_frames
+    assert "h264" in probe.stderr and "800x550" in probe.stderr
