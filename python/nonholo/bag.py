@@ -32,8 +32,6 @@ from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 
-FRAMES = ("map", "odom", "base_link")
-
 
 def _ros() -> tuple[Any, Any, Any]:
     try:
@@ -199,4 +197,4 @@ def write_bag(result: NavResult | SimResult, path: str | Path, *, overwrite: boo
     return next(path.glob("*.mcap"))
 
 
-__all__ = ["FRAMES", "write_bag"]
+__all__ = ["write_bag"]
