@@ -56,6 +56,9 @@ def test_a_navigation_run_reads_back_equal_from_csv_and_parquet(navigation, tmp_
     errors = np.hypot(navigation.states[tracking, 0] - navigation.reference[tracking, 0],
                       navigation.states[tracking, 1] - navigation.reference[tracking, 1])
     assert np.array_equal(table["position_error"][tracking], errors)
+    heading = np.abs(np.angle(np.exp(1j * (navigation.states[tracking, 2] - navigation.reference[tracking, 2]))))
+    assert np.allclose(table["heading_error"][tracking], heading, atol=1e-12)
+    assert np.all(np.isnan(table["heading_error"][~tracking]))
     assert math.sqrt(np.mean(errors**2)) == pytest.approx(navigation.metrics()["rms_tracking_error"], rel=1e-12)
     assert np.mean(navigation.saturated) == pytest.approx(navigation.metrics()["saturated_fraction"], rel=1e-12)
     pq = pytest.importorskip("pyarrow.parquet")

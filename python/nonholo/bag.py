@@ -160,8 +160,7 @@ def _navigation_messages(m: _Messages, result: NavResult) -> Iterator[Message]:
             yield "/obstacles", "visualization_msgs/msg/MarkerArray", t, m.make("visualization_msgs/msg/MarkerArray",
                                                                                 markers=markers)
     for plan in result.plans:
-        reference = plan.reference
-        samples = reference.sample(np.linspace(0.0, reference.duration, max(2, math.ceil(reference.length / 0.05))))
+        samples = plan.samples()
         poses = [m.make("geometry_msgs/msg/PoseStamped", header=m.header(plan.t, "map"), pose=m.pose(x, y, theta))
                  for x, y, theta in zip(samples.x.tolist(), samples.y.tolist(), samples.theta.tolist(), strict=True)]
         yield "/plan", "nav_msgs/msg/Path", plan.t, m.make("nav_msgs/msg/Path", header=m.header(plan.t, "map"),

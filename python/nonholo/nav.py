@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -14,7 +15,7 @@ from nonholo.errors import InvalidInputError
 from nonholo.maps import Map
 from nonholo.scenario import Scenario, scenario_error, tracker_spec
 from nonholo.tables import Columns, Tabular, input_columns, state_columns
-from nonholo.trajectory import Trajectory
+from nonholo.trajectory import Trajectory, TrajectorySample
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,12 @@ class Plan:
     """The A* path, (n, 2) cell centres [m]."""
     reference: Trajectory
     """The reference on the smooth path, timed as the scenario says (its time starts at ``t``)."""
+
+    def samples(self, spacing: float = 0.05) -> TrajectorySample:
+        """The reference sampled about every ``spacing`` [m] along it (to draw or publish it)."""
+        reference = self.reference
+        count = max(2, math.ceil(reference.length / spacing))
+        return reference.sample(np.linspace(0.0, reference.duration, count))
 
 
 UNITS = {
@@ -61,6 +68,9 @@ class NavResult(Tabular):
     reference: NDArray[np.float64]
     """The reference pose tracked (n, 3): x [m], y [m], θ [rad]; NaN in the periods without one
     (planning, turning in place, parking)."""
+    errors: NDArray[np.float64]
+    """(n, 2): distance [m] and |heading difference| [rad] of the true state to the reference
+    tracked; NaN where none is."""
     saturated: NDArray[np.bool_]
     """Whether a limit of the robot changed the command, (n,)."""
     plans: tuple[Plan, ...]
@@ -76,13 +86,13 @@ class NavResult(Tabular):
     def columns(self) -> Columns:
         """The run as a table: t; the true state x, y, theta, v; estimate_*; command_v,
         command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta and
-        position_error (NaN where no reference is tracked); saturated, mode."""
+        position_error and heading_error (NaN where no reference is tracked); saturated, mode."""
         r = self.reference
-        error = np.hypot(self.states[:, 0] - r[:, 0], self.states[:, 1] - r[:, 1])
         return {"t": ("s", self.t), **state_columns("", self.states), **state_columns("estimate_", self.estimates),
                 **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
                 **input_columns("applied_", self.applied), "reference_x": ("m", r[:, 0]), "reference_y": ("m", r[:, 1]),
-                "reference_theta": ("rad", r[:, 2]), "position_error": ("m", error), "saturated": ("", self.saturated),
+                "reference_theta": ("rad", r[:, 2]), "position_error": ("m", self.errors[:, 0]),
+                "heading_error": ("rad", self.errors[:, 1]), "saturated": ("", self.saturated),
                 "mode": ("", self.modes)}
 
     def metrics(self) -> dict[str, float | int | str | None]:
@@ -141,6 +151,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         applied=record["applied"],
         modes=tuple(record["modes"]),
         reference=record["reference"],
+        errors=record["errors"],
         saturated=np.asarray(record["saturated"], dtype=bool),
         plans=plans,
         final_map=Map(grid=navigator.map(), source=s.map.source),

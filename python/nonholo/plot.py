@@ -192,9 +192,8 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     for plan in result.plans[1:]:
         ax_u.axvline(plan.t, color="tab:purple", lw=0.6, ls="--")
     ax_u.set(xlabel="t [s]", ylabel="command within the robot")
-    error = np.hypot(result.states[:, 0] - result.reference[:, 0], result.states[:, 1] - result.reference[:, 1])
     ax_e = ax_u.twinx()
-    ax_e.plot(result.t, 100 * error, color="tab:red", lw=0.9, label="tracking error [cm]")
+    ax_e.plot(result.t, 100 * result.errors[:, 0], color="tab:red", lw=0.9, label="tracking error [cm]")
     ax_e.set_ylabel("tracking error [cm] (while tracking)", color="tab:red")
     ax_e.set_ylim(bottom=0)
     if result.t[-1] > result.t[0]:

@@ -104,6 +104,19 @@ class FieldReader:
         except InvalidInputError as error:
             raise self.error(str(error)) from None
 
+    def integer(self, table: dict[str, Any], name: str, where: str, default: int | None, minimum: int,
+                unit: str = "") -> int:
+        """An integer field of at least ``minimum`` (a bool is not one)."""
+        allowed = f"an integer >= {minimum}{f' [{unit}]' if unit else ''}"
+        if name not in table:
+            if default is None:
+                raise self.error(f"missing field '{where}{name}' ({allowed})")
+            return default
+        value = table[name]
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.error(f"{where}{name}={value!r} must be {allowed}")
+        return value
+
     def vector(self, table: dict[str, Any], name: str, size: int, layout: str, default: tuple | None = None) -> tuple:
         if name not in table:
             if default is None:
@@ -184,9 +197,7 @@ def control_fields(r: FieldReader) -> dict[str, Any]:
     r.keys(park_table, set(PARK), "park")
     noise = r.table("noise")
     r.keys(noise, {"input", "measurement"}, "noise")
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise r.error(f"seed={seed!r} must be an integer >= 0")
+    seed = r.integer(data, "seed", "", 0, 0)
     return dict(
         robot=_robot(r),
         controller=kind,

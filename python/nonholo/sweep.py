@@ -148,9 +148,7 @@ def tracking_case(data: dict[str, Any], *, source: str) -> TrackingCase:
     name = data.get("reference")
     if name not in names:
         raise r.error(f"reference={name!r} must be one of the suite's references: {', '.join(map(repr, names))}")
-    delay = data.get("delay", 0)
-    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
-        raise r.error(f"delay={delay!r} must be an integer >= 0 [periods]")
+    delay = r.integer(data, "delay", "", 0, 0, "periods")
     park_time = r.number(data, "park_time", "", 20.0)
     if park_time < 0:
         raise r.error(f"park_time={park_time!r} must be >= 0 [s]")
@@ -289,12 +287,7 @@ def parse_sweep(text: str, *, source: str = "<sweep>", folder: Path | None = Non
     data = read_toml(text, source)
     r = FieldReader(source, data)
     r.keys(data, {"runs", "first_seed", "case", "vary"}, "")
-    counts = {}
-    for name, default in (("runs", None), ("first_seed", 0)):
-        value = data.get(name, default)
-        if isinstance(value, bool) or not isinstance(value, int) or value < (1 if name == "runs" else 0):
-            raise r.error(f"{name}={value!r} must be an integer >= {1 if name == 'runs' else 0}")
-        counts[name] = value
+    counts = {"runs": r.integer(data, "runs", "", None, 1), "first_seed": r.integer(data, "first_seed", "", 0, 0)}
     case, vary = r.table("case"), r.table("vary")
     allowed = TOP | {"scenario"} if "scenario" in case else TRACK
     for key, values in vary.items():

@@ -127,12 +127,8 @@ def parse_tuning(text: str, *, source: str = "<tuning>") -> Tuning:
     if not isinstance(offsets, list) or not offsets:
         raise r.error(f"tune.offsets={offsets!r} must be a non-empty list of [dx, dy, dtheta]")
     parsed = tuple(r.vector({"offset": o}, "offset", 3, "[dx, dy, dtheta]") for o in offsets)
-    counts = {}
-    for name, default in (("train_seeds", 8), ("test_seeds", 24), ("trials", 60), ("seed", 0)):
-        value = tune.get(name, default)
-        if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
-            raise r.error(f"tune.{name}={value!r} must be an integer >= {0 if name == 'seed' else 1}")
-        counts[name] = value
+    counts = {name: r.integer(tune, name, "tune.", default, 0 if name == "seed" else 1)
+              for name, default in (("train_seeds", 8), ("test_seeds", 24), ("trials", 60), ("seed", 0))}
     weights = tune.get("cost", {})
     if not isinstance(weights, dict):
         raise r.error("tune.cost must be a table of weights")

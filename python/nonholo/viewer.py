@@ -17,8 +17,6 @@ import numpy as np
 
 from nonholo.nav import NavResult
 
-PLAN_STEP = 0.05
-"""Spacing of the drawn plan points [m]."""
 SPEED = 5.0
 """Play speed: simulated seconds per second."""
 
@@ -36,10 +34,8 @@ def viewer_data(result: NavResult) -> dict[str, Any]:
     codes = np.where((cells == 0) & (inflated != 0), 3, cells).astype(np.uint8)  # 3: within the inflation
     plans = []
     for plan in result.plans:
-        reference = plan.reference
-        samples = reference.sample(np.linspace(0.0, reference.duration, max(2, math.ceil(reference.length / PLAN_STEP))))
+        samples = plan.samples()
         plans.append({"t": plan.t, "reason": plan.reason, "x": _numbers(samples.x), "y": _numbers(samples.y)})
-    error = np.hypot(result.states[:, 0] - result.reference[:, 0], result.states[:, 1] - result.reference[:, 1])
     return {
         "title": f"{s.source}: map '{s.map_name}', tracker {s.controller}, timing {s.timing}, seed {s.seed} — "
                  f"{result.status} at t = {result.t[-1]:.2f} s, {len(result.plans) - 1} replans",
@@ -55,7 +51,7 @@ def viewer_data(result: NavResult) -> dict[str, Any]:
         "plans": plans,
         "run": {"t": _numbers(result.t), "x": _numbers(result.states[:, 0]), "y": _numbers(result.states[:, 1]),
                 "theta": _numbers(result.states[:, 2]), "v": _numbers(result.states[:, 3]),
-                "omega": _numbers(result.applied[:, 1]), "error": _numbers(error), "mode": list(result.modes)},
+                "omega": _numbers(result.applied[:, 1]), "error": _numbers(result.errors[:, 0]), "mode": list(result.modes)},
     }
 
 

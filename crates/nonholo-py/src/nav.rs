@@ -185,7 +185,8 @@ impl Navigator {
     }
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
-    /// modes (n,), reference (n, 3) pose while tracking (NaN in other modes), saturated (n,).
+    /// modes (n,), reference (n, 3) pose while tracking and errors (n, 2) to it (distance,
+    /// |heading difference|; NaN in other modes), saturated (n,).
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let steps = navigator.steps();
@@ -199,6 +200,7 @@ impl Navigator {
         out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
         let untracked = [f64::NAN; 3];
         out.set_item("reference", column(py, steps, |s| s.reference.map_or(untracked, |r| [r.x, r.y, r.theta])))?;
+        out.set_item("errors", column(py, steps, |s| s.tracking_errors().unwrap_or([f64::NAN; 2])))?;
         out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
         Ok(out)
     }

@@ -107,6 +107,14 @@ pub struct NavStep {
     pub saturated: bool,
 }
 
+impl NavStep {
+    /// The distance \[m\] and |heading difference| \[rad\] of the true state to the reference
+    /// tracked this period (None where none is).
+    pub fn tracking_errors(&self) -> Option<[f64; 2]> {
+        self.reference.map(|r| pose_of_state(&self.state).error_to(&r))
+    }
+}
+
 /// Summary numbers of a run, from the true states.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NavMetrics {
@@ -241,8 +249,7 @@ impl Navigator {
             self.steps.iter().filter(|s| modes.contains(&s.mode)).count() as f64 * self.config.period
         };
         let [final_position_error, final_heading_error] = pose_of_state(&last.state).error_to(&g);
-        let tracking: Vec<f64> =
-            self.steps.iter().filter_map(|s| s.reference.map(|r| (s.state[0] - r.x).hypot(s.state[1] - r.y))).collect();
+        let tracking: Vec<f64> = self.steps.iter().filter_map(|s| s.tracking_errors().map(|[e, _]| e)).collect();
         let period = self.config.period;
         NavMetrics {
             final_position_error,
