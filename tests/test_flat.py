@@ -134,3 +134,7 @@ def test_table_and_csv_round_trip(tmp_path):
     expected = plan.sample(data["t"])
     np.testing.assert_allclose(data["x"], expected.x, atol=1e-12)
     np.testing.assert_allclose(data["omega"], expected.omega, atol=1e-12)
+    pq = pytest.importorskip("pyarrow.parquet")
+    parquet = pq.read_table(plan.to_parquet(tmp_path / "plan.parquet", 0.1))
+    assert parquet.column_names == list(nh.FIELDS) and parquet.schema.field("omega").metadata == {b"unit": b"rad/s"}
+    assert np.array_equal(parquet.column("x").to_numpy(), plan.table(0.1).x)

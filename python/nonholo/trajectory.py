@@ -14,7 +14,7 @@ from nonholo import _core
 from nonholo._args import number, numbers, short
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
-from nonholo.tables import write_csv
+from nonholo.tables import Columns, write_csv, write_parquet
 
 if TYPE_CHECKING:
     from nonholo.path import Path
@@ -125,8 +125,16 @@ class Trajectory:
     def to_csv(self, path: str | pathlib.Path, dt: float) -> pathlib.Path:
         """Writes :meth:`table` at step ``dt`` [s] as CSV: a units line, a header of
         :data:`FIELDS`, a row per sample (:mod:`nonholo.tables`)."""
+        return write_csv(pathlib.Path(path), self._columns(dt))
+
+    def to_parquet(self, path: str | pathlib.Path, dt: float) -> pathlib.Path:
+        """Writes :meth:`table` at step ``dt`` [s] as Parquet, each unit in its field's
+        metadata (needs pyarrow)."""
+        return write_parquet(pathlib.Path(path), self._columns(dt))
+
+    def _columns(self, dt: float) -> Columns:
         table = self.table(dt).as_array()
-        return write_csv(pathlib.Path(path), {f: (UNITS[f], table[:, i]) for i, f in enumerate(FIELDS)})
+        return {f: (UNITS[f], table[:, i]) for i, f in enumerate(FIELDS)}
 
     def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory:
         """The same path rescaled in time (the lecture's law) so that |V| ≤ v_max [m/s] and
