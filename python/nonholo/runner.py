@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator, Sequence
+import signal
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +26,8 @@ from nonholo.tables import CsvTable, columns_of, has_parquet, read_csv, write_cs
 RUNS_FILE, SUMMARY_FILE, FIGURE_FILE = "runs.csv", "summary.csv", "sweep.png"
 TRACKING_CHUNK = 64
 """Runs per task of a tracking sweep: one batch simulation, in parallel over the cores."""
+POLL = 0.1
+"""How often, in seconds, a waiting sweep looks whether it was interrupted."""
 
 
 class SweepInterrupted(Exception):
@@ -65,15 +70,18 @@ def run_sweep(sweep: Sweep, out: Path, *, ray_address: str | None = None, progre
             for seeds in chunks([s for s in sweep.seeds if (i, s) not in finished], size)]
     execute = _on_ray(ray_address) if ray_address is not None else _on_threads(sweep)
     with CsvTable(path, run_units(sweep), append=bool(finished)) as table, \
-            tqdm(total=total, initial=len(finished), unit="run", disable=not progress, desc="sweep") as bar:
+            tqdm(total=total, initial=len(finished), unit="run", disable=not progress, desc="sweep") as bar, \
+            _ctrl_c() as stop:
         try:
-            for i, seeds, outcomes in execute(sweep, todo):
+            for i, seeds, outcomes in execute(sweep, todo, stop.is_set):
                 rows = [_run_row(sweep, i, seed, outcome) for seed, outcome in zip(seeds, outcomes, strict=True)]
                 table.write(rows)
                 finished.update({(i, row["seed"]): row for row in rows})
                 bar.update(len(rows))
         except KeyboardInterrupt:
-            raise SweepInterrupted(len(finished), total, path) from None
+            stop.set()
+        if stop.is_set():
+            raise SweepInterrupted(len(finished), total, path)
     runs = [finished[key] for key in sorted(finished)]
     summary = [{"setting": i, **{k: json.dumps(v) for k, v in setting.items()},
                 **summarize([r for r in runs if r["setting"] == i])} for i, setting in enumerate(settings)]
@@ -128,7 +136,30 @@ def _finished_runs(path: Path, sweep: Sweep) -> dict[tuple[int, int], dict[str, 
     return finished
 
 
+@contextmanager
+def _ctrl_c() -> Iterator[threading.Event]:
+    """An event that Ctrl-C sets, so that the sweep stops between tasks rather than wherever
+    the interrupt lands (inside a lock of the thread pool, it would hang). A second Ctrl-C is a
+    KeyboardInterrupt again. Only the main thread receives signals: elsewhere the event stays unset."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    previous = signal.getsignal(signal.SIGINT)
+
+    def interrupted(signum: int, frame: object) -> None:
+        stop.set()
+        signal.signal(signal.SIGINT, previous)
+
+    signal.signal(signal.SIGINT, interrupted)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 Executor = Iterator[tuple[int, list[int], list[dict[str, Any]]]]
+Stopped = Callable[[], bool]
 
 
 def _on_threads(sweep: Sweep) -> Any:
@@ -136,7 +167,7 @@ def _on_threads(sweep: Sweep) -> Any:
     cores), one per core for navigation runs (the navigator runs without the GIL)."""
     workers = 1 if sweep.kind == "track" else os.cpu_count() or 1
 
-    def execute(sweep: Sweep, todo: Sequence[tuple[int, list[int]]]) -> Executor:
+    def execute(sweep: Sweep, todo: Sequence[tuple[int, list[int]]], stopped: Stopped) -> Executor:
         tasks = {i: sweep.task(i) for i, _ in todo}
         with ThreadPoolExecutor(workers) as pool:
             pending: dict[Future[list[dict[str, Any]]], tuple[int, list[int]]] = {
@@ -144,11 +175,13 @@ def _on_threads(sweep: Sweep) -> Any:
             }
             try:
                 while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    if stopped():  # the tasks not started are dropped, the started ones kept
+                        pending = {f: key for f, key in pending.items() if not f.cancel()}
+                    done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
                     for future in done:
                         i, seeds = pending.pop(future)
                         yield i, seeds, future.result()
-            finally:  # interrupted: the started tasks finish, the others do not start
+            finally:
                 for future in pending:
                     future.cancel()
 
@@ -163,7 +196,7 @@ def _on_ray(address: str) -> Any:
     except ImportError:
         raise InvalidInputError("--ray needs Ray: pip install 'nonholo[ray]'") from None
 
-    def execute(sweep: Sweep, todo: Sequence[tuple[int, list[int]]]) -> Executor:
+    def execute(sweep: Sweep, todo: Sequence[tuple[int, list[int]]], stopped: Stopped) -> Executor:
         if not ray.is_initialized():
             if address == "local":
                 ray.init(include_dashboard=False, log_to_driver=False)
@@ -172,8 +205,8 @@ def _on_ray(address: str) -> Any:
         remote = ray.remote(run_task)
         pending = {remote.remote(sweep.task(i), seeds): (i, seeds) for i, seeds in todo}
         try:
-            while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
+            while pending and not stopped():
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=POLL)
                 for ref in done:
                     i, seeds = pending.pop(ref)
                     yield i, seeds, ray.get(ref)
