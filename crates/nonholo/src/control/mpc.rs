@@ -173,12 +173,16 @@ impl MpcTracker {
             .collect();
         let p = CscMatrix::new(cols, cols, (0..=cols).collect(), (0..cols).collect(), weights);
         // Tighter than Clarabel's default gap (1e-8), which leaves the plan's flat directions
-        // a few 1e-6 from the optimum; it costs one or two more iterations.
+        // a few 1e-6 from the optimum; it costs one or two more iterations. Without iterative
+        // refinement of each KKT solve (40 % of a tick's instructions): the interior-point
+        // iterations correct the residual themselves, and the plan stays within 1e-8 of the
+        // condensed problem's solution (tests/mpc.rs checks 1e-6).
         let solver_settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .tol_gap_abs(1e-11)
             .tol_gap_rel(1e-11)
+            .iterative_refinement_enable(false)
             .build()
             .map_err(|e| Error::Infeasible(format!("MPC solver settings: {e}")))?;
         let a_values = a.nzval.clone();
