@@ -71,9 +71,10 @@ def numpy_batch(initial: np.ndarray, seed: int = 0) -> np.ndarray:
 
 def ours(initial: np.ndarray) -> tuple[float, np.ndarray]:
     """One simulate_many call (its wall time [s]) and the RMS errors."""
-    controllers = [nh.KanayamaTracker(reference(), robot=ROBOT, **GAINS) for _ in range(len(initial))]
+    tracked = reference()
+    controllers = [nh.KanayamaTracker(tracked, robot=ROBOT, **GAINS) for _ in range(len(initial))]
     start = time.perf_counter()
-    metrics = nh.simulate_many(controllers, initial=initial, reference=reference(), period=PERIOD,
+    metrics = nh.simulate_many(controllers, initial=initial, reference=tracked, period=PERIOD,
                                duration=(STEPS - 1) * PERIOD, input_noise=NOISE, trajectories=False)
     elapsed = time.perf_counter() - start
     return elapsed, np.array([m.rms_position_error for m in metrics])

@@ -116,7 +116,7 @@ impl Controller {
 }
 
 fn reference_of(reference: &Trajectory) -> Arc<dyn nonholo::Trajectory> {
-    Arc::new(reference.inner.clone())
+    reference.inner.clone()
 }
 
 /// Flatness-based dynamic feedback linearization tracker.

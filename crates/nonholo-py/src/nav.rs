@@ -216,7 +216,7 @@ impl Navigator {
                 plan.set_item("t", p.t)?;
                 plan.set_item("reason", p.reason.to_string())?;
                 plan.set_item("grid_path", rows(py, 2, p.grid_path.iter().flatten().copied().collect()))?;
-                plan.set_item("reference", Trajectory { inner: (*p.reference).clone() })?;
+                plan.set_item("reference", Trajectory { inner: p.reference.clone() })?;
                 Ok(plan)
             })
             .collect()

@@ -90,7 +90,7 @@ impl Path {
     /// The path at the constant speed length/duration.
     fn uniform(&self, duration: f64) -> PyResult<Trajectory> {
         let law = UniformLaw::new(self.inner.clone(), duration).map_err(to_py)?;
-        Ok(Trajectory { inner: PathTrajectory::new(self.inner.clone(), Arc::new(law)) })
+        Ok(Trajectory { inner: Arc::new(PathTrajectory::new(self.inner.clone(), Arc::new(law))) })
     }
 
     /// The time-optimal law on the path within the robot's bounds (and |V·ω| ≤ a_lat_max)
@@ -152,7 +152,7 @@ impl TimeOptimalResult {
     /// The reference on the path under the law.
     #[getter]
     fn trajectory(&self) -> Trajectory {
-        Trajectory { inner: PathTrajectory::new(self.path.clone(), Arc::new(self.result.law.clone())) }
+        Trajectory { inner: Arc::new(PathTrajectory::new(self.path.clone(), Arc::new(self.result.law.clone()))) }
     }
 
     /// Times of the grid knots \[s\].

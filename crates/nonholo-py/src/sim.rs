@@ -38,7 +38,7 @@ pub fn simulate<'py>(
     let options = run_options(period, duration, input_noise, measurement_noise, delay, seed, stop_at_goal)?;
     let initial: [f64; 4] = fixed("initial", initial, "[x, y, theta, v]")?;
     let goal = goal.map(|g| pose(g, "goal")).transpose()?;
-    let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
+    let reference = reference.map(|r| r.inner.as_ref() as &dyn nonholo::Trajectory);
     let run = if let Ok(native) = controller.cast::<Controller>() {
         native.borrow().with(py, |inner| {
             if let Some(robot) = robot.filter(|r| r.inner != *inner.robot()) {
@@ -102,7 +102,7 @@ pub fn simulate_many<'py>(
     }
     crate::convert::finite_array("initials", &initials)?;
     let goal = goal.map(|g| pose(g, "goal")).transpose()?;
-    let reference = reference.map(|r| &r.inner as &dyn nonholo::Trajectory);
+    let reference = reference.map(|r| r.inner.as_ref() as &dyn nonholo::Trajectory);
     let natives = controllers
         .iter()
         .enumerate()
@@ -115,8 +115,9 @@ pub fn simulate_many<'py>(
             })
         })
         .collect::<PyResult<Vec<_>>>()?;
+    let mut first = std::collections::HashMap::with_capacity(n);
     for (i, c) in natives.iter().enumerate() {
-        if let Some(j) = natives[..i].iter().position(|d| d.is(c)) {
+        if let Some(j) = first.insert(c.as_ptr(), i) {
             return Err(invalid(format!(
                 "controllers[{i}] is controllers[{j}]: each run needs a controller of its own"
             )));

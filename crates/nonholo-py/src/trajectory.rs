@@ -14,7 +14,7 @@ use crate::path::Path;
 /// A time-parameterized reference: a geometric path composed with a timing law.
 #[pyclass(module = "nonholo._core", frozen)]
 pub struct Trajectory {
-    pub inner: PathTrajectory,
+    pub inner: Arc<PathTrajectory>,
 }
 
 #[pymethods]
@@ -57,13 +57,13 @@ impl Trajectory {
         let grid = count("grid", grid)?;
         let (path, law) = (self.inner.path().clone(), self.inner.law().clone());
         let law = py.detach(|| LectureRescaling::new(path, law, v_max, omega_max, grid)).map_err(to_py)?;
-        Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
+        Ok(Trajectory { inner: Arc::new(self.inner.with_law(Arc::new(law))) })
     }
 
     /// The same path at the constant speed L/duration.
     fn uniform(&self, duration: f64) -> PyResult<Trajectory> {
         let law = UniformLaw::new(self.inner.path().clone(), duration).map_err(to_py)?;
-        Ok(Trajectory { inner: self.inner.with_law(Arc::new(law)) })
+        Ok(Trajectory { inner: Arc::new(self.inner.with_law(Arc::new(law))) })
     }
 
     /// Open-loop run by RK4 at step ≤ dt of the reference's inputs through a model:
@@ -73,11 +73,11 @@ impl Trajectory {
     fn open_loop<'py>(&self, py: Python<'py>, dt: f64, model: &str) -> PyResult<ArrayPair<'py>> {
         let (times, states, width) = match model {
             "unicycle" => {
-                let (t, s) = py.detach(|| nonholo::sim::open_loop_unicycle(&self.inner, dt)).map_err(to_py)?;
+                let (t, s) = py.detach(|| nonholo::sim::open_loop_unicycle(self.inner.as_ref(), dt)).map_err(to_py)?;
                 (t, s.into_iter().flatten().collect::<Vec<f64>>(), 3)
             }
             "extended" => {
-                let (t, s) = py.detach(|| nonholo::sim::open_loop_extended(&self.inner, dt)).map_err(to_py)?;
+                let (t, s) = py.detach(|| nonholo::sim::open_loop_extended(self.inner.as_ref(), dt)).map_err(to_py)?;
                 (t, s.into_iter().flatten().collect::<Vec<f64>>(), 4)
             }
             other => return Err(invalid(format!("model='{other}' must be one of 'unicycle', 'extended'"))),
@@ -108,14 +108,14 @@ pub fn plan_flat(
     let options = FlatOptions { basis, rest_acceleration };
     let plan =
         flat::plan(FlatState::new(x0, y0, th0, v0), FlatState::new(x1, y1, th1, v1), tf, options).map_err(to_py)?;
-    Ok(Trajectory { inner: PathTrajectory::from_flat(plan) })
+    Ok(Trajectory { inner: Arc::new(PathTrajectory::from_flat(plan)) })
 }
 
 fn constant_speed(path: impl nonholo::Path + 'static, speed: f64) -> PyResult<Trajectory> {
     nonholo::error::magnitude("speed", speed, "m/s").map_err(to_py)?;
     let (u0, u1) = path.domain();
     let law = nonholo::PhaseProfile::new(vec![u0, u1], &[speed, speed]).map_err(to_py)?;
-    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+    Ok(Trajectory { inner: Arc::new(PathTrajectory::new(Arc::new(path), Arc::new(law))) })
 }
 
 /// A straight line from (x, y) along θ, `length` \[m\] at `speed` [m/s].
@@ -140,5 +140,5 @@ pub fn circle(cx: f64, cy: f64, radius: f64, speed: f64, laps: f64) -> PyResult<
 pub fn figure_eight(cx: f64, cy: f64, size: f64, period: f64, laps: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     let path = nonholo::path::FigureEight::new([cx, cy], size, period, count("laps", laps)?).map_err(to_py)?;
     let law = nonholo::PhaseProfile::identity(nonholo::Path::domain(&path));
-    Ok(Trajectory { inner: PathTrajectory::new(Arc::new(path), Arc::new(law)) })
+    Ok(Trajectory { inner: Arc::new(PathTrajectory::new(Arc::new(path), Arc::new(law))) })
 }

@@ -63,7 +63,7 @@ fn laws_match_independent_formulas() {
         // Flatness: w = z̈_d + k_p(z_d − z) + k_d(ż_d − V(cos θ, sin θ)), [a, ω] = J⁻¹ w.
         let w1 = s.xdd + 1.3 * (s.x - x[0]) + 2.1 * (s.xd - x[3] * x[2].cos());
         let w2 = s.ydd + 0.7 * (s.y - x[1]) + 1.9 * (s.yd - x[3] * x[2].sin());
-        let ([v1, v2], [a, omega]) = flatness.linearization(t, &x);
+        let ([v1, v2], [a, omega]) = flatness.linearization(&s, &x);
         assert!((v1 - w1).abs() < 1e-12 && (v2 - w2).abs() < 1e-12);
         if x[3] >= 0.05 {
             // J [a, ω]ᵀ = w
@@ -330,7 +330,7 @@ fn commands_are_finite_at_the_singular_points() {
     for v in [0.0, 1e-12, -1e-9] {
         let c = tracker.command(1.0, &[0.1, 0.2, 0.3, v]);
         assert!(c.iter().all(|x| x.is_finite()));
-        let (_, [_, omega]) = tracker.linearization(1.0, &[0.1, 0.2, 0.3, v]);
+        let (_, [_, omega]) = tracker.linearization(&reference.sample(1.0), &[0.1, 0.2, 0.3, v]);
         assert!(omega.abs() <= robot.omega_max, "|ω| = {omega} > omega_max at V = {v}");
     }
 }

@@ -6,6 +6,7 @@ use super::{gain, reference_at, Controller, Reference};
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::trajectory::Sample;
 
 /// Gains of the flatness tracker: proportional (kpx, kpy) [1/s²] and derivative (kdx, kdy)
 /// [1/s] per axis of the error dynamics ë + k_d ė + k_p e = 0.
@@ -93,9 +94,9 @@ impl FlatnessTracker {
         Ok(FlatnessTracker { reference, gains, robot, speed: None })
     }
 
-    /// The virtual input w and the bounded inputs (a, ω) at the measured state.
-    pub fn linearization(&self, t: f64, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
-        let s = reference_at(self.reference.as_ref(), t);
+    /// The virtual input w and the bounded inputs (a, ω) at the measured state, `s` the
+    /// reference's sample.
+    pub fn linearization(&self, s: &Sample, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
         let [x, y, theta, v] = *state;
         let (sin, cos) = theta.sin_cos();
         let g = &self.gains;
@@ -111,7 +112,11 @@ impl FlatnessTracker {
 
 impl Controller for FlatnessTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        let (_, [a, omega]) = self.linearization(t, state);
+        self.command_at(t, &reference_at(self.reference.as_ref(), t), state)
+    }
+
+    fn command_at(&mut self, t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
+        let (_, [a, omega]) = self.linearization(sample, state);
         let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
         let v_max = self.robot.v_max;
         let command = self.robot.saturate([(xi + a * (t - previous_t).max(0.0)).clamp(-v_max, v_max), omega]);
@@ -123,8 +128,12 @@ impl Controller for FlatnessTracker {
         self.speed = None;
     }
 
+    fn sampled(&self) -> Option<&Reference> {
+        Some(&self.reference)
+    }
+
     fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
-        Some(self.linearization(t, state).1)
+        Some(self.linearization(&reference_at(self.reference.as_ref(), t), state).1)
     }
 
     fn robot(&self) -> &Robot {

@@ -7,6 +7,7 @@ use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::trajectory::Sample;
 
 /// Gains of the Kanayama law: k_x [1/s] on the longitudinal error, k_y [1/m²] on the lateral
 /// error, k_θ [1/m] on the heading error.
@@ -43,10 +44,9 @@ impl KanayamaTracker {
         Ok(KanayamaTracker { reference, gains, robot })
     }
 
-    /// The law, unbounded, at the measured state and the reference's sample at t.
-    pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        let s = reference_at(self.reference.as_ref(), t);
-        let e = pose_of(&s).relative_to(&pose_of_state(state));
+    /// The law, unbounded, at the measured state and the reference's sample `s`.
+    pub fn unbounded(&self, s: &Sample, state: &ExtendedState) -> [f64; 2] {
+        let e = pose_of(s).relative_to(&pose_of_state(state));
         let g = &self.gains;
         [s.v * e.theta.cos() + g.kx * e.x, s.omega + s.v * (g.ky * e.y + g.ktheta * e.theta.sin())]
     }
@@ -54,11 +54,19 @@ impl KanayamaTracker {
 
 impl Controller for KanayamaTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.unbounded(t, state))
+        self.command_at(t, &reference_at(self.reference.as_ref(), t), state)
+    }
+
+    fn command_at(&mut self, _t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
+        self.robot.saturate(self.unbounded(sample, state))
+    }
+
+    fn sampled(&self) -> Option<&Reference> {
+        Some(&self.reference)
     }
 
     fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
-        Some(self.unbounded(t, state))
+        Some(self.unbounded(&reference_at(self.reference.as_ref(), t), state))
     }
 
     fn reset(&mut self) {}

@@ -12,6 +12,7 @@ use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::trajectory::Sample;
 
 /// One explicit-Euler step `dt` \[s\] of the tracking error's nonlinear dynamics along a reference
 /// moving at V_d [m/s], ω_d [rad/s], ė_x = ω_d e_y + (V_d + δV) cos e_θ − V_d,
@@ -44,7 +45,7 @@ pub fn error_dynamics(v_d: f64, omega_d: f64, dt: f64) -> (Matrix3<f64>, Matrix3
 }
 
 /// The tracking error (e_x, e_y, e_θ): the robot's pose in the reference's frame.
-pub fn tracking_error(reference: &crate::trajectory::Sample, state: &ExtendedState) -> Vector3<f64> {
+pub fn tracking_error(reference: &Sample, state: &ExtendedState) -> Vector3<f64> {
     let e = pose_of_state(state).relative_to(&pose_of(reference));
     Vector3::new(e.x, e.y, e.theta)
 }
@@ -122,21 +123,29 @@ impl LqrTracker {
         self.gains[k]
     }
 
-    /// The law, unbounded: u = u_d − K e at the measured state and time t.
-    pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        let s = reference_at(self.reference.as_ref(), t);
-        let du = -self.gain_at(t) * tracking_error(&s, state);
+    /// The law, unbounded: u = u_d − K e at the measured state and time t, `s` the
+    /// reference's sample at t.
+    pub fn unbounded(&self, t: f64, s: &Sample, state: &ExtendedState) -> [f64; 2] {
+        let du = -self.gain_at(t) * tracking_error(s, state);
         [s.v + du[0], s.omega + du[1]]
     }
 }
 
 impl Controller for LqrTracker {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
-        self.robot.saturate(self.unbounded(t, state))
+        self.command_at(t, &reference_at(self.reference.as_ref(), t), state)
+    }
+
+    fn command_at(&mut self, t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
+        self.robot.saturate(self.unbounded(t, sample, state))
+    }
+
+    fn sampled(&self) -> Option<&Reference> {
+        Some(&self.reference)
     }
 
     fn law(&self, t: f64, state: &ExtendedState) -> Option<[f64; 2]> {
-        Some(self.unbounded(t, state))
+        Some(self.unbounded(t, &reference_at(self.reference.as_ref(), t), state))
     }
 
     fn reset(&mut self) {}

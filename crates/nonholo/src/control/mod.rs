@@ -51,6 +51,19 @@ pub trait Controller: Send {
     fn law(&self, _t: f64, _state: &ExtendedState) -> Option<[f64; 2]> {
         None
     }
+    /// For a tracker whose command depends on its reference only through the reference's
+    /// sample at t ([`reference_at`]): that reference. A closed loop that samples it anyway
+    /// passes its sample to [`Controller::command_at`]; a batch of robots on one reference
+    /// samples it once per period for all of them.
+    fn sampled(&self) -> Option<&Reference> {
+        None
+    }
+    /// [`Controller::command`] given `sample`, the sample at t of [`Controller::sampled`]'s
+    /// reference; the same command, without sampling the reference again.
+    fn command_at(&mut self, t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
+        let _ = sample;
+        self.command(t, state)
+    }
     /// Ticks since the last reset where a solver failed and the command fell back (MPC: its
     /// QP; the fallback is the reference's own command).
     fn failures(&self) -> usize {

@@ -7,6 +7,8 @@ pub mod plant;
 pub use batch::{closed_loop_many, Run};
 pub use plant::{advance, Actuation, Noise, Plant};
 
+use std::sync::Arc;
+
 use crate::control::{pose_of, pose_of_state, reference_at, reference_pose_at, Controller, Mode};
 use crate::error::{positive, Result};
 use crate::geometry::Pose;
@@ -176,59 +178,131 @@ pub fn closed_loop(
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
 ) -> Result<ClosedLoop> {
-    let steps = validate(options)?;
-    crate::error::finite_each("initial", &initial)?;
-    let mut plant =
-        Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
-    let capacity = if options.record { steps + 1 } else { 0 };
-    let (mut record, mut tracked) = (Vec::with_capacity(capacity), Vec::with_capacity(capacity));
-    let mut tally = Tally::new(goal, options);
-    let mut state = initial;
-    let mut stopped = false;
-    controller.reset();
-    for k in 0..=steps {
-        let t = (k as f64 * options.period).min(options.duration);
-        let measured = plant.measure(&state);
-        let failures = controller.failures();
-        let command = controller.command(t, &measured);
-        let solver_failed = controller.failures() > failures;
+    let mut lane = Lane::new(controller, initial, reference, goal, options)?;
+    for k in 0..=lane.steps {
+        let sample = reference.filter(|_| lane.wants_sample()).map(|r| reference_at(r, period_time(k, options)));
+        if !lane.period(k, reference, sample.as_ref())? {
+            break;
+        }
+    }
+    Ok(lane.finish())
+}
+
+/// The time of period k \[s\].
+fn period_time(k: usize, options: &ClosedLoopOptions) -> f64 {
+    (k as f64 * options.period).min(options.duration)
+}
+
+/// One closed-loop run, period by period: [`closed_loop`] runs one alone, a batch runs many
+/// side by side, a period of each at a time, so that they share the reference's sample.
+struct Lane<'c> {
+    controller: &'c mut dyn Controller,
+    /// Whether the controller tracks the run's reference through its sample at t
+    /// ([`Controller::sampled`]): it is then given the run's sample instead of taking its own.
+    shares_sample: bool,
+    plant: Plant,
+    options: ClosedLoopOptions,
+    goal: Option<Pose>,
+    steps: usize,
+    state: ExtendedState,
+    record: Vec<Step>,
+    tracked: Vec<(Sample, [f64; 2])>,
+    tally: Tally,
+    stopped: bool,
+}
+
+impl<'c> Lane<'c> {
+    fn new(
+        controller: &'c mut dyn Controller,
+        initial: ExtendedState,
+        reference: Option<&dyn Trajectory>,
+        goal: Option<Pose>,
+        options: &ClosedLoopOptions,
+    ) -> Result<Self> {
+        let steps = validate(options)?;
+        crate::error::finite_each("initial", &initial)?;
+        let plant =
+            Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
+        let shares_sample = match (controller.sampled(), reference) {
+            (Some(own), Some(run)) => std::ptr::addr_eq(Arc::as_ptr(own), run as *const dyn Trajectory),
+            _ => false,
+        };
+        let capacity = if options.record { steps + 1 } else { 0 };
+        controller.reset();
+        Ok(Lane {
+            controller,
+            shares_sample,
+            plant,
+            options: *options,
+            goal,
+            steps,
+            state: initial,
+            record: Vec::with_capacity(capacity),
+            tracked: Vec::with_capacity(capacity),
+            tally: Tally::new(goal, options),
+            stopped: false,
+        })
+    }
+
+    /// Whether the period needs the reference's whole sample (else only its pose is computed,
+    /// for the errors).
+    fn wants_sample(&self) -> bool {
+        self.shares_sample || self.options.record
+    }
+
+    /// Period k, given the reference's sample at its time where [`Lane::wants_sample`]; false
+    /// once the run is over.
+    fn period(&mut self, k: usize, reference: Option<&dyn Trajectory>, sample: Option<&Sample>) -> Result<bool> {
+        let (t, state) = (period_time(k, &self.options), self.state);
+        let measured = self.plant.measure(&state);
+        let failures = self.controller.failures();
+        let command = match sample {
+            Some(sample) if self.shares_sample => self.controller.command_at(t, sample, &measured),
+            _ => self.controller.command(t, &measured),
+        };
+        let solver_failed = self.controller.failures() > failures;
         if !command.iter().all(|c| c.is_finite()) {
             return Err(crate::Error::Infeasible(format!(
                 "the controller returned a non-finite command {command:?} at t={t:?} s"
             )));
         }
-        let Actuation { limited, applied, saturated, .. } = plant.actuate(command);
-        let mode = controller.mode();
+        let Actuation { limited, applied, saturated, .. } = self.plant.actuate(command);
+        let mode = self.controller.mode();
         let step = Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode };
-        // Without the record, only the reference's pose (what the errors need) is computed.
-        let errors = match reference {
-            Some(reference) if options.record => {
-                let r = reference_at(reference, t);
-                tracked.push((r, tracking_errors(&state, &r)));
-                tracked.last().map(|(_, e)| *e)
+        let errors = match (reference, sample) {
+            (Some(_), Some(sample)) => {
+                let errors = tracking_errors(&state, sample);
+                if self.options.record {
+                    self.tracked.push((*sample, errors));
+                }
+                Some(errors)
             }
-            Some(reference) => Some(pose_of_state(&state).error_to(&reference_pose_at(reference, t))),
-            None => None,
+            (Some(reference), None) => Some(pose_of_state(&state).error_to(&reference_pose_at(reference, t))),
+            (None, _) => None,
         };
-        tally.add(&step, errors);
-        if options.record {
-            record.push(step);
+        self.tally.add(&step, errors);
+        if self.options.record {
+            self.record.push(step);
         }
-        if let (Some(goal), Some([tol_p, tol_h])) = (goal, options.stop_at_goal) {
+        if let (Some(goal), Some([tol_p, tol_h])) = (self.goal, self.options.stop_at_goal) {
             let [p, h] = pose_of_state(&state).error_to(&goal);
             if p <= tol_p && h <= tol_h && limited.iter().all(|c| c.abs() < AT_REST) {
-                stopped = true;
-                break;
+                self.stopped = true;
+                return Ok(false);
             }
         }
-        if k == steps {
-            break;
+        if k == self.steps {
+            return Ok(false);
         }
         // The last period is shortened so that the run ends at `duration`.
-        state = advance(&state, applied, options.period.min(options.duration - t));
+        self.state = advance(&state, applied, self.options.period.min(self.options.duration - t));
+        Ok(true)
     }
-    let metrics = Metrics { solver_failures: controller.failures(), ..tally.metrics() };
-    Ok(ClosedLoop { steps: record, tracked, metrics, stopped_at_goal: stopped })
+
+    fn finish(self) -> ClosedLoop {
+        let metrics = Metrics { solver_failures: self.controller.failures(), ..self.tally.metrics() };
+        ClosedLoop { steps: self.record, tracked: self.tracked, metrics, stopped_at_goal: self.stopped }
+    }
 }
 
 /// The metrics of a run, summed period by period (in order, so that they do not depend on
