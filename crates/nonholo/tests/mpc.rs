@@ -233,3 +233,45 @@ fn the_nonlinear_mpc_recovers_better_from_far_off_the_reference() {
         }
     }
 }
+
+/// Bounds over many orders of magnitude (from 0.01 to 1e6, rates as low as 0.01 per second)
+/// and horizons from 1 to 40: every tick's QP is solved, and the commands are within the
+/// robot's bounds and rates at every step, linear and nonlinear.
+#[test]
+fn every_tick_is_solved_for_robots_of_any_scale() {
+    use nonholo::path::Segment;
+    use nonholo::sim::{closed_loop, ClosedLoopOptions};
+    let line = along(Segment::new(0.0, 0.0, 0.0, 6.0).unwrap(), 0.5);
+    let mut rng = StdRng::seed_from_u64(18);
+    let scale = |rng: &mut StdRng, low: f64| 10f64.powf(rng.random_range(low..6.0));
+    for case in 0..40 {
+        let robot = Robot {
+            v_max: scale(&mut rng, -0.3),
+            omega_max: scale(&mut rng, -0.3),
+            a_max: scale(&mut rng, -2.0),
+            omega_dot_max: scale(&mut rng, -2.0),
+            ..Robot::default()
+        };
+        let settings = MpcSettings {
+            horizon: rng.random_range(1..=40),
+            period: 0.05,
+            nonlinear: case % 2 == 1,
+            ..Default::default()
+        };
+        let mut mpc = MpcTracker::new(line.clone(), settings, robot).unwrap();
+        let initial = [rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(-0.5..0.5), 0.5];
+        let options = ClosedLoopOptions { period: 0.05, duration: 3.0, ..Default::default() };
+        let run = closed_loop(&mut mpc, initial, Some(line.as_ref()), None, &options).unwrap();
+        assert_eq!(run.metrics.solver_failures, 0, "case {case}: {robot:?}, {settings:?}");
+        let mut previous = [initial[3], 0.0];
+        for step in &run.steps {
+            let [v, omega] = step.command;
+            assert!(v.abs() <= robot.v_max && omega.abs() <= robot.omega_max, "case {case}: {step:?}");
+            let [dv, domega] = [(v - previous[0]).abs(), (omega - previous[1]).abs()];
+            let slack = 1.0 + 1e-9;
+            assert!(dv <= robot.a_max * 0.05 * slack + 1e-12, "case {case}: ΔV {dv} at t={}", step.t);
+            assert!(domega <= robot.omega_dot_max * 0.05 * slack + 1e-12, "case {case}: Δω {domega} at t={}", step.t);
+            previous = step.command;
+        }
+    }
+}
