@@ -34,6 +34,9 @@ pub struct PhaseProfile {
     u: Vec<f64>,
     rate2: Vec<f64>,
     t: Vec<f64>,
+    /// u̇ at the knots and ü on each interval, computed once rather than at each sample.
+    rate: Vec<f64>,
+    accel: Vec<f64>,
 }
 
 impl PhaseProfile {
@@ -74,12 +77,18 @@ impl PhaseProfile {
             t.push(t[k] + 2.0 * du / (previous + next));
             previous = next;
         }
-        Ok(PhaseProfile { rate2, u, t })
+        Ok(PhaseProfile::with_times(u, rate2, t))
     }
 
     /// The law u = t on [u0, u1] (u̇ = 1).
     pub fn identity(domain: (f64, f64)) -> Self {
-        PhaseProfile { u: vec![domain.0, domain.1], rate2: vec![1.0, 1.0], t: vec![0.0, domain.1 - domain.0] }
+        PhaseProfile::with_times(vec![domain.0, domain.1], vec![1.0, 1.0], vec![0.0, domain.1 - domain.0])
+    }
+
+    fn with_times(u: Vec<f64>, rate2: Vec<f64>, t: Vec<f64>) -> Self {
+        let rate = rate2.iter().map(|r2| r2.sqrt()).collect();
+        let accel = (0..u.len() - 1).map(|k| (rate2[k + 1] - rate2[k]) / (2.0 * (u[k + 1] - u[k]))).collect();
+        PhaseProfile { u, rate2, t, rate, accel }
     }
 
     /// Knots u_k.
@@ -101,12 +110,10 @@ impl TimingLaw for PhaseProfile {
     fn at_time(&self, t: f64) -> [f64; 3] {
         let t = t.clamp(0.0, self.duration());
         let k = self.t.partition_point(|&tk| tk <= t).clamp(1, self.t.len() - 1) - 1;
-        let du = self.u[k + 1] - self.u[k];
-        let accel = (self.rate2[k + 1] - self.rate2[k]) / (2.0 * du);
-        let rate0 = self.rate2[k].sqrt();
+        let (rate0, accel) = (self.rate[k], self.accel[k]);
         if t >= self.duration() {
             // The end exactly, not by the last interval's (maybe very short) quadratic.
-            return [self.u[k + 1], self.rate2[k + 1].sqrt(), accel];
+            return [self.u[k + 1], self.rate[k + 1], accel];
         }
         let tau = t - self.t[k];
         let u = (self.u[k] + rate0 * tau + 0.5 * accel * tau * tau).min(self.u[k + 1]);
@@ -118,7 +125,7 @@ impl TimingLaw for PhaseProfile {
         let du = self.u[k + 1] - self.u[k];
         let w = ((u - self.u[k]) / du).clamp(0.0, 1.0);
         let rate2 = (1.0 - w) * self.rate2[k] + w * self.rate2[k + 1];
-        [rate2.sqrt(), (self.rate2[k + 1] - self.rate2[k]) / (2.0 * du)]
+        [rate2.sqrt(), self.accel[k]]
     }
 }
 
