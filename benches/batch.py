@@ -77,7 +77,7 @@ def ours(initial: np.ndarray) -> tuple[float, np.ndarray]:
     metrics = nh.simulate_many(controllers, initial=initial, reference=tracked, period=PERIOD,
                                duration=(STEPS - 1) * PERIOD, input_noise=NOISE, trajectories=False)
     elapsed = time.perf_counter() - start
-    return elapsed, np.array([m.rms_position_error for m in metrics])
+    return elapsed, metrics.rms_position_error
 
 
 def measure_ours(n: int, repeats: int) -> None:

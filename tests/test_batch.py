@@ -1,5 +1,6 @@
 """Many runs at once: a batch equals its runs one by one, to the last bit."""
 
+import dataclasses
 import math
 
 import nonholo as nh
@@ -36,7 +37,11 @@ def test_a_batch_is_its_runs_one_by_one(reference, kind):
     assert not np.array_equal(batch[0].states, batch[1].states)
     metrics = nh.simulate_many([nh.TRACKERS[kind](reference, robot=ROBOT) for _ in range(n)], initial=initials,
                                seeds=seeds, trajectories=False, **settings)
-    assert metrics == [run.metrics for run in batch]
+    assert list(metrics) == [run.metrics for run in batch] and len(metrics) == n
+    for field in dataclasses.fields(nh.Metrics):
+        assert np.array_equal(getattr(metrics, field.name), [getattr(run.metrics, field.name) for run in batch],
+                              equal_nan=True), field.name
+    assert metrics.stopped_at_goal.dtype == bool and not metrics.stopped_at_goal.any()
 
 
 def test_one_initial_state_for_all_and_default_seeds(reference):

@@ -28,7 +28,7 @@ from nonholo.path import (
     plan_path,
     waypoint_path,
 )
-from nonholo.sim import Metrics, SimResult, simulate, simulate_many
+from nonholo.sim import BatchMetrics, Metrics, SimResult, simulate, simulate_many
 from nonholo.trajectory import (
     FIELDS,
     LECTURE_GOAL,
@@ -55,6 +55,7 @@ __all__ = [
     "FlatnessTracker",
     "KanayamaTracker",
     "LqrTracker",
+    "BatchMetrics",
     "Metrics",
     "Path",
     "PathGeometry",

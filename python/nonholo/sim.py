@@ -3,8 +3,8 @@ limits, actuation delay, seeded input and measurement noise, the exact unicycle 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, fields
 from typing import Any, Literal, Protocol, overload
 
 import numpy as np
@@ -49,6 +49,29 @@ class Metrics:
     solver_failures: int
     """Periods where the controller's solver failed (MPC: its QP) and it fell back to the
     reference's command."""
+
+
+@dataclass(frozen=True)
+class BatchMetrics:
+    """The metrics of a batch of runs as columns: ``batch.final_position_error`` is the array
+    (n,) of that metric over the runs (each field of :class:`Metrics`, and ``stopped_at_goal``);
+    ``batch[i]`` is run i's :class:`Metrics`, and iterating gives them in order."""
+
+    columns: dict[str, NDArray[Any]]
+
+    def __len__(self) -> int:
+        return len(self.columns["stopped_at_goal"])
+
+    def __getitem__(self, i: int) -> Metrics:
+        return Metrics(**{f.name: self.columns[f.name][i].item() for f in fields(Metrics)})
+
+    def __iter__(self) -> Iterator[Metrics]:
+        return (self[i] for i in range(len(self)))
+
+    def __getattr__(self, name: str) -> NDArray[Any]:
+        if name != "columns" and name in self.columns:
+            return self.columns[name]
+        raise AttributeError(f"BatchMetrics has no column {name!r}")
 
 
 UNITS = {
@@ -172,7 +195,7 @@ def simulate_many(
     reference: Trajectory | None = ..., goal: Sequence[float] | None = ..., period: float = ...,
     duration: float | None = ..., input_noise: Sequence[float] = ..., measurement_noise: Sequence[float] = ...,
     delay: int = ..., stop_at_goal: Sequence[float] | None = ..., trajectories: Literal[False],
-) -> list[Metrics]: ...
+) -> BatchMetrics: ...
 
 
 def simulate_many(
@@ -189,13 +212,14 @@ def simulate_many(
     delay: int = 0,
     stop_at_goal: Sequence[float] | None = None,
     trajectories: bool = True,
-) -> list[SimResult] | list[Metrics]:
+) -> list[SimResult] | BatchMetrics:
     """Runs each of the native ``controllers`` (one object per run, nonholo's own classes) as
     :func:`simulate` would, in parallel over the cores: run i starts at ``initial[i]`` ((n, 4),
     or one state for all; default the reference's start) with noise from ``seeds[i]`` (default
     0, 1, …, n − 1); the other settings are shared. The results equal those of the runs one by
-    one, to the last bit. With ``trajectories=False`` only each run's :class:`Metrics` come back
-    (the runs' arrays are the costly part of a large batch).
+    one, to the last bit. With ``trajectories=False`` only the runs' metrics come back, as
+    :class:`BatchMetrics` (an array per metric: the runs' arrays, and an object per run, are
+    the costly part of a large batch).
     """
     n = len(controllers)
     if initial is None:
@@ -212,8 +236,8 @@ def simulate_many(
         **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),
         trajectories=bool(trajectories),
     )
-    if not trajectories:
-        return [Metrics(**out["metrics"]) for out in outs]
+    if isinstance(outs, dict):  # trajectories=False: the metrics' columns
+        return BatchMetrics(outs)
     return [_result(out) for out in outs]
 
 

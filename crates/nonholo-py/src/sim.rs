@@ -65,8 +65,8 @@ pub fn simulate<'py>(
 
 /// Closed-loop runs of native `controllers`, each from its row of `initials` (n, 4) with its
 /// seed, in parallel over the cores without the GIL; the other settings as `simulate`'s.
-/// Returns a list of the runs' results as `simulate` gives them, or (`trajectories` false) of
-/// their metrics and whether each stopped at the goal only.
+/// Returns a list of the runs' results as `simulate` gives them, or (`trajectories` false)
+/// their metrics only, as columns: one array per metric and `stopped_at_goal`, a value per run.
 #[pyfunction]
 #[pyo3(signature = (controllers, initials, seeds, *, reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal, trajectories))]
 #[allow(clippy::too_many_arguments)]
@@ -84,7 +84,7 @@ pub fn simulate_many<'py>(
     delay: &Bound<'py, PyAny>,
     stop_at_goal: Option<Vec<f64>>,
     trajectories: bool,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
+) -> PyResult<Bound<'py, PyAny>> {
     let options = ClosedLoopOptions {
         record: trajectories,
         ..run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?
@@ -135,20 +135,21 @@ pub fn simulate_many<'py>(
         })
         .collect::<PyResult<Vec<Run<'_>>>>()?;
     let outcomes = py.detach(|| closed_loop_many(&mut runs, reference, goal, &options));
-    outcomes
-        .into_iter()
-        .map(|run| {
-            let run = run.map_err(to_py)?;
-            if trajectories {
-                results(py, &run)
-            } else {
-                let out = PyDict::new(py);
-                out.set_item("metrics", metrics(py, &run)?)?;
-                out.set_item("stopped_at_goal", run.stopped_at_goal)?;
-                Ok(out)
-            }
-        })
-        .collect()
+    let runs = outcomes.into_iter().collect::<nonholo::Result<Vec<_>>>().map_err(to_py)?;
+    if trajectories {
+        let results = runs.iter().map(|run| results(py, run)).collect::<PyResult<Vec<_>>>()?;
+        return Ok(pyo3::types::PyList::new(py, results)?.into_any());
+    }
+    let columns = PyDict::new(py);
+    for (i, (name, _)) in metric_values(&nonholo::sim::Metrics::default()).into_iter().enumerate() {
+        let values: Vec<f64> = runs.iter().map(|run| metric_values(&run.metrics)[i].1).collect();
+        columns.set_item(name, values.into_pyarray(py))?;
+    }
+    let failures: Vec<u64> = runs.iter().map(|run| run.metrics.solver_failures as u64).collect();
+    columns.set_item("solver_failures", failures.into_pyarray(py))?;
+    let stopped: Vec<bool> = runs.iter().map(|run| run.stopped_at_goal).collect();
+    columns.set_item("stopped_at_goal", stopped.into_pyarray(py))?;
+    Ok(columns.into_any())
 }
 
 /// The settings of a run, each checked by name (the period and duration by the core).
@@ -173,10 +174,9 @@ fn run_options(
 }
 
 /// A run's metrics by name.
-fn metrics<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
-    let m = run.metrics;
-    let metrics = PyDict::new(py);
-    for (name, value) in [
+/// The real-valued metrics by name (all but the count of solver failures).
+fn metric_values(m: &nonholo::sim::Metrics) -> [(&'static str, f64); 9] {
+    [
         ("rms_position_error", m.rms_position_error),
         ("max_position_error", m.max_position_error),
         ("rms_heading_error", m.rms_heading_error),
@@ -186,10 +186,15 @@ fn metrics<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
         ("time_to_goal", m.time_to_goal),
         ("control_effort", m.control_effort),
         ("saturated_fraction", m.saturated_fraction),
-    ] {
+    ]
+}
+
+fn metrics<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
+    let metrics = PyDict::new(py);
+    for (name, value) in metric_values(&run.metrics) {
         metrics.set_item(name, value)?;
     }
-    metrics.set_item("solver_failures", m.solver_failures)?;
+    metrics.set_item("solver_failures", run.metrics.solver_failures)?;
     Ok(metrics)
 }
 

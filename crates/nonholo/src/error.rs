@@ -48,9 +48,21 @@ pub fn finite(name: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// The elements of `values` must be finite; the error names `name[i]`.
+/// The elements of `values` must be finite; the error names `name[i]` (formatted only then:
+/// a batch checks every run's values).
 pub fn finite_each(name: &str, values: &[f64]) -> Result<()> {
-    values.iter().enumerate().try_for_each(|(i, &v)| finite(&format!("{name}[{i}]"), v).map(drop))
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => finite(&format!("{name}[{i}]"), values[i]).map(drop),
+        None => Ok(()),
+    }
+}
+
+/// The elements of `values` must be finite and ≥ 0; the error names `name[i]`.
+pub fn non_negative_each(name: &str, values: &[f64], unit: &str) -> Result<()> {
+    match values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+        Some(i) => non_negative(&format!("{name}[{i}]"), values[i], unit).map(drop),
+        None => Ok(()),
+    }
 }
 
 /// `value` must be finite and > 0; `unit` is shown in the message (`m/s`).

@@ -13,7 +13,7 @@ use std::collections::VecDeque;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
-use crate::error::{finite, non_negative, positive, Result};
+use crate::error::{finite, non_negative_each, positive, Result};
 use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::robot::Robot;
 
@@ -30,13 +30,8 @@ impl Noise {
     /// Every standard deviation finite and ≥ 0; the error names `input_noise[i]` or
     /// `measurement_noise[i]`.
     pub fn validate(&self) -> Result<()> {
-        for (i, &s) in self.input.iter().enumerate() {
-            non_negative(&format!("input_noise[{i}]"), s, "m/s, rad/s")?;
-        }
-        for (i, &s) in self.measurement.iter().enumerate() {
-            non_negative(&format!("measurement_noise[{i}]"), s, "m, m, rad, m/s")?;
-        }
-        Ok(())
+        non_negative_each("input_noise", &self.input, "m/s, rad/s")?;
+        non_negative_each("measurement_noise", &self.measurement, "m, m, rad, m/s")
     }
 }
 
