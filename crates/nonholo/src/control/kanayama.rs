@@ -3,7 +3,7 @@
 //! (e_x, e_y, e_θ) of the reference in the robot frame,
 //! V = V_d cos e_θ + k_x e_x, ω = ω_d + V_d (k_y e_y + k_θ sin e_θ).
 
-use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
+use super::{gain, reference_at, Controller, Reference};
 use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -44,11 +44,16 @@ impl KanayamaTracker {
         Ok(KanayamaTracker { reference, gains, robot })
     }
 
-    /// The law, unbounded, at the measured state and the reference's sample `s`.
+    /// The law, unbounded, at the measured state and the reference's sample `s`. V_d cos e_θ
+    /// and V_d sin e_θ are the reference's velocity (ẋ_d, ẏ_d) = V_d (cos θ_d, sin θ_d) in the
+    /// robot frame, which needs no angle: one sincos (the robot's heading) per tick, not two.
     pub fn unbounded(&self, s: &Sample, state: &ExtendedState) -> [f64; 2] {
-        let e = pose_of(s).relative_to(&pose_of_state(state));
+        let (sin, cos) = state[2].sin_cos();
+        let (dx, dy) = (s.x - state[0], s.y - state[1]);
+        let (ex, ey) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+        let (v_cos, v_sin) = (cos * s.xd + sin * s.yd, cos * s.yd - sin * s.xd);
         let g = &self.gains;
-        [s.v * e.theta.cos() + g.kx * e.x, s.omega + s.v * (g.ky * e.y + g.ktheta * e.theta.sin())]
+        [v_cos + g.kx * ex, s.omega + g.ky * s.v * ey + g.ktheta * v_sin]
     }
 }
 
