@@ -56,6 +56,9 @@ fn laws_match_independent_formulas() {
     let goal = Pose::new(1.0, -2.0, 0.7);
     let (k1, k2, k3) = (0.6, 1.7, 0.9);
     let posture = PostureRegulator::new(goal, AicardiGains { k1, k2, k3 }, robot).unwrap();
+    let pursuit_settings = PursuitSettings { lookahead: 0.3, lookahead_time: 0.4, kv: 1.7 };
+    let pursuit = PurePursuit::new(reference.clone(), pursuit_settings, robot).unwrap();
+    let mut pursued = 0;
     for _ in 0..100_000 {
         let t = rng.random_range(0.0..reference.duration());
         let x = random_state(&mut rng);
@@ -82,6 +85,18 @@ fn laws_match_independent_formulas() {
         let [v, w] = kanayama.command(t, &x);
         assert!((v - (s.v * eth.cos() + 1.1 * ex)).abs() < 1e-12);
         assert!((w - (s.omega + s.v * (3.0 * ey + 2.5 * eth.sin()))).abs() < 1e-12);
+        // Pure pursuit (Coulter): the arc through the target point ahead, κ = 2 sin α / ℓ, where
+        // the target, lookahead_time ahead, is at least the lookahead away (else it searches on).
+        let target = reference.sample(t + 0.4);
+        let (tx, ty) = (target.x - x[0], target.y - x[1]);
+        let ell = tx.hypot(ty);
+        if t + 0.4 <= reference.duration() && ell >= 0.3 {
+            let alpha = ty.atan2(tx) - x[2];
+            let v = s.v + 1.7 * ex;
+            let [pv, pw] = pursuit.law(t, &x).unwrap();
+            assert!((pv - v).abs() < 1e-12 && (pw - 2.0 * alpha.sin() / ell * v).abs() < 1e-9, "{pw}");
+            pursued += 1;
+        }
         // Aicardi, written from the paper's definitions.
         let (gx, gy) = (x[0] - goal.x, x[1] - goal.y);
         let (lx, ly) = (goal.theta.cos() * gx + goal.theta.sin() * gy, -goal.theta.sin() * gx + goal.theta.cos() * gy);
@@ -94,6 +109,7 @@ fn laws_match_independent_formulas() {
         let expected = k2 * alpha + k1 * alpha.sin() * alpha.cos() / alpha * (alpha + k3 * delta);
         assert!((w - expected).abs() < 1e-9, "{w} vs {expected}");
     }
+    assert!(pursued > 50_000, "pure pursuit checked at {pursued} states");
 }
 
 /// At 10⁵ seeded random times and states each, every controller's command (MPC's at 2000) is
