@@ -52,9 +52,7 @@ fn chunk_of_runs(
         })
         .collect();
     let mut running: Vec<bool> = lanes.iter().map(|lane| lane.is_ok()).collect();
-    let Some(steps) = lanes.iter().flatten().map(|lane| lane.steps).next() else {
-        return lanes.into_iter().map(|lane| lane.map(Lane::finish)).collect();
-    };
+    let steps = lanes.iter().flatten().map(|lane| lane.steps).next().unwrap_or(0);
     for k in 0..=steps {
         let wanted = lanes.iter().zip(&running).any(|(lane, &on)| on && lane.as_ref().is_ok_and(Lane::wants_sample));
         let sample = reference.filter(|_| wanted).map(|r| reference_at(r, period_time(k, options)));
