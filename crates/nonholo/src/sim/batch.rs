@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use super::{period_time, reference_at, ClosedLoop, ClosedLoopOptions, Lane};
+use super::{side_by_side, ClosedLoop, ClosedLoopOptions, Lane};
 use crate::control::Controller;
 use crate::error::Result;
 use crate::geometry::Pose;
@@ -37,7 +37,7 @@ pub fn closed_loop_many(
     runs.par_chunks_mut(LANES).flat_map_iter(|chunk| chunk_of_runs(chunk, reference, goal, options)).collect()
 }
 
-/// The runs of one chunk, side by side.
+/// The runs of one chunk, side by side ([`side_by_side`]).
 fn chunk_of_runs(
     chunk: &mut [Run<'_>],
     reference: Option<&dyn Trajectory>,
@@ -51,25 +51,6 @@ fn chunk_of_runs(
             Lane::new(&mut *run.controller, run.initial, reference, goal, &options)
         })
         .collect();
-    let mut running: Vec<bool> = lanes.iter().map(|lane| lane.is_ok()).collect();
-    let steps = lanes.iter().flatten().map(|lane| lane.steps).next().unwrap_or(0);
-    for k in 0..=steps {
-        let wanted = lanes.iter().zip(&running).any(|(lane, &on)| on && lane.as_ref().is_ok_and(Lane::wants_sample));
-        let sample = reference.filter(|_| wanted).map(|r| reference_at(r, period_time(k, options)));
-        for (lane, on) in lanes.iter_mut().zip(running.iter_mut()).filter(|(_, on)| **on) {
-            let Ok(run) = lane else { continue };
-            let sample = sample.as_ref().filter(|_| run.wants_sample());
-            match run.period(k, reference, sample) {
-                Ok(more) => *on = more,
-                Err(error) => {
-                    *lane = Err(error);
-                    *on = false;
-                }
-            }
-        }
-        if !running.contains(&true) {
-            break;
-        }
-    }
+    side_by_side(&mut lanes, reference, options);
     lanes.into_iter().map(|lane| lane.map(Lane::finish)).collect()
 }

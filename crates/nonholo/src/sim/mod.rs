@@ -178,14 +178,36 @@ pub fn closed_loop(
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
 ) -> Result<ClosedLoop> {
-    let mut lane = Lane::new(controller, initial, reference, goal, options)?;
-    for k in 0..=lane.steps {
-        let sample = reference.filter(|_| lane.wants_sample()).map(|r| reference_at(r, period_time(k, options)));
-        if !lane.period(k, reference, sample.as_ref())? {
+    let mut lanes = [Lane::new(controller, initial, reference, goal, options)];
+    side_by_side(&mut lanes, reference, options);
+    let [lane] = lanes;
+    lane.map(Lane::finish)
+}
+
+/// Runs `lanes` (runs with the same `options` but their seeds) to their ends, a period of each
+/// at a time, the reference sampled once per period for all that want its sample; a lane that
+/// fails becomes its error.
+fn side_by_side(lanes: &mut [Result<Lane<'_>>], reference: Option<&dyn Trajectory>, options: &ClosedLoopOptions) {
+    let mut running: Vec<bool> = lanes.iter().map(|lane| lane.is_ok()).collect();
+    let steps = lanes.iter().flatten().map(|lane| lane.steps).next().unwrap_or(0);
+    for k in 0..=steps {
+        let wanted = lanes.iter().zip(&running).any(|(lane, &on)| on && lane.as_ref().is_ok_and(Lane::wants_sample));
+        let sample = reference.filter(|_| wanted).map(|r| reference_at(r, period_time(k, options)));
+        for (lane, on) in lanes.iter_mut().zip(running.iter_mut()).filter(|(_, on)| **on) {
+            let Ok(run) = lane else { continue };
+            let sample = sample.as_ref().filter(|_| run.wants_sample());
+            match run.period(k, reference, sample) {
+                Ok(more) => *on = more,
+                Err(error) => {
+                    *lane = Err(error);
+                    *on = false;
+                }
+            }
+        }
+        if !running.contains(&true) {
             break;
         }
     }
-    Ok(lane.finish())
 }
 
 /// The time of period k \[s\].
@@ -193,8 +215,8 @@ fn period_time(k: usize, options: &ClosedLoopOptions) -> f64 {
     (k as f64 * options.period).min(options.duration)
 }
 
-/// One closed-loop run, period by period: [`closed_loop`] runs one alone, a batch runs many
-/// side by side, a period of each at a time, so that they share the reference's sample.
+/// One closed-loop run, period by period: [`closed_loop`] runs one, a batch many side by side
+/// ([`side_by_side`]), so that they share the reference's sample.
 struct Lane<'c> {
     controller: &'c mut dyn Controller,
     /// Whether the controller tracks the run's reference through its sample at t
