@@ -6,6 +6,7 @@ import math
 import nonholo as nh
 import numpy as np
 import pytest
+from conftest import ROOT
 from nonholo.nav import navigate
 from nonholo.scenario import parse_scenario
 
@@ -205,6 +206,29 @@ def test_an_mpc_whose_qp_fails_says_so_in_the_result():
     assert np.all(np.abs(run.commands[:, 0]) <= 0.5)
     clean = nh.simulate(nh.MpcTracker(LINE), reference=LINE)
     assert clean.metrics.solver_failures == 0 and not clean.solver_failed.any()
+
+
+@pytest.mark.parametrize("budget", [{"max_iterations": 1}, {"time_limit": 1e-12}])
+def test_an_mpc_over_its_budget_at_every_tick_counts_each_and_stays_within_the_robot(budget):
+    robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+    run = nh.simulate(nh.MpcTracker(LINE, robot=robot, **budget), reference=LINE, duration=2.0)
+    assert run.metrics.solver_failures == len(run.t) and run.solver_failed.all()
+    assert np.all(np.abs(run.commands) <= [1.0, 2.0])
+
+
+def test_a_scenario_gives_its_mpc_a_budget_and_the_navigator_counts_the_ticks_over_it(tmp_path):
+    from nonholo.scenario import load_scenario
+
+    example = (ROOT / "examples" / "03_maze.toml").read_text()
+    for budget, failing in [("max_iterations = 1", True), ("max_iterations = 100\ntime_limit = 1.0", False)]:
+        path = tmp_path / "maze.toml"
+        path.write_text(example.replace("max_time = 200.0", "max_time = 3.0").replace('kind = "mpc"', f'kind = "mpc"\n{budget}'))
+        run = navigate(load_scenario(path))
+        assert run.metrics()["solver_failures"] == run.solver_failed.sum() and run.solver_failed.any() == failing, budget
+        if failing:  # every tick of the MPC (tracking, and the planning period that starts it)
+            modes = np.array(run.modes)
+            assert run.solver_failed[modes == "track"].all() and not run.solver_failed[modes == "turn"].any()
+            assert np.all(np.abs(run.limited) <= [0.5, 1.0])
 
 
 def test_the_cli_refuses_an_empty_out_and_says_when_it_replaces_files(tmp_path, capsys):

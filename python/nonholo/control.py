@@ -12,6 +12,7 @@ bounds, rates included.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -158,14 +159,21 @@ class MpcTracker(Controller):
     ones), a sparse QP solved by Clarabel each tick. Linear time-varying (the dynamics
     linearized along the reference) by default; ``nonlinear=True`` predicts with the nonlinear
     error dynamics by real-time iteration (Diehl, Bock & Schlöder 2005: one Gauss–Newton step per
-    tick, linearized at the previous plan), better far from the reference."""
+    tick, linearized at the previous plan), better far from the reference.
+
+    A tick's budget: at most ``max_iterations`` interior-point iterations and ``time_limit`` [s]
+    (a finite limit makes runs depend on the machine). A tick whose QP is not solved applies the
+    last solved plan's input for that time, counted in ``metrics.solver_failures`` and marked in
+    the run's ``solver_failed``."""
 
     def __init__(
         self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),
-        r: Sequence[float] = (0.1, 0.1), nonlinear: bool = False, robot: Robot | None = None,
+        r: Sequence[float] = (0.1, 0.1), nonlinear: bool = False, max_iterations: int = 100,
+        time_limit: float = math.inf, robot: Robot | None = None,
     ) -> None:
         self.reference = _checked_reference(reference)
-        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r, nonlinear=nonlinear)
+        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r, nonlinear=nonlinear,
+                                             max_iterations=max_iterations, time_limit=time_limit)
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
@@ -173,6 +181,7 @@ class MpcTracker(Controller):
         return _core.mpc_tracker(
             self.reference._core, self.robot, horizon=s["horizon"], period=number("period", s["period"]),
             q=numbers("q", s["q"]), r=numbers("r", s["r"]), nonlinear=bool(s["nonlinear"]),
+            max_iterations=s["max_iterations"], time_limit=number("time_limit", s["time_limit"]),
         )
 
 

@@ -41,7 +41,7 @@ class Plan:
 UNITS = {
     "time": "s", "final_position_error": "m", "final_heading_error": "rad", "driven_length": "m", "time_tracking": "s",
     "time_parking": "s", "rms_tracking_error": "m", "max_tracking_error": "m", "control_effort": "m^2/s + rad^2/s",
-    "saturated_fraction": "", "seed": "", "plans": "", "replans": "",
+    "saturated_fraction": "", "solver_failures": "", "seed": "", "plans": "", "replans": "",
 }
 """The unit of each number of :meth:`NavResult.metrics`."""
 
@@ -73,6 +73,8 @@ class NavResult(Tabular):
     tracked; NaN where none is."""
     saturated: NDArray[np.bool_]
     """Whether a limit of the robot changed the command, (n,)."""
+    solver_failed: NDArray[np.bool_]
+    """Whether the tracker's optimization failed (an MPC tick over its budget or infeasible), (n,)."""
     plans: tuple[Plan, ...]
     final_map: Map
     """The map with the obstacles that appeared."""
@@ -81,19 +83,20 @@ class NavResult(Tabular):
     failure: str | None
     summary: dict[str, float]
     """The core's summary numbers (time, final errors, driven length, time per phase, tracking
-    error, effort, saturated fraction)."""
+    error, effort, saturated fraction, periods whose tracker optimization failed)."""
 
     def columns(self) -> Columns:
         """The run as a table: t; the true state x, y, theta, v; estimate_*; command_v,
         command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta and
-        position_error and heading_error (NaN where no reference is tracked); saturated, mode."""
+        position_error and heading_error (NaN where no reference is tracked); saturated, solver_failed,
+        mode."""
         r = self.reference
         return {"t": ("s", self.t), **state_columns("", self.states), **state_columns("estimate_", self.estimates),
                 **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
                 **input_columns("applied_", self.applied), "reference_x": ("m", r[:, 0]), "reference_y": ("m", r[:, 1]),
                 "reference_theta": ("rad", r[:, 2]), "position_error": ("m", self.errors[:, 0]),
                 "heading_error": ("rad", self.errors[:, 1]), "saturated": ("", self.saturated),
-                "mode": ("", self.modes)}
+                "solver_failed": ("", self.solver_failed), "mode": ("", self.modes)}
 
     def metrics(self) -> dict[str, float | int | str | None]:
         """Summary numbers of the run, with its status, tracker, timing law, seed and number of plans."""
@@ -153,6 +156,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         reference=record["reference"],
         errors=record["errors"],
         saturated=np.asarray(record["saturated"], dtype=bool),
+        solver_failed=np.asarray(record["solver_failed"], dtype=bool),
         plans=plans,
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,

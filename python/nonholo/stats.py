@@ -45,6 +45,7 @@ STATISTICS = {
     "rms_tracking_error": ("mean",),
     "saturated_fraction": ("mean",),
     "control_effort": ("mean",),
+    "solver_failures": ("mean",),
 }
 """The statistics of each outcome in a summary; time to goal over the runs that succeeded."""
 

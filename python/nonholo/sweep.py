@@ -67,8 +67,10 @@ OUTCOMES = {
     "rms_tracking_error": "m",
     "saturated_fraction": "",
     "control_effort": "m^2/s + rad^2/s",
+    "solver_failures": "",
 }
-"""What a run gives, with its unit. time_to_goal is NaN for a run that failed."""
+"""What a run gives, with its unit. time_to_goal is NaN for a run that failed; solver_failures
+counts the periods whose tracker optimization (MPC) failed."""
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,7 @@ class TrackingCase:
                 success=bool(success), final_position_error=m.final_position_error,
                 final_heading_error=m.final_heading_error, time_to_goal=m.time_to_goal if success else math.nan,
                 rms_tracking_error=m.rms_position_error, saturated_fraction=m.saturated_fraction,
-                control_effort=m.control_effort,
+                control_effort=m.control_effort, solver_failures=m.solver_failures,
             ))
         return rows
 
@@ -270,6 +272,7 @@ def _navigation_outcome(scenario: Scenario) -> dict[str, Any]:
         success=success, final_position_error=m["final_position_error"], final_heading_error=m["final_heading_error"],
         time_to_goal=m["time"] if success else math.nan, rms_tracking_error=m["rms_tracking_error"],
         saturated_fraction=m["saturated_fraction"], control_effort=m["control_effort"],
+        solver_failures=m["solver_failures"],
     )
 
 

@@ -165,6 +165,8 @@ pub fn controller_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::Py
     mpc.set_item("q", m.q.to_vec())?;
     mpc.set_item("r", m.r.to_vec())?;
     mpc.set_item("nonlinear", m.nonlinear)?;
+    mpc.set_item("max_iterations", m.max_iterations)?;
+    mpc.set_item("time_limit", m.time_limit)?;
     all.set_item("mpc", mpc)?;
     all.set_item("posture", table(&[("k1", a.k1), ("k2", a.k2), ("k3", a.k3)])?)?;
     Ok(all)
@@ -216,9 +218,10 @@ pub fn kanayama_tracker(reference: &Trajectory, robot: &Robot, kx: f64, ky: f64,
 }
 
 /// Model predictive control solved by Clarabel, within the robot's bounds: linear time-varying,
-/// or nonlinear by real-time iteration.
+/// or nonlinear by real-time iteration; each tick within `max_iterations` and `time_limit` [s].
 #[pyfunction]
-#[pyo3(signature = (reference, robot, *, horizon, period, q, r, nonlinear))]
+#[pyo3(signature = (reference, robot, *, horizon, period, q, r, nonlinear, max_iterations, time_limit))]
+#[allow(clippy::too_many_arguments)]
 pub fn mpc_tracker(
     reference: &Trajectory,
     robot: &Robot,
@@ -227,10 +230,13 @@ pub fn mpc_tracker(
     q: Vec<f64>,
     r: Vec<f64>,
     nonlinear: bool,
+    max_iterations: &Bound<'_, PyAny>,
+    time_limit: f64,
 ) -> PyResult<Controller> {
     let horizon = count("horizon", horizon)?;
+    let max_iterations = count("max_iterations", max_iterations)?;
     let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
-    let settings = control::MpcSettings { horizon, period, q, r, nonlinear };
+    let settings = control::MpcSettings { horizon, period, q, r, nonlinear, max_iterations, time_limit };
     Ok(Controller::wrap(control::MpcTracker::new(reference_of(reference), settings, robot.inner).map_err(to_py)?))
 }
 

@@ -86,21 +86,35 @@ impl TrackerSpec {
         Self::checked(nav::TrackerSpec::Kanayama(gains))
     }
 
-    /// MPC with its own prediction step, linear time-varying or nonlinear (real-time iteration).
+    /// MPC with its own prediction step, linear time-varying or nonlinear (real-time iteration),
+    /// each tick within `max_iterations` and `time_limit` [s].
     #[staticmethod]
-    #[pyo3(signature = (*, horizon = None, q = None, r = None, nonlinear = None))]
+    #[pyo3(signature = (*, horizon = None, q = None, r = None, nonlinear = None, max_iterations = None, time_limit = None))]
     fn mpc(
         horizon: Option<&Bound<'_, PyAny>>,
         q: Option<Vec<f64>>,
         r: Option<Vec<f64>>,
         nonlinear: Option<bool>,
+        max_iterations: Option<&Bound<'_, PyAny>>,
+        time_limit: Option<f64>,
     ) -> PyResult<Self> {
         let d = control::MpcSettings::default();
         let horizon = horizon.map(|h| count("horizon", h)).transpose()?.unwrap_or(d.horizon);
+        let max_iterations =
+            max_iterations.map(|m| count("max_iterations", m)).transpose()?.unwrap_or(d.max_iterations);
         let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
         let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
         let nonlinear = nonlinear.unwrap_or(d.nonlinear);
-        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings { horizon, q, r, nonlinear, ..d }))
+        let time_limit = time_limit.unwrap_or(d.time_limit);
+        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings {
+            horizon,
+            q,
+            r,
+            nonlinear,
+            max_iterations,
+            time_limit,
+            ..d
+        }))
     }
 
     /// The tracker's name: 'flatness', 'pure_pursuit', 'lqr', 'kanayama' or 'mpc'.
@@ -186,7 +200,7 @@ impl Navigator {
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
     /// modes (n,), reference (n, 3) pose while tracking and errors (n, 2) to it (distance,
-    /// |heading difference|; NaN in other modes), saturated (n,).
+    /// |heading difference|; NaN in other modes), saturated and solver_failed (n,).
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let steps = navigator.steps();
@@ -202,6 +216,7 @@ impl Navigator {
         out.set_item("reference", column(py, steps, |s| s.reference.map_or(untracked, |r| [r.x, r.y, r.theta])))?;
         out.set_item("errors", column(py, steps, |s| s.tracking_errors().unwrap_or([f64::NAN; 2])))?;
         out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
+        out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
         Ok(out)
     }
 
@@ -224,7 +239,7 @@ impl Navigator {
 
     /// Summary numbers of the run, named: time \[s\], final errors \[m, rad\], driven length
     /// \[m\], time tracking and parking \[s\], RMS and largest tracking error \[m\], control
-    /// effort, saturated fraction.
+    /// effort, saturated fraction, and the periods whose tracker optimization failed.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let m = navigator.metrics();
@@ -243,6 +258,7 @@ impl Navigator {
         ] {
             out.set_item(name, value)?;
         }
+        out.set_item("solver_failures", m.solver_failures)?;
         Ok(out)
     }
 

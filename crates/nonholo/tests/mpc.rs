@@ -275,3 +275,100 @@ fn every_tick_is_solved_for_robots_of_any_scale() {
         }
     }
 }
+
+/// A tick's time [s] and measured state.
+type Tick = (f64, [f64; 4]);
+
+/// Ticks 0.05 s apart along the lecture's plan, from states off it.
+fn lecture_ticks() -> (Arc<dyn Trajectory>, Vec<Tick>) {
+    let plan = flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
+    let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::from_flat(plan));
+    let ticks = (0..120)
+        .map(|k| {
+            let t = 0.05 * k as f64;
+            let s = reference.sample(t);
+            let off = [0.02 * (k % 7) as f64, -0.03 * (k % 5) as f64, 0.1 * (k % 3) as f64 - 0.1];
+            (t, [s.x + off[0], s.y + off[1], s.theta + off[2], s.v])
+        })
+        .collect();
+    (reference, ticks)
+}
+
+const SUITE_ROBOT: Robot =
+    Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, drive: None, radius: 0.2 };
+
+#[test]
+fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
+    let (reference, ticks) = lecture_ticks();
+    let solved = |status| matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+    let mut fell_back = 0;
+    // From a cap that no tick meets to one that every tick does (about 11 iterations).
+    for cap in 1..=14 {
+        let settings = MpcSettings { horizon: 20, max_iterations: cap, ..Default::default() };
+        let mut capped = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
+        let mut plan: Option<(f64, Vec<[f64; 5]>)> = None;
+        let mut previous: Option<(f64, [f64; 2])> = None;
+        let mut failed = 0;
+        for (t, state) in &ticks {
+            let command = capped.command(*t, state);
+            let s = reference.sample(*t);
+            if solved(capped.status()) {
+                assert!(capped.iterations() <= cap);
+                plan = Some((*t, capped.plan()));
+            } else {
+                assert_eq!(capped.status(), SolverStatus::MaxIterations, "cap {cap}, t={t}");
+                failed += 1;
+                // The last solved plan's input at this time, within the robot.
+                let planned = plan.as_ref().and_then(|(t0, steps)| steps.get(((t - t0) / 0.05).round() as usize));
+                fell_back += planned.is_some() as usize;
+                let du = planned.map_or([0.0; 2], |step| [step[0], step[1]]);
+                let (before, elapsed) = previous.map_or(([state[3], s.omega], 0.05), |(t0, c)| (c, t - t0));
+                assert_eq!(
+                    command,
+                    SUITE_ROBOT.limit([s.v + du[0], s.omega + du[1]], before, elapsed),
+                    "cap {cap}, t={t}"
+                );
+            }
+            previous = Some((*t, command));
+        }
+        assert_eq!(capped.failures(), failed, "cap {cap}");
+        assert_eq!(failed == ticks.len(), cap < 6, "cap {cap}: {failed} ticks failed");
+        assert_eq!(failed == 0, cap >= 8, "cap {cap}: {failed} ticks failed");
+    }
+    assert!(fell_back > 20, "{fell_back} ticks fell back on a plan");
+}
+
+#[test]
+fn every_tick_out_of_budget_is_counted_by_the_closed_loop_and_stays_within_the_robot() {
+    use nonholo::sim::{closed_loop, ClosedLoopOptions};
+    let (reference, ticks) = lecture_ticks();
+    let options = ClosedLoopOptions { period: 0.05, duration: 3.0, ..Default::default() };
+    let budgets = [(1, f64::INFINITY, SolverStatus::MaxIterations), (100, 1e-12, SolverStatus::MaxTime)];
+    for (max_iterations, time_limit, status) in budgets {
+        let settings = MpcSettings { horizon: 20, max_iterations, time_limit, ..Default::default() };
+        let mut mpc = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
+        let run = closed_loop(&mut mpc, ticks[3].1, Some(reference.as_ref()), None, &options).unwrap();
+        assert_eq!(mpc.status(), status);
+        assert_eq!(run.metrics.solver_failures, run.steps.len());
+        assert!(run.steps.iter().all(|step| step.solver_failed));
+        for step in &run.steps {
+            assert!(step.command[0].abs() <= SUITE_ROBOT.v_max && step.command[1].abs() <= SUITE_ROBOT.omega_max);
+        }
+    }
+}
+
+#[test]
+fn a_budget_that_allows_no_tick_is_refused_by_name() {
+    let (reference, _) = lecture_ticks();
+    let refused =
+        |settings: MpcSettings| MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).err().unwrap().to_string();
+    let d = MpcSettings::default();
+    assert_eq!(refused(MpcSettings { max_iterations: 0, ..d }), "max_iterations=0 must be >= 1 [iterations]");
+    for (time_limit, shown) in [(0.0, "0.0"), (-1.0, "-1.0"), (f64::NAN, "NaN")] {
+        assert!(
+            refused(MpcSettings { time_limit, ..d }).starts_with(&format!("time_limit={shown} must be")),
+            "{}",
+            refused(MpcSettings { time_limit, ..d })
+        );
+    }
+}

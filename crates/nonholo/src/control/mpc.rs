@@ -14,13 +14,19 @@
 //! its size linear in N. Clarabel (Goulart & Chen 2024, an interior-point solver) factorises
 //! it with a fixed symbolic pattern; each tick writes the new A_k, B_k and bounds into the
 //! solver's data in place (P and q never change).
+//!
+//! On a robot's computer a tick has a budget: the solver stops at `max_iterations` or after
+//! `time_limit` seconds. A tick whose QP is not solved (capped, out of time, infeasible)
+//! applies the last solved plan's input for that time, shifted by the steps elapsed since it was
+//! made (the reference's inputs once that plan is used up), within the robot; the tracker counts
+//! it ([`Controller::failures`]) and says why ([`MpcTracker::status`]).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
 
 use super::lqr::{error_step, tracking_error};
 use super::{gain, reference_at, Controller, Reference};
-use crate::error::{count_in, positive, Error, Result};
+use crate::error::{count_in, positive, positive_or_inf, Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -42,11 +48,25 @@ pub struct MpcSettings {
     /// Whether to predict with the nonlinear error dynamics (real-time iteration) instead of
     /// their linearization along the reference.
     pub nonlinear: bool,
+    /// Interior-point iterations a tick may take, at least 1 (about 12 solve a tick at horizon
+    /// 20, up to 30 for hostile bounds).
+    pub max_iterations: usize,
+    /// Time a tick's QP may take \[s\] (infinite: no limit). A finite limit makes a run depend
+    /// on the machine it runs on.
+    pub time_limit: f64,
 }
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        MpcSettings { horizon: 10, period: 0.05, q: [10.0, 10.0, 1.0], r: [0.1, 0.1], nonlinear: false }
+        MpcSettings {
+            horizon: 10,
+            period: 0.05,
+            q: [10.0, 10.0, 1.0],
+            r: [0.1, 0.1],
+            nonlinear: false,
+            max_iterations: 100,
+            time_limit: f64::INFINITY,
+        }
     }
 }
 
@@ -84,10 +104,10 @@ pub struct MpcTracker {
     rhs: Vec<f64>,
     /// The previous command and its time [s].
     previous: Option<(f64, [f64; 2])>,
-    /// The time [s] of the previous tick's plan (δu_k, e_{k+1}), kept in `guess`: the nonlinear
-    /// prediction is linearized there.
-    guess_time: Option<f64>,
-    guess: Vec<[f64; 5]>,
+    /// The last solved plan (δu_k, e_{k+1}) and its time [s]: the nonlinear prediction is
+    /// linearized there, and a tick whose QP is not solved applies it.
+    solved_time: Option<f64>,
+    solved: Vec<[f64; 5]>,
     status: SolverStatus,
     failures: usize,
 }
@@ -156,6 +176,8 @@ impl MpcTracker {
     pub fn new(reference: Reference, settings: MpcSettings, robot: Robot) -> Result<Self> {
         count_in("horizon", settings.horizon, 1..=MAX_HORIZON, "[control periods]")?;
         positive("period", settings.period, "s")?;
+        count_in("max_iterations", settings.max_iterations, 1.., "[iterations]")?;
+        positive_or_inf("time_limit", settings.time_limit, "s")?;
         for (i, &q) in settings.q.iter().enumerate() {
             gain(&format!("q[{i}]"), q)?;
         }
@@ -183,6 +205,8 @@ impl MpcTracker {
             .tol_gap_abs(1e-11)
             .tol_gap_rel(1e-11)
             .iterative_refinement_enable(false)
+            .max_iter(u32::try_from(settings.max_iterations).unwrap_or(u32::MAX))
+            .time_limit(settings.time_limit)
             .build()
             .map_err(|e| Error::Infeasible(format!("MPC solver settings: {e}")))?;
         let a_values = a.nzval.clone();
@@ -199,26 +223,33 @@ impl MpcTracker {
             a_values,
             rhs,
             previous: None,
-            guess_time: None,
-            guess: vec![[0.0; 5]; n],
+            solved_time: None,
+            solved: vec![[0.0; 5]; n],
             status: SolverStatus::Unsolved,
             failures: 0,
         })
     }
 
+    /// Step k of the last solved plan seen from time t: shifted by the steps elapsed since it
+    /// was made, `None` once the shift passes its end or without a plan.
+    fn planned(&self, t: f64, k: usize) -> Option<[f64; 5]> {
+        let shift = ((t - self.solved_time?) / self.settings.period).round().max(0.0) as usize;
+        (shift < self.solved.len()).then(|| self.solved[(k + shift).min(self.solved.len() - 1)])
+    }
+
     /// The point the prediction is linearized at for step k, (e_k, δu_k): zero (the
-    /// reference) for the linear model; for the nonlinear one, the previous plan shifted by the
-    /// steps elapsed since it (its last step repeated), from the measured error e0.
+    /// reference) for the linear model; for the nonlinear one, the last solved plan seen from t
+    /// (its last step repeated), from the measured error e0.
     fn linearization(&self, t: f64, k: usize, e0: &nalgebra::Vector3<f64>) -> ([f64; 3], [f64; 2]) {
-        let (Some(t0), true) = (self.guess_time, self.settings.nonlinear) else {
+        let planned = |j: usize| self.planned(t, j).filter(|_| self.settings.nonlinear);
+        let Some(step) = planned(k) else {
             return ([0.0; 3], [0.0; 2]);
         };
-        let plan = &self.guess;
-        let shift = ((t - t0) / self.settings.period).round().max(0.0) as usize;
-        let step = |j: usize| plan[(j + shift).min(plan.len() - 1)];
-        let du = [step(k)[0], step(k)[1]];
-        let e = if k == 0 { [e0[0], e0[1], e0[2]] } else { [step(k - 1)[2], step(k - 1)[3], step(k - 1)[4]] };
-        (e, du)
+        let e = match k.checked_sub(1).and_then(planned) {
+            Some(before) => [before[2], before[3], before[4]],
+            None => [e0[0], e0[1], e0[2]],
+        };
+        (e, [step[0], step[1]])
     }
 
     /// Writes the QP for the error e0 at time t, the first command at most the rates times
@@ -270,8 +301,8 @@ impl MpcTracker {
     }
 
     /// Interior-point iterations of the last tick's QP.
-    pub fn iterations(&self) -> u32 {
-        self.solver.solution.iterations
+    pub fn iterations(&self) -> usize {
+        self.solver.solution.iterations as usize
     }
 
     /// The status of the last tick's QP.
@@ -305,19 +336,16 @@ impl Controller for MpcTracker {
             SolverStatus::Unsolved
         };
         let solved = matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
-        self.guess_time = None;
-        if solved && self.settings.nonlinear {
-            for (step, x) in self.guess.iter_mut().zip(self.solver.solution.x.chunks_exact(STRIDE)) {
+        if solved {
+            for (step, x) in self.solved.iter_mut().zip(self.solver.solution.x.chunks_exact(STRIDE)) {
                 step.copy_from_slice(x);
             }
-            self.guess_time = Some(t);
-        }
-        let command = if solved {
-            [s.v + self.solver.solution.x[0], s.omega + self.solver.solution.x[1]]
+            self.solved_time = Some(t);
         } else {
             self.failures += 1;
-            [s.v, s.omega]
-        };
+        }
+        let du = self.planned(t, 0).map_or([0.0; 2], |step| [step[0], step[1]]);
+        let command = [s.v + du[0], s.omega + du[1]];
         // Exactly within the robot (the solver meets the constraints to its tolerance only).
         let command = self.robot.limit(command, previous, elapsed);
         self.previous = Some((t, command));
@@ -326,7 +354,7 @@ impl Controller for MpcTracker {
 
     fn reset(&mut self) {
         self.previous = None;
-        self.guess_time = None;
+        self.solved_time = None;
         self.failures = 0;
     }
 

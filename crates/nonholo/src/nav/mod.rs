@@ -105,6 +105,9 @@ pub struct NavStep {
     pub reference: Option<Pose>,
     /// Whether a limit of the robot changed the command this period.
     pub saturated: bool,
+    /// Whether the tracker's optimization failed this period (an MPC tick over its budget or
+    /// infeasible), its command the fallback.
+    pub solver_failed: bool,
 }
 
 impl NavStep {
@@ -136,6 +139,8 @@ pub struct NavMetrics {
     pub control_effort: f64,
     /// Fraction of periods where a limit of the robot changed the command.
     pub saturated_fraction: f64,
+    /// Periods whose tracker optimization failed (MPC).
+    pub solver_failures: usize,
 }
 
 /// The navigator: call [`Navigator::step`] (or [`Navigator::run_until`]) until it is done.
@@ -269,6 +274,7 @@ impl Navigator {
             max_tracking_error: tracking.iter().copied().fold(0.0, f64::max),
             control_effort: self.steps.iter().map(|s| (s.applied[0].powi(2) + s.applied[1].powi(2)) * period).sum(),
             saturated_fraction: self.steps.iter().filter(|s| s.saturated).count() as f64 / self.steps.len() as f64,
+            solver_failures: self.steps.iter().filter(|s| s.solver_failed).count(),
         }
     }
 
@@ -418,6 +424,7 @@ impl Navigator {
         }
         let local = self.t - *t0;
         phase.turning = self.turn.is_some();
+        let failures = controller.failures();
         let (mut command, parked) = match self.turn {
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
@@ -430,6 +437,7 @@ impl Navigator {
                 (command, controller.parked())
             }
         };
+        let solver_failed = controller.failures() > failures;
         if !command.iter().all(|c| c.is_finite()) {
             return self.fail(Failure::Controller { t: self.t, command });
         }
@@ -455,8 +463,18 @@ impl Navigator {
         let mode = supervise(phase);
         let (limited, applied, saturated) = (actuation.limited, actuation.applied, actuation.saturated);
         let reference = reference.filter(|_| mode == NavMode::Track);
-        let step =
-            NavStep { t: self.t, state: self.state, estimate, command, limited, applied, mode, reference, saturated };
+        let step = NavStep {
+            t: self.t,
+            state: self.state,
+            estimate,
+            command,
+            limited,
+            applied,
+            mode,
+            reference,
+            saturated,
+            solver_failed,
+        };
         self.steps.push(step);
         self.mode = mode;
         if mode == NavMode::Done {
@@ -486,6 +504,7 @@ impl Navigator {
             mode: NavMode::Failed,
             reference: None,
             saturated: false,
+            solver_failed: false,
         };
         self.steps.push(step);
         self.mode
