@@ -94,8 +94,8 @@ def per_call(command, calls: int = CALLS) -> float:
     return timed(run, 5)[0] / calls
 
 
-def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200, nonlinear: bool = False) -> float:
-    """Median time [s] of one MPC tick from Python at 50 Hz along the plan, 5 cm off."""
+def mpc_ticks(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200, nonlinear: bool = False) -> list[float]:
+    """The times [s] of MPC ticks from Python at 50 Hz along the plan, 5 cm off."""
     mpc = nh.MpcTracker(plan, robot=robot, horizon=horizon, period=0.02, nonlinear=nonlinear)
     s = plan.sample(np.linspace(0.0, 4.0, ticks))
     states = [(x + 0.05, y - 0.03, th + 0.05, v) for x, y, th, v in zip(s.x, s.y, s.theta, s.v, strict=True)]
@@ -104,7 +104,12 @@ def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 20
         start = time.perf_counter()
         mpc.command(float(t), state)
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return times
+
+
+def mpc_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, nonlinear: bool = False) -> float:
+    """The median time [s] of an MPC tick (:func:`mpc_ticks`)."""
+    return statistics.median(mpc_ticks(plan, robot, horizon, nonlinear=nonlinear))
 
 
 def osqp_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 200) -> float:
@@ -217,16 +222,20 @@ def main() -> None:
         "## MPC over its horizon, against OSQP",
         "",
         "One tick at 50 Hz along the lecture's flat plan, 5 cm off, the linearization rebuilt at every tick; "
-        "median of 200 ticks. nonholo: the sparse QP in Clarabel, from Python. OSQP "
+        "median of 200 ticks, and the slowest of them (a robot's budget is set by its worst tick). "
+        "nonholo: the sparse QP in Clarabel, from Python. OSQP "
         f"{version('osqp')} from Python on the same sparse QP (its matrix built with scipy at each tick, "
         "warm-started). Reproduce: `pip install osqp && python benches/controllers.py`.",
         "",
-        "| horizon | nonholo, V and ω bounds [µs] | with rate bounds [µs] | OSQP, with rate bounds [µs] | OSQP / nonholo |",
-        "|---:|---:|---:|---:|---:|",
+        "| horizon | nonholo, V and ω bounds [µs] | with rate bounds [µs] | slowest, with rate bounds [µs] "
+        "| OSQP, with rate bounds [µs] | OSQP / nonholo |",
+        "|---:|---:|---:|---:|---:|---:|",
     ]
     for horizon in (5, 10, 20, 40):
-        plain, rated, other = mpc_tick(plan, no_rates, horizon), mpc_tick(plan, ROBOT, horizon), osqp_tick(plan, ROBOT, horizon)
-        lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * rated:.0f} | {1e6 * other:.0f} | {other / rated:.2f} |")
+        plain, rated = mpc_tick(plan, no_rates, horizon), mpc_ticks(plan, ROBOT, horizon)
+        median, other = statistics.median(rated), osqp_tick(plan, ROBOT, horizon)
+        lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * median:.0f} | {1e6 * max(rated):.0f} | {1e6 * other:.0f} "
+                     f"| {other / median:.2f} |")
         print(lines[-1], flush=True)
     lines += [
         "",
