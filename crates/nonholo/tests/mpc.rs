@@ -314,7 +314,7 @@ fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
             let s = reference.sample(*t);
             if solved(capped.status()) {
                 assert!(capped.iterations() <= cap);
-                plan = Some((*t, capped.plan()));
+                plan = Some((*t, capped.plan().to_vec()));
             } else {
                 assert_eq!(capped.status(), SolverStatus::MaxIterations, "cap {cap}, t={t}");
                 failed += 1;

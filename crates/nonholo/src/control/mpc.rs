@@ -310,10 +310,15 @@ impl MpcTracker {
         self.status
     }
 
-    /// The last tick's plan: per step k of the horizon, the input deviation δu_k (δV, δω) and
-    /// the predicted error e_{k+1} (e_x, e_y, e_θ) it leads to.
-    pub fn plan(&self) -> Vec<[f64; 5]> {
-        self.solver.solution.x.chunks_exact(STRIDE).map(|c| [c[0], c[1], c[2], c[3], c[4]]).collect()
+    /// The last solved plan (empty before one; [`MpcTracker::status`] says whether the last
+    /// tick solved it): per step k of the horizon, the input deviation δu_k (δV, δω) and the
+    /// predicted error e_{k+1} (e_x, e_y, e_θ) it leads to.
+    pub fn plan(&self) -> &[[f64; 5]] {
+        if self.solved_time.is_some() {
+            &self.solved
+        } else {
+            &[]
+        }
     }
 }
 
