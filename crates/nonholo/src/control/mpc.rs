@@ -49,7 +49,7 @@ pub struct MpcSettings {
     /// their linearization along the reference.
     pub nonlinear: bool,
     /// Interior-point iterations a tick may take, at least 1 (about 12 solve a tick at horizon
-    /// 20, up to 30 for hostile bounds).
+    /// 20; at most 22 did on the tests' robots with bounds from 0.01 to 1e6).
     pub max_iterations: usize,
     /// Time a tick's QP may take \[s\] (infinite: no limit). A finite limit makes a run depend
     /// on the machine it runs on.
