@@ -216,6 +216,21 @@ def test_an_mpc_over_its_budget_at_every_tick_counts_each_and_stays_within_the_r
     assert np.all(np.abs(run.commands) <= [1.0, 2.0])
 
 
+def test_each_period_reports_its_qps_status_and_iterations():
+    robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+    capped = nh.simulate(nh.MpcTracker(LINE, robot=robot, horizon=20, max_iterations=7), reference=LINE,
+                         initial=(0.05, -0.05, 0.1, 0.0))
+    status = np.array(capped.solver_status)
+    assert {"MaxIterations", "AlmostSolved"} <= set(status) <= {"MaxIterations", "AlmostSolved", "Solved"}
+    assert np.array_equal(capped.solver_failed, status == "MaxIterations")
+    assert np.all((capped.solver_iterations >= 1) & (capped.solver_iterations <= 7))
+    assert np.all(capped.solver_iterations[status == "MaxIterations"] == 7)
+    table = capped.columns()
+    assert list(table["solver_status"][1]) == list(status) and table["solver_iterations"][1] is capped.solver_iterations
+    plain = nh.simulate(nh.KanayamaTracker(LINE, robot=robot), reference=LINE)
+    assert set(plain.solver_status) == {""} and not plain.solver_iterations.any() and not plain.solver_failed.any()
+
+
 def test_a_scenario_gives_its_mpc_a_budget_and_the_navigator_counts_the_ticks_over_it(tmp_path):
     from nonholo.scenario import load_scenario
 
@@ -225,6 +240,8 @@ def test_a_scenario_gives_its_mpc_a_budget_and_the_navigator_counts_the_ticks_ov
         path.write_text(example.replace("max_time = 200.0", "max_time = 3.0").replace('kind = "mpc"', f'kind = "mpc"\n{budget}'))
         run = navigate(load_scenario(path))
         assert run.metrics()["solver_failures"] == run.solver_failed.sum() and run.solver_failed.any() == failing, budget
+        tracked = np.array([status != "" for status in run.solver_status])
+        assert np.array_equal(tracked, run.solver_iterations > 0) and tracked.any()
         if failing:  # every tick of the MPC (tracking, and the planning period that starts it)
             modes = np.array(run.modes)
             assert run.solver_failed[modes == "track"].all() and not run.solver_failed[modes == "turn"].any()

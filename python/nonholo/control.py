@@ -163,8 +163,8 @@ class MpcTracker(Controller):
 
     A tick's budget: at most ``max_iterations`` interior-point iterations and ``time_limit`` [s]
     (a finite limit makes runs depend on the machine). A tick whose QP is not solved applies the
-    last solved plan's input for that time, counted in ``metrics.solver_failures`` and marked in
-    the run's ``solver_failed``."""
+    last solved plan's input for that time, counted in ``metrics.solver_failures``; a run gives
+    each period's ``solver_failed``, ``solver_status`` and ``solver_iterations``."""
 
     def __init__(
         self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),

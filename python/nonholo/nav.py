@@ -14,7 +14,7 @@ from nonholo import _core
 from nonholo.errors import InvalidInputError
 from nonholo.maps import Map
 from nonholo.scenario import Scenario, scenario_error, tracker_spec
-from nonholo.tables import Columns, Tabular, input_columns, state_columns
+from nonholo.tables import Columns, Tabular, input_columns, solver_columns, state_columns
 from nonholo.trajectory import Trajectory, TrajectorySample
 
 
@@ -75,6 +75,10 @@ class NavResult(Tabular):
     """Whether a limit of the robot changed the command, (n,)."""
     solver_failed: NDArray[np.bool_]
     """Whether the tracker's optimization failed (an MPC tick over its budget or infeasible), (n,)."""
+    solver_status: tuple[str, ...]
+    """The status of the tracker's optimization per period (Clarabel's; '' where it ran none)."""
+    solver_iterations: NDArray[np.int64]
+    """Its iterations, (n,); 0 where it ran none."""
     plans: tuple[Plan, ...]
     final_map: Map
     """The map with the obstacles that appeared."""
@@ -89,14 +93,15 @@ class NavResult(Tabular):
         """The run as a table: t; the true state x, y, theta, v; estimate_*; command_v,
         command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta and
         position_error and heading_error (NaN where no reference is tracked); saturated, solver_failed,
-        mode."""
+        solver_status, solver_iterations, mode."""
         r = self.reference
         return {"t": ("s", self.t), **state_columns("", self.states), **state_columns("estimate_", self.estimates),
                 **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
                 **input_columns("applied_", self.applied), "reference_x": ("m", r[:, 0]), "reference_y": ("m", r[:, 1]),
                 "reference_theta": ("rad", r[:, 2]), "position_error": ("m", self.errors[:, 0]),
                 "heading_error": ("rad", self.errors[:, 1]), "saturated": ("", self.saturated),
-                "solver_failed": ("", self.solver_failed), "mode": ("", self.modes)}
+                **solver_columns(self.solver_failed, self.solver_status, self.solver_iterations),
+                "mode": ("", self.modes)}
 
     def metrics(self) -> dict[str, float | int | str | None]:
         """Summary numbers of the run, with its status, tracker, timing law, seed and number of plans."""
@@ -157,6 +162,8 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
         errors=record["errors"],
         saturated=np.asarray(record["saturated"], dtype=bool),
         solver_failed=np.asarray(record["solver_failed"], dtype=bool),
+        solver_status=tuple(record["solver_status"]),
+        solver_iterations=np.asarray(record["solver_iterations"], dtype=np.int64),
         plans=plans,
         final_map=Map(grid=navigator.map(), source=s.map.source),
         status=mode,

@@ -15,7 +15,7 @@ from nonholo._args import floats, number, numbers
 from nonholo.control import Controller
 from nonholo.errors import InvalidInputError
 from nonholo.model import Robot
-from nonholo.tables import Columns, Tabular, input_columns, state_columns
+from nonholo.tables import Columns, Tabular, input_columns, solver_columns, state_columns
 from nonholo.trajectory import Trajectory, TrajectorySample
 
 
@@ -102,8 +102,13 @@ class SimResult(Tabular):
     saturated: NDArray[np.bool_]
     """Whether a bound clipped the command, (n,)."""
     solver_failed: NDArray[np.bool_]
-    """Whether the controller's solver failed that period (the MPC's QP infeasible or at its
-    iteration cap), (n,); ``metrics.solver_failures`` counts them."""
+    """Whether the controller's optimization failed that period (an MPC tick over its budget or
+    infeasible: its command the fallback), (n,); ``metrics.solver_failures`` counts them."""
+    solver_status: tuple[str, ...]
+    """The status of that period's optimization (Clarabel's: 'Solved', 'AlmostSolved',
+    'MaxIterations', 'MaxTime', 'PrimalInfeasible', …; '' where it ran none)."""
+    solver_iterations: NDArray[np.int64]
+    """Its iterations, (n,); 0 where it ran none."""
     modes: tuple[str, ...]
     """The controller's phase per period: 'track', 'park' or 'align'."""
     reference: TrajectorySample | None
@@ -116,7 +121,8 @@ class SimResult(Tabular):
     def columns(self) -> Columns:
         """The run as a table: t; the true state x, y, theta, v; measured_*; command_v,
         command_omega, limited_*, applied_*; reference_x, reference_y, reference_theta,
-        position_error, heading_error (with a reference); saturated, solver_failed, mode."""
+        position_error, heading_error (with a reference); saturated, solver_failed, solver_status,
+        solver_iterations, mode."""
         columns: Columns = {"t": ("s", self.t), **state_columns("", self.states), **state_columns("measured_", self.measured),
                             **input_columns("command_", self.commands), **input_columns("limited_", self.limited),
                             **input_columns("applied_", self.applied)}
@@ -124,7 +130,8 @@ class SimResult(Tabular):
             columns |= {"reference_x": ("m", self.reference.x), "reference_y": ("m", self.reference.y),
                         "reference_theta": ("rad", self.reference.theta), "position_error": ("m", self.errors[:, 0]),
                         "heading_error": ("rad", self.errors[:, 1])}
-        return columns | {"saturated": ("", self.saturated), "solver_failed": ("", self.solver_failed),
+        return columns | {"saturated": ("", self.saturated),
+                          **solver_columns(self.solver_failed, self.solver_status, self.solver_iterations),
                           "mode": ("", self.modes)}
 
     @property
@@ -287,6 +294,8 @@ def _result(out: dict[str, Any]) -> SimResult:
         applied=out["applied"],
         saturated=np.asarray(out["saturated"], dtype=bool),
         solver_failed=np.asarray(out["solver_failed"], dtype=bool),
+        solver_status=tuple(out["solver_status"]),
+        solver_iterations=np.asarray(out["solver_iterations"], dtype=np.int64),
         modes=tuple(out["modes"]),
         reference=None if out["reference"] is None else TrajectorySample.from_array(out["reference"]),
         errors=out["errors"],

@@ -87,6 +87,12 @@ def input_columns(prefix: str, inputs: Any) -> Columns:
     return {f"{prefix}v": ("m/s", inputs[:, 0]), f"{prefix}omega": ("rad/s", inputs[:, 1])}
 
 
+def solver_columns(failed: Any, status: Sequence[str], iterations: Any) -> Columns:
+    """Columns ``solver_failed``, ``solver_status`` (Clarabel's status, "" where the period ran no
+    optimization) and ``solver_iterations`` of a run's periods."""
+    return {"solver_failed": ("", failed), "solver_status": ("", status), "solver_iterations": ("", iterations)}
+
+
 def columns_of(units: dict[str, str], rows: Sequence[dict[str, Any]]) -> Columns:
     """The columns of ``rows`` (dicts with the keys of ``units``)."""
     return {name: (unit, [row[name] for row in rows]) for name, unit in units.items()}

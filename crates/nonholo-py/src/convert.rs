@@ -1,5 +1,6 @@
 //! Python values to the core's types, and the core's errors to Python exceptions.
 
+use nonholo::control::SolverTick;
 use nonholo::sim::Noise;
 use nonholo::{Pose, Sample};
 use numpy::ndarray::Array2;
@@ -7,6 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 create_exception!(nonholo, InvalidInputError, PyValueError, "A parameter is outside what the call allows.");
 create_exception!(nonholo, InfeasibleError, PyRuntimeError, "The input is valid but the problem has no answer.");
@@ -184,6 +186,21 @@ pub fn column<'py, T, const N: usize>(
 pub fn rows<'py>(py: Python<'py>, width: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
     let n = data.len() / width;
     Array2::from_shape_vec((n, width), data).expect("whole rows").into_pyarray(py)
+}
+
+/// The optimization of each period of a run, as columns of `out`: solver_failed (bool),
+/// solver_status (Clarabel's status, "" where none ran) and solver_iterations.
+pub fn solver_columns(
+    out: &Bound<'_, PyDict>,
+    ticks: impl Iterator<Item = Option<SolverTick>> + Clone,
+) -> PyResult<()> {
+    out.set_item("solver_failed", ticks.clone().map(SolverTick::failed).collect::<Vec<_>>())?;
+    out.set_item(
+        "solver_status",
+        ticks.clone().map(|t| t.map_or(String::new(), |t| t.status.to_string())).collect::<Vec<_>>(),
+    )?;
+    out.set_item("solver_iterations", ticks.map(|t| t.map_or(0, |t| t.iterations as u64)).collect::<Vec<_>>())?;
+    Ok(())
 }
 
 pub fn samples_to_array<'py>(py: Python<'py>, samples: &[Sample]) -> Bound<'py, PyArray2<f64>> {

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::PyDict;
 
-use crate::convert::{column, count, fixed, invalid, noise, pose, rows, to_py, Q_LAYOUT, R_LAYOUT};
+use crate::convert::{column, count, fixed, invalid, noise, pose, rows, solver_columns, to_py, Q_LAYOUT, R_LAYOUT};
 use crate::maps::OccupancyGrid;
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
@@ -200,7 +200,8 @@ impl Navigator {
 
     /// The record, named: t (n,), states, estimates (n, 4), commands, limited, applied (n, 2),
     /// modes (n,), reference (n, 3) pose while tracking and errors (n, 2) to it (distance,
-    /// |heading difference|; NaN in other modes), saturated and solver_failed (n,).
+    /// |heading difference|; NaN in other modes), saturated, solver_failed, solver_status and
+    /// solver_iterations (n,).
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let navigator = self.lock(py)?;
         let steps = navigator.steps();
@@ -216,7 +217,7 @@ impl Navigator {
         out.set_item("reference", column(py, steps, |s| s.reference.map_or(untracked, |r| [r.x, r.y, r.theta])))?;
         out.set_item("errors", column(py, steps, |s| s.tracking_errors().unwrap_or([f64::NAN; 2])))?;
         out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
-        out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
+        solver_columns(&out, steps.iter().map(|s| s.solver))?;
         Ok(out)
     }
 

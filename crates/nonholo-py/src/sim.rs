@@ -7,13 +7,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::control::{moved, Controller, PythonController};
-use crate::convert::{column, count, fixed, invalid, noise, pose, samples_to_array, to_py};
+use crate::convert::{column, count, fixed, invalid, noise, pose, samples_to_array, solver_columns, to_py};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
 
 /// Closed-loop run of `controller` on the plant of its robot (a native controller's own; for
 /// a Python controller, `robot` or the default). Returns a dict of named results: t (n,),
-/// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed (n,), modes, metrics,
+/// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed, solver_status,
+/// solver_iterations (n,), modes, metrics,
 /// stopped_at_goal, and with a reference its samples (n, 11) at the step times and the errors
 /// (n, 2): distance, heading (else None).
 #[pyfunction]
@@ -208,7 +209,7 @@ fn results<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict
     out.set_item("limited", column(py, steps, |s| s.limited))?;
     out.set_item("applied", column(py, steps, |s| s.applied))?;
     out.set_item("saturated", steps.iter().map(|s| s.saturated).collect::<Vec<_>>())?;
-    out.set_item("solver_failed", steps.iter().map(|s| s.solver_failed).collect::<Vec<_>>())?;
+    solver_columns(&out, steps.iter().map(|s| s.solver))?;
     out.set_item("modes", steps.iter().map(|s| s.mode.name()).collect::<Vec<_>>())?;
     out.set_item("metrics", metrics(py, run)?)?;
     out.set_item("stopped_at_goal", run.stopped_at_goal)?;

@@ -377,7 +377,8 @@ fn mpc_respects_its_bounds_at_every_step() {
     let run =
         closed_loop(&mut mpc, [s0.x - 0.3, s0.y + 0.2, s0.theta + 0.3, 0.0], Some(reference.as_ref()), None, &options)
             .unwrap();
-    assert_eq!(mpc.failures(), 0);
+    assert_eq!(run.metrics.solver_failures, 0);
+    assert!(run.steps.iter().all(|step| step.solver.is_some_and(|tick| tick.solved() && tick.iterations > 0)));
     for w in run.steps.windows(2) {
         let [v, omega] = w[1].command;
         assert!(v.abs() <= 0.5 + 1e-6 && omega.abs() <= 0.55 + 1e-6, "{:?}", w[1]);

@@ -154,14 +154,15 @@ fn compare(robot: Robot, seed: u64, want_active: bool) {
         let problem = condensed(reference.as_ref(), t, e0, settings, &robot, [state[3], s.omega]);
         let expected = solve(&problem);
         let plan = mpc.plan();
-        if mpc.status() == SolverStatus::PrimalInfeasible {
+        let status = mpc.solver().unwrap().status;
+        if status == SolverStatus::PrimalInfeasible {
             // The reference outruns the bounds faster than the rates let it follow: the dual
             // ascent finds no feasible point either.
             assert!((&problem.d - &problem.c * &expected).min() < -1e-3, "case {case}");
             infeasible += 1;
             continue;
         }
-        assert_eq!(mpc.status(), SolverStatus::Solved, "case {case}");
+        assert_eq!(status, SolverStatus::Solved, "case {case}");
         for k in 0..settings.horizon {
             for i in 0..2 {
                 let (got, want) = (plan[k][i], expected[2 * k + i]);
@@ -312,11 +313,12 @@ fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
         for (t, state) in &ticks {
             let command = capped.command(*t, state);
             let s = reference.sample(*t);
-            if solved(capped.status()) {
-                assert!(capped.iterations() <= cap);
+            let tick = capped.solver().unwrap();
+            assert!(tick.iterations <= cap, "cap {cap}, t={t}: {tick:?}");
+            if solved(tick.status) {
                 plan = Some((*t, capped.plan().to_vec()));
             } else {
-                assert_eq!(capped.status(), SolverStatus::MaxIterations, "cap {cap}, t={t}");
+                assert_eq!(tick.status, SolverStatus::MaxIterations, "cap {cap}, t={t}");
                 failed += 1;
                 // The last solved plan's input at this time, within the robot.
                 let planned = plan.as_ref().and_then(|(t0, steps)| steps.get(((t - t0) / 0.05).round() as usize));
@@ -331,7 +333,6 @@ fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
             }
             previous = Some((*t, command));
         }
-        assert_eq!(capped.failures(), failed, "cap {cap}");
         assert_eq!(failed == ticks.len(), cap < 6, "cap {cap}: {failed} ticks failed");
         assert_eq!(failed == 0, cap >= 8, "cap {cap}: {failed} ticks failed");
     }
@@ -348,9 +349,8 @@ fn every_tick_out_of_budget_is_counted_by_the_closed_loop_and_stays_within_the_r
         let settings = MpcSettings { horizon: 20, max_iterations, time_limit, ..Default::default() };
         let mut mpc = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
         let run = closed_loop(&mut mpc, ticks[3].1, Some(reference.as_ref()), None, &options).unwrap();
-        assert_eq!(mpc.status(), status);
         assert_eq!(run.metrics.solver_failures, run.steps.len());
-        assert!(run.steps.iter().all(|step| step.solver_failed));
+        assert!(run.steps.iter().all(|step| step.solver_failed() && step.solver.unwrap().status == status));
         for step in &run.steps {
             assert!(step.command[0].abs() <= SUITE_ROBOT.v_max && step.command[1].abs() <= SUITE_ROBOT.omega_max);
         }
@@ -371,4 +371,28 @@ fn a_budget_that_allows_no_tick_is_refused_by_name() {
             refused(MpcSettings { time_limit, ..d })
         );
     }
+}
+
+#[test]
+fn an_mpc_that_hands_over_to_parking_reports_its_qp_only_while_it_tracks() {
+    use nonholo::control::{AicardiGains, Mode, PostureRegulator, TrackThenPark};
+    use nonholo::sim::{closed_loop, ClosedLoopOptions};
+    use nonholo::Pose;
+    let (reference, ticks) = lecture_ticks();
+    let end = reference.sample(reference.duration());
+    let goal = Pose::new(end.x, end.y, end.theta);
+    let mpc = MpcTracker::new(reference.clone(), MpcSettings::default(), SUITE_ROBOT).unwrap();
+    let park = PostureRegulator::new(goal, AicardiGains::default(), SUITE_ROBOT).unwrap();
+    let mut switch = TrackThenPark::new(Box::new(mpc), park, reference.duration(), 0.5, 0.0, [0.02, 0.05]).unwrap();
+    let options = ClosedLoopOptions { period: 0.05, duration: reference.duration() + 10.0, ..Default::default() };
+    let run = closed_loop(&mut switch, ticks[0].1, Some(reference.as_ref()), Some(goal), &options).unwrap();
+    let parking = run.steps.iter().filter(|step| step.mode != Mode::Track).count();
+    assert!(parking > 20, "{parking} periods parking");
+    for step in &run.steps {
+        match step.mode {
+            Mode::Track => assert!(step.solver.is_some_and(|tick| tick.solved()), "{step:?}"),
+            _ => assert_eq!(step.solver, None, "{step:?}"),
+        }
+    }
+    assert_eq!(run.metrics.solver_failures, 0);
 }

@@ -10,6 +10,8 @@
 
 use std::sync::Arc;
 
+pub use clarabel::solver::SolverStatus;
+
 use crate::error::{Error, Result, LARGEST};
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
@@ -64,10 +66,33 @@ pub trait Controller: Send {
         let _ = sample;
         self.command(t, state)
     }
-    /// Ticks since the last reset where a solver failed and the command fell back (MPC: its
-    /// QP; the fallback is the reference's own command).
-    fn failures(&self) -> usize {
-        0
+    /// What the optimization behind the last command did (MPC: its QP); None for a controller
+    /// without one, before its first command, or when its last command did not run it.
+    fn solver(&self) -> Option<SolverTick> {
+        None
+    }
+}
+
+/// What a controller's optimization did for one command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SolverTick {
+    /// The solver's status (Clarabel's).
+    pub status: SolverStatus,
+    /// Its iterations.
+    pub iterations: usize,
+}
+
+impl SolverTick {
+    /// Whether it solved the problem, to full or reduced accuracy; if not, the command was the
+    /// controller's fallback.
+    pub fn solved(&self) -> bool {
+        matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+    }
+
+    /// Whether a period whose optimization was `tick` (None: it ran none) failed, its command
+    /// the fallback.
+    pub fn failed(tick: Option<SolverTick>) -> bool {
+        tick.is_some_and(|tick| !tick.solved())
     }
 }
 

@@ -18,14 +18,14 @@
 //! On a robot's computer a tick has a budget: the solver stops at `max_iterations` or after
 //! `time_limit` seconds. A tick whose QP is not solved (capped, out of time, infeasible)
 //! applies the last solved plan's input for that time, shifted by the steps elapsed since it was
-//! made (the reference's inputs once that plan is used up), within the robot; the tracker counts
-//! it ([`Controller::failures`]) and says why ([`MpcTracker::status`]).
+//! made (the reference's inputs once that plan is used up), within the robot; its
+//! [`Controller::solver`] says so, with the status and the iterations.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, ZeroConeT};
 
 use super::lqr::{error_step, tracking_error};
-use super::{gain, reference_at, Controller, Reference};
+use super::{gain, reference_at, Controller, Reference, SolverStatus, SolverTick};
 use crate::error::{count_in, positive, positive_or_inf, Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -108,8 +108,8 @@ pub struct MpcTracker {
     /// linearized there, and a tick whose QP is not solved applies it.
     solved_time: Option<f64>,
     solved: Vec<[f64; 5]>,
-    status: SolverStatus,
-    failures: usize,
+    /// The last tick's QP.
+    tick: Option<SolverTick>,
 }
 
 /// The constraint matrix: its triplets (row, col, value) in CSC order, and where the entries
@@ -225,8 +225,7 @@ impl MpcTracker {
             previous: None,
             solved_time: None,
             solved: vec![[0.0; 5]; n],
-            status: SolverStatus::Unsolved,
-            failures: 0,
+            tick: None,
         })
     }
 
@@ -300,17 +299,7 @@ impl MpcTracker {
         }
     }
 
-    /// Interior-point iterations of the last tick's QP.
-    pub fn iterations(&self) -> usize {
-        self.solver.solution.iterations as usize
-    }
-
-    /// The status of the last tick's QP.
-    pub fn status(&self) -> SolverStatus {
-        self.status
-    }
-
-    /// The last solved plan (empty before one; [`MpcTracker::status`] says whether the last
+    /// The last solved plan (empty before one; [`Controller::solver`] says whether the last
     /// tick solved it): per step k of the horizon, the input deviation δu_k (δV, δω) and the
     /// predicted error e_{k+1} (e_x, e_y, e_θ) it leads to.
     pub fn plan(&self) -> &[[f64; 5]] {
@@ -334,20 +323,18 @@ impl Controller for MpcTracker {
         };
         self.build(t, &e0, previous, elapsed);
         let updated = self.solver.update_A(&self.a_values).is_ok() && self.solver.update_b(&self.rhs).is_ok();
-        self.status = if updated {
+        let tick = if updated {
             self.solver.solve();
-            self.solver.solution.status
+            SolverTick { status: self.solver.solution.status, iterations: self.solver.solution.iterations as usize }
         } else {
-            SolverStatus::Unsolved
+            SolverTick { status: SolverStatus::Unsolved, iterations: 0 }
         };
-        let solved = matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
-        if solved {
+        self.tick = Some(tick);
+        if tick.solved() {
             for (step, x) in self.solved.iter_mut().zip(self.solver.solution.x.chunks_exact(STRIDE)) {
                 step.copy_from_slice(x);
             }
             self.solved_time = Some(t);
-        } else {
-            self.failures += 1;
         }
         let du = self.planned(t, 0).map_or([0.0; 2], |step| [step[0], step[1]]);
         let command = [s.v + du[0], s.omega + du[1]];
@@ -360,14 +347,14 @@ impl Controller for MpcTracker {
     fn reset(&mut self) {
         self.previous = None;
         self.solved_time = None;
-        self.failures = 0;
+        self.tick = None;
     }
 
     fn robot(&self) -> &Robot {
         &self.robot
     }
 
-    fn failures(&self) -> usize {
-        self.failures
+    fn solver(&self) -> Option<SolverTick> {
+        self.tick
     }
 }

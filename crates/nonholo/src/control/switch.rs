@@ -8,7 +8,7 @@
 //! translates again only when the estimate leaves the tolerance (a hysteresis, so that noise
 //! does not flip it between the two).
 
-use super::{pose_of_state, Controller, PostureRegulator};
+use super::{pose_of_state, Controller, PostureRegulator, SolverTick};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::geometry::wrap_angle;
 use crate::model::ExtendedState;
@@ -135,7 +135,8 @@ impl Controller for TrackThenPark {
         self.mode
     }
 
-    fn failures(&self) -> usize {
-        self.tracker.failures()
+    /// The tracker's, in the periods it commands (its last tick is stale once parking).
+    fn solver(&self) -> Option<SolverTick> {
+        self.tracker.solver().filter(|_| self.mode == Mode::Track)
     }
 }

@@ -26,7 +26,7 @@ pub use planner::{AstarPlanner, Layer, Planner};
 pub use supervisor::{supervise, Failure, NavMode, Phase, Replan};
 
 use crate::control::{
-    pose_of_state, reference_pose_at, turn_in_place, Controller, Mode, PostureRegulator, TrackThenPark,
+    pose_of_state, reference_pose_at, turn_in_place, Controller, Mode, PostureRegulator, SolverTick, TrackThenPark,
 };
 use crate::error::{Error, Result};
 use crate::geometry::{wrap_angle, Pose};
@@ -105,12 +105,18 @@ pub struct NavStep {
     pub reference: Option<Pose>,
     /// Whether a limit of the robot changed the command this period.
     pub saturated: bool,
-    /// Whether the tracker's optimization failed this period (an MPC tick over its budget or
-    /// infeasible), its command the fallback.
-    pub solver_failed: bool,
+    /// What the tracker's optimization did this period (MPC: its QP's status and iterations);
+    /// None without one.
+    pub solver: Option<SolverTick>,
 }
 
 impl NavStep {
+    /// Whether the tracker's optimization failed this period (an MPC tick over its budget or
+    /// infeasible), its command the fallback.
+    pub fn solver_failed(&self) -> bool {
+        SolverTick::failed(self.solver)
+    }
+
     /// The distance \[m\] and |heading difference| \[rad\] of the true state to the reference
     /// tracked this period (None where none is).
     pub fn tracking_errors(&self) -> Option<[f64; 2]> {
@@ -274,7 +280,7 @@ impl Navigator {
             max_tracking_error: tracking.iter().copied().fold(0.0, f64::max),
             control_effort: self.steps.iter().map(|s| (s.applied[0].powi(2) + s.applied[1].powi(2)) * period).sum(),
             saturated_fraction: self.steps.iter().filter(|s| s.saturated).count() as f64 / self.steps.len() as f64,
-            solver_failures: self.steps.iter().filter(|s| s.solver_failed).count(),
+            solver_failures: self.steps.iter().filter(|s| s.solver_failed()).count(),
         }
     }
 
@@ -424,20 +430,18 @@ impl Navigator {
         }
         let local = self.t - *t0;
         phase.turning = self.turn.is_some();
-        let failures = controller.failures();
-        let (mut command, parked) = match self.turn {
+        let (mut command, parked, solver) = match self.turn {
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
                 let k2 = self.config.park.k2;
-                (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false)
+                (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false, None)
             }
             None => {
                 let command = controller.command(local, &estimate);
                 phase.parking = controller.mode() != Mode::Track;
-                (command, controller.parked())
+                (command, controller.parked(), controller.solver())
             }
         };
-        let solver_failed = controller.failures() > failures;
         if !command.iter().all(|c| c.is_finite()) {
             return self.fail(Failure::Controller { t: self.t, command });
         }
@@ -473,7 +477,7 @@ impl Navigator {
             mode,
             reference,
             saturated,
-            solver_failed,
+            solver,
         };
         self.steps.push(step);
         self.mode = mode;
@@ -504,7 +508,7 @@ impl Navigator {
             mode: NavMode::Failed,
             reference: None,
             saturated: false,
-            solver_failed: false,
+            solver: None,
         };
         self.steps.push(step);
         self.mode

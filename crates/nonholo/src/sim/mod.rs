@@ -9,7 +9,7 @@ pub use plant::{advance, Actuation, Noise, Plant};
 
 use std::sync::Arc;
 
-use crate::control::{pose_of, pose_of_state, reference_at, reference_pose_at, Controller, Mode};
+use crate::control::{pose_of, pose_of_state, reference_at, reference_pose_at, Controller, Mode, SolverTick};
 use crate::error::{positive, Result};
 use crate::geometry::Pose;
 use crate::model::{extended_rate, rk4_step, unicycle_rate, ExtendedState, UnicycleState};
@@ -106,11 +106,19 @@ pub struct Step {
     pub applied: [f64; 2],
     /// Whether a limit changed the command that reached the actuators.
     pub saturated: bool,
-    /// Whether the controller's solver failed this period (its QP infeasible or at its
-    /// iteration cap: the MPC then commands the reference's inputs within the robot).
-    pub solver_failed: bool,
+    /// What the controller's optimization did this period (MPC: its QP's status and
+    /// iterations; see [`Step::solver_failed`]); None without one.
+    pub solver: Option<SolverTick>,
     /// The controller's mode.
     pub mode: Mode,
+}
+
+impl Step {
+    /// Whether the controller's optimization failed this period (an MPC tick over its budget
+    /// or infeasible), its command the fallback.
+    pub fn solver_failed(&self) -> bool {
+        SolverTick::failed(self.solver)
+    }
 }
 
 /// Metrics of a run.
@@ -277,12 +285,11 @@ impl<'c> Lane<'c> {
     fn period(&mut self, k: usize, reference: Option<&dyn Trajectory>, sample: Option<&Sample>) -> Result<bool> {
         let (t, state) = (period_time(k, &self.options), self.state);
         let measured = self.plant.measure(&state);
-        let failures = self.controller.failures();
         let command = match sample {
             Some(sample) if self.shares_sample => self.controller.command_at(t, sample, &measured),
             _ => self.controller.command(t, &measured),
         };
-        let solver_failed = self.controller.failures() > failures;
+        let solver = self.controller.solver();
         if !command.iter().all(|c| c.is_finite()) {
             return Err(crate::Error::Infeasible(format!(
                 "the controller returned a non-finite command {command:?} at t={t:?} s"
@@ -290,7 +297,7 @@ impl<'c> Lane<'c> {
         }
         let Actuation { limited, applied, saturated, .. } = self.plant.actuate(command);
         let mode = self.controller.mode();
-        let step = Step { t, state, measured, command, limited, applied, saturated, solver_failed, mode };
+        let step = Step { t, state, measured, command, limited, applied, saturated, solver, mode };
         let errors = match (reference, sample) {
             (Some(_), Some(sample)) => {
                 let errors = tracking_errors(&state, sample);
@@ -322,7 +329,7 @@ impl<'c> Lane<'c> {
     }
 
     fn finish(self) -> ClosedLoop {
-        let metrics = Metrics { solver_failures: self.controller.failures(), ..self.tally.metrics() };
+        let metrics = self.tally.metrics();
         ClosedLoop { steps: self.record, tracked: self.tracked, metrics, stopped_at_goal: self.stopped }
     }
 }
@@ -338,6 +345,7 @@ struct Tally {
     largest: [f64; 2],
     effort: f64,
     saturated: usize,
+    solver_failures: usize,
     last: ExtendedState,
     /// The time from which every period so far was within the goal tolerance.
     within_since: Option<f64>,
@@ -354,6 +362,7 @@ impl Tally {
             largest: [0.0; 2],
             effort: 0.0,
             saturated: 0,
+            solver_failures: 0,
             last: [0.0; 4],
             within_since: None,
         }
@@ -367,6 +376,7 @@ impl Tally {
         }
         self.effort += (step.applied[0].powi(2) + step.applied[1].powi(2)) * self.period;
         self.saturated += usize::from(step.saturated);
+        self.solver_failures += usize::from(step.solver_failed());
         self.last = step.state;
         if let Some(goal) = self.goal {
             let [p, h] = pose_of_state(&step.state).error_to(&goal);
@@ -385,6 +395,7 @@ impl Tally {
             time_to_goal: f64::NAN,
             control_effort: self.effort,
             saturated_fraction: self.saturated as f64 / n,
+            solver_failures: self.solver_failures,
             ..Metrics::default()
         };
         if let Some(goal) = self.goal {
