@@ -86,3 +86,18 @@ def test_a_closed_loop_bag_has_the_run_topics(tmp_path):
     with pytest.raises(FileExistsError, match="exists"):
         write_bag(run, tmp_path / "bag")
     write_bag(run, tmp_path / "bag", overwrite=True)
+
+
+def test_an_mpc_runs_bag_reports_each_qp_on_diagnostics(tmp_path):
+    reference = nh.line((0.0, 0.0, 0.0), length=2.0, speed=0.5)
+    robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+    run = nh.simulate(nh.MpcTracker(reference, robot=robot, horizon=20, max_iterations=7), reference=reference,
+                      initial=(0.05, -0.05, 0.1, 0.0))
+    schema, messages = read(write_bag(run, tmp_path / "bag"))["/diagnostics"]
+    assert schema == "diagnostic_msgs/msg/DiagnosticArray" and len(messages) == len(run.t)
+    assert [t for t, _ in messages] == [round(t * 1e9) for t in run.t]
+    statuses = [message.status[0] for _, message in messages]
+    assert [s.message for s in statuses] == list(run.solver_status)
+    levels = [s.level for s in statuses]
+    assert levels == [1 if failed else 0 for failed in run.solver_failed] and 0 in levels and 1 in levels
+    assert [int(s.values[0].value) for s in statuses] == run.solver_iterations.tolist()

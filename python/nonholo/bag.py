@@ -13,8 +13,10 @@ Topics of every run (also :class:`nonholo.SimResult`): ``/odom`` (nav_msgs/Odome
 state), ``/odom/estimate`` (what the controller measured), ``/cmd_vel`` (geometry_msgs/Twist,
 commanded), ``/cmd_vel/applied`` (the motion input: limited, plus the input noise), ``/tf``
 (map → odom, identity; odom → base_link, the true pose), ``/reference``
-(geometry_msgs/PoseStamped, while a reference is tracked) and ``/mode`` (std_msgs/String, at
-each change).
+(geometry_msgs/PoseStamped, while a reference is tracked), ``/mode`` (std_msgs/String, at
+each change) and, in the periods where the controller ran an optimization (the MPC's QP),
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray: OK where it was solved, WARN where the command
+fell back; the message is the solver's status, the iterations a value).
 """
 
 from __future__ import annotations
@@ -48,10 +50,10 @@ class _Messages:
     def __init__(self, typestore: Any) -> None:
         self.store = typestore
 
-    def make(self, name: str, **fields: Any) -> Any:
-        """A message of type ``name`` (e.g. 'nav_msgs/msg/Path'): ``fields``, and the type's
+    def make(self, kind: str, /, **fields: Any) -> Any:
+        """A message of type ``kind`` (e.g. 'nav_msgs/msg/Path'): ``fields``, and the type's
         zero value for the others."""
-        cls = self.store.types[name]
+        cls = self.store.types[kind]
         values = {}
         for field in dataclasses.fields(cls):
             if field.name in fields:
@@ -121,11 +123,13 @@ Message = tuple[str, str, float, Any]
 """(topic, type, time [s], message)."""
 
 
-def _run_messages(m: _Messages, t: np.ndarray, states: np.ndarray, measured: np.ndarray, commands: np.ndarray,
-                  applied: np.ndarray, reference: np.ndarray | None, modes: tuple[str, ...]) -> Iterator[Message]:
-    """The topics every run has, period by period."""
+def _run_messages(m: _Messages, run: NavResult | SimResult, measured: np.ndarray,
+                  reference: np.ndarray | None) -> Iterator[Message]:
+    """The topics every run has, period by period; ``measured`` is what the controller acted on,
+    ``reference`` the pose tracked (NaN or None where none is)."""
+    states, commands, applied, modes = run.states, run.commands, run.applied, run.modes
     previous = None
-    for k, tk in enumerate(t.tolist()):
+    for k, tk in enumerate(run.t.tolist()):
         yield "/odom", "nav_msgs/msg/Odometry", tk, m.odometry(tk, states[k], float(applied[k, 1]))
         yield "/odom/estimate", "nav_msgs/msg/Odometry", tk, m.odometry(tk, measured[k], float(commands[k, 1]))
         yield "/cmd_vel", "geometry_msgs/msg/Twist", tk, m.twist(float(commands[k, 0]), float(commands[k, 1]))
@@ -140,6 +144,13 @@ def _run_messages(m: _Messages, t: np.ndarray, states: np.ndarray, measured: np.
         if modes[k] != previous:
             previous = modes[k]
             yield "/mode", "std_msgs/msg/String", tk, m.string(modes[k])
+        if run.solver_status[k]:
+            status = m.make("diagnostic_msgs/msg/DiagnosticStatus", level=1 if run.solver_failed[k] else 0,
+                            name="nonholo: tracker optimization", message=run.solver_status[k],
+                            values=[m.make("diagnostic_msgs/msg/KeyValue", key="iterations",
+                                           value=str(int(run.solver_iterations[k])))])
+            yield "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", tk, m.make(
+                "diagnostic_msgs/msg/DiagnosticArray", header=m.header(tk, "base_link"), status=[status])
 
 
 def _navigation_messages(m: _Messages, result: NavResult) -> Iterator[Message]:
@@ -166,8 +177,7 @@ def _navigation_messages(m: _Messages, result: NavResult) -> Iterator[Message]:
         yield "/plan", "nav_msgs/msg/Path", plan.t, m.make("nav_msgs/msg/Path", header=m.header(plan.t, "map"),
                                                             poses=poses)
         yield "/plan/reason", "std_msgs/msg/String", plan.t, m.string(plan.reason)
-    yield from _run_messages(m, result.t, result.states, result.estimates, result.commands, result.applied,
-                             result.reference, result.modes)
+    yield from _run_messages(m, result, result.estimates, result.reference)
 
 
 def write_bag(result: NavResult | SimResult, path: str | Path, *, overwrite: bool = False) -> Path:
@@ -184,8 +194,7 @@ def write_bag(result: NavResult | SimResult, path: str | Path, *, overwrite: boo
         messages = _navigation_messages(m, result)
     else:
         reference = None if result.reference is None else result.reference.pose
-        messages = _run_messages(m, result.t, result.states, result.measured, result.commands, result.applied,
-                                 reference, result.modes)
+        messages = _run_messages(m, result, result.measured, reference)
     ordered = sorted(messages, key=lambda message: message[2])  # stable: the order within a time is kept
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connections: dict[str, Any] = {}
