@@ -1,6 +1,7 @@
 """The run viewer in a real headless Chromium: no console errors, the slider moves the robot to
 the run's pose at that time (read off the drawn pixels), and the page is not blank."""
 
+import dataclasses
 import io
 import math
 import shutil
@@ -17,19 +18,35 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium (Debian's 
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory):
-    result = navigate(default_scenario())
-    path = write_viewer(result, tmp_path_factory.mktemp("viewer") / "run.html")
+def browser():
     with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": 1000, "height": 1000})
-        errors = []
-        page.on("console", lambda message: errors.append(message.text) if message.type == "error" else None)
-        page.on("pageerror", lambda error: errors.append(str(error)))
-        page.goto(path.as_uri())
-        page.wait_for_function("window.viewer !== undefined")
-        yield page, result, errors
-        browser.close()
+        chromium = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield chromium
+        chromium.close()
+
+
+def opened(browser, result, folder):
+    """The viewer page of ``result`` in headless Chromium, and the list of console errors it logs."""
+    path = write_viewer(result, folder / "run.html")
+    page = browser.new_page(viewport={"width": 1000, "height": 1000})
+    errors = []
+    page.on("console", lambda message: errors.append(message.text) if message.type == "error" else None)
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.goto(path.as_uri())
+    page.wait_for_function("window.viewer !== undefined")
+    return page, errors
+
+
+@pytest.fixture(scope="module")
+def page(browser, tmp_path_factory):
+    result = navigate(default_scenario())
+    page, errors = opened(browser, result, tmp_path_factory.mktemp("viewer"))
+    return page, result, errors
+
+
+def slide(page, k):
+    page.evaluate(f"s => {{ s.value = '{k}'; s.dispatchEvent(new Event('input')); }}",
+                  page.locator("#slider").element_handle())
 
 
 def pixel(page, x, y):
@@ -58,8 +75,7 @@ def test_the_slider_moves_the_robot_to_the_run_at_that_time(page):
     page, result, errors = page
     n = len(result.t)
     for k in (0, n // 3, 2 * n // 3):
-        page.evaluate(f"s => {{ s.value = '{k}'; s.dispatchEvent(new Event('input')); }}",
-                      page.locator("#slider").element_handle())
+        slide(page, k)
         assert page.evaluate("window.viewer.index()") == k
         assert robot_is_drawn_at(page, result, k)
         assert not robot_is_drawn_at(page, result, (k + n // 2) % n), "the robot is drawn once, where it is"
@@ -78,3 +94,20 @@ def test_the_screenshot_is_not_blank(page):
     assert image.shape[0] > 800 and image.std() > 20
     orange = np.all(np.abs(image - [232, 89, 12]) < 10, axis=-1)
     assert orange.sum() > 200, "the driven path and the robot are drawn"
+
+
+def test_the_readout_gives_the_mpcs_qp_status_at_the_sliders_time(browser, tmp_path):
+    capped = dataclasses.replace(default_scenario(), controller="mpc", gains={"max_iterations": 6}, max_time=4.0)
+    result = navigate(capped)
+    status = np.array(result.solver_status)
+    failed, solved = np.flatnonzero(result.solver_failed), np.flatnonzero(~result.solver_failed & (status != ""))
+    assert len(failed) and len(solved), "a capped MPC fails some ticks and solves others"
+    page, errors = opened(browser, result, tmp_path)
+    for k in (int(failed[0]), int(solved[0]), 0):
+        slide(page, k)
+        readout = page.locator("#readout").inner_text()
+        if status[k]:
+            assert f"QP {status[k]} ({result.solver_iterations[k]} iterations)" in readout
+        else:
+            assert "QP" not in readout
+    assert errors == []

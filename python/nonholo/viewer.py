@@ -1,8 +1,9 @@
 """A navigation run as one self-contained HTML file (``nonholo run --html``): the map with its
 inflation, each plan from when it was made, obstacles from when they appear, the driven path
 and the robot's footprint under a time slider (and play), and V, ω, the tracking error and
-the mode over time, linked to the slider. The run is embedded as JSON; the page's JavaScript
-is the hand-written ``viewer.html`` beside this module: no server, no network."""
+the mode over time (with the ticks where the MPC's QP fell back), linked to the slider; the
+readout gives the QP's status at the slider's time. The run is embedded as JSON; the page's
+JavaScript is the hand-written ``viewer.html`` beside this module: no server, no network."""
 
 from __future__ import annotations
 
@@ -51,7 +52,11 @@ def viewer_data(result: NavResult) -> dict[str, Any]:
         "plans": plans,
         "run": {"t": _numbers(result.t), "x": _numbers(result.states[:, 0]), "y": _numbers(result.states[:, 1]),
                 "theta": _numbers(result.states[:, 2]), "v": _numbers(result.states[:, 3]),
-                "omega": _numbers(result.applied[:, 1]), "error": _numbers(result.errors[:, 0]), "mode": list(result.modes)},
+                "omega": _numbers(result.applied[:, 1]), "error": _numbers(result.errors[:, 0]), "mode": list(result.modes),
+                "solver": [f"{status} ({iterations} iterations)" if status else ""
+                           for status, iterations in zip(result.solver_status, result.solver_iterations.tolist(),
+                                                         strict=True)],
+                "solver_failed": result.solver_failed.tolist()},
     }
 
 
