@@ -69,6 +69,7 @@ def test_the_page_loads_without_console_errors(page):
     assert errors == []
     assert page.locator("#slider").get_attribute("max") == str(len(result.t) - 1)
     assert "office" in page.locator("#title").inner_text()
+    assert "QP" not in page.locator("#legend").inner_text(), "a run without a QP has no QP entry"
 
 
 def test_the_slider_moves_the_robot_to_the_run_at_that_time(page):
@@ -103,6 +104,7 @@ def test_the_readout_gives_the_mpcs_qp_status_at_the_sliders_time(browser, tmp_p
     failed, solved = np.flatnonzero(result.solver_failed), np.flatnonzero(~result.solver_failed & (status != ""))
     assert len(failed) and len(solved), "a capped MPC fails some ticks and solves others"
     page, errors = opened(browser, result, tmp_path)
+    assert "QP fell back" in page.locator("#legend").inner_text()
     for k in (int(failed[0]), int(solved[0]), 0):
         slide(page, k)
         readout = page.locator("#readout").inner_text()
