@@ -1,6 +1,7 @@
 """Figures draw what happened: a rotated map origin is drawn rotated, the inflation shaded, one
 legend entry for the replans."""
 
+import json
 import os
 
 import numpy as np
@@ -8,7 +9,9 @@ import pytest
 from matplotlib.figure import Figure
 from nonholo import _core
 from nonholo.maps import Map
-from nonholo.plot import _draw_map
+from nonholo.plot import _draw_map, plot_sweep
+from nonholo.runner import run_sweep
+from nonholo.sweep import parse_sweep
 from PIL import Image
 
 
@@ -112,3 +115,22 @@ def test_the_animation_is_also_an_mp4_where_ffmpeg_is_installed(tmp_path, monkey
     with Image.open(gif) as animation:
         assert frames == animation.n_frames
     assert "h264" in probe.stderr and "800x550" in probe.stderr
+
+
+@pytest.mark.parametrize(("values", "numeric"), [([0.5, 1.0, 1.5, 2.0], True), ([3, 5, 6, 7, 8, 100], False),
+                                                 ([2.0, 0.5, 1.0], False), ([1, 2], True)])
+def test_a_sweep_is_drawn_on_a_numeric_axis_only_where_its_values_are_about_evenly_spaced(values, numeric, tmp_path):
+    text = f"""runs = 1
+[case]
+reference = "straight"
+park_time = 1.0
+[case.controller]
+kind = "kanayama"
+[vary]
+"controller.kx" = {values}
+"""
+    ax = plot_sweep(run_sweep(parse_sweep(text, source="t"), tmp_path, progress=False)).axes[0]
+    rates = [line.get_xdata() for line in ax.get_lines() if len(line.get_xdata()) == len(values)][0]
+    assert list(rates) == pytest.approx(values if numeric else list(range(len(values))))
+    labels = [label.get_text() for label in ax.get_xticklabels()]
+    assert (labels == [json.dumps(v) for v in values]) != numeric

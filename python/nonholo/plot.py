@@ -314,15 +314,18 @@ def plot_comparison(metrics: dict[tuple[str, str], Metrics], *, title: str) -> F
 
 
 def plot_sweep(result: SweepResult) -> Figure:
-    """A sweep against its last varied field (numbers on a numeric axis), one colour per
-    combination of the other varied fields: the success rate with its 95 % Wilson interval,
-    and the distributions of the final error, the RMS tracking error and the time to goal
-    (boxes: quartiles; whiskers: 5–95 %)."""
+    """A sweep against its last varied field (numbers about evenly spaced on a numeric axis,
+    other values side by side, labelled), one colour per combination of the other varied
+    fields: the success rate with its 95 % Wilson interval, and the distributions of the final
+    error, the RMS tracking error and the time to goal (boxes: quartiles; whiskers: 5–95 %)."""
     sweep, summary = result.sweep, result.summary
     keys = list(sweep.vary)
     along = sweep.vary[keys[-1]] if keys else [None]
     groups = [dict(zip(keys[:-1], values, strict=True)) for values in itertools.product(*(sweep.vary[k] for k in keys[:-1]))]
     numeric = bool(keys) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in along)
+    if numeric and len(along) > 2:  # a numeric axis only where it does not crowd some settings
+        gaps = np.diff(np.array(along, dtype=float))
+        numeric = bool(np.all(gaps > 0) and gaps.max() <= 3 * gaps.min())
     x = np.array(along, dtype=float) if numeric else np.arange(len(along), dtype=float)
     spacing = float(np.min(np.diff(np.sort(x)))) if len(x) > 1 else 1.0
     width = 0.8 * spacing / len(groups)
