@@ -47,8 +47,8 @@ class Metrics:
     saturated_fraction: float
     """Fraction of periods where a bound clipped the command."""
     solver_failures: int
-    """Periods where the controller's solver failed (MPC: its QP) and it fell back to the
-    reference's command."""
+    """Periods where the controller's optimization failed (MPC: its QP over its budget or
+    infeasible) and its command was the fallback (the last solved plan's input)."""
 
 
 @dataclass(frozen=True)

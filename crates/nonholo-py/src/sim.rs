@@ -15,7 +15,7 @@ use crate::trajectory::Trajectory;
 /// a Python controller, `robot` or the default). Returns a dict of named results: t (n,),
 /// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed, solver_status,
 /// solver_iterations (n,), modes, metrics,
-/// stopped_at_goal, and with a reference its samples (n, 11) at the step times and the errors
+/// stopped_at_goal, and with a reference its samples (n, 14) at the step times and the errors
 /// (n, 2): distance, heading (else None).
 #[pyfunction]
 #[pyo3(signature = (controller, initial, *, robot, reference, goal, period, duration, input_noise, measurement_noise, delay, seed, stop_at_goal))]
@@ -174,7 +174,6 @@ fn run_options(
     })
 }
 
-/// A run's metrics by name.
 /// The real-valued metrics by name (all but the count of solver failures).
 fn metric_values(m: &nonholo::sim::Metrics) -> [(&'static str, f64); 9] {
     [
@@ -190,6 +189,7 @@ fn metric_values(m: &nonholo::sim::Metrics) -> [(&'static str, f64); 9] {
     ]
 }
 
+/// A run's metrics by name.
 fn metrics<'py>(py: Python<'py>, run: &ClosedLoop) -> PyResult<Bound<'py, PyDict>> {
     let metrics = PyDict::new(py);
     for (name, value) in metric_values(&run.metrics) {

@@ -301,7 +301,6 @@ const SUITE_ROBOT: Robot =
 #[test]
 fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
     let (reference, ticks) = lecture_ticks();
-    let solved = |status| matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved);
     let mut fell_back = 0;
     // From a cap that no tick meets to one that every tick does (about 11 iterations).
     for cap in 1..=14 {
@@ -315,7 +314,7 @@ fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
             let s = reference.sample(*t);
             let tick = capped.solver().unwrap();
             assert!(tick.iterations <= cap, "cap {cap}, t={t}: {tick:?}");
-            if solved(tick.status) {
+            if tick.solved() {
                 plan = Some((*t, capped.plan().to_vec()));
             } else {
                 assert_eq!(tick.status, SolverStatus::MaxIterations, "cap {cap}, t={t}");
