@@ -223,7 +223,7 @@ def main() -> None:
         "",
         "One tick at 50 Hz along the lecture's flat plan, 5 cm off, the linearization rebuilt at every tick; "
         "median of 200 ticks, and the slowest of them (a robot's budget is set by its worst tick). "
-        "nonholo: the sparse QP in Clarabel, from Python. OSQP "
+        "nonholo: its stage-wise interior point (Riccati steps), from Python. OSQP "
         f"{version('osqp')} from Python on the same sparse QP (its matrix built with scipy at each tick, "
         "warm-started). Reproduce: `pip install osqp && python benches/controllers.py`.",
         "",

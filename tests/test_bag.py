@@ -91,7 +91,7 @@ def test_a_closed_loop_bag_has_the_run_topics(tmp_path):
 def test_an_mpc_runs_bag_reports_each_qp_on_diagnostics(tmp_path):
     reference = nh.line((0.0, 0.0, 0.0), length=2.0, speed=0.5)
     robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
-    run = nh.simulate(nh.MpcTracker(reference, robot=robot, horizon=20, max_iterations=7), reference=reference,
+    run = nh.simulate(nh.MpcTracker(reference, robot=robot, horizon=20, max_iterations=10), reference=reference,
                       initial=(0.05, -0.05, 0.1, 0.0))
     schema, messages = read(write_bag(run, tmp_path / "bag"))["/diagnostics"]
     assert schema == "diagnostic_msgs/msg/DiagnosticArray" and len(messages) == len(run.t)

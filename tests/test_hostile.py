@@ -218,13 +218,13 @@ def test_an_mpc_over_its_budget_at_every_tick_counts_each_and_stays_within_the_r
 
 def test_each_period_reports_its_qps_status_and_iterations():
     robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
-    capped = nh.simulate(nh.MpcTracker(LINE, robot=robot, horizon=20, max_iterations=7), reference=LINE,
+    capped = nh.simulate(nh.MpcTracker(LINE, robot=robot, horizon=20, max_iterations=10), reference=LINE,
                          initial=(0.05, -0.05, 0.1, 0.0))
     status = np.array(capped.solver_status)
-    assert {"MaxIterations", "AlmostSolved"} <= set(status) <= {"MaxIterations", "AlmostSolved", "Solved"}
+    assert set(status) == {"MaxIterations", "Solved"}, "a cap of 10 stops some ticks (8 to 16 solve one)"
     assert np.array_equal(capped.solver_failed, status == "MaxIterations")
-    assert np.all((capped.solver_iterations >= 1) & (capped.solver_iterations <= 7))
-    assert np.all(capped.solver_iterations[status == "MaxIterations"] == 7)
+    assert np.all((capped.solver_iterations >= 1) & (capped.solver_iterations <= 10))
+    assert np.all(capped.solver_iterations[status == "MaxIterations"] == 10)
     table = capped.columns()
     assert list(table["solver_status"][1]) == list(status) and table["solver_iterations"][1] is capped.solver_iterations
     plain = nh.simulate(nh.KanayamaTracker(LINE, robot=robot), reference=LINE)

@@ -98,7 +98,7 @@ def test_the_screenshot_is_not_blank(page):
 
 
 def test_the_readout_gives_the_mpcs_qp_status_at_the_sliders_time(browser, tmp_path):
-    capped = dataclasses.replace(default_scenario(), controller="mpc", gains={"max_iterations": 6}, max_time=4.0)
+    capped = dataclasses.replace(default_scenario(), controller="mpc", gains={"max_iterations": 10}, max_time=4.0)
     result = navigate(capped)
     status = np.array(result.solver_status)
     failed, solved = np.flatnonzero(result.solver_failed), np.flatnonzero(~result.solver_failed & (status != ""))

@@ -156,10 +156,11 @@ class KanayamaTracker(Controller):
 class MpcTracker(Controller):
     """MPC over ``horizon`` periods of ``period`` [s] on the tracking error's dynamics,
     Q = diag(q), R = diag(r), within the robot's bounds on V, ω and their rates (the finite
-    ones), a sparse QP solved by Clarabel each tick. Linear time-varying (the dynamics
-    linearized along the reference) by default; ``nonlinear=True`` predicts with the nonlinear
-    error dynamics by real-time iteration (Diehl, Bock & Schlöder 2005: one Gauss–Newton step per
-    tick, linearized at the previous plan), better far from the reference.
+    ones), its QP solved each tick by an interior point with Riccati steps along the horizon.
+    Linear time-varying (the dynamics linearized along the reference) by default;
+    ``nonlinear=True`` predicts with the nonlinear error dynamics by real-time iteration (Diehl,
+    Bock & Schlöder 2005: one Gauss–Newton step per tick, linearized at the previous plan),
+    better far from the reference.
 
     A tick's budget: at most ``max_iterations`` interior-point iterations and ``time_limit`` [s]
     (a finite limit makes runs depend on the machine). A tick whose QP is not solved applies the

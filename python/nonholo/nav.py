@@ -76,7 +76,7 @@ class NavResult(Tabular):
     solver_failed: NDArray[np.bool_]
     """Whether the tracker's optimization failed (an MPC tick over its budget or infeasible), (n,)."""
     solver_status: tuple[str, ...]
-    """The status of the tracker's optimization per period (Clarabel's; '' where it ran none)."""
+    """The status of the tracker's optimization per period ('Solved', 'MaxIterations', …; '' where it ran none)."""
     solver_iterations: NDArray[np.int64]
     """Its iterations, (n,); 0 where it ran none."""
     plans: tuple[Plan, ...]

@@ -105,8 +105,8 @@ class SimResult(Tabular):
     """Whether the controller's optimization failed that period (an MPC tick over its budget or
     infeasible: its command the fallback), (n,); ``metrics.solver_failures`` counts them."""
     solver_status: tuple[str, ...]
-    """The status of that period's optimization (Clarabel's: 'Solved', 'AlmostSolved',
-    'MaxIterations', 'MaxTime', 'PrimalInfeasible', …; '' where it ran none)."""
+    """The status of that period's optimization ('Solved', 'MaxIterations', 'MaxTime',
+    'Infeasible' or 'NumericalError'; '' where it ran none)."""
     solver_iterations: NDArray[np.int64]
     """Its iterations, (n,); 0 where it ran none."""
     modes: tuple[str, ...]

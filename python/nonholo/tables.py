@@ -88,7 +88,7 @@ def input_columns(prefix: str, inputs: Any) -> Columns:
 
 
 def solver_columns(failed: Any, status: Sequence[str], iterations: Any) -> Columns:
-    """Columns ``solver_failed``, ``solver_status`` (Clarabel's status, "" where the period ran no
+    """Columns ``solver_failed``, ``solver_status`` (the QP's status, "" where the period ran no
     optimization) and ``solver_iterations`` of a run's periods."""
     return {"solver_failed": ("", failed), "solver_status": ("", status), "solver_iterations": ("", iterations)}
 

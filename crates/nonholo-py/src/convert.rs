@@ -189,7 +189,7 @@ pub fn rows<'py>(py: Python<'py>, width: usize, data: Vec<f64>) -> Bound<'py, Py
 }
 
 /// The optimization of each period of a run, as columns of `out`: solver_failed (bool),
-/// solver_status (Clarabel's status, "" where none ran) and solver_iterations.
+/// solver_status (the QP's status, "" where none ran) and solver_iterations.
 pub fn solver_columns(
     out: &Bound<'_, PyDict>,
     ticks: impl Iterator<Item = Option<SolverTick>> + Clone,

@@ -1,6 +1,7 @@
 //! Per-tick cost of each controller, called natively: median over 7 repeats of the time of
-//! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan.
-//! Prints a markdown table.
+//! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan;
+//! then the MPC's tick over its horizon, median and slowest of 200 ticks at 50 Hz along the
+//! plan, 5 cm off (the ticks of `benches/controllers.py`'s MPC table). Prints markdown tables.
 //!
 //!     cargo bench -p nonholo --bench controllers
 
@@ -53,5 +54,27 @@ fn main() {
     for (name, controller) in controllers.iter_mut() {
         let calls = if name.starts_with("mpc") { 200 } else { 20_000 };
         println!("| {name} | {:.0} |", 1e9 * per_call(controller.as_mut(), duration, calls));
+    }
+    println!();
+    println!("| MPC horizon | rate bounds | median ns/tick | slowest ns/tick |");
+    println!("|---:|---|---:|---:|");
+    for horizon in [5, 10, 20, 40] {
+        for robot in [robot, free_rates] {
+            let settings = MpcSettings { horizon, period: 0.02, ..Default::default() };
+            let mut mpc = MpcTracker::new(r(), settings, robot).unwrap();
+            let mut times: Vec<f64> = (0..200)
+                .map(|k| {
+                    let t = 4.0 * k as f64 / 199.0;
+                    let s = reference.sample(t);
+                    let state = [s.x + 0.05, s.y - 0.03, s.theta + 0.05, s.v];
+                    let start = Instant::now();
+                    black_box(mpc.command(black_box(t), black_box(&state)));
+                    start.elapsed().as_secs_f64()
+                })
+                .collect();
+            times.sort_by(f64::total_cmp);
+            let rates = if robot.a_max.is_finite() { "yes" } else { "no" };
+            println!("| {horizon} | {rates} | {:.0} | {:.0} |", 1e9 * times[100], 1e9 * times[199]);
+        }
     }
 }

@@ -1,15 +1,14 @@
-//! The MPC's sparse QP gives the solution of the condensed problem, solved here independently:
-//! in closed form where no bound is active, and by a projected gradient on the dual where
-//! bounds on V, ω and their rates are, on seeded random problems; where the QP is infeasible,
-//! both say so.
+//! The MPC's QP, solved in stages, gives the solution of the condensed problem, solved here
+//! independently: in closed form where no bound is active, by a projected gradient on the dual
+//! where bounds on V, ω and their rates are, and by Clarabel (a general interior-point solver)
+//! at horizons up to 40, on seeded random problems; where the QP is infeasible, they say so.
 
 use std::sync::Arc;
 
-use clarabel::solver::SolverStatus;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use nonholo::control::lqr::{error_dynamics, tracking_error};
 use nonholo::control::mpc::{MpcSettings, MpcTracker};
-use nonholo::control::{reference_at, Controller};
+use nonholo::control::{reference_at, Controller, SolverStatus};
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::{PathTrajectory, Robot, Trajectory};
 use rand::{rngs::StdRng, Rng, SeedableRng};
@@ -155,7 +154,7 @@ fn compare(robot: Robot, seed: u64, want_active: bool) {
         let expected = solve(&problem);
         let plan = mpc.plan();
         let status = mpc.solver().unwrap().status;
-        if status == SolverStatus::PrimalInfeasible {
+        if status == SolverStatus::Infeasible {
             // The reference outruns the bounds faster than the rates let it follow: the dual
             // ascent finds no feasible point either.
             assert!((&problem.d - &problem.c * &expected).min() < -1e-3, "case {case}");
@@ -174,6 +173,55 @@ fn compare(robot: Robot, seed: u64, want_active: bool) {
     }
     assert_eq!(active > 0, want_active, "{active} of 12 cases had an active bound");
     assert!(infeasible <= 3, "{infeasible} of 12 cases infeasible");
+}
+
+/// The condensed problem solved by Clarabel: the minimizer, or None where it finds none.
+fn clarabel_solution(p: &Condensed) -> Option<DVector<f64>> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+    let upper = DMatrix::from_fn(p.h.nrows(), p.h.ncols(), |i, j| if i <= j { p.h[(i, j)] } else { 0.0 });
+    let dense = |m: &DMatrix<f64>| {
+        let rows: Vec<Vec<f64>> = (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
+        CscMatrix::from(&rows)
+    };
+    let settings = DefaultSettingsBuilder::default().verbose(false).tol_gap_abs(1e-12).tol_gap_rel(1e-12).build().unwrap();
+    let cones = [NonnegativeConeT(p.c.nrows())];
+    let mut solver =
+        DefaultSolver::new(&dense(&upper), p.g.as_slice(), &dense(&p.c), p.d.as_slice(), &cones, settings).unwrap();
+    solver.solve();
+    (solver.solution.status == SolverStatus::Solved).then(|| DVector::from_column_slice(&solver.solution.x))
+}
+
+#[test]
+fn at_long_horizons_the_plan_is_the_one_clarabel_finds() {
+    let tight = Robot { v_max: 0.9, omega_max: 0.8, a_max: 0.8, omega_dot_max: 2.0, ..Robot::default() };
+    let mut rng = StdRng::seed_from_u64(3);
+    let (mut solved, mut active) = (0, 0);
+    for case in 0..30 {
+        let (reference, t, state) = random_case(&mut rng);
+        let horizon = rng.random_range(1..=40);
+        let settings = MpcSettings { horizon, period: 0.05, ..Default::default() };
+        let mut mpc = MpcTracker::new(reference.clone(), settings, tight).unwrap();
+        mpc.command(t, &state);
+        let s = reference_at(reference.as_ref(), t);
+        let problem = condensed(reference.as_ref(), t, tracking_error(&s, &state), settings, &tight, [state[3], s.omega]);
+        let expected = clarabel_solution(&problem);
+        let status = mpc.solver().unwrap().status;
+        let Some(expected) = expected else {
+            assert_eq!(status, SolverStatus::Infeasible, "case {case}: Clarabel found no solution");
+            continue;
+        };
+        assert_eq!(status, SolverStatus::Solved, "case {case}, horizon {horizon}");
+        for (k, step) in mpc.plan().iter().enumerate() {
+            for i in 0..2 {
+                let (got, want) = (step[i], expected[2 * k + i]);
+                assert!((got - want).abs() < 1e-6, "case {case}, horizon {horizon}, step {k}: {got} vs {want}");
+            }
+        }
+        solved += 1;
+        active += (&problem.d - &problem.c * &expected).iter().any(|s| s.abs() < 1e-7) as usize;
+    }
+    assert!(solved >= 20 && active >= 10, "{solved} of 30 solved, {active} with an active bound");
 }
 
 #[test]
@@ -302,7 +350,7 @@ const SUITE_ROBOT: Robot =
 fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
     let (reference, ticks) = lecture_ticks();
     let mut fell_back = 0;
-    // From a cap that no tick meets to one that every tick does (about 11 iterations).
+    // From a cap that no tick meets to one that every tick does.
     for cap in 1..=14 {
         let settings = MpcSettings { horizon: 20, max_iterations: cap, ..Default::default() };
         let mut capped = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
@@ -332,8 +380,10 @@ fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
             }
             previous = Some((*t, command));
         }
-        assert_eq!(failed == ticks.len(), cap < 6, "cap {cap}: {failed} ticks failed");
-        assert_eq!(failed == 0, cap >= 8, "cap {cap}: {failed} ticks failed");
+        // 8 to 12 iterations solve a tick; at 7 one tick (after fallbacks) is solved.
+        // 9 to 14 iterations solve a tick; at 8 one tick (after fallbacks) is solved.
+        assert_eq!(failed == ticks.len(), cap < 8, "cap {cap}: {failed} ticks failed");
+        assert_eq!(failed == 0, cap >= 14, "cap {cap}: {failed} ticks failed");
     }
     assert!(fell_back > 20, "{fell_back} ticks fell back on a plan");
 }

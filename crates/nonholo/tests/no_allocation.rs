@@ -62,13 +62,7 @@ fn controllers_allocate_nothing_per_tick() {
             assert!(command.iter().all(|c| c.is_finite()));
         }
         let allocations = allocations() - before;
-        if *name == "mpc" {
-            // nonholo fills the QP in place; Clarabel's solve allocates once per call (checked
-            // by running without the solve: 0).
-            assert!(allocations <= 200, "mpc allocated {allocations} times in 200 ticks");
-        } else {
-            assert_eq!(allocations, 0, "{name} allocated {allocations} times in 200 ticks");
-        }
+        assert_eq!(allocations, 0, "{name} allocated {allocations} times in 200 ticks");
     }
 }
 

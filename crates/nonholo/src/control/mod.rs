@@ -3,14 +3,12 @@
 //!
 //! A controller maps the time and the measured state `[x, y, θ, V]` to the command `[V, ω]`.
 //! Its per-tick call allocates nothing (tests/no_allocation.rs counts), so a robot's control
-//! loop can call it directly; the MPC's one allocation per tick is inside Clarabel's solve. The
+//! loop can call it directly; the MPC's included. The
 //! laws are pure functions of (state, reference, gains). Every controller is built for a
 //! [`Robot`] and commands within its bounds on V, ω and the wheel speeds ([`Robot::saturate`]);
 //! rate limits, noise and delay belong to the plant.
 
 use std::sync::Arc;
-
-pub use clarabel::solver::SolverStatus;
 
 use crate::error::{Error, Result, LARGEST};
 use crate::geometry::Pose;
@@ -24,6 +22,7 @@ pub mod lqr;
 pub mod mpc;
 pub mod posture;
 pub mod pursuit;
+mod stage_qp;
 pub mod switch;
 
 pub use flatness::{FlatnessGains, FlatnessTracker};
@@ -32,6 +31,7 @@ pub use lqr::{LqrTracker, LqrWeights};
 pub use mpc::{MpcSettings, MpcTracker};
 pub use posture::{AicardiGains, PostureRegulator};
 pub use pursuit::{PurePursuit, PursuitSettings};
+pub use stage_qp::{SolverStatus, SolverTick};
 pub use switch::{turn_in_place, Mode, TrackThenPark, HOLD};
 
 /// The controller protocol.
@@ -70,29 +70,6 @@ pub trait Controller: Send {
     /// without one, before its first command, or when its last command did not run it.
     fn solver(&self) -> Option<SolverTick> {
         None
-    }
-}
-
-/// What a controller's optimization did for one command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SolverTick {
-    /// The solver's status (Clarabel's).
-    pub status: SolverStatus,
-    /// Its iterations.
-    pub iterations: usize,
-}
-
-impl SolverTick {
-    /// Whether it solved the problem, to full or reduced accuracy; if not, the command was the
-    /// controller's fallback.
-    pub fn solved(&self) -> bool {
-        matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-    }
-
-    /// Whether a period whose optimization was `tick` (None: it ran none) failed, its command
-    /// the fallback.
-    pub fn failed(tick: Option<SolverTick>) -> bool {
-        tick.is_some_and(|tick| !tick.solved())
     }
 }
 
