@@ -184,7 +184,8 @@ fn clarabel_solution(p: &Condensed) -> Option<DVector<f64>> {
         let rows: Vec<Vec<f64>> = (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
         CscMatrix::from(&rows)
     };
-    let settings = DefaultSettingsBuilder::default().verbose(false).tol_gap_abs(1e-12).tol_gap_rel(1e-12).build().unwrap();
+    let settings =
+        DefaultSettingsBuilder::default().verbose(false).tol_gap_abs(1e-12).tol_gap_rel(1e-12).build().unwrap();
     let cones = [NonnegativeConeT(p.c.nrows())];
     let mut solver =
         DefaultSolver::new(&dense(&upper), p.g.as_slice(), &dense(&p.c), p.d.as_slice(), &cones, settings).unwrap();
@@ -204,7 +205,8 @@ fn at_long_horizons_the_plan_is_the_one_clarabel_finds() {
         let mut mpc = MpcTracker::new(reference.clone(), settings, tight).unwrap();
         mpc.command(t, &state);
         let s = reference_at(reference.as_ref(), t);
-        let problem = condensed(reference.as_ref(), t, tracking_error(&s, &state), settings, &tight, [state[3], s.omega]);
+        let problem =
+            condensed(reference.as_ref(), t, tracking_error(&s, &state), settings, &tight, [state[3], s.omega]);
         let expected = clarabel_solution(&problem);
         let status = mpc.solver().unwrap().status;
         let Some(expected) = expected else {

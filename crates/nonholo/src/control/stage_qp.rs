@@ -103,6 +103,9 @@ struct Work {
     active: [f64; ROWS],
     s: [f64; ROWS],
     lambda: [f64; ROWS],
+    /// 1/s and 1/λ (1 where inert) at the iterate.
+    inv_s: [f64; ROWS],
+    inv_lambda: [f64; ROWS],
     /// The primal residual g(w) + s − b, and the complementarity's right side.
     residual: [f64; ROWS],
     target: [f64; ROWS],
@@ -241,7 +244,12 @@ impl StageQp {
             for i in 0..2 {
                 let [lo, hi] = stage.bounds[i];
                 let [dlo, dhi] = stage.rates[i];
-                let rows = [(hi, hi - lo, 1.0, 0.0), (-lo, hi - lo, -1.0, 0.0), (dhi, dhi - dlo, 1.0, -1.0), (-dlo, dhi - dlo, -1.0, 1.0)];
+                let rows = [
+                    (hi, hi - lo, 1.0, 0.0),
+                    (-lo, hi - lo, -1.0, 0.0),
+                    (dhi, dhi - dlo, 1.0, -1.0),
+                    (-dlo, dhi - dlo, -1.0, 1.0),
+                ];
                 for (j, (bound, width, cu, cp)) in rows.into_iter().enumerate() {
                     let row = 4 * i + j;
                     if bound.is_finite() {
@@ -281,21 +289,23 @@ impl StageQp {
                 let i = j / 4;
                 w.residual[j] = w.cu[j] * w.u[i] + w.cp[j] * previous[i] + w.s[j] - w.bound[j];
                 gap += w.s[j] * w.lambda[j];
-                primal = primal.max(w.residual[j].abs());
-                bounds = bounds.max(w.active[j] * w.bound[j].abs());
+                primal = larger(primal, w.residual[j].abs());
+                bounds = larger(bounds, w.active[j] * w.bound[j].abs());
                 gradient[i] += w.cu[j] * w.lambda[j];
                 own[i] += w.cp[j] * w.lambda[j];
-                multipliers = multipliers.max(w.lambda[j]);
+                multipliers = larger(multipliers, w.lambda[j]);
             }
             later = own;
-            dual = dual.max(gradient.amax());
-            scale = scale.max(ru.amax()).max(psi.amax()).max(multipliers);
+            dual = larger(dual, gradient.amax());
+            scale = larger(larger(scale, ru.amax()), larger(psi.amax(), multipliers));
             cost += 0.5 * (w.u.dot(&ru) + w.x.dot(&qx));
         }
         let converged = primal <= PRIMAL_TOLERANCE * (1.0 + bounds)
             && dual <= DUAL_TOLERANCE * (1.0 + scale)
             && gap <= GAP_TOLERANCE * (1.0 + cost.abs());
-        Measure { gap: if primal.is_finite() && dual.is_finite() { gap } else { f64::NAN }, converged }
+        // A NaN anywhere reaches the cost (the inputs and states) or the gap (the slacks and
+        // multipliers).
+        Measure { gap: if cost.is_finite() { gap } else { f64::NAN }, converged }
     }
 
     /// The Riccati recursion's matrices for the barrier's curvature Σ = λ/s: backward from
@@ -309,7 +319,10 @@ impl StageQp {
             let w = &mut self.work[k];
             let (mut sigma_box, mut sigma_rate) = (Vector2::zeros(), Vector2::zeros());
             for j in 0..ROWS {
-                let sigma = w.lambda[j] / w.s[j];
+                w.inv_s[j] = 1.0 / w.s[j];
+                // 1 − active first: λ + 1 − 1 would round a small λ to 0.
+                w.inv_lambda[j] = 1.0 / (w.lambda[j] + (1.0 - w.active[j]));
+                let sigma = w.lambda[j] * w.inv_s[j];
                 if j % 4 < 2 {
                     sigma_box[j / 4] += sigma;
                 } else {
@@ -352,7 +365,7 @@ impl StageQp {
             let (mut ru, mut qp) = (r * w.u, Vector2::zeros());
             for j in 0..ROWS {
                 // ν = λ + (λ r_p − target)/s: the multiplier the step's linear term sees.
-                let nu = w.lambda[j] + (w.lambda[j] * w.residual[j] - w.target[j]) / w.s[j];
+                let nu = w.lambda[j] + (w.lambda[j] * w.residual[j] - w.target[j]) * w.inv_s[j];
                 ru[j / 4] += w.cu[j] * nu;
                 qp[j / 4] += w.cp[j] * nu;
             }
@@ -373,7 +386,7 @@ impl StageQp {
             for j in 0..ROWS {
                 let i = j / 4;
                 w.ds[j] = -w.residual[j] - (w.cu[j] * w.du[i] + w.cp[j] * dp[i]);
-                w.dlambda[j] = -(w.target[j] + w.lambda[j] * w.ds[j]) / w.s[j];
+                w.dlambda[j] = -(w.target[j] + w.lambda[j] * w.ds[j]) * w.inv_s[j];
             }
             dx = stage.a * dx + stage.b * w.du;
             dp = w.du;
@@ -381,17 +394,25 @@ impl StageQp {
         }
     }
 
-    /// The longest step ≤ 1 that keeps every slack and multiplier ≥ 0.
+    /// The longest step ≤ 1 that keeps every slack and multiplier ≥ 0: 1/max(1, −Δs/s, −Δλ/λ)
+    /// over the rows (an inert row's steps are 0).
     fn step_length(&self) -> f64 {
-        let mut alpha = 1.0f64;
+        let mut shrink = 1.0f64;
         for w in &self.work {
             for j in 0..ROWS {
-                // −s/Δs where Δs < 0, else +∞ (an inert row's steps are 0).
-                let (ds, dl) = (w.ds[j].min(0.0), w.dlambda[j].min(0.0));
-                alpha = alpha.min(if ds < 0.0 { -w.s[j] / ds } else { 1.0 });
-                alpha = alpha.min(if dl < 0.0 { -w.lambda[j] / dl } else { 1.0 });
+                shrink = larger(larger(shrink, -w.ds[j] * w.inv_s[j]), -w.dlambda[j] * w.inv_lambda[j]);
             }
         }
-        alpha
+        1.0 / shrink
+    }
+}
+
+/// The larger of `a` and `b` in one instruction (`f64::max` spends more on NaNs; a NaN in the
+/// iterate shows in the sums that [`StageQp::measure`] checks).
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
     }
 }
