@@ -173,11 +173,16 @@ def osqp_tick(plan: nh.Trajectory, robot: nh.Robot, horizon: int, ticks: int = 2
     return statistics.median(times)
 
 
-def native_table() -> dict[str, float]:
+def native_tables() -> tuple[dict[str, float], dict[int, tuple[float, float]]]:
+    """The native bench's tables: ns a call per controller, and the MPC's median and slowest
+    tick [ns] with rate bounds per horizon."""
     out = subprocess.run(["cargo", "bench", "-q", "-p", "nonholo", "--bench", "controllers"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
-    rows = [line.strip("|").split("|") for line in out.splitlines() if line.startswith("| ") and "ns/call" not in line]
-    return {name.strip(): float(value) for name, value in rows}
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in out.splitlines()
+            if line.startswith("| ") and "ns/" not in line]
+    calls = {row[0]: float(row[1]) for row in rows if len(row) == 2}
+    horizons = {int(row[0]): (float(row[2]), float(row[3])) for row in rows if len(row) == 4 and row[1] == "yes"}
+    return calls, horizons
 
 
 def main() -> None:
@@ -195,7 +200,7 @@ def main() -> None:
         "posture (Aicardi)": nh.PostureRegulator((5, 5, -math.pi / 2), robot=ROBOT),
     }
     baselines = {"flatness": PythonFlatness(), "kanayama": PythonKanayama()}
-    native = native_table()
+    native, native_mpc = native_tables()
     lines = [
         "## Controllers: cost of one tick",
         "",
@@ -223,18 +228,21 @@ def main() -> None:
         "",
         "One tick at 50 Hz along the lecture's flat plan, 5 cm off, the linearization rebuilt at every tick; "
         "median of 200 ticks, and the slowest of them (a robot's budget is set by its worst tick). "
-        "nonholo: its stage-wise interior point (Riccati steps), from Python. OSQP "
+        "nonholo: its stage-wise interior point (Riccati steps), natively (`cargo bench -p nonholo --bench "
+        "controllers`) and from Python. OSQP "
         f"{version('osqp')} from Python on the same sparse QP (its matrix built with scipy at each tick, "
         "warm-started). Reproduce: `pip install osqp && python benches/controllers.py`.",
         "",
         "| horizon | nonholo, V and ω bounds [µs] | with rate bounds [µs] | slowest, with rate bounds [µs] "
-        "| OSQP, with rate bounds [µs] | OSQP / nonholo |",
-        "|---:|---:|---:|---:|---:|---:|",
+        "| natively, with rate bounds: median / slowest [µs] | OSQP, with rate bounds [µs] | OSQP / nonholo |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for horizon in (5, 10, 20, 40):
         plain, rated = mpc_tick(plan, no_rates, horizon), mpc_ticks(plan, ROBOT, horizon)
         median, other = statistics.median(rated), osqp_tick(plan, ROBOT, horizon)
-        lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * median:.0f} | {1e6 * max(rated):.0f} | {1e6 * other:.0f} "
+        native_median, native_slowest = native_mpc[horizon]
+        lines.append(f"| {horizon} | {1e6 * plain:.0f} | {1e6 * median:.0f} | {1e6 * max(rated):.0f} "
+                     f"| {native_median / 1e3:.0f} / {native_slowest / 1e3:.0f} | {1e6 * other:.0f} "
                      f"| {other / median:.2f} |")
         print(lines[-1], flush=True)
     lines += [

@@ -9,7 +9,7 @@
 //! 2005), linearized at the previous tick's plan shifted by the time elapsed, rather than at the
 //! reference; far from the reference (a large heading error) the linearization there is poor.
 //!
-//! The QP keeps its stages ([`super::stage_qp`]): an interior point whose Newton steps are
+//! The QP keeps its stages (`stage_qp.rs`): an interior point whose Newton steps are
 //! Riccati recursions along the horizon, so that a tick's cost grows linearly in N and
 //! allocates nothing.
 //!
