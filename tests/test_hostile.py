@@ -203,6 +203,7 @@ def test_an_mpc_whose_qp_fails_says_so_in_the_result():
     run = nh.simulate(nh.MpcTracker(LINE, robot=robot), reference=LINE, initial=(0.0, 0.0, 0.0, 2.0), duration=0.5)
     assert run.metrics.solver_failures > 0
     assert run.solver_failed.sum() == run.metrics.solver_failures and run.solver_failed[0], "per tick, from the first"
+    assert run.solver_status[0] == "Infeasible" and run.solver_iterations[0] == 0, "found before any iteration"
     assert np.all(np.abs(run.commands[:, 0]) <= 0.5)
     clean = nh.simulate(nh.MpcTracker(LINE), reference=LINE)
     assert clean.metrics.solver_failures == 0 and not clean.solver_failed.any()
