@@ -285,9 +285,10 @@ fn the_nonlinear_mpc_recovers_better_from_far_off_the_reference() {
     }
 }
 
-/// Bounds over many orders of magnitude (from 0.01 to 1e6, rates as low as 0.01 per second)
-/// and horizons from 1 to 40: every tick's QP is solved, and the commands are within the
-/// robot's bounds and rates at every step, linear and nonlinear.
+/// Bounds over many orders of magnitude (from 0.01 to 1e6, rates as low as 0.01 per second),
+/// weights from 1e-4 to 1e4, periods from 1 ms to 0.5 s and horizons from 1 to 40: every
+/// tick's QP is solved, and the commands are within the robot's bounds and rates at every
+/// step, linear and nonlinear.
 #[test]
 fn every_tick_is_solved_for_robots_of_any_scale() {
     use nonholo::path::Segment;
@@ -295,7 +296,7 @@ fn every_tick_is_solved_for_robots_of_any_scale() {
     let line = along(Segment::new(0.0, 0.0, 0.0, 6.0).unwrap(), 0.5);
     let mut rng = StdRng::seed_from_u64(18);
     let scale = |rng: &mut StdRng, low: f64| 10f64.powf(rng.random_range(low..6.0));
-    for case in 0..40 {
+    for case in 0..100 {
         let robot = Robot {
             v_max: scale(&mut rng, -0.3),
             omega_max: scale(&mut rng, -0.3),
@@ -303,15 +304,18 @@ fn every_tick_is_solved_for_robots_of_any_scale() {
             omega_dot_max: scale(&mut rng, -2.0),
             ..Robot::default()
         };
+        let weight = |rng: &mut StdRng| 10f64.powf(rng.random_range(-4.0..4.0));
         let settings = MpcSettings {
             horizon: rng.random_range(1..=40),
-            period: 0.05,
+            period: 10f64.powf(rng.random_range(-3.0..-0.3)),
+            q: [weight(&mut rng), weight(&mut rng), weight(&mut rng)],
+            r: [weight(&mut rng), weight(&mut rng)],
             nonlinear: case % 2 == 1,
             ..Default::default()
         };
         let mut mpc = MpcTracker::new(line.clone(), settings, robot).unwrap();
         let initial = [rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(-0.5..0.5), 0.5];
-        let options = ClosedLoopOptions { period: 0.05, duration: 3.0, ..Default::default() };
+        let options = ClosedLoopOptions { period: settings.period, duration: 3.0, ..Default::default() };
         let run = closed_loop(&mut mpc, initial, Some(line.as_ref()), None, &options).unwrap();
         assert_eq!(run.metrics.solver_failures, 0, "case {case}: {robot:?}, {settings:?}");
         let mut previous = [initial[3], 0.0];
@@ -320,8 +324,12 @@ fn every_tick_is_solved_for_robots_of_any_scale() {
             assert!(v.abs() <= robot.v_max && omega.abs() <= robot.omega_max, "case {case}: {step:?}");
             let [dv, domega] = [(v - previous[0]).abs(), (omega - previous[1]).abs()];
             let slack = 1.0 + 1e-9;
-            assert!(dv <= robot.a_max * 0.05 * slack + 1e-12, "case {case}: ΔV {dv} at t={}", step.t);
-            assert!(domega <= robot.omega_dot_max * 0.05 * slack + 1e-12, "case {case}: Δω {domega} at t={}", step.t);
+            assert!(dv <= robot.a_max * settings.period * slack + 1e-12, "case {case}: ΔV {dv} at t={}", step.t);
+            assert!(
+                domega <= robot.omega_dot_max * settings.period * slack + 1e-12,
+                "case {case}: Δω {domega} at t={}",
+                step.t
+            );
             previous = step.command;
         }
     }

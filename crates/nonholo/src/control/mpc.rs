@@ -47,7 +47,8 @@ pub struct MpcSettings {
     /// their linearization along the reference.
     pub nonlinear: bool,
     /// Interior-point iterations a tick may take, at least 1 (8 to 16 solve a tick at horizon
-    /// 20 with rate bounds; at most 25 did on the tests' robots with bounds from 0.01 to 1e6).
+    /// 20 with rate bounds; at most 33 did on the tests' robots with bounds from 0.01 to 1e6
+    /// and weights from 1e-4 to 1e4).
     pub max_iterations: usize,
     /// Time a tick's QP may take \[s\] (infinite: no limit). A finite limit makes a run depend
     /// on the machine it runs on.
