@@ -65,6 +65,7 @@ impl SolverTick {
 /// (infinite where there is none).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Stage {
+    /// A_k, B_k and c_k of x_{k+1} = A_k x_k + B_k u_k + c_k.
     pub a: Matrix3<f64>,
     pub b: Matrix3x2<f64>,
     pub c: Vector3<f64>,
