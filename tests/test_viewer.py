@@ -104,7 +104,7 @@ def test_the_readout_gives_the_mpcs_qp_status_at_the_sliders_time(browser, tmp_p
     failed, solved = np.flatnonzero(result.solver_failed), np.flatnonzero(~result.solver_failed & (status != ""))
     assert len(failed) and len(solved), "a capped MPC fails some ticks and solves others"
     page, errors = opened(browser, result, tmp_path)
-    assert "QP fell back" in page.locator("#legend").inner_text()
+    assert "QP was not solved" in page.locator("#legend").inner_text()
     for k in (int(failed[0]), int(solved[0]), 0):
         slide(page, k)
         readout = page.locator("#readout").inner_text()

@@ -15,8 +15,8 @@ commanded), ``/cmd_vel/applied`` (the motion input: limited, plus the input nois
 (map → odom, identity; odom → base_link, the true pose), ``/reference``
 (geometry_msgs/PoseStamped, while a reference is tracked), ``/mode`` (std_msgs/String, at
 each change) and, in the periods where the controller ran an optimization (the MPC's QP),
-``/diagnostics`` (diagnostic_msgs/DiagnosticArray: OK where it was solved, WARN where the command
-fell back; the message is the solver's status, the iterations a value).
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray: OK where it was solved, WARN where it was not
+(stopped by its budget, infeasible); the message is the solver's status, the iterations a value).
 """
 
 from __future__ import annotations

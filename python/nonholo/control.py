@@ -163,9 +163,11 @@ class MpcTracker(Controller):
     better far from the reference.
 
     A tick's budget: at most ``max_iterations`` interior-point iterations and ``time_limit`` [s]
-    (a finite limit makes runs depend on the machine). A tick whose QP is not solved applies the
-    last solved plan's input for that time, counted in ``metrics.solver_failures``; a run gives
-    each period's ``solver_failed``, ``solver_status`` and ``solver_iterations``."""
+    (a finite limit makes runs depend on the machine). A tick stopped by its budget applies the
+    plan its iterations reached (a few already track nearly as well as the optimum); an
+    infeasible one the last plan's input for that time. Both are counted in
+    ``metrics.solver_failures``; a run gives each period's ``solver_failed``, ``solver_status``
+    and ``solver_iterations``."""
 
     def __init__(
         self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),

@@ -47,8 +47,8 @@ class Metrics:
     saturated_fraction: float
     """Fraction of periods where a bound clipped the command."""
     solver_failures: int
-    """Periods where the controller's optimization failed (MPC: its QP over its budget or
-    infeasible) and its command was the fallback (the last solved plan's input)."""
+    """Periods where the controller's optimization was not solved to tolerance (MPC: its QP
+    stopped by its budget, the command the plan it reached; or infeasible, the last plan's)."""
 
 
 @dataclass(frozen=True)
@@ -102,8 +102,8 @@ class SimResult(Tabular):
     saturated: NDArray[np.bool_]
     """Whether a bound clipped the command, (n,)."""
     solver_failed: NDArray[np.bool_]
-    """Whether the controller's optimization failed that period (an MPC tick over its budget or
-    infeasible: its command the fallback), (n,); ``metrics.solver_failures`` counts them."""
+    """Whether the controller's optimization failed that period (an MPC tick stopped by its
+    budget or infeasible), (n,); ``metrics.solver_failures`` counts them."""
     solver_status: tuple[str, ...]
     """The status of that period's optimization ('Solved', 'MaxIterations', 'MaxTime',
     'Infeasible' or 'NumericalError'; '' where it ran none)."""

@@ -1,7 +1,7 @@
 """A navigation run as one self-contained HTML file (``nonholo run --html``): the map with its
 inflation, each plan from when it was made, obstacles from when they appear, the driven path
 and the robot's footprint under a time slider (and play), and V, ω, the tracking error and
-the mode over time (with the ticks where the MPC's QP fell back), linked to the slider; the
+the mode over time (with the ticks where the MPC's QP was not solved), linked to the slider; the
 readout gives the QP's status at the slider's time. The run is embedded as JSON; the page's
 JavaScript is the hand-written ``viewer.html`` beside this module: no server, no network."""
 

@@ -356,46 +356,68 @@ fn lecture_ticks() -> (Arc<dyn Trajectory>, Vec<Tick>) {
 const SUITE_ROBOT: Robot =
     Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, drive: None, radius: 0.2 };
 
+/// A tick stopped by its iteration cap applies the plan its iterations reached: the same
+/// iterations as an uncapped tick's, so from the cap that solves it on, the very same command;
+/// below it, a command that comes closer to the solved one as the cap grows.
 #[test]
-fn a_tick_over_its_iteration_cap_applies_the_last_solved_plan_shifted() {
+fn a_tick_stopped_by_its_cap_applies_the_plan_it_reached() {
     let (reference, ticks) = lecture_ticks();
-    let mut fell_back = 0;
-    // From a cap that no tick meets to one that every tick does.
-    for cap in 1..=14 {
-        let settings = MpcSettings { horizon: 20, max_iterations: cap, ..Default::default() };
-        let mut capped = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
-        let mut plan: Option<(f64, Vec<[f64; 5]>)> = None;
-        let mut previous: Option<(f64, [f64; 2])> = None;
-        let mut failed = 0;
-        for (t, state) in &ticks {
+    let mpc = |max_iterations| {
+        let settings = MpcSettings { horizon: 20, max_iterations, ..Default::default() };
+        MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap()
+    };
+    // Per cap, the largest distance of a capped command to the solved one over the ticks.
+    let mut worst = [0.0f64; 8];
+    for (t, state) in &ticks {
+        let mut uncapped = mpc(100);
+        let solved = uncapped.command(*t, state);
+        let needed = uncapped.solver().unwrap().iterations;
+        for cap in 1..=needed + 1 {
+            // A fresh tracker per tick: the same previous command, the same QP.
+            let mut capped = mpc(cap);
             let command = capped.command(*t, state);
-            let s = reference.sample(*t);
             let tick = capped.solver().unwrap();
-            assert!(tick.iterations <= cap, "cap {cap}, t={t}: {tick:?}");
-            if tick.solved() {
-                plan = Some((*t, capped.plan().to_vec()));
-            } else {
-                assert_eq!(tick.status, SolverStatus::MaxIterations, "cap {cap}, t={t}");
-                failed += 1;
-                // The last solved plan's input at this time, within the robot.
-                let planned = plan.as_ref().and_then(|(t0, steps)| steps.get(((t - t0) / 0.05).round() as usize));
-                fell_back += planned.is_some() as usize;
-                let du = planned.map_or([0.0; 2], |step| [step[0], step[1]]);
-                let (before, elapsed) = previous.map_or(([state[3], s.omega], 0.05), |(t0, c)| (c, t - t0));
-                assert_eq!(
-                    command,
-                    SUITE_ROBOT.limit([s.v + du[0], s.omega + du[1]], before, elapsed),
-                    "cap {cap}, t={t}"
-                );
+            if cap >= needed {
+                assert_eq!((tick.status, tick.iterations, command), (SolverStatus::Solved, needed, solved), "t={t}");
+                continue;
             }
-            previous = Some((*t, command));
+            assert_eq!((tick.status, tick.iterations), (SolverStatus::MaxIterations, cap), "t={t}");
+            // Its command is its plan's first input, within the robot.
+            let s = reference.sample(*t);
+            let du = capped.plan()[0];
+            let limited = SUITE_ROBOT.limit([s.v + du[0], s.omega + du[1]], [state[3], s.omega], 0.05);
+            assert_eq!(command, limited, "cap {cap}, t={t}");
+            if cap <= worst.len() {
+                let distance = (command[0] - solved[0]).abs().max((command[1] - solved[1]).abs());
+                worst[cap - 1] = worst[cap - 1].max(distance);
+            }
         }
-        // 8 to 12 iterations solve a tick; at 7 one tick (after fallbacks) is solved.
-        // 9 to 14 iterations solve a tick; at 8 one tick (after fallbacks) is solved.
-        assert_eq!(failed == ticks.len(), cap < 8, "cap {cap}: {failed} ticks failed");
-        assert_eq!(failed == 0, cap >= 14, "cap {cap}: {failed} ticks failed");
     }
-    assert!(fell_back > 20, "{fell_back} ticks fell back on a plan");
+    // Interior-point iterates approach the optimum, not monotonically per iteration: every
+    // second cap, the worst command is closer.
+    for cap in 2..worst.len() {
+        assert!(worst[cap] < worst[cap - 2], "worst distance by cap: {worst:?}");
+    }
+}
+
+/// In closed loop, 5 iterations a tick at horizon 20 track the lecture's plan from an offset
+/// start within 5 % of the RMS error of an unlimited budget, though most ticks stop at the cap.
+#[test]
+fn a_small_iteration_cap_tracks_about_as_well_as_an_unlimited_one() {
+    use nonholo::sim::{closed_loop, ClosedLoopOptions};
+    let (reference, ticks) = lecture_ticks();
+    let options = ClosedLoopOptions { period: 0.05, duration: reference.duration(), ..Default::default() };
+    let rms = |max_iterations| {
+        let settings = MpcSettings { horizon: 20, max_iterations, ..Default::default() };
+        let mut mpc = MpcTracker::new(reference.clone(), settings, SUITE_ROBOT).unwrap();
+        let run = closed_loop(&mut mpc, ticks[5].1, Some(reference.as_ref()), None, &options).unwrap();
+        (run.metrics.rms_position_error, run.metrics.solver_failures, run.steps.len())
+    };
+    let (unlimited, none, _) = rms(100);
+    let (capped, failures, steps) = rms(5);
+    assert_eq!(none, 0);
+    assert!(failures > steps / 2, "{failures} of {steps} ticks stopped at the cap");
+    assert!(capped < 1.05 * unlimited, "RMS {capped} m at 5 iterations against {unlimited} m");
 }
 
 #[test]

@@ -14,16 +14,18 @@
 //! allocates nothing.
 //!
 //! On a robot's computer a tick has a budget: the solver stops at `max_iterations` or after
-//! `time_limit` seconds. A tick whose QP is not solved (capped, out of time, infeasible)
-//! applies the last solved plan's input for that time, shifted by the steps elapsed since it was
-//! made (the reference's inputs once that plan is used up), within the robot; its
-//! [`Controller::solver`] says so, with the status and the iterations.
+//! `time_limit` seconds. A tick stopped by its budget applies the plan its iterations reached
+//! (an interior point's iterate: a few iterations already track nearly as well as the optimum);
+//! one whose QP is infeasible, or stopped before any iteration, applies the last plan's input
+//! for that time, shifted by the steps elapsed since it was made (the reference's inputs once
+//! that plan is used up). Every command is within the robot, and [`Controller::solver`] says
+//! how the tick's QP ended, with its iterations.
 
 use nalgebra::{Vector2, Vector3};
 
 use super::lqr::{error_step, tracking_error};
 use super::stage_qp::StageQp;
-use super::{gain, reference_at, Controller, Reference, SolverTick};
+use super::{gain, reference_at, Controller, Reference, SolverStatus, SolverTick};
 use crate::error::{count_in, positive, positive_or_inf, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -77,10 +79,11 @@ pub struct MpcTracker {
     qp: StageQp,
     /// The previous command and its time [s].
     previous: Option<(f64, [f64; 2])>,
-    /// The last solved plan (δu_k, e_{k+1}) and its time [s]: the nonlinear prediction is
-    /// linearized there, and a tick whose QP is not solved applies it.
-    solved_time: Option<f64>,
-    solved: Vec<[f64; 5]>,
+    /// The last plan (δu_k, e_{k+1}), solved or reached within the budget, and its time [s]:
+    /// the nonlinear prediction is linearized there, and a tick whose QP gives no plan applies
+    /// it.
+    planned_time: Option<f64>,
+    planned: Vec<[f64; 5]>,
     /// The last tick's QP.
     tick: Option<SolverTick>,
 }
@@ -107,21 +110,21 @@ impl MpcTracker {
             robot,
             qp: StageQp::new(n, settings.q, settings.r),
             previous: None,
-            solved_time: None,
-            solved: vec![[0.0; 5]; n],
+            planned_time: None,
+            planned: vec![[0.0; 5]; n],
             tick: None,
         })
     }
 
-    /// Step k of the last solved plan seen from time t: shifted by the steps elapsed since it
-    /// was made, `None` once the shift passes its end or without a plan.
+    /// Step k of the last plan seen from time t: shifted by the steps elapsed since it was
+    /// made, `None` once the shift passes its end or without a plan.
     fn planned(&self, t: f64, k: usize) -> Option<[f64; 5]> {
-        let shift = ((t - self.solved_time?) / self.settings.period).round().max(0.0) as usize;
-        (shift < self.solved.len()).then(|| self.solved[(k + shift).min(self.solved.len() - 1)])
+        let shift = ((t - self.planned_time?) / self.settings.period).round().max(0.0) as usize;
+        (shift < self.planned.len()).then(|| self.planned[(k + shift).min(self.planned.len() - 1)])
     }
 
     /// The point the prediction is linearized at for step k, (e_k, δu_k): zero (the
-    /// reference) for the linear model; for the nonlinear one, the last solved plan seen from t
+    /// reference) for the linear model; for the nonlinear one, the last plan seen from t
     /// (its last step repeated), from the measured error e0.
     fn linearization(&self, t: f64, k: usize, e0: &Vector3<f64>) -> ([f64; 3], [f64; 2]) {
         let planned = |j: usize| self.planned(t, j).filter(|_| self.settings.nonlinear);
@@ -165,12 +168,12 @@ impl MpcTracker {
         }
     }
 
-    /// The last solved plan (empty before one; [`Controller::solver`] says whether the last
-    /// tick solved it): per step k of the horizon, the input deviation δu_k (δV, δω) and the
-    /// predicted error e_{k+1} (e_x, e_y, e_θ) it leads to.
+    /// The last plan (empty before one; [`Controller::solver`] says how the last tick's QP
+    /// ended): per step k of the horizon, the input deviation δu_k (δV, δω) and the predicted
+    /// error e_{k+1} (e_x, e_y, e_θ) it leads to.
     pub fn plan(&self) -> &[[f64; 5]] {
-        if self.solved_time.is_some() {
-            &self.solved
+        if self.planned_time.is_some() {
+            &self.planned
         } else {
             &[]
         }
@@ -190,11 +193,12 @@ impl Controller for MpcTracker {
         self.build(t, &e0, previous, elapsed);
         let tick = self.qp.solve(&e0, self.settings.max_iterations, self.settings.time_limit);
         self.tick = Some(tick);
-        if tick.solved() {
-            for (step, (du, e)) in self.solved.iter_mut().zip(self.qp.solution()) {
+        let within_budget = matches!(tick.status, SolverStatus::MaxIterations | SolverStatus::MaxTime);
+        if tick.solved() || (within_budget && tick.iterations > 0) {
+            for (step, (du, e)) in self.planned.iter_mut().zip(self.qp.solution()) {
                 *step = [du[0], du[1], e[0], e[1], e[2]];
             }
-            self.solved_time = Some(t);
+            self.planned_time = Some(t);
         }
         let du = self.planned(t, 0).map_or([0.0; 2], |step| [step[0], step[1]]);
         let command = [s.v + du[0], s.omega + du[1]];
@@ -206,7 +210,7 @@ impl Controller for MpcTracker {
 
     fn reset(&mut self) {
         self.previous = None;
-        self.solved_time = None;
+        self.planned_time = None;
         self.tick = None;
     }
 

@@ -49,13 +49,13 @@ pub struct SolverTick {
 }
 
 impl SolverTick {
-    /// Whether it solved the problem; if not, the command was the controller's fallback.
+    /// Whether it solved the problem to tolerance.
     pub fn solved(&self) -> bool {
         self.status == SolverStatus::Solved
     }
 
-    /// Whether a period whose optimization was `tick` (None: it ran none) failed, its command
-    /// the fallback.
+    /// Whether a period whose optimization was `tick` (None: it ran none) failed: not solved to
+    /// tolerance (stopped by its budget, infeasible or numerically lost).
     pub fn failed(tick: Option<SolverTick>) -> bool {
         tick.is_some_and(|tick| !tick.solved())
     }

@@ -111,8 +111,8 @@ pub struct NavStep {
 }
 
 impl NavStep {
-    /// Whether the tracker's optimization failed this period (an MPC tick over its budget or
-    /// infeasible), its command the fallback.
+    /// Whether the tracker's optimization failed this period (an MPC tick stopped by its
+    /// budget or infeasible: see [`crate::control::mpc`]).
     pub fn solver_failed(&self) -> bool {
         SolverTick::failed(self.solver)
     }

@@ -114,8 +114,8 @@ pub struct Step {
 }
 
 impl Step {
-    /// Whether the controller's optimization failed this period (an MPC tick over its budget
-    /// or infeasible), its command the fallback.
+    /// Whether the controller's optimization failed this period (an MPC tick stopped by its
+    /// budget, its command the plan it reached, or infeasible, its command the last plan's).
     pub fn solver_failed(&self) -> bool {
         SolverTick::failed(self.solver)
     }
@@ -142,7 +142,7 @@ pub struct Metrics {
     pub control_effort: f64,
     /// Fraction of periods in which a limit changed the command.
     pub saturated_fraction: f64,
-    /// Periods where the controller's solver failed and its command fell back.
+    /// Periods where the controller's optimization was not solved to tolerance.
     pub solver_failures: usize,
 }
 
