@@ -191,7 +191,7 @@ impl StageQp {
                 }
             }
             self.newton_step();
-            let alpha = self.step_length();
+            let alpha = self.step_to_boundary().min(1.0);
             let mut predicted = 0.0;
             for w in &self.work {
                 for j in 0..ROWS {
@@ -206,7 +206,7 @@ impl StageQp {
                 }
             }
             self.newton_step();
-            let alpha = (STEP_BACK * self.step_length()).min(1.0);
+            let alpha = (STEP_BACK * self.step_to_boundary()).min(1.0);
             for w in &mut self.work {
                 w.u += alpha * w.du;
                 w.x += alpha * w.dx;
@@ -395,10 +395,10 @@ impl StageQp {
         }
     }
 
-    /// The longest step ≤ 1 that keeps every slack and multiplier ≥ 0: 1/max(1, −Δs/s, −Δλ/λ)
-    /// over the rows (an inert row's steps are 0).
-    fn step_length(&self) -> f64 {
-        let mut shrink = 1.0f64;
+    /// The longest step that keeps every slack and multiplier ≥ 0: 1/max(−Δs/s, −Δλ/λ) over
+    /// the rows (an inert row's steps are 0), infinite where none decreases.
+    fn step_to_boundary(&self) -> f64 {
+        let mut shrink = 0.0f64;
         for w in &self.work {
             for j in 0..ROWS {
                 shrink = larger(larger(shrink, -w.ds[j] * w.inv_s[j]), -w.dlambda[j] * w.inv_lambda[j]);
