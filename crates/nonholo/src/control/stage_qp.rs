@@ -155,7 +155,8 @@ impl StageQp {
         }
     }
 
-    /// The solution per stage: (u_k, x_{k+1}).
+    /// The last solve's iterate per stage, its solution once solved: (u_k, x_{k+1}), the
+    /// states those inputs lead to.
     pub fn solution(&self) -> impl Iterator<Item = (Vector2<f64>, Vector3<f64>)> + '_ {
         self.work.iter().map(|w| (w.u, w.x))
     }
