@@ -217,8 +217,9 @@ pub fn kanayama_tracker(reference: &Trajectory, robot: &Robot, kx: f64, ky: f64,
     Ok(Controller::wrap(control::KanayamaTracker::new(reference_of(reference), gains, robot.inner).map_err(to_py)?))
 }
 
-/// Model predictive control by a stage-wise interior point, within the robot's bounds: linear time-varying,
-/// or nonlinear by real-time iteration; each tick within `max_iterations` and `time_limit` [s].
+/// Model predictive control by a stage-wise interior point, within the robot's bounds: linear
+/// time-varying, or nonlinear by real-time iteration; each tick within `max_iterations` and
+/// `time_limit` [s].
 #[pyfunction]
 #[pyo3(signature = (reference, robot, *, horizon, period, q, r, nonlinear, max_iterations, time_limit))]
 #[allow(clippy::too_many_arguments)]

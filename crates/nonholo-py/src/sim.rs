@@ -13,10 +13,9 @@ use crate::trajectory::Trajectory;
 
 /// Closed-loop run of `controller` on the plant of its robot (a native controller's own; for
 /// a Python controller, `robot` or the default). Returns a dict of named results: t (n,),
-/// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed, solver_status,
-/// solver_iterations (n,), modes, metrics,
-/// stopped_at_goal, and with a reference its samples (n, 14) at the step times and the errors
-/// (n, 2): distance, heading (else None).
+/// states, measured (n, 4), commands, limited, applied (n, 2), saturated, solver_failed,
+/// solver_status, solver_iterations (n,), modes, metrics, stopped_at_goal, and with a reference
+/// its samples (n, 14) at the step times and the errors (n, 2): distance, heading (else None).
 #[pyfunction]
 #[pyo3(signature = (controller, initial, *, robot, reference, goal, period, duration, input_noise, measurement_noise, delay, seed, stop_at_goal))]
 #[allow(clippy::too_many_arguments)]

@@ -2,9 +2,9 @@
 //! reference, the posture regulator, and the track-then-park switch.
 //!
 //! A controller maps the time and the measured state `[x, y, θ, V]` to the command `[V, ω]`.
-//! Its per-tick call allocates nothing (tests/no_allocation.rs counts), so a robot's control
-//! loop can call it directly; the MPC's included. The
-//! laws are pure functions of (state, reference, gains). Every controller is built for a
+//! Its per-tick call allocates nothing, the MPC's included (tests/no_allocation.rs counts), so
+//! a robot's control loop can call it directly. The laws are pure functions of (state,
+//! reference, gains). Every controller is built for a
 //! [`Robot`] and commands within its bounds on V, ω and the wheel speeds ([`Robot::saturate`]);
 //! rate limits, noise and delay belong to the plant.
 
