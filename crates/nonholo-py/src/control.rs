@@ -273,10 +273,11 @@ pub fn posture_lyapunov<'py>(
     }
     let mut values = Vec::with_capacity(states.nrows());
     let mut coordinates = Vec::with_capacity(3 * states.nrows());
+    let frame = nonholo::Frame::new(goal);
     for row in states.rows() {
         let state = [row[0], row[1], row[2], 0.0];
         values.push(regulator.lyapunov(&state));
-        coordinates.extend(control::posture::polar(&state, &goal));
+        coordinates.extend(control::posture::polar(&state, &frame));
     }
     Ok((values.into_pyarray(py), rows(py, 3, coordinates)))
 }

@@ -1,4 +1,4 @@
-//! Per-tick cost of each controller, called natively: median over 7 repeats of the time of
+//! Per-tick cost of each controller, called natively: median over 21 repeats of the time of
 //! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan;
 //! then the MPC's tick over its horizon, median and slowest of 200 ticks at 50 Hz along the
 //! plan, 5 cm off (the ticks of `benches/controllers.py`'s MPC table). Prints markdown tables.
@@ -16,7 +16,7 @@ use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64 {
     let mut times = Vec::new();
-    for _ in 0..7 {
+    for _ in 0..21 {
         let start = Instant::now();
         for k in 0..calls {
             let t = duration * k as f64 / calls as f64;

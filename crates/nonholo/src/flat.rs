@@ -85,7 +85,7 @@ impl Poly {
         self.0.iter().rev().fold(0.0, |acc, c| acc * t + c)
     }
 
-    /// Both polynomials of a planar pair at t, by Estrin's scheme (c₀ + c₁t) + t²·((c₂ + c₃t) +
+    /// Both polynomials of a pair at t, by Estrin's scheme (c₀ + c₁t) + t²·((c₂ + c₃t) +
     /// t²·(c₄ + c₅t)): half the dependent steps of Horner's, the two polynomials side by side.
     fn eval_pair(pair: &[Poly; 2], t: f64) -> [f64; 2] {
         const { assert!(COEFFICIENTS == 6) };
@@ -166,8 +166,8 @@ pub struct FlatTrajectory {
     q: [Poly; 2],
     qd: [Poly; 2],
     qdd: [Poly; 2],
-    rest_start: bool,
-    rest_goal: bool,
+    /// m and ṁ: 1, t, t_f − t or t(t_f − t), vanishing at the rest ends.
+    m: [Poly; 2],
     /// The continuous branch of atan2(q), from start.θ (None while planning).
     heading: Option<HeadingTable>,
 }
@@ -215,8 +215,8 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
             "start and goal positions coincide with a rest end: a flat trajectory cannot turn in place".into(),
         ));
     }
-    let (s0, c0) = start.theta.sin_cos();
-    let (s1, c1) = goal.theta.sin_cos();
+    let (s0, c0) = libm::sincos(start.theta);
+    let (s1, c1) = libm::sincos(goal.theta);
     let a0 = if rest_start { rest_acceleration } else { 0.0 };
     let a1 = if rest_goal { -rest_acceleration } else { 0.0 };
     let axis = |p0: f64, p1: f64, dir0: f64, dir1: f64| match basis {
@@ -237,8 +237,14 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
     let q = [deflate(&zd[0]), deflate(&zd[1])];
     let qd = [q[0].derivative(), q[1].derivative()];
     let qdd = [qd[0].derivative(), qd[1].derivative()];
-    let mut trajectory =
-        FlatTrajectory { start, goal, tf, basis, z, zd, zdd, q, qd, qdd, rest_start, rest_goal, heading: None };
+    let m = match (rest_start, rest_goal) {
+        (false, false) => Poly::from_slice(&[1.0]),
+        (true, false) => Poly::from_slice(&[0.0, 1.0]),
+        (false, true) => Poly::from_slice(&[tf, -1.0]),
+        (true, true) => Poly::from_slice(&[0.0, tf, -1.0]),
+    };
+    let m = [m, m.derivative()];
+    let mut trajectory = FlatTrajectory { start, goal, tf, basis, z, zd, zdd, q, qd, qdd, m, heading: None };
     trajectory.heading = Some(trajectory.heading_table()?);
     // At extreme scales the polynomials lose their boundary conditions to rounding.
     let end = trajectory.flat_outputs(tf);
@@ -281,24 +287,9 @@ impl FlatTrajectory {
         [x, y, xd, yd, xdd, ydd]
     }
 
-    /// m(t) and ṁ(t) of the factorization ż = m·q.
-    fn rest_factor(&self, t: f64) -> (f64, f64) {
-        let m = self.rest_polynomial();
-        (m.eval(t), m.derivative().eval(t))
-    }
-
-    /// m as a polynomial: 1, t, t_f − t or t(t_f − t).
-    fn rest_polynomial(&self) -> Poly {
-        match (self.rest_start, self.rest_goal) {
-            (false, false) => Poly::from_slice(&[1.0]),
-            (true, false) => Poly::from_slice(&[0.0, 1.0]),
-            (false, true) => Poly::from_slice(&[self.tf, -1.0]),
-            (true, true) => Poly::from_slice(&[0.0, self.tf, -1.0]),
-        }
-    }
-
-    fn raw_heading(&self, t: f64) -> f64 {
-        self.q[1].eval(t).atan2(self.q[0].eval(t))
+    /// The continuous heading at t whose direction is q = `q(t)`.
+    fn heading_along(&self, t: f64, q: [f64; 2]) -> f64 {
+        self.heading.as_ref().map_or_else(|| libm::atan2(q[1], q[0]), |table| table.heading(t, q))
     }
 
     /// The heading table from start.θ; refuses a cusp (q = 0).
@@ -318,7 +309,8 @@ impl FlatTrajectory {
             )));
         }
         let omega_peak = omegas.into_iter().fold(0.0, f64::max);
-        HeadingTable::new((0.0, self.tf), self.start.theta, &|t| self.raw_heading(t), omega_peak).ok_or_else(|| {
+        let direction = |t| Poly::eval_pair(&self.q, t);
+        HeadingTable::new((0.0, self.tf), self.start.theta, &direction, omega_peak).ok_or_else(|| {
             Error::Infeasible(format!(
                 "the flat trajectory turns at up to {omega_peak:.3e} rad/s, too fast to follow its heading over \
                  tf={:?} s: change tf or the boundary speeds",
@@ -329,8 +321,7 @@ impl FlatTrajectory {
 
     /// The continuous heading θ(t) \[rad\], θ(0) = start.θ.
     pub fn heading(&self, t: f64) -> f64 {
-        let raw = self.raw_heading(t);
-        self.heading.as_ref().map_or(raw, |table| table.heading(t, raw))
+        self.heading_along(t, Poly::eval_pair(&self.q, t))
     }
 }
 
@@ -339,13 +330,19 @@ impl Path for FlatTrajectory {
         (0.0, self.tf)
     }
 
+    /// q(t) once for the rates and the heading, the heading's atan2 first.
     fn point(&self, t: f64) -> PathPoint {
-        let rates = self.rates(t);
-        let theta = self.heading(t);
+        let q = Poly::eval_pair(&self.q, t);
+        let theta = self.heading_along(t, q);
+        let [[m, m_rate], qd, qdd, [x, y], dz_du, d2z_du2] =
+            [&self.m, &self.qd, &self.qdd, &self.z, &self.zd, &self.zdd].map(|pair| Poly::eval_pair(pair, t));
+        let rates = curve_rates(m, m_rate, q, qd, qdd);
         PathPoint {
-            x: self.z[0].eval(t),
-            y: self.z[1].eval(t),
+            x,
+            y,
             theta,
+            dz_du,
+            d2z_du2,
             ds_du: rates.ds_du,
             d2s_du2: rates.d2s_du2,
             dtheta_du: rates.dtheta_du,
@@ -354,20 +351,24 @@ impl Path for FlatTrajectory {
     }
 
     fn pose(&self, t: f64) -> [f64; 3] {
-        [self.z[0].eval(t), self.z[1].eval(t), self.heading(t)]
+        let [x, y] = Poly::eval_pair(&self.z, t);
+        [x, y, self.heading(t)]
+    }
+
+    fn position(&self, t: f64) -> [f64; 2] {
+        Poly::eval_pair(&self.z, t)
     }
 
     /// With u = t: ds/du = V = m|q|, d²s/du² = a, dθ/du = ω = (q × q̇)/|q|², d²θ/du² = ω̇.
     fn rates(&self, t: f64) -> PathRates {
-        let (m, m_rate) = self.rest_factor(t);
-        let [q, qd, qdd] = [&self.q, &self.qd, &self.qdd].map(|pair| Poly::eval_pair(pair, t));
+        let [[m, m_rate], q, qd, qdd] = [&self.m, &self.q, &self.qd, &self.qdd].map(|pair| Poly::eval_pair(pair, t));
         curve_rates(m, m_rate, q, qd, qdd)
     }
 
     /// From the Taylor expansions of m and q at the middle of [t0, t1].
     fn rate_bounds(&self, t0: f64, t1: f64) -> Option<RateBounds> {
         let (c, r) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
-        let [m, m_rate, _] = taylor(&self.rest_polynomial().taylor_at(c), r);
+        let [m, m_rate, _] = taylor(&self.m[0].taylor_at(c), r);
         let [[qx, qdx, qddx], [qy, qdy, qddy]] = self.q.map(|p| taylor(&p.taylor_at(c), r));
         curve_rate_bounds(m, m_rate, [qx, qy], [qdx, qdy], [qddx, qddy])
     }

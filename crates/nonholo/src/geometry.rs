@@ -40,17 +40,43 @@ impl Pose {
         Pose { x, y, theta }
     }
 
-    /// This pose expressed in the frame of `frame` (a translation, then a rotation by
-    /// −frame.θ); the heading is wrapped to [-π, π).
+    /// This pose expressed in the frame of `frame` ([`Frame::express`]).
     pub fn relative_to(&self, frame: &Pose) -> Pose {
-        let (s, c) = frame.theta.sin_cos();
-        let (dx, dy) = (self.x - frame.x, self.y - frame.y);
-        Pose::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(self.theta - frame.theta))
+        Frame::new(*frame).express(self)
     }
 
     /// The distance \[m\] and the |wrapped heading difference| \[rad\] from this pose to
     /// `other`: the one pose error of the project.
     pub fn error_to(&self, other: &Pose) -> [f64; 2] {
         [(self.x - other.x).hypot(self.y - other.y), wrap_angle(self.theta - other.theta).abs()]
+    }
+}
+/// A pose as a frame to express other poses in, its heading's sine and cosine computed once
+/// (a goal that many states are compared with).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    origin: Pose,
+    sin: f64,
+    cos: f64,
+}
+
+impl Frame {
+    /// The frame at `origin`.
+    pub fn new(origin: Pose) -> Self {
+        let (sin, cos) = libm::sincos(origin.theta);
+        Frame { origin, sin, cos }
+    }
+
+    /// Its origin.
+    pub fn origin(&self) -> Pose {
+        self.origin
+    }
+
+    /// `pose` in this frame: a translation, then a rotation by −θ; the heading is wrapped to
+    /// [-π, π).
+    pub fn express(&self, pose: &Pose) -> Pose {
+        let (s, c, o) = (self.sin, self.cos, self.origin);
+        let (dx, dy) = (pose.x - o.x, pose.y - o.y);
+        Pose::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(pose.theta - o.theta))
     }
 }

@@ -116,7 +116,7 @@ pub fn taylor(t: &[f64], r: f64) -> [Interval; 3] {
 
 /// The range of sin over [a, b] (exact: its ends and every peak inside).
 pub fn sin_range(a: f64, b: f64) -> Interval {
-    let mut range = Interval::between(a.sin(), b.sin());
+    let mut range = Interval::between(libm::sin(a), libm::sin(b));
     let quarter = std::f64::consts::FRAC_PI_2;
     // Peaks at π/2 + kπ: +1 for even k, −1 for odd k.
     let first = ((a - quarter) / std::f64::consts::PI).ceil();

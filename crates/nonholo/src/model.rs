@@ -11,13 +11,13 @@ pub type ExtendedState = [f64; 4];
 /// ẋ of the unicycle for input `[V, ω]`.
 pub fn unicycle_rate(state: &UnicycleState, input: [f64; 2]) -> UnicycleState {
     let [v, omega] = input;
-    [v * state[2].cos(), v * state[2].sin(), omega]
+    [v * libm::cos(state[2]), v * libm::sin(state[2]), omega]
 }
 
 /// ẋ of the extended unicycle for input `[a, ω]`.
 pub fn extended_rate(state: &ExtendedState, input: [f64; 2]) -> ExtendedState {
     let [a, omega] = input;
-    [state[3] * state[2].cos(), state[3] * state[2].sin(), omega, a]
+    [state[3] * libm::cos(state[2]), state[3] * libm::sin(state[2]), omega, a]
 }
 
 /// One classical Runge–Kutta step of ẋ = f(t, x) from (t, x) over h.
@@ -63,7 +63,7 @@ fn phase_integrals(phi: f64) -> ([f64; 2], [f64; 2]) {
         }
         (e1, e2)
     } else {
-        let (s, c) = phi.sin_cos();
+        let (s, c) = libm::sincos(phi);
         let e1 = [s / phi, (1.0 - c) / phi];
         let e2 = [s / phi + (c - 1.0) / (phi * phi), -c / phi + s / (phi * phi)];
         (e1, e2)
@@ -74,7 +74,7 @@ fn phase_integrals(phi: f64) -> ([f64; 2], [f64; 2]) {
 fn exact_displacement(theta0: f64, v0: f64, a: f64, omega: f64, h: f64) -> [f64; 2] {
     let (e1, e2) = phase_integrals(omega * h);
     let local = [h * (v0 * e1[0] + a * h * e2[0]), h * (v0 * e1[1] + a * h * e2[1])];
-    let (s, c) = theta0.sin_cos();
+    let (s, c) = libm::sincos(theta0);
     [c * local[0] - s * local[1], s * local[0] + c * local[1]]
 }
 

@@ -83,6 +83,9 @@ impl Robot {
     /// bounds on V, ω and the wheel speeds. The curvature ω/V, hence the path driven, is kept;
     /// for a driftless law (the Aicardi regulator) the Lyapunov derivative keeps its sign.
     pub fn saturate(&self, command: [f64; 2]) -> [f64; 2] {
+        if self.within(command) {
+            return command;
+        }
         match self.normalized(command) {
             Some((unit, size, factor)) if factor < size => [unit[0] * factor, unit[1] * factor],
             _ => command,
@@ -125,6 +128,16 @@ impl Robot {
         })
     }
 
+    /// Whether `command` is within the bounds on V, ω and the wheel speeds exactly (false for
+    /// NaN): four comparisons, where [`Robot::normalized`] divides.
+    fn within(&self, [v, omega]: [f64; 2]) -> bool {
+        let wheels = self.drive.is_none_or(|drive| {
+            let [left, right] = drive.wheel_speeds(v, omega);
+            left.abs() <= drive.wheel_speed_max() && right.abs() <= drive.wheel_speed_max()
+        });
+        v.abs() <= self.v_max && omega.abs() <= self.omega_max && wheels
+    }
+
     /// Whether `command` is within the bounds on V, ω and the wheel speeds, to `slack` relative.
     pub fn admits(&self, command: [f64; 2], slack: f64) -> bool {
         self.normalized(command).is_none_or(|(_, size, factor)| factor * (1.0 + slack) >= size)
@@ -162,6 +175,33 @@ mod tests {
             if robot.admits(near, 0.0) {
                 assert_eq!(robot.limit(near, previous, dt), near);
             }
+        }
+    }
+
+    /// A command within every bound comes back unchanged, to the bit; one outside comes back
+    /// on the boundary, scaled by one factor (with and without the drive, NaN included).
+    #[test]
+    fn saturate_moves_only_what_is_outside() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(5);
+        for robot in [drive_robot(), Robot { drive: None, ..drive_robot() }] {
+            for _ in 0..20_000 {
+                let command = [rng.random_range(-1.5..1.5), rng.random_range(-3.0..3.0)];
+                let saturated = robot.saturate(command);
+                let [v, omega] = command;
+                let wheels = robot.drive.map_or(0.0, |d| {
+                    let [l, r] = d.wheel_speeds(v, omega);
+                    l.abs().max(r.abs()) / d.wheel_speed_max()
+                });
+                let size = (v.abs() / robot.v_max).max(omega.abs() / robot.omega_max).max(wheels);
+                if size <= 1.0 {
+                    assert_eq!(saturated, command);
+                } else {
+                    let factor = saturated[0] / v;
+                    assert!((factor - 1.0 / size).abs() < 1e-12 && (saturated[1] - factor * omega).abs() < 1e-12);
+                }
+            }
+            assert!(robot.saturate([f64::NAN, 0.1]).iter().any(|c| c.is_nan()), "NaN is not hidden");
         }
     }
 

@@ -45,13 +45,14 @@ impl Sample {
     /// Number of fields, in the order t, x, y, θ, V, ω, a, ω̇, κ, dκ/ds, ẋ, ẏ, ẍ, ÿ.
     pub const FIELDS: usize = 14;
 
-    /// The sample at path point `p` reached at time t with rate u̇ and ü.
+    /// The sample at path point `p` reached at time t with rate u̇ and ü: by the chain rule,
+    /// ż = z′u̇ and z̈ = z″u̇² + z′ü, as V, ω and a are.
     pub fn from_path(t: f64, p: &PathPoint, rate: f64, accel: f64) -> Sample {
         let v = p.ds_du * rate;
         let omega = p.dtheta_du * rate;
         let a = p.d2s_du2 * rate * rate + p.ds_du * accel;
         let [kappa, dkappa_ds] = p.rates().curvature();
-        let (sin, cos) = p.theta.sin_cos();
+        let (dz, d2z) = (p.dz_du, p.d2z_du2);
         Sample {
             t,
             x: p.x,
@@ -63,10 +64,10 @@ impl Sample {
             omega_dot: p.d2theta_du2 * rate * rate + p.dtheta_du * accel,
             kappa,
             dkappa_ds,
-            xd: v * cos,
-            yd: v * sin,
-            xdd: a * cos - v * omega * sin,
-            ydd: a * sin + v * omega * cos,
+            xd: dz[0] * rate,
+            yd: dz[1] * rate,
+            xdd: d2z[0] * rate * rate + dz[0] * accel,
+            ydd: d2z[1] * rate * rate + dz[1] * accel,
         }
     }
 
@@ -101,6 +102,12 @@ pub trait Trajectory: Send + Sync {
     fn pose(&self, t: f64) -> Pose {
         let s = self.sample(t);
         Pose::new(s.x, s.y, s.theta)
+    }
+    /// The position `[x, y]` \[m\] of [`Trajectory::sample`] at t \[s\]; a trajectory may
+    /// compute it faster.
+    fn position(&self, t: f64) -> [f64; 2] {
+        let p = self.pose(t);
+        [p.x, p.y]
     }
 
     /// The samples at `times`, each of which must be finite and in [0, duration] (to 1e-9 of
@@ -179,5 +186,9 @@ impl Trajectory for PathTrajectory {
     fn pose(&self, t: f64) -> Pose {
         let [x, y, theta] = self.path.pose(self.law.at_time(t)[0]);
         Pose::new(x, y, theta)
+    }
+
+    fn position(&self, t: f64) -> [f64; 2] {
+        self.path.position(self.law.at_time(t)[0])
     }
 }

@@ -337,7 +337,7 @@ fn commands_are_finite_at_the_singular_points() {
     assert_eq!(park.unbounded(&[0.0, 0.0, 0.3, 0.0]), [0.0, 0.0], "at the goal position: no spin in place");
     let on_axis = park.unbounded(&[-1.0, 0.0, 0.0, 0.0]); // α = 0 exactly: goal straight ahead
     assert!(on_axis.iter().all(|c| c.is_finite()) && on_axis[0] > 0.0);
-    assert_eq!(polar(&[-1.0, 0.0, 0.0, 0.0], &goal)[1], 0.0);
+    assert_eq!(polar(&[-1.0, 0.0, 0.0, 0.0], &nonholo::Frame::new(goal))[1], 0.0);
     let behind = park.unbounded(&[1.0, 0.0, 0.0, 0.0]); // α = ±π: goal straight behind
     assert!(behind.iter().all(|c| c.is_finite()));
     let reference = lecture();

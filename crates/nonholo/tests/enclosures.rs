@@ -98,7 +98,16 @@ impl Path for Opaque {
     }
     fn point(&self, u: f64) -> PathPoint {
         let (sin, cos) = u.sin_cos();
-        PathPoint { x: cos, y: sin, theta: u + PI / 2.0, ds_du: 1.0, dtheta_du: 1.0, ..Default::default() }
+        PathPoint {
+            x: cos,
+            y: sin,
+            theta: u + PI / 2.0,
+            dz_du: [-sin, cos],
+            d2z_du2: [-cos, -sin],
+            ds_du: 1.0,
+            dtheta_du: 1.0,
+            ..Default::default()
+        }
     }
 }
 

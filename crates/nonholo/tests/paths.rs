@@ -1,10 +1,10 @@
 //! Path derivatives against finite differences of the positions and headings; a path's pose
-//! alone equals its point's.
+//! and position alone equal its point's.
 
 use std::f64::consts::PI;
 
 use nonholo::flat::{self, FlatOptions, FlatState};
-use nonholo::path::{CircularArc, FigureEight, Segment};
+use nonholo::path::{CircularArc, CurvaturePath, FigureEight, Piece, Segment, SplinePath};
 use nonholo::Path;
 
 /// ds/du, dθ/du and their derivatives match central differences of the path itself.
@@ -15,6 +15,26 @@ fn check(path: &dyn Path, name: &str) {
         let u = u0 + (u1 - u0) * k as f64 / 200.0;
         let (a, p, b) = (path.point(u - h), path.point(u), path.point(u + h));
         assert_eq!(path.pose(u), [p.x, p.y, p.theta], "{name}: the pose alone is the point's, to the bit");
+        assert_eq!(path.position(u), [p.x, p.y], "{name}: the position alone is the point's, to the bit");
+        // z′ and z″ against differences of the positions and of z′, and against the rates:
+        // z′ = σ(cos θ, sin θ), z″ = σ′(cos θ, sin θ) + σθ′(−sin θ, cos θ).
+        let (sin, cos) = p.theta.sin_cos();
+        let scale = 1.0 + p.ds_du.abs();
+        for i in 0..2 {
+            let difference = ([b.x, b.y][i] - [a.x, a.y][i]) / (2.0 * h);
+            assert!((p.dz_du[i] - difference).abs() < 1e-6 * scale, "{name} dz/du[{i}] at {u}");
+            assert!(
+                (p.dz_du[i] - p.ds_du * [cos, sin][i]).abs() < 1e-9 * scale,
+                "{name} dz/du[{i}] = σ·tangent at {u}"
+            );
+            let difference = (b.dz_du[i] - a.dz_du[i]) / (2.0 * h);
+            assert!((p.d2z_du2[i] - difference).abs() < 1e-5 * (1.0 + difference.abs()), "{name} d²z/du²[{i}] at {u}");
+            let chain = p.d2s_du2 * [cos, sin][i] + p.ds_du * p.dtheta_du * [-sin, cos][i];
+            assert!(
+                (p.d2z_du2[i] - chain).abs() < 1e-9 * (1.0 + chain.abs()),
+                "{name} d²z/du²[{i}] by the chain rule at {u}"
+            );
+        }
         let speed = (b.x - a.x).hypot(b.y - a.y) / (2.0 * h);
         assert!((p.ds_du - speed).abs() < 1e-6 * (1.0 + speed), "{name} ds/du at {u}");
         assert!(
@@ -55,6 +75,14 @@ fn derivatives_match_finite_differences() {
     )
     .unwrap();
     check(&moving, "flat westward");
+    check(&Segment::new(1.0, 2.0, 0.7, 3.0).unwrap(), "segment");
+    let spline = SplinePath::new(vec![[0.0, 0.0], [2.0, 1.0], [3.0, 3.0], [1.0, 4.0]], Some(0.3), None).unwrap();
+    check(&spline, "waypoint spline");
+    let pieces = vec![
+        Piece { length: 2.0, kappa_start: 0.0, kappa_end: 0.8 },
+        Piece { length: 1.5, kappa_start: 0.8, kappa_end: -0.5 },
+    ];
+    check(&CurvaturePath::new([0.0, 1.0, -0.4], pieces).unwrap(), "clothoids");
 }
 
 #[test]
@@ -106,6 +134,20 @@ fn figure_eight_heading_repeats_each_lap() {
 /// refused before anything is allocated: found by the fuzz tests as an abort.
 #[test]
 fn a_heading_too_fast_to_tabulate_is_refused() {
-    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| 0.0, 1e12).is_none());
-    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| 0.0, 1.0).is_some());
+    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| [1.0, 0.0], 1e12).is_none());
+    assert!(nonholo::path::HeadingTable::new((0.0, 10.0), 0.0, &|_| [1.0, 0.0], 1.0).is_some());
+}
+
+/// The table's heading is the continuous angle of its direction field: a field that winds 57
+/// times, sampled between its knots and at any length of the vector.
+#[test]
+fn heading_table_unwraps_a_winding_direction() {
+    let phase = |u: f64| 2.0 + 40.0 * u * u;
+    let direction = |u: f64| [(1.0 + u) * phase(u).cos(), (1.0 + u) * phase(u).sin()];
+    let table = nonholo::path::HeadingTable::new((0.0, 3.0), phase(0.0), &direction, 240.0).unwrap();
+    for k in 0..=30_000 {
+        let u = 3.0 * k as f64 / 30_000.0;
+        let heading = table.heading(u, direction(u));
+        assert!((heading - phase(u)).abs() < 1e-11 * phase(u), "at u={u}: {heading} against {}", phase(u));
+    }
 }

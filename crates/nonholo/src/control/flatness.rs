@@ -98,7 +98,7 @@ impl FlatnessTracker {
     /// reference's sample.
     pub fn linearization(&self, s: &Sample, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
         let [x, y, theta, v] = *state;
-        let (sin, cos) = theta.sin_cos();
+        let (sin, cos) = libm::sincos(theta);
         let g = &self.gains;
         let w1 = s.xdd + g.kpx * (s.x - x) + g.kdx * (s.xd - v * cos);
         let w2 = s.ydd + g.kpy * (s.y - y) + g.kdy * (s.yd - v * sin);

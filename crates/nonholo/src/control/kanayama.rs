@@ -48,7 +48,7 @@ impl KanayamaTracker {
     /// and V_d sin e_θ are the reference's velocity (ẋ_d, ẏ_d) = V_d (cos θ_d, sin θ_d) in the
     /// robot frame, which needs no angle: one sincos (the robot's heading) per tick, not two.
     pub fn unbounded(&self, s: &Sample, state: &ExtendedState) -> [f64; 2] {
-        let (sin, cos) = state[2].sin_cos();
+        let (sin, cos) = libm::sincos(state[2]);
         let (dx, dy) = (s.x - state[0], s.y - state[1]);
         let (ex, ey) = (cos * dx + sin * dy, -sin * dx + cos * dy);
         let (v_cos, v_sin) = (cos * s.xd + sin * s.yd, cos * s.yd - sin * s.xd);

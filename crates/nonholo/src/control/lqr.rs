@@ -26,7 +26,7 @@ pub fn error_step(
     du: [f64; 2],
 ) -> (Vector3<f64>, Matrix3<f64>, Matrix3x2<f64>) {
     let v = v_d + du[0];
-    let (sin, cos) = e[2].sin_cos();
+    let (sin, cos) = libm::sincos(e[2]);
     let next = Vector3::new(
         e[0] + dt * (omega_d * e[1] + v * cos - v_d),
         e[1] + dt * (-omega_d * e[0] + v * sin),

@@ -9,7 +9,7 @@
 
 use super::{gain, pose_of_state, Controller, Mode};
 use crate::error::Result;
-use crate::geometry::{wrap_angle, Pose};
+use crate::geometry::{wrap_angle, Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -31,27 +31,27 @@ impl Default for AicardiGains {
     }
 }
 
-/// sin(α)/α, = 1 at α = 0 (unnormalized, unlike numpy's sinc).
-fn sinc(alpha: f64) -> f64 {
+/// sin(α)/α given sin α, = 1 at α = 0 (unnormalized, unlike numpy's sinc).
+fn sinc(alpha: f64, sin: f64) -> f64 {
     if alpha.abs() < 1e-4 {
         1.0 - alpha * alpha / 6.0
     } else {
-        alpha.sin() / alpha
+        sin / alpha
     }
 }
 
 /// The polar coordinates (ρ \[m\], α \[rad\], δ \[rad\]) of a pose with respect to `goal`.
-pub fn polar(state: &ExtendedState, goal: &Pose) -> [f64; 3] {
-    let p = pose_of_state(state).relative_to(goal);
+pub fn polar(state: &ExtendedState, goal: &Frame) -> [f64; 3] {
+    let p = goal.express(&pose_of_state(state));
     let rho = p.x.hypot(p.y);
-    let alpha = wrap_angle(p.y.atan2(p.x) - p.theta + std::f64::consts::PI);
+    let alpha = wrap_angle(libm::atan2(p.y, p.x) - p.theta + std::f64::consts::PI);
     [rho, alpha, wrap_angle(alpha + p.theta)]
 }
 
 /// The Aicardi posture regulator to a goal pose.
 #[derive(Debug, Clone)]
 pub struct PostureRegulator {
-    goal: Pose,
+    goal: Frame,
     gains: AicardiGains,
     robot: Robot,
 }
@@ -66,7 +66,7 @@ impl PostureRegulator {
         gain("k2", gains.k2)?;
         gain("k3", gains.k3)?;
         robot.validate()?;
-        Ok(PostureRegulator { goal, gains, robot })
+        Ok(PostureRegulator { goal: Frame::new(goal), gains, robot })
     }
 
     /// The gains.
@@ -76,7 +76,7 @@ impl PostureRegulator {
 
     /// The goal pose.
     pub fn goal(&self) -> Pose {
-        self.goal
+        self.goal.origin()
     }
 
     /// The Lyapunov function L = ½ρ² + ½(α² + k3 δ²) at a state.
@@ -90,12 +90,14 @@ impl PostureRegulator {
     /// (ρ ≤ 2¹⁰·ε·(|x| + |y| + |x_goal| + |y_goal|)).
     pub fn unbounded(&self, state: &ExtendedState) -> [f64; 2] {
         let [rho, alpha, delta] = polar(state, &self.goal);
-        let scale = state[0].abs() + state[1].abs() + self.goal.x.abs() + self.goal.y.abs();
+        let goal = self.goal.origin();
+        let scale = state[0].abs() + state[1].abs() + goal.x.abs() + goal.y.abs();
         if rho <= 1024.0 * f64::EPSILON * scale || rho == 0.0 {
             return [0.0, 0.0];
         }
         let AicardiGains { k1, k2, k3 } = self.gains;
-        [k1 * rho * alpha.cos(), k2 * alpha + k1 * sinc(alpha) * alpha.cos() * (alpha + k3 * delta)]
+        let (sin, cos) = libm::sincos(alpha);
+        [k1 * rho * cos, k2 * alpha + k1 * sinc(alpha, sin) * cos * (alpha + k3 * delta)]
     }
 }
 

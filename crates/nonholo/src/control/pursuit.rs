@@ -3,7 +3,7 @@
 //! robot, κ = 2 sin α / ℓ, ω = κV; the speed follows the reference with a longitudinal
 //! correction, V = V_d + k_v e_x.
 
-use super::{gain, reference_at, reference_pose_at, Controller, Reference};
+use super::{gain, reference_at, Controller, Reference};
 use crate::error::{non_negative, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -50,7 +50,7 @@ impl PurePursuit {
     pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let reference = self.reference.as_ref();
         // A point of the reference in the robot's frame (the target needs only its position).
-        let (sin, cos) = state[2].sin_cos();
+        let (sin, cos) = libm::sincos(state[2]);
         let in_robot_frame = |x: f64, y: f64| {
             let (dx, dy) = (x - state[0], y - state[1]);
             [cos * dx + sin * dy, -sin * dx + cos * dy]
@@ -59,18 +59,20 @@ impl PurePursuit {
         let v = now.v + self.settings.kv * in_robot_frame(now.x, now.y)[0];
         let end = reference.duration();
         let target_at = |time: f64| {
-            let p = reference_pose_at(reference, time);
-            in_robot_frame(p.x, p.y)
+            let [x, y] = reference.position(time.clamp(0.0, end));
+            in_robot_frame(x, y)
         };
         let mut time = (t + self.settings.lookahead_time).min(end.max(t));
         let mut target = target_at(time);
-        while target[0].hypot(target[1]) < self.settings.lookahead && time < end {
+        // Squared distances compared (an overflow to inf compares as far, as it is).
+        let lookahead2 = self.settings.lookahead * self.settings.lookahead;
+        while target[0] * target[0] + target[1] * target[1] < lookahead2 && time < end {
             time = (time + SEARCH_STEP).min(end);
             target = target_at(time);
         }
         // ℓ² ≥ lookahead²: past the reference's end the target is the final pose, which may be
         // closer than the lookahead; the arc's curvature stays ≤ 2|y|/lookahead².
-        let distance2 = (target[0] * target[0] + target[1] * target[1]).max(self.settings.lookahead.powi(2));
+        let distance2 = (target[0] * target[0] + target[1] * target[1]).max(lookahead2);
         let curvature = 2.0 * target[1] / distance2;
         [v, curvature * v]
     }

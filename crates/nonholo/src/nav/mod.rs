@@ -81,7 +81,7 @@ fn lead_direction(end: [f64; 2], points: impl Iterator<Item = [f64; 2]>) -> Opti
             break;
         }
     }
-    toward.map(|p| (p[1] - end[1]).atan2(p[0] - end[0]))
+    toward.map(|p| libm::atan2(p[1] - end[1], p[0] - end[0]))
 }
 
 /// One control period of a run.

@@ -169,7 +169,7 @@ impl CurvaturePath {
 /// ∫ (cos θ, sin θ) ds over [a, b] of a piece whose heading at its start is θ0.
 fn displacement(theta0: f64, piece: &Piece, a: f64, b: f64) -> [f64; 2] {
     let heading = |tau: f64| theta0 + piece.turn(tau);
-    [gauss_legendre(&|tau| heading(tau).cos(), a, b), gauss_legendre(&|tau| heading(tau).sin(), a, b)]
+    [gauss_legendre(&|tau| libm::cos(heading(tau)), a, b), gauss_legendre(&|tau| libm::sin(heading(tau)), a, b)]
 }
 
 impl Path for CurvaturePath {
@@ -186,13 +186,18 @@ impl Path for CurvaturePath {
         let theta0 = self.poses[self.knots.partition_point(|&q| q < s0)][2];
         let [dx, dy] = displacement(theta0, piece, self.knots[k] - s0, s - s0);
         let tau = s - s0;
+        let theta = theta0 + piece.turn(tau);
+        let (sin, cos) = libm::sincos(theta);
+        let kappa = piece.kappa_start + piece.slope() * tau;
         PathPoint {
             x: self.poses[k][0] + dx,
             y: self.poses[k][1] + dy,
-            theta: theta0 + piece.turn(tau),
+            theta,
+            dz_du: [cos, sin],
+            d2z_du2: [-kappa * sin, kappa * cos],
             ds_du: 1.0,
             d2s_du2: 0.0,
-            dtheta_du: piece.kappa_start + piece.slope() * tau,
+            dtheta_du: kappa,
             d2theta_du2: piece.slope(),
         }
     }

@@ -25,6 +25,11 @@ pub struct PathPoint {
     pub y: f64,
     /// Heading θ \[rad\], continuous along the path.
     pub theta: f64,
+    /// dz/du, z = (x, y): (ds/du)(cos θ, sin θ), which a curve given by its derivatives has
+    /// without an angle.
+    pub dz_du: [f64; 2],
+    /// d²z/du².
+    pub d2z_du2: [f64; 2],
     /// ds/du, s the arc length [m per unit of u].
     pub ds_du: f64,
     /// d²s/du².
@@ -96,18 +101,19 @@ impl RateBounds {
 
 impl PathRates {
     /// Curvature κ = dθ/ds = θ′/σ [1/m] and dκ/ds = (θ″σ − θ′σ′)/σ³ [1/m²]. Where the
-    /// parameterization is at rest (σ = 0) they are infinite if the heading turns there, and 0
-    /// if it does not.
+    /// parameterization is at rest (σ = 0, or below the normal floats, where 1/σ overflows)
+    /// they are infinite if the heading turns there, and 0 if it does not.
     pub fn curvature(&self) -> [f64; 2] {
         let (sigma, turn) = (self.ds_du, self.dtheta_du);
-        if sigma == 0.0 {
+        if sigma.abs() < f64::MIN_POSITIVE {
             let at_rest = |num: f64| if num == 0.0 { 0.0 } else { num / sigma };
             return [at_rest(turn), at_rest(-turn * self.d2s_du2)];
         }
-        // One division by σ at a time: σ³ underflows where the parameter is slow (a figure
-        // eight of 1e-100 m run in 1e12 s), the geometry does not.
-        let kappa = turn / sigma;
-        [kappa, (self.d2theta_du2 / sigma - kappa * (self.d2s_du2 / sigma)) / sigma]
+        // One factor 1/σ at a time: σ³ underflows where the parameter is slow (a figure eight
+        // of 1e-100 m run in 1e12 s), the geometry does not.
+        let inverse = 1.0 / sigma;
+        let kappa = turn * inverse;
+        [kappa, (self.d2theta_du2 * inverse - kappa * (self.d2s_du2 * inverse)) * inverse]
     }
 }
 
@@ -127,6 +133,12 @@ pub trait Path: Send + Sync {
     fn pose(&self, u: f64) -> [f64; 3] {
         let p = self.point(u);
         [p.x, p.y, p.theta]
+    }
+
+    /// The position `[x, y]` at u, as [`Path::point`] gives it; a path may compute it faster.
+    fn position(&self, u: f64) -> [f64; 2] {
+        let [x, y, _] = self.pose(u);
+        [x, y]
     }
 
     /// The derivatives at each parameter of `u`, appended to `out` (one dynamic call for all).
@@ -222,7 +234,9 @@ pub fn curve_point(d: [[f64; 2]; 4], heading: &HeadingTable, u: f64) -> PathPoin
     PathPoint {
         x: d[0][0],
         y: d[0][1],
-        theta: heading.heading(u, d[1][1].atan2(d[1][0])),
+        theta: heading.heading(u, d[1]),
+        dz_du: d[1],
+        d2z_du2: d[2],
         ds_du: r.ds_du,
         d2s_du2: r.d2s_du2,
         dtheta_du: r.dtheta_du,
@@ -245,26 +259,27 @@ pub fn curve_heading(
             curve_rates(1.0, 0.0, d[1], d[2], d[3]).dtheta_du.abs()
         })
         .try_fold(0.0, |peak: f64, rate| rate.is_finite().then(|| peak.max(rate)))?;
-    let raw = |u: f64| {
-        let d = derivatives(u);
-        d[1][1].atan2(d[1][0])
-    };
-    HeadingTable::new(domain, start, &raw, max_rate)
+    HeadingTable::new(domain, start, &|u| derivatives(u)[1], max_rate)
 }
 
-/// The continuous branch of a heading given by atan2 over a domain: unwrapped values at
-/// uniform knots, close enough that the heading turns by less than π/4 between two.
+/// The continuous heading of a direction field over a domain: unwrapped headings θ_k (with
+/// their cos and sin) at uniform knots, close enough that the heading turns by less than π/4
+/// between two. The heading at u is θ_k plus the turn from the nearest knot's direction, an
+/// atan2 of an angle within π/8, which takes its shortest branch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeadingTable {
-    domain: (f64, f64),
-    knots: Vec<f64>,
+    start: f64,
+    /// Knots per unit of u.
+    density: f64,
+    /// θ_k, cos θ_k, sin θ_k.
+    knots: Vec<[f64; 3]>,
 }
 
 impl HeadingTable {
-    /// The table of `raw(u)` (an atan2 in (−π, π]) unwrapped from `start` \[rad\] at u0;
-    /// `max_rate` bounds |dθ/du| on the domain. `None` when the heading turns so much that the
-    /// table would need more than [`crate::error::MAX_STEPS`] intervals.
-    pub fn new(domain: (f64, f64), start: f64, raw: &dyn Fn(f64) -> f64, max_rate: f64) -> Option<Self> {
+    /// The table of the direction `direction(u)` (a non-zero vector) unwrapped from `start`
+    /// \[rad\] at u0; `max_rate` bounds |dθ/du| on the domain. `None` when the heading turns so
+    /// much that the table would need more than [`crate::error::MAX_STEPS`] intervals.
+    pub fn new(domain: (f64, f64), start: f64, direction: &dyn Fn(f64) -> [f64; 2], max_rate: f64) -> Option<Self> {
         let span = domain.1 - domain.0;
         let intervals = (max_rate * span / (std::f64::consts::PI / 4.0)).ceil().max(128.0);
         if intervals.is_nan() || intervals > crate::error::MAX_STEPS as f64 {
@@ -274,19 +289,22 @@ impl HeadingTable {
         let mut knots = Vec::with_capacity(intervals + 1);
         let mut previous = start;
         for u in uniform_knots(domain, intervals) {
-            previous = unwrap_near(raw(u), previous);
-            knots.push(previous);
+            let [x, y] = direction(u);
+            let raw = libm::atan2(y, x);
+            let (sin, cos) = libm::sincos(raw);
+            previous = unwrap_near(raw, previous);
+            knots.push([previous, cos, sin]);
         }
-        Some(HeadingTable { domain, knots })
+        Some(HeadingTable { start: domain.0, density: intervals as f64 / span, knots })
     }
 
-    /// The continuous heading at u whose atan2 value is `raw` \[rad\].
-    pub fn heading(&self, u: f64, raw: f64) -> f64 {
-        let n = self.knots.len() - 1;
-        let position = ((u - self.domain.0) / (self.domain.1 - self.domain.0) * n as f64).clamp(0.0, n as f64);
-        let k = (position.floor() as usize).min(n - 1);
-        let w = position - k as f64;
-        unwrap_near(raw, (1.0 - w) * self.knots[k] + w * self.knots[k + 1])
+    /// The continuous heading \[rad\] at u of `direction`, the field's (non-zero) vector there.
+    pub fn heading(&self, u: f64, direction: [f64; 2]) -> f64 {
+        // The conversion truncates toward 0 and saturates (NaN to 0): the nearest knot.
+        let k = (((u - self.start) * self.density + 0.5) as usize).min(self.knots.len() - 1);
+        let [theta, cos, sin] = self.knots[k];
+        let [x, y] = direction;
+        theta + libm::atan2(cos * y - sin * x, cos * x + sin * y)
     }
 }
 
@@ -314,10 +332,10 @@ impl FigureEight {
             size,
             period,
             duration: period * laps as f64,
-            heading: HeadingTable { domain: (0.0, 1.0), knots: vec![0.0, 0.0] },
+            heading: HeadingTable { start: 0.0, density: 1.0, knots: vec![[0.0, 1.0, 0.0]] },
         };
         let start = path.derivatives(0.0)[1];
-        path.heading = curve_heading(&|u| path.derivatives(u), (0.0, period), start[1].atan2(start[0]), 512)
+        path.heading = curve_heading(&|u| path.derivatives(u), (0.0, period), libm::atan2(start[1], start[0]), 512)
             .ok_or_else(|| {
                 Error::Infeasible(format!(
                     "a figure eight of size={size:?} m in period={period:?} s turns at rates beyond double precision"
@@ -329,8 +347,8 @@ impl FigureEight {
     /// z, ż, z̈, z⃛ at u.
     fn derivatives(&self, u: f64) -> [[f64; 2]; 4] {
         let (w, a) = (2.0 * std::f64::consts::PI / self.period, self.size);
-        let (s1, c1) = (w * u).sin_cos();
-        let (s2, c2) = (2.0 * w * u).sin_cos();
+        let (s1, c1) = libm::sincos(w * u);
+        let (s2, c2) = libm::sincos(2.0 * w * u);
         [
             [self.centre[0] + a * s1, self.centre[1] + 0.5 * a * s2],
             [a * w * c1, a * w * c2],
@@ -392,8 +410,15 @@ impl Path for Segment {
 
     fn point(&self, s: f64) -> PathPoint {
         let s = s.clamp(0.0, self.length);
-        let (sin, cos) = self.theta.sin_cos();
-        PathPoint { x: self.x + s * cos, y: self.y + s * sin, theta: self.theta, ds_du: 1.0, ..Default::default() }
+        let (sin, cos) = libm::sincos(self.theta);
+        PathPoint {
+            x: self.x + s * cos,
+            y: self.y + s * sin,
+            theta: self.theta,
+            dz_du: [cos, sin],
+            ds_du: 1.0,
+            ..Default::default()
+        }
     }
 
     fn by_arc_length(&self) -> bool {
@@ -437,11 +462,13 @@ impl Path for CircularArc {
         let s = s.clamp(0.0, self.domain().1);
         let turn = self.sweep.signum();
         let angle = self.start_angle + turn * s / self.radius;
-        let (sin, cos) = angle.sin_cos();
+        let (sin, cos) = libm::sincos(angle);
         PathPoint {
             x: self.centre[0] + self.radius * cos,
             y: self.centre[1] + self.radius * sin,
             theta: angle + turn * std::f64::consts::FRAC_PI_2,
+            dz_du: [-turn * sin, turn * cos],
+            d2z_du2: [-cos / self.radius, -sin / self.radius],
             ds_du: 1.0,
             d2s_du2: 0.0,
             dtheta_du: turn / self.radius,

@@ -41,7 +41,7 @@ impl SplinePath {
             }
             knots.push(knots.last().copied().unwrap_or(0.0) + chord);
         }
-        let slope = |h: Option<f64>| h.map(|h| [h.cos(), h.sin()]);
+        let slope = |h: Option<f64>| h.map(|h| [libm::cos(h), libm::sin(h)]);
         let ends = [slope(start_heading), slope(goal_heading)];
         let mut curvature = vec![[0.0; 2]; points.len()];
         for axis in 0..2 {
@@ -55,11 +55,12 @@ impl SplinePath {
             knots,
             points,
             curvature,
-            heading: HeadingTable::new((0.0, 1.0), 0.0, &|_| 0.0, 0.0).expect("a constant heading needs 128 intervals"),
+            heading: HeadingTable::new((0.0, 1.0), 0.0, &|_| [1.0, 0.0], 0.0)
+                .expect("a constant heading needs 128 intervals"),
         };
         path.refuse_reversals()?;
         let tangent = path.derivatives(0.0)[1];
-        let start = start_heading.unwrap_or(tangent[1].atan2(tangent[0]));
+        let start = start_heading.unwrap_or(libm::atan2(tangent[1], tangent[0]));
         path.heading = curve_heading(&|u| path.derivatives(u), path.domain(), start, 64 * path.points.len())
             .ok_or_else(|| Error::Infeasible("the spline through the waypoints stops or turns in place".into()))?;
         Ok(path)

@@ -180,7 +180,7 @@ impl OccupancyGrid {
 
     /// The cell holding world point (x, y), if inside the map.
     pub fn cell_of(&self, x: f64, y: f64) -> Option<Cell> {
-        let (s, c) = self.origin.theta.sin_cos();
+        let (s, c) = libm::sincos(self.origin.theta);
         let (dx, dy) = (x - self.origin.x, y - self.origin.y);
         let (u, v) = ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution);
         if u < 0.0 || v < 0.0 || !u.is_finite() || !v.is_finite() {
@@ -193,7 +193,7 @@ impl OccupancyGrid {
     /// The world position of a cell's centre.
     pub fn centre_of(&self, cell: Cell) -> [f64; 2] {
         let (u, v) = ((cell.0 as f64 + 0.5) * self.resolution, (cell.1 as f64 + 0.5) * self.resolution);
-        let (s, c) = self.origin.theta.sin_cos();
+        let (s, c) = libm::sincos(self.origin.theta);
         [self.origin.x + c * u - s * v, self.origin.y + s * u + c * v]
     }
 
@@ -292,7 +292,7 @@ impl OccupancyGrid {
     /// The cells whose centres lie within `radius` \[m\] of the world point (x, y), found in
     /// the disc's bounding box (not over the whole grid).
     fn disc_cells(&self, x: f64, y: f64, radius: f64) -> Vec<Cell> {
-        let (s, c) = self.origin.theta.sin_cos();
+        let (s, c) = libm::sincos(self.origin.theta);
         let (dx, dy) = (x - self.origin.x, y - self.origin.y);
         let (u, v) = ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution);
         let r = radius / self.resolution;

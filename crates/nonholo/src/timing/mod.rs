@@ -108,16 +108,18 @@ impl TimingLaw for PhaseProfile {
     }
 
     fn at_time(&self, t: f64) -> [f64; 3] {
-        let t = t.clamp(0.0, self.duration());
-        let k = self.t.partition_point(|&tk| tk <= t).clamp(1, self.t.len() - 1) - 1;
-        let (rate0, accel) = (self.rate[k], self.accel[k]);
-        if t >= self.duration() {
+        // Every knot's vector sliced once, so that indexing k and k + 1 ≤ n needs no check.
+        let n = self.t.len() - 1;
+        let (times, u, rate, accel) = (&self.t[..=n], &self.u[..=n], &self.rate[..=n], &self.accel[..n]);
+        let t = t.clamp(0.0, times[n]);
+        let k = times.partition_point(|&tk| tk <= t).clamp(1, n) - 1;
+        if t >= times[n] {
             // The end exactly, not by the last interval's (maybe very short) quadratic.
-            return [self.u[k + 1], self.rate[k + 1], accel];
+            return [u[n], rate[n], accel[n - 1]];
         }
-        let tau = t - self.t[k];
-        let u = (self.u[k] + rate0 * tau + 0.5 * accel * tau * tau).min(self.u[k + 1]);
-        [u, (rate0 + accel * tau).max(0.0), accel]
+        let tau = t - times[k];
+        let u_t = (u[k] + rate[k] * tau + 0.5 * accel[k] * tau * tau).min(u[k + 1]);
+        [u_t, (rate[k] + accel[k] * tau).max(0.0), accel[k]]
     }
 
     fn phase_at(&self, u: f64) -> [f64; 2] {
