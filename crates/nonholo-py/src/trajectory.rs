@@ -139,6 +139,6 @@ pub fn circle(cx: f64, cy: f64, radius: f64, speed: f64, laps: f64) -> PyResult<
 #[pyo3(signature = (cx, cy, *, size, period, laps))]
 pub fn figure_eight(cx: f64, cy: f64, size: f64, period: f64, laps: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     let path = nonholo::path::FigureEight::new([cx, cy], size, period, count("laps", laps)?).map_err(to_py)?;
-    let law = nonholo::PhaseProfile::identity(nonholo::Path::domain(&path));
+    let law = nonholo::timing::Identity::new(nonholo::Path::domain(&path));
     Ok(Trajectory { inner: Arc::new(PathTrajectory::new(Arc::new(path), Arc::new(law))) })
 }

@@ -15,13 +15,18 @@ use nonholo::flat::{self, FlatOptions};
 use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64 {
+    // The times and states made before the clock starts: the loop times the calls alone.
+    let inputs: Vec<(f64, [f64; 4])> = (0..calls)
+        .map(|k| {
+            let t = duration * k as f64 / calls as f64;
+            (t, [0.01 * (k % 7) as f64, 0.02 * (k % 5) as f64, 0.1 * (k % 3) as f64, 0.4])
+        })
+        .collect();
     let mut times = Vec::new();
     for _ in 0..21 {
         let start = Instant::now();
-        for k in 0..calls {
-            let t = duration * k as f64 / calls as f64;
-            let state = [0.01 * (k % 7) as f64, 0.02 * (k % 5) as f64, 0.1 * (k % 3) as f64, 0.4];
-            black_box(controller.command(black_box(t), black_box(&state)));
+        for (t, state) in &inputs {
+            black_box(controller.command(black_box(*t), black_box(state)));
         }
         times.push(start.elapsed().as_secs_f64() / calls as f64);
     }

@@ -6,7 +6,7 @@ use crate::error::{finite, Error, Result};
 use crate::flat::FlatTrajectory;
 use crate::geometry::Pose;
 use crate::path::{Path, PathPoint};
-use crate::timing::{PhaseProfile, TimingLaw};
+use crate::timing::{Identity, TimingLaw};
 
 /// A reference sample: pose, inputs and flat-output derivatives at time t.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -143,17 +143,20 @@ pub trait Trajectory: Send + Sync {
 pub struct PathTrajectory {
     path: Arc<dyn Path>,
     law: Arc<dyn TimingLaw>,
+    /// The law's duration, read once.
+    duration: f64,
 }
 
 impl PathTrajectory {
     /// The composition of `path` and `law`.
     pub fn new(path: Arc<dyn Path>, law: Arc<dyn TimingLaw>) -> Self {
-        PathTrajectory { path, law }
+        let duration = law.duration();
+        PathTrajectory { path, law, duration }
     }
 
     /// A flat trajectory under its own time (u = t).
     pub fn from_flat(flat: FlatTrajectory) -> Self {
-        let law = PhaseProfile::identity(flat.domain());
+        let law = Identity::new(flat.domain());
         PathTrajectory::new(Arc::new(flat), Arc::new(law))
     }
 
@@ -169,18 +172,18 @@ impl PathTrajectory {
 
     /// The same path under another timing law.
     pub fn with_law(&self, law: Arc<dyn TimingLaw>) -> Self {
-        PathTrajectory { path: self.path.clone(), law }
+        PathTrajectory::new(self.path.clone(), law)
     }
 }
 
 impl Trajectory for PathTrajectory {
     fn duration(&self) -> f64 {
-        self.law.duration()
+        self.duration
     }
 
     fn sample(&self, t: f64) -> Sample {
         let [u, rate, accel] = self.law.at_time(t);
-        Sample::from_path(t.clamp(0.0, self.duration()), &self.path.point(u), rate, accel)
+        Sample::from_path(t.clamp(0.0, self.duration), &self.path.point(u), rate, accel)
     }
 
     fn pose(&self, t: f64) -> Pose {

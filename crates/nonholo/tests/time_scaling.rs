@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::path::{CircularArc, Segment};
-use nonholo::timing::{LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
+use nonholo::timing::{Identity, LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
 use nonholo::{ArcLength, Error, Path, PathTrajectory, Trajectory};
 
 fn lecture_plan() -> PathTrajectory {
@@ -56,6 +56,29 @@ fn phase_profile_constant_acceleration() {
         PhaseProfile::new(vec![0.0, 1.0, 1.0], &[1.0, 1.0, 1.0]).unwrap_err().to_string(),
         "u[2]=1.0 must be > u[1]=1.0"
     );
+}
+
+/// The identity law on [u0, u1]: u = u0 + t with u̇ = 1, t clamped to [0, u1 − u0], the end
+/// exact; a flat plan under it samples its own flat outputs.
+#[test]
+fn identity_law_is_the_parameter_itself() {
+    let law = Identity::new((2.5, 7.0));
+    assert_eq!(law.duration(), 4.5);
+    for k in 0..=45 {
+        let t = 0.1 * k as f64;
+        assert_eq!(law.at_time(t), [2.5 + t.min(4.5), 1.0, 0.0]);
+    }
+    assert_eq!(law.at_time(-1.0), [2.5, 1.0, 0.0]);
+    assert_eq!(law.at_time(4.5), [7.0, 1.0, 0.0]);
+    assert_eq!(law.at_time(1e9), [7.0, 1.0, 0.0]);
+    assert_eq!(law.phase_at(3.0), [1.0, 0.0]);
+    let plan = flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
+    let reference = PathTrajectory::from_flat(plan.clone());
+    for k in 0..=150 {
+        let t = 0.1 * k as f64;
+        let (s, [x, y, xd, yd, xdd, ydd]) = (reference.sample(t), plan.flat_outputs(t));
+        assert_eq!([s.x, s.y, s.xd, s.yd, s.xdd, s.ydd], [x, y, xd, yd, xdd, ydd], "t={t}");
+    }
 }
 
 #[test]

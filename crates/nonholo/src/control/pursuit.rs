@@ -55,8 +55,6 @@ impl PurePursuit {
             let (dx, dy) = (x - state[0], y - state[1]);
             [cos * dx + sin * dy, -sin * dx + cos * dy]
         };
-        let now = reference_at(reference, t);
-        let v = now.v + self.settings.kv * in_robot_frame(now.x, now.y)[0];
         let end = reference.duration();
         let target_at = |time: f64| {
             let [x, y] = reference.position(time.clamp(0.0, end));
@@ -70,6 +68,8 @@ impl PurePursuit {
             time = (time + SEARCH_STEP).min(end);
             target = target_at(time);
         }
+        let now = reference_at(reference, t);
+        let v = now.v + self.settings.kv * in_robot_frame(now.x, now.y)[0];
         // ℓ² ≥ lookahead²: past the reference's end the target is the final pose, which may be
         // closer than the lookahead; the arc's curvature stays ≤ 2|y|/lookahead².
         let distance2 = (target[0] * target[0] + target[1] * target[1]).max(lookahead2);

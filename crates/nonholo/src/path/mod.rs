@@ -304,7 +304,10 @@ impl HeadingTable {
         let k = (((u - self.start) * self.density + 0.5) as usize).min(self.knots.len() - 1);
         let [theta, cos, sin] = self.knots[k];
         let [x, y] = direction;
-        theta + libm::atan2(cos * y - sin * x, cos * x + sin * y)
+        let (cross, dot) = (cos * y - sin * x, cos * x + sin * y);
+        // Within π/2 of the knot (always, but for a turn rate sampled 4× too low) the turn is
+        // an atan, which skips atan2's quadrants.
+        theta + if dot > 0.0 { libm::atan(cross / dot) } else { libm::atan2(cross, dot) }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Timing laws u(t) along a path: the path separated from time (Siciliano et al. 2010, §11.2).
 //!
 //! Along a law, V = (ds/du)·u̇ and ω = (dθ/du)·u̇. A law is a phase-plane profile u̇(u) on
-//! knots, or the uniform law s = tL/T.
+//! knots, the uniform law s = tL/T, or the identity u = t of a path parameterized by time.
 
 use std::sync::Arc;
 
@@ -25,6 +25,36 @@ pub trait TimingLaw: Send + Sync {
     fn at_time(&self, t: f64) -> [f64; 3];
     /// `[u̇, ü]` as functions of the path parameter u (the phase-plane profile).
     fn phase_at(&self, u: f64) -> [f64; 2];
+}
+
+/// The law u = u0 + t on [u0, u1] (u̇ = 1): a path whose parameter is its time already (a
+/// flat plan, a figure eight).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Identity {
+    domain: (f64, f64),
+}
+
+impl Identity {
+    /// The law over the path parameter's `domain`.
+    pub fn new(domain: (f64, f64)) -> Self {
+        Identity { domain }
+    }
+}
+
+impl TimingLaw for Identity {
+    fn duration(&self) -> f64 {
+        self.domain.1 - self.domain.0
+    }
+
+    fn at_time(&self, t: f64) -> [f64; 3] {
+        // The end exactly, not u0 + T rounded.
+        let u = if t >= self.duration() { self.domain.1 } else { self.domain.0 + t.max(0.0) };
+        [u, 1.0, 0.0]
+    }
+
+    fn phase_at(&self, _u: f64) -> [f64; 2] {
+        [1.0, 0.0]
+    }
 }
 
 /// A phase-plane profile: u̇ given at knots u_k, with u̇² linear in u between knots (constant
@@ -78,11 +108,6 @@ impl PhaseProfile {
             previous = next;
         }
         Ok(PhaseProfile::with_times(u, rate2, t))
-    }
-
-    /// The law u = t on [u0, u1] (u̇ = 1).
-    pub fn identity(domain: (f64, f64)) -> Self {
-        PhaseProfile::with_times(vec![domain.0, domain.1], vec![1.0, 1.0], vec![0.0, domain.1 - domain.0])
     }
 
     fn with_times(u: Vec<f64>, rate2: Vec<f64>, t: Vec<f64>) -> Self {
