@@ -204,7 +204,7 @@ def main() -> None:
     lines = [
         "## Controllers: cost of one tick",
         "",
-        "Tracking the lecture's flat plan; median of 5 (7 natively) repeats of 20 000 calls (200 for MPC). "
+        "Tracking the lecture's flat plan; median of 5 (21 natively) repeats of 20 000 calls (200 for MPC). "
         f"{machine()}. Reproduce: `python benches/controllers.py`.",
         "",
         "| controller | native [ns] | from Python [ns] | `command_many`, per state [ns] | plain-Python law [ns] "
