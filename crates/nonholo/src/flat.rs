@@ -334,9 +334,12 @@ impl Path for FlatTrajectory {
     fn point(&self, t: f64) -> PathPoint {
         let q = Poly::eval_pair(&self.q, t);
         let theta = self.heading_along(t, q);
-        let [[m, m_rate], qd, qdd, [x, y], dz_du, d2z_du2] =
-            [&self.m, &self.qd, &self.qdd, &self.z, &self.zd, &self.zdd].map(|pair| Poly::eval_pair(pair, t));
+        let [[m, m_rate], qd, qdd, [x, y]] =
+            [&self.m, &self.qd, &self.qdd, &self.z].map(|pair| Poly::eval_pair(pair, t));
         let rates = curve_rates(m, m_rate, q, qd, qdd);
+        // ż = m·q, z̈ = ṁ·q + m·q̇.
+        let dz_du = [m * q[0], m * q[1]];
+        let d2z_du2 = [m_rate * q[0] + m * qd[0], m_rate * q[1] + m * qd[1]];
         PathPoint {
             x,
             y,

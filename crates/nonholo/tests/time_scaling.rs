@@ -59,7 +59,8 @@ fn phase_profile_constant_acceleration() {
 }
 
 /// The identity law on [u0, u1]: u = u0 + t with u̇ = 1, t clamped to [0, u1 − u0], the end
-/// exact; a flat plan under it samples its own flat outputs.
+/// exact; a flat plan under it samples its own flat outputs (its velocity as m·q, the outputs'
+/// derivatives from their own polynomials).
 #[test]
 fn identity_law_is_the_parameter_itself() {
     let law = Identity::new((2.5, 7.0));
@@ -72,12 +73,21 @@ fn identity_law_is_the_parameter_itself() {
     assert_eq!(law.at_time(4.5), [7.0, 1.0, 0.0]);
     assert_eq!(law.at_time(1e9), [7.0, 1.0, 0.0]);
     assert_eq!(law.phase_at(3.0), [1.0, 0.0]);
-    let plan = flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
-    let reference = PathTrajectory::from_flat(plan.clone());
-    for k in 0..=150 {
-        let t = 0.1 * k as f64;
-        let (s, [x, y, xd, yd, xdd, ydd]) = (reference.sample(t), plan.flat_outputs(t));
-        assert_eq!([s.x, s.y, s.xd, s.yd, s.xdd, s.ydd], [x, y, xd, yd, xdd, ydd], "t={t}");
+    // The lecture's plan moves at both ends; the other rests at both (ż = m·q with m = t(t_f − t)).
+    let rest = FlatState::new(0.0, 0.0, 0.0, 0.0);
+    for (start, goal) in [(flat::LECTURE_START, flat::LECTURE_GOAL), (rest, FlatState::new(3.0, 2.0, PI / 2.0, 0.0))] {
+        let plan = flat::plan(start, goal, flat::LECTURE_TF, FlatOptions::default()).unwrap();
+        let reference = PathTrajectory::from_flat(plan.clone());
+        for k in 0..=150 {
+            let t = 0.1 * k as f64;
+            let (s, outputs) = (reference.sample(t), plan.flat_outputs(t));
+            for (value, expected) in [s.x, s.y, s.xd, s.yd, s.xdd, s.ydd].into_iter().zip(outputs) {
+                assert!(
+                    (value - expected).abs() <= 1e-12 * (1.0 + expected.abs()),
+                    "t={t}: {value} against {expected}"
+                );
+            }
+        }
     }
 }
 
