@@ -1,7 +1,8 @@
 //! Per-tick cost of each controller, called natively: median over 21 repeats of the time of
-//! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan;
-//! then the MPC's tick over its horizon, median and slowest of 200 ticks at 50 Hz along the
-//! plan, 5 cm off (the ticks of `benches/controllers.py`'s MPC table). Prints markdown tables.
+//! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan
+//! (and the trackers on its path under the time-optimal law); then the MPC's tick over its
+//! horizon, median and slowest of 200 ticks at 50 Hz along the plan, 5 cm off (the ticks of
+//! `benches/controllers.py`'s MPC table). Prints markdown tables.
 //!
 //!     cargo bench -p nonholo --bench controllers
 
@@ -59,6 +60,26 @@ fn main() {
     for (name, controller) in controllers.iter_mut() {
         let calls = if name.starts_with("mpc") { 200 } else { 20_000 };
         println!("| {name} | {:.0} |", 1e9 * per_call(controller.as_mut(), duration, calls));
+    }
+    // The same path under its certified time-optimal law (the suite's references are timed so):
+    // a sample finds its interval among the law's knots.
+    let lecture =
+        flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
+    let law = nonholo::timing::time_optimal(&lecture, &robot.scaled(0.5), 0.5, 0.5, Default::default()).unwrap().law;
+    let knots = law.knots().len();
+    let timed: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(Arc::new(lecture), Arc::new(law)));
+    println!();
+    println!("| tracker, the lecture's path time-optimal ({knots} knots) | native ns/call |");
+    println!("|---|---:|");
+    let t = || timed.clone();
+    let mut trackers: Vec<(&str, Box<dyn Controller>)> = vec![
+        ("flatness", Box::new(FlatnessTracker::new(t(), FlatnessGains::default(), robot).unwrap())),
+        ("pure_pursuit", Box::new(PurePursuit::new(t(), PursuitSettings::default(), robot).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(t(), LqrWeights::default(), robot).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(t(), KanayamaGains::default(), robot).unwrap())),
+    ];
+    for (name, tracker) in trackers.iter_mut() {
+        println!("| {name}, time-optimal | {:.0} |", 1e9 * per_call(tracker.as_mut(), timed.duration(), 20_000));
     }
     println!();
     println!("| MPC horizon | rate bounds | median ns/tick | slowest ns/tick |");
