@@ -18,6 +18,15 @@ pub fn wrap_angle(angle: f64) -> f64 {
     }
 }
 
+/// sin(x)/x given sin x, = 1 at x = 0 (unnormalized, unlike numpy's sinc).
+pub fn sinc(x: f64, sin_x: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        1.0 - x * x / 6.0
+    } else {
+        sin_x / x
+    }
+}
+
 /// The representative of `angle` (mod 2π) nearest to `reference` \[rad\]: unwrapping.
 pub fn unwrap_near(angle: f64, reference: f64) -> f64 {
     reference + wrap_angle(angle - reference)

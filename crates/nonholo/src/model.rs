@@ -2,6 +2,7 @@
 //! (x, y, θ, V; a, ω), and the differential drive (wheel speeds ↔ V, ω).
 
 use crate::error::{magnitude, positive_or_inf, Result};
+use crate::geometry::sinc;
 
 /// Unicycle state `[x, y, θ]` [m, m, rad].
 pub type UnicycleState = [f64; 3];
@@ -11,13 +12,15 @@ pub type ExtendedState = [f64; 4];
 /// ẋ of the unicycle for input `[V, ω]`.
 pub fn unicycle_rate(state: &UnicycleState, input: [f64; 2]) -> UnicycleState {
     let [v, omega] = input;
-    [v * libm::cos(state[2]), v * libm::sin(state[2]), omega]
+    let (sin, cos) = libm::sincos(state[2]);
+    [v * cos, v * sin, omega]
 }
 
 /// ẋ of the extended unicycle for input `[a, ω]`.
 pub fn extended_rate(state: &ExtendedState, input: [f64; 2]) -> ExtendedState {
     let [a, omega] = input;
-    [state[3] * libm::cos(state[2]), state[3] * libm::sin(state[2]), omega, a]
+    let (sin, cos) = libm::sincos(state[2]);
+    [state[3] * cos, state[3] * sin, omega, a]
 }
 
 /// One classical Runge–Kutta step of ẋ = f(t, x) from (t, x) over h.
@@ -78,11 +81,14 @@ fn exact_displacement(theta0: f64, v0: f64, a: f64, omega: f64, h: f64) -> [f64;
     [c * local[0] - s * local[1], s * local[0] + c * local[1]]
 }
 
-/// Exact unicycle step over h \[s\] for constant input `[V, ω]`.
+/// Exact unicycle step over h \[s\] for constant input `[V, ω]`: the chord of the arc,
+/// V·h·sinc(ωh/2) along the heading at mid-step θ + ωh/2 (no cancellation at small turns).
 pub fn unicycle_step_exact(state: &UnicycleState, input: [f64; 2], h: f64) -> UnicycleState {
     let [v, omega] = input;
-    let d = exact_displacement(state[2], v, 0.0, omega, h);
-    [state[0] + d[0], state[1] + d[1], state[2] + omega * h]
+    let half = 0.5 * omega * h;
+    let chord = v * h * sinc(half, libm::sin(half));
+    let (sin, cos) = libm::sincos(state[2] + half);
+    [state[0] + chord * cos, state[1] + chord * sin, state[2] + omega * h]
 }
 
 /// RK4 unicycle step over h \[s\] for constant input `[V, ω]`.

@@ -9,7 +9,7 @@
 
 use super::{gain, pose_of_state, Controller, Mode};
 use crate::error::Result;
-use crate::geometry::{wrap_angle, Frame, Pose};
+use crate::geometry::{sinc, wrap_angle, Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -28,15 +28,6 @@ pub struct AicardiGains {
 impl Default for AicardiGains {
     fn default() -> Self {
         AicardiGains { k1: 0.8, k2: 1.5, k3: 1.0 }
-    }
-}
-
-/// sin(α)/α given sin α, = 1 at α = 0 (unnormalized, unlike numpy's sinc).
-fn sinc(alpha: f64, sin: f64) -> f64 {
-    if alpha.abs() < 1e-4 {
-        1.0 - alpha * alpha / 6.0
-    } else {
-        sin / alpha
     }
 }
 
