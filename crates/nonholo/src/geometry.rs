@@ -60,6 +60,7 @@ impl Pose {
         [(self.x - other.x).hypot(self.y - other.y), wrap_angle(self.theta - other.theta).abs()]
     }
 }
+
 /// A pose as a frame to express other poses in, its heading's sine and cosine computed once
 /// (a goal that many states are compared with).
 #[derive(Debug, Clone, Copy, PartialEq)]

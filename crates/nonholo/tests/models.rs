@@ -26,8 +26,8 @@ fn exact_unicycle_step_is_the_circular_arc() {
     assert!((next[0] - (1.0 + 0.3f64.cos())).abs() < 1e-15 && (next[1] - (2.0 + 0.3f64.sin())).abs() < 1e-15);
 }
 
-/// At the small turns of a control period, where the step sums a series: the chord in its
-/// half-angle form, 2(V/ω) sin(φ/2) along θ0 + φ/2 (no cancellation there), to the last bits.
+/// At the small turns of a control period: the chord in its half-angle form, 2(V/ω) sin(φ/2)
+/// along θ0 + φ/2, with the system's sin and cos (the step takes libm's), to the last bits.
 #[test]
 fn exact_unicycle_step_at_small_turns_is_the_chord_to_rounding() {
     let mut rng = StdRng::seed_from_u64(2);

@@ -264,8 +264,8 @@ pub fn curve_heading(
 
 /// The continuous heading of a direction field over a domain: unwrapped headings θ_k (with
 /// their cos and sin) at uniform knots, close enough that the heading turns by less than π/4
-/// between two. The heading at u is θ_k plus the turn from the nearest knot's direction, an
-/// atan2 of an angle within π/8, which takes its shortest branch.
+/// between two. The heading at u is θ_k plus the turn from the nearest knot's direction to
+/// u's, an angle within π/8: an atan, with no quadrant or branch to resolve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeadingTable {
     start: f64,
