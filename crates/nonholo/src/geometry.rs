@@ -77,6 +77,12 @@ impl Frame {
         Frame { origin, sin, cos }
     }
 
+    /// The frame at `origin` whose heading's (cos θ, sin θ) is `direction`, known without a
+    /// sincos (a unit vector, to rounding).
+    pub fn along(origin: Pose, direction: [f64; 2]) -> Self {
+        Frame { origin, cos: direction[0], sin: direction[1] }
+    }
+
     /// Its origin.
     pub fn origin(&self) -> Pose {
         self.origin

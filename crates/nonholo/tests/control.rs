@@ -556,3 +556,26 @@ fn metrics_without_the_record_equal_those_computed_from_it() {
         assert!(m.time_to_goal == expected || (m.time_to_goal.is_nan() && expected.is_nan()), "case {case}");
     }
 }
+
+/// A reference sample's frame (its rotation from the direction of motion where it moves)
+/// expresses a pose as the rotation by its heading does, at rest ends and past the end too.
+#[test]
+fn a_sample_frame_is_its_heading_frame() {
+    let rest = FlatState::new(0.0, 0.0, 0.4, 0.0);
+    let plan = flat::plan(rest, FlatState::new(3.0, -2.0, -2.5, 0.0), 12.0, FlatOptions::default()).unwrap();
+    let references = [lecture(), Arc::new(PathTrajectory::from_flat(plan)) as Arc<dyn Trajectory>];
+    let mut rng = StdRng::seed_from_u64(8);
+    for reference in references {
+        for k in 0..=400 {
+            let s = reference_at(reference.as_ref(), reference.duration() * (k as f64 / 380.0));
+            let pose = Pose::new(s.x + rng.random_range(-1.0..1.0), s.y + rng.random_range(-1.0..1.0), 3.0);
+            let e = frame_of(&s).express(&pose);
+            let (sin, cos) = s.theta.sin_cos();
+            let (dx, dy) = (pose.x - s.x, pose.y - s.y);
+            let expected = [cos * dx + sin * dy, -sin * dx + cos * dy, wrap_angle(pose.theta - s.theta)];
+            for (value, want) in [e.x, e.y, e.theta].into_iter().zip(expected) {
+                assert!((value - want).abs() < 1e-12, "t={}: {value} against {want}", s.t);
+            }
+        }
+    }
+}

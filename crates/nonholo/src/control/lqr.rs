@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
 
-use super::{gain, pose_of, pose_of_state, reference_at, Controller, Reference};
+use super::{frame_of, gain, pose_of_state, reference_at, Controller, Reference};
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -46,7 +46,7 @@ pub fn error_dynamics(v_d: f64, omega_d: f64, dt: f64) -> (Matrix3<f64>, Matrix3
 
 /// The tracking error (e_x, e_y, e_θ): the robot's pose in the reference's frame.
 pub fn tracking_error(reference: &Sample, state: &ExtendedState) -> Vector3<f64> {
-    let e = pose_of_state(state).relative_to(&pose_of(reference));
+    let e = frame_of(reference).express(&pose_of_state(state));
     Vector3::new(e.x, e.y, e.theta)
 }
 

@@ -11,7 +11,7 @@
 use std::sync::Arc;
 
 use crate::error::{Error, Result, LARGEST};
-use crate::geometry::Pose;
+use crate::geometry::{Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 use crate::trajectory::{Sample, Trajectory};
@@ -92,6 +92,17 @@ pub fn reference_pose_at(reference: &dyn Trajectory, t: f64) -> Pose {
 /// The pose of a reference sample.
 pub fn pose_of(s: &Sample) -> Pose {
     Pose::new(s.x, s.y, s.theta)
+}
+
+/// The frame of a reference sample: at its pose, its axes turned by θ, which where the
+/// reference moves is its direction of motion (ẋ, ẏ)/V, without a sincos.
+pub fn frame_of(s: &Sample) -> Frame {
+    // Above 1e-150 m/s the quotients are the direction to within 1e-170 of each component.
+    if s.v.abs() >= 1e-150 {
+        Frame::along(pose_of(s), [s.xd / s.v, s.yd / s.v])
+    } else {
+        Frame::new(pose_of(s))
+    }
 }
 
 /// The pose of a measured state.
