@@ -1,8 +1,8 @@
 //! Per-tick cost of each controller, called natively: median over 21 repeats of the time of
 //! 20 000 calls (200 for MPC) at varying times and states, tracking the lecture's flat plan
-//! (and the trackers on its path under the time-optimal law); then the MPC's tick over its
-//! horizon, median and slowest of 200 ticks at 50 Hz along the plan, 5 cm off (the ticks of
-//! `benches/controllers.py`'s MPC table). Prints markdown tables.
+//! (and on its path under the time-optimal law, Kanayama's under each timing law); then the
+//! MPC's tick over its horizon, median and slowest of 200 ticks at 50 Hz along the plan, 5 cm
+//! off (the ticks of `benches/controllers.py`'s MPC table). Prints markdown tables.
 //!
 //!     cargo bench -p nonholo --bench controllers
 
@@ -13,6 +13,7 @@ use std::time::Instant;
 
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions};
+use nonholo::timing::{LectureRescaling, TimingLaw, UniformLaw};
 use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64 {
@@ -39,7 +40,7 @@ fn main() {
     let plan = PathTrajectory::from_flat(
         flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap(),
     );
-    let reference: Arc<dyn Trajectory> = Arc::new(plan);
+    let reference: Arc<dyn Trajectory> = Arc::new(plan.clone());
     let duration = reference.duration();
     let goal = Pose::new(5.0, 5.0, -PI / 2.0);
     // The robot of the Python suite (nonholo.suite.ROBOT).
@@ -67,11 +68,11 @@ fn main() {
         flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
     let law = nonholo::timing::time_optimal(&lecture, &robot.scaled(0.5), 0.5, 0.5, Default::default()).unwrap().law;
     let knots = law.knots().len();
-    let timed: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(Arc::new(lecture), Arc::new(law)));
+    let timed = Arc::new(PathTrajectory::new(Arc::new(lecture), Arc::new(law)));
     println!();
     println!("| tracker, the lecture's path time-optimal ({knots} knots) | native ns/call |");
     println!("|---|---:|");
-    let t = || timed.clone();
+    let t = || timed.clone() as Arc<dyn Trajectory>;
     let mut trackers: Vec<(&str, Box<dyn Controller>)> = vec![
         ("flatness", Box::new(FlatnessTracker::new(t(), FlatnessGains::default(), robot).unwrap())),
         ("pure_pursuit", Box::new(PurePursuit::new(t(), PursuitSettings::default(), robot).unwrap())),
@@ -80,6 +81,24 @@ fn main() {
     ];
     for (name, tracker) in trackers.iter_mut() {
         println!("| {name}, time-optimal | {:.0} |", 1e9 * per_call(tracker.as_mut(), timed.duration(), 20_000));
+    }
+    // Kanayama's law on the same path under each timing law: the sample finds u(t) its way.
+    println!();
+    println!("| Kanayama, the lecture's path under | native ns/call |");
+    println!("|---|---:|");
+    let path = timed.path().clone();
+    let laws: [(&str, Arc<dyn TimingLaw>); 3] = [
+        ("its own time (identity)", plan.law().clone()),
+        (
+            "the lecture's rescaling to 0.5 m/s, 0.5 rad/s",
+            Arc::new(LectureRescaling::new(path.clone(), plan.law().clone(), 0.5, 0.5, 1000).unwrap()),
+        ),
+        ("the uniform law over 20 s", Arc::new(UniformLaw::new(path.clone(), 20.0).unwrap())),
+    ];
+    for (name, law) in laws {
+        let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(path.clone(), law));
+        let mut tracker = KanayamaTracker::new(reference.clone(), KanayamaGains::default(), robot).unwrap();
+        println!("| {name} | {:.0} |", 1e9 * per_call(&mut tracker, reference.duration(), 20_000));
     }
     println!();
     println!("| MPC horizon | rate bounds | median ns/tick | slowest ns/tick |");

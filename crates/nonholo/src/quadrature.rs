@@ -25,11 +25,13 @@ pub fn uniform_knots(domain: (f64, f64), intervals: usize) -> impl Iterator<Item
 /// over a short stretch), so the start must resolve it.
 pub const ADAPTIVE_START: usize = 1024;
 
-/// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on knots.
+/// F(u) = ∫_{u0}^{u} f for an integrand f ≥ 0, tabulated on knots with f there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cumulative {
     knots: Vec<f64>,
     values: Vec<f64>,
+    /// f at the knots: F's slopes, for the cubic Hermite model that starts an inversion.
+    slopes: Vec<f64>,
 }
 
 impl Cumulative {
@@ -41,7 +43,12 @@ impl Cumulative {
         for (k, w) in knots.windows(2).enumerate() {
             values.push(values[k] + gauss_legendre(f, w[0], w[1]));
         }
-        Cumulative { knots, values }
+        Cumulative::with_slopes(f, knots, values)
+    }
+
+    fn with_slopes(f: &dyn Fn(f64) -> f64, knots: Vec<f64>, values: Vec<f64>) -> Self {
+        let slopes = knots.iter().map(|&u| f(u)).collect();
+        Cumulative { knots, values, slopes }
     }
 
     /// Tabulates F from `intervals` (at least [`ADAPTIVE_START`]) uniform intervals of
@@ -75,7 +82,7 @@ impl Cumulative {
                 }
             }
         }
-        Cumulative { knots, values }
+        Cumulative::with_slopes(f, knots, values)
     }
 
     /// F(u1), the whole integral.
@@ -95,14 +102,13 @@ impl Cumulative {
     }
 
     /// u with F(u) = value (clamped to [0, total]), by Newton's method safeguarded by
-    /// bisection inside the knot interval that holds it.
+    /// bisection inside the knot interval that holds it, from the root of F's cubic Hermite
+    /// model there (within O(h⁴) of it: one step usually ends it).
     pub fn inverse(&self, f: &dyn Fn(f64) -> f64, value: f64) -> f64 {
         let value = value.clamp(0.0, self.total());
         let k = Self::interval(&self.values, value);
         let (mut lo, mut hi) = (self.knots[k], self.knots[k + 1]);
-        let span = self.values[k + 1] - self.values[k];
-        let fraction = if span > 0.0 { (value - self.values[k]) / span } else { 0.0 };
-        let mut u = lo + fraction.clamp(0.0, 1.0) * (hi - lo);
+        let mut u = lo + self.hermite_root(k, value) * (hi - lo);
         let tolerance = 1e-14 * self.total().max(1.0);
         for _ in 0..60 {
             let residual = self.values[k] + gauss_legendre(f, self.knots[k], u) - value;
@@ -115,8 +121,39 @@ impl Cumulative {
                 lo = u;
             }
             let newton = u - residual / f(u);
-            u = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            if newton > lo && newton < hi {
+                // A step this small leaves an error of its square's order: done.
+                let done = (newton - u).abs() <= 1e-8 * (self.knots[k + 1] - self.knots[k]);
+                u = newton;
+                if done {
+                    break;
+                }
+            } else {
+                u = 0.5 * (lo + hi);
+            }
         }
         u
+    }
+
+    /// The fraction τ ∈ [0, 1] of knot interval k where F's cubic Hermite model (F and f at
+    /// both knots) reaches `value`: Newton's method on the model from the linear fraction.
+    fn hermite_root(&self, k: usize, value: f64) -> f64 {
+        let (f0, f1) = (self.values[k], self.values[k + 1]);
+        let width = self.knots[k + 1] - self.knots[k];
+        let (d0, d1) = (self.slopes[k] * width, self.slopes[k + 1] * width);
+        let span = f1 - f0;
+        let mut tau = if span > 0.0 { ((value - f0) / span).clamp(0.0, 1.0) } else { 0.0 };
+        for _ in 0..3 {
+            // H(τ) = f0 + d0 τ + (3Δ − 2d0 − d1) τ² + (d0 + d1 − 2Δ) τ³, Δ = f1 − f0.
+            let (c2, c3) = (3.0 * span - 2.0 * d0 - d1, d0 + d1 - 2.0 * span);
+            let model = f0 + tau * (d0 + tau * (c2 + tau * c3)) - value;
+            let slope = d0 + tau * (2.0 * c2 + tau * 3.0 * c3);
+            // A model flat there (a rest end) or not finite: the fraction so far.
+            if slope.is_nan() || slope <= 0.0 {
+                break;
+            }
+            tau = (tau - model / slope).clamp(0.0, 1.0);
+        }
+        tau
     }
 }

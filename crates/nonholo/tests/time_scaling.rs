@@ -220,3 +220,53 @@ fn bad_inputs_of_timing() {
     assert_eq!(table.last().unwrap().t, 15.0);
     assert!(Segment::new(0.0, 0.0, 0.0, -1.0).is_err());
 }
+
+/// A cumulative integral's inverse meets its value to 1e-14 of the total and equals a
+/// bisection of the tabulated integral (where f does not vanish), on a smooth integrand, on one that vanishes at both
+/// ends (a flat path's speed from rest to rest) and on one with kinks (the lecture rescaling's
+/// dt/du, the minimum of its bounds), uniform and adaptive.
+#[test]
+fn cumulative_inverse_meets_its_value() {
+    use nonholo::quadrature::Cumulative;
+    let rest = flat::plan(
+        FlatState::new(0.0, 0.0, 0.0, 0.0),
+        FlatState::new(3.0, 2.0, PI / 2.0, 0.0),
+        9.0,
+        FlatOptions::default(),
+    )
+    .unwrap();
+    let reference = lecture_plan();
+    let stretch = LectureRescaling::new(reference.path().clone(), reference.law().clone(), 0.4, 0.3, 1000).unwrap();
+    let speed = |u: f64| rest.rates(u).ds_du;
+    let clock = |u: f64| 1.0 / stretch.phase_at(u)[0];
+    let smooth = |u: f64| 2.0 + u.sin();
+    let tables: [(&dyn Fn(f64) -> f64, (f64, f64), bool); 4] = [
+        (&smooth, (0.0, 7.0), false),
+        (&speed, (0.0, 9.0), false),
+        (&clock, (0.0, 15.0), true),
+        (&smooth, (-1.0, 2.0), true),
+    ];
+    for (f, domain, adaptive) in tables {
+        let table =
+            if adaptive { Cumulative::adaptive(f, domain, 1024, 1e-10) } else { Cumulative::new(f, domain, 300) };
+        let total = table.total();
+        for k in 0..=997 {
+            let value = total * k as f64 / 997.0;
+            let u = table.inverse(f, value);
+            assert!((table.at(f, u) - value).abs() <= 1e-14 * total.max(1.0), "F(u) at value {value}");
+            let (mut lo, mut hi) = domain;
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if table.at(f, mid) < value {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            // Where f nearly vanishes (a rest end) many u meet the value: u is pinned elsewhere.
+            if f(u) > 1e-3 * total / (domain.1 - domain.0) {
+                assert!((u - lo).abs() <= 1e-9 * (domain.1 - domain.0), "u={u} against bisection {lo}");
+            }
+        }
+    }
+}
