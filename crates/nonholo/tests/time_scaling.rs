@@ -240,7 +240,9 @@ fn cumulative_inverse_meets_its_value() {
     let speed = |u: f64| rest.rates(u).ds_du;
     let clock = |u: f64| 1.0 / stretch.phase_at(u)[0];
     let smooth = |u: f64| 2.0 + u.sin();
-    let tables: [(&dyn Fn(f64) -> f64, (f64, f64), bool); 4] = [
+    // (integrand, domain, adaptive)
+    type Table<'a> = (&'a dyn Fn(f64) -> f64, (f64, f64), bool);
+    let tables: [Table; 4] = [
         (&smooth, (0.0, 7.0), false),
         (&speed, (0.0, 9.0), false),
         (&clock, (0.0, 15.0), true),
