@@ -138,15 +138,14 @@ impl Cumulative {
     /// The fraction τ ∈ [0, 1] of knot interval k where F's cubic Hermite model (F and f at
     /// both knots) reaches `value`: Newton's method on the model from the linear fraction.
     fn hermite_root(&self, k: usize, value: f64) -> f64 {
-        let (f0, f1) = (self.values[k], self.values[k + 1]);
+        let (start, rise) = (self.values[k], self.values[k + 1] - self.values[k]);
         let width = self.knots[k + 1] - self.knots[k];
         let (d0, d1) = (self.slopes[k] * width, self.slopes[k + 1] * width);
-        let span = f1 - f0;
-        let mut tau = if span > 0.0 { ((value - f0) / span).clamp(0.0, 1.0) } else { 0.0 };
+        // H(τ) = start + d0 τ + c2 τ² + c3 τ³: H(1) = start + rise, H′(0) = d0, H′(1) = d1.
+        let (c2, c3) = (3.0 * rise - 2.0 * d0 - d1, d0 + d1 - 2.0 * rise);
+        let mut tau = if rise > 0.0 { ((value - start) / rise).clamp(0.0, 1.0) } else { 0.0 };
         for _ in 0..3 {
-            // H(τ) = f0 + d0 τ + (3Δ − 2d0 − d1) τ² + (d0 + d1 − 2Δ) τ³, Δ = f1 − f0.
-            let (c2, c3) = (3.0 * span - 2.0 * d0 - d1, d0 + d1 - 2.0 * span);
-            let model = f0 + tau * (d0 + tau * (c2 + tau * c3)) - value;
+            let model = start + tau * (d0 + tau * (c2 + tau * c3)) - value;
             let slope = d0 + tau * (2.0 * c2 + tau * 3.0 * c3);
             // A model flat there (a rest end) or not finite: the fraction so far.
             if slope.is_nan() || slope <= 0.0 {
