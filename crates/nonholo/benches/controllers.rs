@@ -36,6 +36,17 @@ fn per_call(controller: &mut dyn Controller, duration: f64, calls: usize) -> f64
     times[times.len() / 2]
 }
 
+/// The four trackers of `reference` with their default gains, for `robot`.
+fn trackers(reference: &Arc<dyn Trajectory>, robot: Robot) -> Vec<(&'static str, Box<dyn Controller>)> {
+    let r = || reference.clone();
+    vec![
+        ("flatness", Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap())),
+        ("pure_pursuit", Box::new(PurePursuit::new(r(), PursuitSettings::default(), robot).unwrap())),
+        ("lqr", Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap())),
+        ("kanayama", Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap())),
+    ]
+}
+
 fn main() {
     let plan = PathTrajectory::from_flat(
         flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap(),
@@ -47,15 +58,12 @@ fn main() {
     let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, ..Robot::default() };
     let free_rates = Robot { a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, ..robot };
     let r = || reference.clone();
-    let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
-        ("flatness", Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap())),
-        ("pure_pursuit", Box::new(PurePursuit::new(r(), PursuitSettings::default(), robot).unwrap())),
-        ("lqr", Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap())),
-        ("kanayama", Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap())),
+    let mut controllers = trackers(&reference, robot);
+    controllers.extend::<[(&str, Box<dyn Controller>); 3]>([
         ("mpc", Box::new(MpcTracker::new(r(), MpcSettings::default(), robot).unwrap())),
         ("mpc, no rate bounds", Box::new(MpcTracker::new(r(), MpcSettings::default(), free_rates).unwrap())),
         ("posture (Aicardi)", Box::new(PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap())),
-    ];
+    ]);
     println!("| controller | native ns/call |");
     println!("|---|---:|");
     for (name, controller) in controllers.iter_mut() {
@@ -64,29 +72,21 @@ fn main() {
     }
     // The same path under its certified time-optimal law (the suite's references are timed so):
     // a sample finds its interval among the law's knots.
-    let lecture =
-        flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap();
-    let law = nonholo::timing::time_optimal(&lecture, &robot.scaled(0.5), 0.5, 0.5, Default::default()).unwrap().law;
+    let path = plan.path().clone();
+    let law =
+        nonholo::timing::time_optimal(path.as_ref(), &robot.scaled(0.5), 0.5, 0.5, Default::default()).unwrap().law;
     let knots = law.knots().len();
-    let timed = Arc::new(PathTrajectory::new(Arc::new(lecture), Arc::new(law)));
+    let timed: Arc<dyn Trajectory> = Arc::new(PathTrajectory::new(path.clone(), Arc::new(law)));
     println!();
     println!("| tracker, the lecture's path time-optimal ({knots} knots) | native ns/call |");
     println!("|---|---:|");
-    let t = || timed.clone() as Arc<dyn Trajectory>;
-    let mut trackers: Vec<(&str, Box<dyn Controller>)> = vec![
-        ("flatness", Box::new(FlatnessTracker::new(t(), FlatnessGains::default(), robot).unwrap())),
-        ("pure_pursuit", Box::new(PurePursuit::new(t(), PursuitSettings::default(), robot).unwrap())),
-        ("lqr", Box::new(LqrTracker::new(t(), LqrWeights::default(), robot).unwrap())),
-        ("kanayama", Box::new(KanayamaTracker::new(t(), KanayamaGains::default(), robot).unwrap())),
-    ];
-    for (name, tracker) in trackers.iter_mut() {
+    for (name, tracker) in trackers(&timed, robot).iter_mut() {
         println!("| {name}, time-optimal | {:.0} |", 1e9 * per_call(tracker.as_mut(), timed.duration(), 20_000));
     }
     // Kanayama's law on the same path under each timing law: the sample finds u(t) its way.
     println!();
     println!("| Kanayama, the lecture's path under | native ns/call |");
     println!("|---|---:|");
-    let path = timed.path().clone();
     let laws: [(&str, Arc<dyn TimingLaw>); 3] = [
         ("its own time (identity)", plan.law().clone()),
         (

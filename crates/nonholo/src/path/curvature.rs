@@ -9,7 +9,7 @@
 use super::{across_pieces, Path, PathPoint, PathRates, RateBounds};
 use crate::error::{coordinate, finite, finite_each, magnitude, Error, Result};
 use crate::interval::Interval;
-use crate::quadrature::gauss_legendre;
+use crate::quadrature::{gauss_legendre, knot_interval};
 
 /// Largest turn of the heading over one quadrature interval \[rad\].
 const MAX_TURN: f64 = 0.25;
@@ -162,7 +162,7 @@ impl CurvaturePath {
 
     /// The index of the piece holding arc length s.
     fn piece(&self, s: f64) -> usize {
-        self.piece_starts.partition_point(|&p| p <= s).clamp(1, self.pieces.len()) - 1
+        knot_interval(&self.piece_starts, s)
     }
 }
 
@@ -181,7 +181,7 @@ impl Path for CurvaturePath {
         let s = s.clamp(0.0, self.domain().1);
         let i = self.piece(s);
         let (piece, s0) = (&self.pieces[i], self.piece_starts[i]);
-        let k = self.knots.partition_point(|&q| q <= s).clamp(1, self.knots.len() - 1) - 1;
+        let k = knot_interval(&self.knots, s);
         let k = k.max(self.knots.partition_point(|&q| q < s0)); // a knot of this piece
         let theta0 = self.poses[self.knots.partition_point(|&q| q < s0)][2];
         let [dx, dy] = displacement(theta0, piece, self.knots[k] - s0, s - s0);

@@ -4,6 +4,7 @@ use super::{across_pieces, curve_heading, curve_point, curve_rate_bounds, curve_
 use super::{HeadingTable, Path, PathPoint, PathRates, RateBounds};
 use crate::error::{coordinate, count_in, finite, Error, Result};
 use crate::interval::{taylor, Interval};
+use crate::quadrature::knot_interval;
 
 /// A C² cubic spline through waypoints, parameterized by chord length u \[m\]. At each end the
 /// tangent is given by a heading (clamped) or left free (natural: no curvature there).
@@ -110,8 +111,7 @@ impl SplinePath {
 
     /// The index of the piece [knot_i, knot_{i+1}] holding u.
     fn piece(&self, u: f64) -> usize {
-        let n = self.knots.len() - 1;
-        self.knots.partition_point(|&k| k <= u).clamp(1, n) - 1
+        knot_interval(&self.knots, u)
     }
 
     /// S, S′, S″, S‴ at u (clamped to the domain) on the piece `i`.

@@ -8,7 +8,7 @@ use super::astar::{astar, GridPath};
 use super::grid::OccupancyGrid;
 use crate::error::{Error, Result};
 use crate::path::{Path, SplinePath};
-use crate::quadrature::uniform_knots;
+use crate::quadrature::{knot_interval, uniform_knots};
 
 /// Whether the straight segment a→b stays in free cells (sampled every quarter cell).
 fn line_of_sight(grid: &OccupancyGrid, a: [f64; 2], b: [f64; 2]) -> bool {
@@ -53,7 +53,7 @@ pub fn smooth_path(grid: &OccupancyGrid, grid_path: &GridPath, start: [f64; 3], 
         let spline = SplinePath::new(points, Some(start[2]), Some(goal[2]))?;
         let Some(u) = first_collision(grid, &spline, spline.domain()) else { return Ok(spline) };
         // Smooth less where it hits: put back the dense waypoint halfway along that stretch.
-        let stretch = spline.knots().partition_point(|&k| k <= u).clamp(1, keep.len() - 1) - 1;
+        let stretch = knot_interval(spline.knots(), u);
         let (a, b) = (keep[stretch], keep[stretch + 1]);
         if b - a < 2 {
             return Err(Error::Infeasible(format!(

@@ -15,7 +15,7 @@ pub use optimal::{time_optimal, time_optimal_under, Hold, OptimalOptions, TimeOp
 
 use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
 use crate::path::{ArcLength, Path};
-use crate::quadrature::{uniform_knots, Cumulative};
+use crate::quadrature::{knot_interval, uniform_knots, Cumulative, KnotIndex};
 
 /// A monotone timing law t ↦ u(t) on [0, duration].
 pub trait TimingLaw: Send + Sync {
@@ -151,60 +151,11 @@ impl TimingLaw for PhaseProfile {
     }
 
     fn phase_at(&self, u: f64) -> [f64; 2] {
-        let k = self.u.partition_point(|&uk| uk <= u).clamp(1, self.u.len() - 1) - 1;
+        let k = knot_interval(&self.u, u);
         let du = self.u[k + 1] - self.u[k];
         let w = ((u - self.u[k]) / du).clamp(0.0, 1.0);
         let rate2 = (1.0 - w) * self.rate2[k] + w * self.rate2[k + 1];
         [rate2.sqrt(), self.accel[k]]
-    }
-}
-
-/// The interval of increasing knots x_0 ≤ … ≤ x_n that holds a value, from a table of n equal
-/// buckets over [x_0, x_n] (the interval at each bucket's start) and a binary search between
-/// one bucket's start and the next's: the interval a search of all knots finds, in a step or
-/// two where the knots are spread evenly (on a certified time-optimal law of 14 105 knots, 45 →
-/// 22 ns a sample of the law).
-#[derive(Debug, Clone, PartialEq)]
-struct KnotIndex {
-    origin: f64,
-    /// Buckets per unit of x.
-    density: f64,
-    /// The interval at each bucket's start.
-    first: Vec<u32>,
-}
-
-impl KnotIndex {
-    /// The index of `knots` (at least 2, at most 2³² of them).
-    fn new(knots: &[f64]) -> Self {
-        let n = knots.len() - 1;
-        let (origin, span) = (knots[0], knots[n] - knots[0]);
-        let density = n as f64 / span;
-        let mut k = 0;
-        let first = (0..n)
-            .map(|b| {
-                let start = origin + b as f64 / density;
-                while k + 1 < n && knots[k + 1] <= start {
-                    k += 1;
-                }
-                k as u32
-            })
-            .collect();
-        KnotIndex { origin, density, first }
-    }
-
-    /// The last k < n with knots[k] ≤ x (0 for x below x_0), `knots` those of [`KnotIndex::new`].
-    fn interval(&self, knots: &[f64], x: f64) -> usize {
-        let n = knots.len() - 1;
-        let b = (((x - self.origin) * self.density) as usize).min(n - 1);
-        let lo = self.first[b] as usize;
-        let hi = self.first.get(b + 1).map_or(n - 1, |&k| k as usize);
-        let k = lo + knots[lo + 1..=hi].partition_point(|&v| v <= x);
-        // The bucket of x rounded to its neighbour's: the search over every knot.
-        if knots[k] <= x && (k + 1 == n || x < knots[k + 1]) {
-            k
-        } else {
-            knots.partition_point(|&v| v <= x).clamp(1, n) - 1
-        }
     }
 }
 
@@ -334,44 +285,5 @@ impl TimingLaw for LectureRescaling {
         let scaled = rate / r;
         let scaled_du = (rate_du * r - rate * r_du) / (r * r);
         [scaled, scaled * scaled_du]
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{rngs::StdRng, Rng, SeedableRng};
-
-    /// The index finds the interval a search of every knot finds, on knots spread evenly, in
-    /// clusters, with repeats, at 2 and at 5000, at the knots, between them and outside.
-    #[test]
-    fn knot_index_is_a_search_of_every_knot() {
-        let mut rng = StdRng::seed_from_u64(11);
-        for case in 0..300 {
-            let count = if case % 3 == 0 { 2 } else { rng.random_range(2..5000) };
-            let mut knots = vec![rng.random_range(-10.0..10.0)];
-            for i in 1..count {
-                let step = match case % 4 {
-                    0 => 1.0,
-                    1 => rng.random_range(0.0..1.0f64).powi(8),
-                    2 if i % 7 == 0 => 0.0,
-                    _ => rng.random_range(1e-6..1.0),
-                };
-                knots.push(knots[i - 1] + step);
-            }
-            if knots[count - 1] == knots[0] {
-                knots[count - 1] += 1.0;
-            }
-            let index = KnotIndex::new(&knots);
-            let (lo, hi) = (knots[0], knots[count - 1]);
-            let probes = (0..200)
-                .map(|_| rng.random_range(lo - 1.0..hi + 1.0))
-                .chain(knots.iter().copied())
-                .chain(knots.iter().map(|&k| k - 1e-12));
-            for x in probes {
-                let expected = knots.partition_point(|&v| v <= x).clamp(1, count - 1) - 1;
-                assert_eq!(index.interval(&knots, x), expected, "case {case}, x={x}");
-            }
-        }
     }
 }
