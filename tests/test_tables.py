@@ -55,7 +55,8 @@ def test_a_navigation_run_reads_back_equal_from_csv_and_parquet(navigation, tmp_
     assert np.all(np.isfinite(table["reference_x"][tracking])) and np.all(np.isnan(table["reference_x"][~tracking]))
     errors = np.hypot(navigation.states[tracking, 0] - navigation.reference[tracking, 0],
                       navigation.states[tracking, 1] - navigation.reference[tracking, 1])
-    assert np.array_equal(table["position_error"][tracking], errors)
+    # The core's distance is hypot's within an ulp (nonholo's geometry::norm).
+    np.testing.assert_allclose(table["position_error"][tracking], errors, rtol=np.finfo(float).eps, atol=0)
     heading = np.abs(np.angle(np.exp(1j * (navigation.states[tracking, 2] - navigation.reference[tracking, 2]))))
     assert np.allclose(table["heading_error"][tracking], heading, atol=1e-12)
     assert np.all(np.isnan(table["heading_error"][~tracking]))

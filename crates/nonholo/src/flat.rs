@@ -11,7 +11,7 @@
 
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::interval::taylor;
-use crate::path::{curve_rate_bounds, curve_rates, HeadingTable, Path, PathPoint, PathRates, RateBounds};
+use crate::path::{curve_rate_bounds, curve_rates, curve_speed, HeadingTable, Path, PathPoint, PathRates, RateBounds};
 
 /// A boundary state of the extended unicycle: position \[m\], heading \[rad\], speed [m/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -360,6 +360,12 @@ impl Path for FlatTrajectory {
 
     fn position(&self, t: f64) -> [f64; 2] {
         Poly::eval_pair(&self.z, t)
+    }
+
+    /// z(t) and V = m|q|, without the heading's atan.
+    fn position_and_rate(&self, t: f64) -> ([f64; 2], f64) {
+        let [[m, _], q, z] = [&self.m, &self.q, &self.z].map(|pair| Poly::eval_pair(pair, t));
+        (z, curve_speed(m, q))
     }
 
     /// With u = t: ds/du = V = m|q|, d²s/du² = a, dθ/du = ω = (q × q̇)/|q|², d²θ/du² = ω̇.

@@ -164,7 +164,7 @@ impl DiffDrive {
             return [v, omega];
         }
         let unit = [v / size, omega / size];
-        let factor = self.unit_factor(unit);
+        let factor = self.factor(unit);
         if factor < size {
             [unit[0] * factor, unit[1] * factor]
         } else {
@@ -172,10 +172,10 @@ impl DiffDrive {
         }
     }
 
-    /// The largest f with both wheels of f·`unit` within the limit (`unit` of largest
-    /// component 1, so that the wheel speeds stay finite).
-    pub fn unit_factor(&self, unit: [f64; 2]) -> f64 {
-        let [left, right] = self.wheel_speeds(unit[0], unit[1]);
+    /// The largest f with both wheels of f·`command` within the limit (0 where the wheel
+    /// speeds overflow: a command of largest component 1 keeps them finite).
+    pub fn factor(&self, command: [f64; 2]) -> f64 {
+        let [left, right] = self.wheel_speeds(command[0], command[1]);
         self.wheel_speed_max / left.abs().max(right.abs())
     }
 }

@@ -56,27 +56,39 @@ impl Robot {
         }
     }
 
-    /// The command over its largest component, and the largest factor f that keeps f times
-    /// that within |V| ≤ v_max, |ω| ≤ omega_max and the wheel-speed limit (inf for no bound);
-    /// normalized first, so that neither huge commands nor tiny bounds overflow or underflow.
-    /// `None` for a zero command.
-    fn normalized(&self, [v, omega]: [f64; 2]) -> Option<([f64; 2], f64, f64)> {
-        let size = v.abs().max(omega.abs());
+    /// A multiple of the command and the largest factor f that keeps f times that within
+    /// |V| ≤ v_max, |ω| ≤ omega_max and the wheel-speed limit, with the command's multiple in
+    /// it: `(command, 1, f)` where none of the bounds' quotients by the command underflows (the
+    /// smallest is a normal number), else the command over its largest component, so that
+    /// neither huge commands nor tiny bounds lose the factor to underflow. `None` for a zero
+    /// command.
+    fn normalized(&self, command: [f64; 2]) -> Option<([f64; 2], f64, f64)> {
+        let size = command[0].abs().max(command[1].abs());
         if size == 0.0 {
             return None;
         }
-        let unit = [v / size, omega / size];
-        let mut factor = f64::INFINITY;
-        if unit[0] != 0.0 {
-            factor = factor.min(self.v_max / unit[0].abs());
+        let direct = self.factor(command);
+        if direct >= f64::MIN_POSITIVE {
+            return Some((command, 1.0, direct));
         }
-        if unit[1] != 0.0 {
-            factor = factor.min(self.omega_max / unit[1].abs());
+        let unit = [command[0] / size, command[1] / size];
+        Some((unit, size, self.factor(unit)))
+    }
+
+    /// The largest f with f·`command` within the bounds on V, ω and the wheel speeds (inf for
+    /// no bound), by one quotient per bound.
+    fn factor(&self, [v, omega]: [f64; 2]) -> f64 {
+        let mut factor = f64::INFINITY;
+        if v != 0.0 {
+            factor = factor.min(self.v_max / v.abs());
+        }
+        if omega != 0.0 {
+            factor = factor.min(self.omega_max / omega.abs());
         }
         if let Some(drive) = self.drive {
-            factor = factor.min(drive.unit_factor(unit));
+            factor = factor.min(drive.factor([v, omega]));
         }
-        Some((unit, size, factor))
+        factor
     }
 
     /// The command (V [m/s], ω [rad/s]) scaled down, both by one factor, until it is within the
@@ -202,6 +214,55 @@ mod tests {
                 }
             }
             assert!(robot.saturate([f64::NAN, 0.1]).iter().any(|c| c.is_nan()), "NaN is not hidden");
+        }
+    }
+
+    /// At every scale (command components from 1e-150 to 1e150, whose ratio is a normal
+    /// number; bounds and drive dimensions from 1e-100 to 1e100; seeded) a saturated command is
+    /// the command times one factor, within every bound and on the one it meets, to 1e-12: the
+    /// quotients by the command itself, and by it over its largest component where those
+    /// underflow (the drive's wheel speeds overflow), agree.
+    #[test]
+    fn saturate_holds_at_every_scale() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(7);
+        for _ in 0..20_000 {
+            let mut size = |decades: f64| 10f64.powf(rng.random_range(-decades..decades));
+            let drive = DiffDrive::new(size(100.0), size(100.0), size(100.0)).unwrap();
+            let (v_max, omega_max) = (size(100.0), size(100.0));
+            let command = [size(150.0), -size(150.0)];
+            let robot =
+                Robot { v_max, omega_max, drive: Some(drive).filter(|_| rng.random_bool(0.5)), ..Robot::default() };
+            let [v, omega] = robot.saturate(command);
+            // One factor: the smaller component over the larger one kept (compared as
+            // logarithms, which no quotient underflows), where the smaller is a normal number
+            // (else it underflowed, as the command scaled would).
+            let (large, small, asked) = if v.abs() >= omega.abs() {
+                (v, omega, [command[0], command[1]])
+            } else {
+                (omega, v, [command[1], command[0]])
+            };
+            let log_ratio = |large: f64, small: f64| small.abs().ln() - large.abs().ln();
+            if small.abs() >= 1e-290 {
+                assert!(
+                    (log_ratio(large, small) - log_ratio(asked[0], asked[1])).abs() <= 1e-12,
+                    "{command:?} -> {v}, {omega}"
+                );
+            } else {
+                assert!(
+                    log_ratio(asked[0], asked[1]) + large.abs().ln() < (1e-280f64).ln(),
+                    "{command:?} -> {v}, {omega}"
+                );
+            }
+            let factor = if v.abs() >= omega.abs() { v / command[0] } else { omega / command[1] };
+            // The result's size over each bound, the largest = 1 unless the command was within.
+            let wheels = robot.drive.map_or(0.0, |d| {
+                let [l, r] = d.wheel_speeds(v, omega);
+                l.abs().max(r.abs()) / d.wheel_speed_max()
+            });
+            let size = (v.abs() / robot.v_max).max(omega.abs() / robot.omega_max).max(wheels);
+            assert!(size <= 1.0 + 1e-12, "{robot:?} {command:?} -> size {size}");
+            assert!(factor == 1.0 || (size - 1.0).abs() <= 1e-12, "{robot:?} {command:?} -> size {size}");
         }
     }
 

@@ -109,6 +109,12 @@ pub trait Trajectory: Send + Sync {
         let p = self.pose(t);
         [p.x, p.y]
     }
+    /// The position `[x, y]` \[m\] and the forward speed V [m/s] of [`Trajectory::sample`] at
+    /// t \[s\], without the heading; a trajectory may compute them faster.
+    fn position_and_speed(&self, t: f64) -> ([f64; 2], f64) {
+        let s = self.sample(t);
+        ([s.x, s.y], s.v)
+    }
 
     /// The samples at `times`, each of which must be finite and in [0, duration] (to 1e-9 of
     /// the duration, or of 1 s, for rounding).
@@ -193,5 +199,11 @@ impl Trajectory for PathTrajectory {
 
     fn position(&self, t: f64) -> [f64; 2] {
         self.path.position(self.law.at_time(t)[0])
+    }
+
+    fn position_and_speed(&self, t: f64) -> ([f64; 2], f64) {
+        let [u, rate, _] = self.law.at_time(t);
+        let (position, ds_du) = self.path.position_and_rate(u);
+        (position, ds_du * rate)
     }
 }

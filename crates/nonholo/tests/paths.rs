@@ -1,5 +1,5 @@
 //! Path derivatives against finite differences of the positions and headings; a path's pose
-//! and position alone equal its point's.
+//! position and ds/du alone equal its point's.
 
 use std::f64::consts::PI;
 
@@ -16,6 +16,7 @@ fn check(path: &dyn Path, name: &str) {
         let (a, p, b) = (path.point(u - h), path.point(u), path.point(u + h));
         assert_eq!(path.pose(u), [p.x, p.y, p.theta], "{name}: the pose alone is the point's, to the bit");
         assert_eq!(path.position(u), [p.x, p.y], "{name}: the position alone is the point's, to the bit");
+        assert_eq!(path.position_and_rate(u), ([p.x, p.y], p.ds_du), "{name}: position and ds/du are the point's");
         // z′ and z″ against differences of the positions and of z′, and against the rates:
         // z′ = σ(cos θ, sin θ), z″ = σ′(cos θ, sin θ) + σθ′(−sin θ, cos θ).
         let (sin, cos) = p.theta.sin_cos();

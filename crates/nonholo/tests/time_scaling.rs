@@ -3,6 +3,7 @@
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+use nonholo::control::{reference_at, reference_position_and_speed_at};
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::path::{CircularArc, Segment};
 use nonholo::timing::{Identity, LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
@@ -108,6 +109,37 @@ fn uniform_law_has_constant_speed() {
         flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(2.0, 1.0, 0.0, 1.0), 5.0, FlatOptions::default())
             .unwrap();
     assert!(matches!(UniformLaw::new(Arc::new(rest), 5.0), Err(Error::Infeasible(_))));
+}
+
+/// A trajectory's pose, position, and position and speed alone are its sample's, to the bit,
+/// under every timing law, at its ends and past them (clamped); past the end the reference's
+/// position and speed are its final position at rest, as its sample there is.
+#[test]
+fn partial_evaluations_are_the_samples() {
+    let plan = lecture_plan();
+    let uniform = plan.with_law(Arc::new(UniformLaw::new(plan.path().clone(), 20.0).unwrap()));
+    let segment = PathTrajectory::new(
+        Arc::new(Segment::new(1.0, -1.0, 0.4, 2.0).unwrap()),
+        Arc::new(PhaseProfile::new(vec![0.0, 1.0, 2.0], &[0.0, 0.8, 0.0]).unwrap()),
+    );
+    for (name, reference) in [
+        ("identity", plan.clone()),
+        ("rescaling", rescaled(&plan, 0.5, 0.4)),
+        ("uniform", uniform),
+        ("segment", segment),
+    ] {
+        let end = reference.duration();
+        for k in -3..=303 {
+            let t = end * k as f64 / 300.0;
+            let s = reference.sample(t);
+            let pose = reference.pose(t);
+            assert_eq!([pose.x, pose.y, pose.theta], [s.x, s.y, s.theta], "{name}: pose at {t}");
+            assert_eq!(reference.position(t), [s.x, s.y], "{name}: position at {t}");
+            assert_eq!(reference.position_and_speed(t), ([s.x, s.y], s.v), "{name}: position and speed at {t}");
+            let held = reference_at(&reference, t);
+            assert_eq!(reference_position_and_speed_at(&reference, t), ([held.x, held.y], held.v), "{name} at {t}");
+        }
+    }
 }
 
 /// Nearest distance from each point of `a` to the polyline through `b`.

@@ -84,6 +84,17 @@ pub fn reference_at(reference: &dyn Trajectory, t: f64) -> Sample {
     Sample { t, x: s.x, y: s.y, theta: s.theta, ..Sample::default() }
 }
 
+/// The position \[m\] and speed [m/s] of the reference at t as [`reference_at`] gives them
+/// (past its end, its final position at rest), computed without the rest of the sample.
+pub fn reference_position_and_speed_at(reference: &dyn Trajectory, t: f64) -> ([f64; 2], f64) {
+    let end = reference.duration();
+    if t <= end {
+        reference.position_and_speed(t.max(0.0))
+    } else {
+        (reference.position(end), 0.0)
+    }
+}
+
 /// The pose of the reference at t (as [`reference_at`] gives it), computed alone.
 pub fn reference_pose_at(reference: &dyn Trajectory, t: f64) -> Pose {
     reference.pose(t.clamp(0.0, reference.duration()))

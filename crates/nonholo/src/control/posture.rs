@@ -9,7 +9,7 @@
 
 use super::{gain, pose_of_state, Controller, Mode};
 use crate::error::Result;
-use crate::geometry::{sinc, wrap_angle, Frame, Pose};
+use crate::geometry::{norm, sinc, wrap_angle, Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -34,7 +34,7 @@ impl Default for AicardiGains {
 /// The polar coordinates (ρ \[m\], α \[rad\], δ \[rad\]) of a pose with respect to `goal`.
 pub fn polar(state: &ExtendedState, goal: &Frame) -> [f64; 3] {
     let p = goal.express(&pose_of_state(state));
-    let rho = p.x.hypot(p.y);
+    let rho = norm(p.x, p.y);
     let alpha = wrap_angle(libm::atan2(p.y, p.x) - p.theta + std::f64::consts::PI);
     [rho, alpha, wrap_angle(alpha + p.theta)]
 }

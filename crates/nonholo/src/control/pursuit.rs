@@ -3,7 +3,7 @@
 //! robot, κ = 2 sin α / ℓ, ω = κV; the speed follows the reference with a longitudinal
 //! correction, V = V_d + k_v e_x.
 
-use super::{gain, reference_at, Controller, Reference};
+use super::{gain, reference_position_and_speed_at, Controller, Reference};
 use crate::error::{non_negative, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -68,8 +68,8 @@ impl PurePursuit {
             time = (time + SEARCH_STEP).min(end);
             target = target_at(time);
         }
-        let now = reference_at(reference, t);
-        let v = now.v + self.settings.kv * in_robot_frame(now.x, now.y)[0];
+        let (now, speed) = reference_position_and_speed_at(reference, t);
+        let v = speed + self.settings.kv * in_robot_frame(now[0], now[1])[0];
         // ℓ² ≥ lookahead²: past the reference's end the target is the final pose, which may be
         // closer than the lookahead; the arc's curvature stays ≤ 2|y|/lookahead².
         let distance2 = (target[0] * target[0] + target[1] * target[1]).max(lookahead2);

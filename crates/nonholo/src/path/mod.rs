@@ -141,6 +141,13 @@ pub trait Path: Send + Sync {
         [x, y]
     }
 
+    /// The position `[x, y]` and ds/du at u, as [`Path::point`] gives them, without the
+    /// heading; a path may compute them faster.
+    fn position_and_rate(&self, u: f64) -> ([f64; 2], f64) {
+        let p = self.point(u);
+        ([p.x, p.y], p.ds_du)
+    }
+
     /// The derivatives at each parameter of `u`, appended to `out` (one dynamic call for all).
     fn extend_rates(&self, u: &[f64], out: &mut Vec<PathRates>) {
         out.extend(u.iter().map(|&u| self.rates(u)));
@@ -195,11 +202,16 @@ pub fn curve_rates(m: f64, m_rate: f64, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]
     let dot = q[0] * qd[0] + q[1] * qd[1];
     let dtheta_du = cross * inv_norm2;
     PathRates {
-        ds_du: m * norm,
+        ds_du: curve_speed(m, q),
         d2s_du2: m_rate * norm + m * dot * norm * inv_norm2,
         dtheta_du,
         d2theta_du2: ((q[0] * qdd[1] - q[1] * qdd[0]) - 2.0 * dtheta_du * dot) * inv_norm2,
     }
+}
+
+/// σ = m|q| of [`curve_rates`] alone.
+pub fn curve_speed(m: f64, q: [f64; 2]) -> f64 {
+    m * (q[0] * q[0] + q[1] * q[1]).sqrt()
 }
 
 /// Enclosures of [`curve_rates`] from enclosures of m, ṁ, q, q′ and q″ over an interval;
