@@ -170,11 +170,7 @@ def test_random_tasks_on_the_built_in_maps_park_without_touching_them():
         m = result.metrics()
         assert result.status == "done", (case, scenario.controller, m)
         assert m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, (case, m)
-        # Pure pursuit steers at a point ahead and does not act on the lateral error of the
-        # moment: at 1.2 m/s under noise it grazes the margin's far side (case 28, office, 4.7 mm
-        # into a cell's square). A known limitation (docs/robustness.md), bounded here.
-        allowed = -0.01 if scenario.controller == "pure_pursuit" and noisy else 0.0
-        assert clearance(result) > allowed, (case, scenario.controller, "the robot's disc touched an obstacle")
+        assert clearance(result) > 0.0, (case, scenario.controller, "the robot's disc touched an obstacle")
         turned += "turn" in result.modes
     assert turned >= 5, "starts facing away from their path turn in place"
 

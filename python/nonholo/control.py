@@ -111,7 +111,7 @@ class PurePursuit(Controller):
     """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
-    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.1, kv: float = 2.0,
+    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.3, kv: float = 2.0,
                  robot: Robot | None = None) -> None:
         self.reference = _checked_reference(reference)
         self.settings = dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)

@@ -20,8 +20,13 @@ pub struct PursuitSettings {
 }
 
 impl Default for PursuitSettings {
+    /// 0.1 m, 0.3 s, 2 /s. Ahead by 0.3 s, not less: the arc's curvature 2y/ℓ² turns on the
+    /// lateral error y, and at the navigator's speeds (1.2 m/s) under its noisy test (1 cm of
+    /// measurement noise) a target 0.1 s ahead, ℓ ≈ 0.12 m, saturated ω at 1 cm of y, overshot
+    /// and drove into the walls in 4 of 10 seeds (docs/robustness.md); farther ahead, it cuts
+    /// the suite's corners by more than a centimetre.
     fn default() -> Self {
-        PursuitSettings { lookahead: 0.1, lookahead_time: 0.1, kv: 2.0 }
+        PursuitSettings { lookahead: 0.1, lookahead_time: 0.3, kv: 2.0 }
     }
 }
 
