@@ -196,17 +196,16 @@ except nh.InvalidInputError as error:
     assert result.stdout.startswith("size=20000x20000 cells must be a grid that fits in memory"), result.stdout
 
 
-def test_an_mpc_whose_qp_fails_says_so_in_the_result():
+def test_an_mpc_on_a_robot_started_faster_than_its_v_max_solves_every_tick():
     # Starting at 2 m/s on a robot of 0.5 m/s that may change its speed by 1e-5 m/s per tick:
-    # no command meets both bounds, the QP is infeasible, and the run counts it.
+    # the actuators bring the speed within v_max at once (the rates give way to the bounds), and
+    # the MPC counts its previous command as clamped there, so its QP stays feasible (it was
+    # infeasible at every tick, no command within both the bound and a rate step of 2 m/s).
     robot = nh.Robot(v_max=0.5, a_max=5e-4)
     run = nh.simulate(nh.MpcTracker(LINE, robot=robot), reference=LINE, initial=(0.0, 0.0, 0.0, 2.0), duration=0.5)
-    assert run.metrics.solver_failures > 0
-    assert run.solver_failed.sum() == run.metrics.solver_failures and run.solver_failed[0], "per tick, from the first"
-    assert run.solver_status[0] == "Infeasible" and run.solver_iterations[0] == 0, "found before any iteration"
-    assert np.all(np.abs(run.commands[:, 0]) <= 0.5)
-    clean = nh.simulate(nh.MpcTracker(LINE), reference=LINE)
-    assert clean.metrics.solver_failures == 0 and not clean.solver_failed.any()
+    assert run.metrics.solver_failures == 0 and set(run.solver_status) == {"Solved"}
+    assert np.all(np.abs(run.commands[:, 0]) <= 0.5) and np.all(np.abs(run.states[1:, 3]) <= 0.5)
+    assert np.all(np.abs(np.diff(run.limited[:, 0])) <= 5e-4 * 0.02 * (1 + 1e-9)), "then within its rate"
 
 
 @pytest.mark.parametrize("budget", [{"max_iterations": 1}, {"time_limit": 1e-12}])

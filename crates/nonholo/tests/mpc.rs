@@ -1,7 +1,8 @@
 //! The MPC's QP, solved in stages, gives the solution of the condensed problem, solved here
 //! independently: in closed form where no bound is active, by a projected gradient on the dual
 //! where bounds on V, ω and their rates are, and by Clarabel (a general interior-point solver)
-//! at horizons up to 40, on seeded random problems; where the QP is infeasible, they say so.
+//! at horizons up to 40, on seeded random problems, every one of them feasible (the previous
+//! command clamped into the bounds).
 
 use std::sync::Arc;
 
@@ -41,7 +42,9 @@ fn condensed(
     let (mut big_g, mut phi) = (DMatrix::<f64>::zeros(3, 2 * n), Matrix3::identity());
     let (mut rows, mut bounds) = (Vec::new(), Vec::new());
     let limit = [robot.v_max, robot.omega_max];
-    let mut before = previous;
+    // The previous command counts as clamped into the bounds (the actuators' Robot::limit
+    // brings it there at once): some command then meets every bound and rate.
+    let mut before = [previous[0].clamp(-limit[0], limit[0]), previous[1].clamp(-limit[1], limit[1])];
     for k in 0..n {
         let r = reference_at(reference, t + k as f64 * dt);
         let (a, b) = error_dynamics(r.v, r.omega, dt);
@@ -142,7 +145,7 @@ fn random_case(rng: &mut StdRng) -> (Arc<dyn Trajectory>, f64, [f64; 4]) {
 
 fn compare(robot: Robot, seed: u64, want_active: bool) {
     let mut rng = StdRng::seed_from_u64(seed);
-    let (mut active, mut infeasible) = (0, 0);
+    let mut active = 0;
     for case in 0..12 {
         let (reference, t, state) = random_case(&mut rng);
         let settings = MpcSettings { horizon: rng.random_range(2..6), period: 0.1, ..Default::default() };
@@ -153,15 +156,8 @@ fn compare(robot: Robot, seed: u64, want_active: bool) {
         let problem = condensed(reference.as_ref(), t, e0, settings, &robot, [state[3], s.omega]);
         let expected = solve(&problem);
         let plan = mpc.plan();
-        let status = mpc.solver().unwrap().status;
-        if status == SolverStatus::Infeasible {
-            // The reference outruns the bounds faster than the rates let it follow: the dual
-            // ascent finds no feasible point either.
-            assert!((&problem.d - &problem.c * &expected).min() < -1e-3, "case {case}");
-            infeasible += 1;
-            continue;
-        }
-        assert_eq!(status, SolverStatus::Solved, "case {case}");
+        assert_eq!(mpc.solver().unwrap().status, SolverStatus::Solved, "case {case}");
+        assert!((&problem.d - &problem.c * &expected).min() > -1e-6, "case {case}: the reference solution is feasible");
         for k in 0..settings.horizon {
             for i in 0..2 {
                 let (got, want) = (plan[k][i], expected[2 * k + i]);
@@ -172,7 +168,6 @@ fn compare(robot: Robot, seed: u64, want_active: bool) {
         active += slack.iter().any(|s| s.abs() < 1e-7) as usize;
     }
     assert_eq!(active > 0, want_active, "{active} of 12 cases had an active bound");
-    assert!(infeasible <= 3, "{infeasible} of 12 cases infeasible");
 }
 
 /// The condensed problem solved by Clarabel: the minimizer, or None where it finds none.
@@ -197,7 +192,7 @@ fn clarabel_solution(p: &Condensed) -> Option<DVector<f64>> {
 fn at_long_horizons_the_plan_is_the_one_clarabel_finds() {
     let tight = Robot { v_max: 0.9, omega_max: 0.8, a_max: 0.8, omega_dot_max: 2.0, ..Robot::default() };
     let mut rng = StdRng::seed_from_u64(3);
-    let (mut solved, mut active) = (0, 0);
+    let mut active = 0;
     for case in 0..30 {
         let (reference, t, state) = random_case(&mut rng);
         let horizon = rng.random_range(1..=40);
@@ -207,23 +202,17 @@ fn at_long_horizons_the_plan_is_the_one_clarabel_finds() {
         let s = reference_at(reference.as_ref(), t);
         let problem =
             condensed(reference.as_ref(), t, tracking_error(&s, &state), settings, &tight, [state[3], s.omega]);
-        let expected = clarabel_solution(&problem);
-        let status = mpc.solver().unwrap().status;
-        let Some(expected) = expected else {
-            assert_eq!(status, SolverStatus::Infeasible, "case {case}: Clarabel found no solution");
-            continue;
-        };
-        assert_eq!(status, SolverStatus::Solved, "case {case}, horizon {horizon}");
+        let expected = clarabel_solution(&problem).unwrap_or_else(|| panic!("case {case}: Clarabel found no solution"));
+        assert_eq!(mpc.solver().unwrap().status, SolverStatus::Solved, "case {case}, horizon {horizon}");
         for (k, step) in mpc.plan().iter().enumerate() {
             for i in 0..2 {
                 let (got, want) = (step[i], expected[2 * k + i]);
                 assert!((got - want).abs() < 1e-6, "case {case}, horizon {horizon}, step {k}: {got} vs {want}");
             }
         }
-        solved += 1;
         active += (&problem.d - &problem.c * &expected).iter().any(|s| s.abs() < 1e-7) as usize;
     }
-    assert!(solved >= 20 && active >= 10, "{solved} of 30 solved, {active} with an active bound");
+    assert!(active >= 10, "{active} of 30 with an active bound");
 }
 
 #[test]

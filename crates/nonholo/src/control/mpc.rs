@@ -139,13 +139,16 @@ impl MpcTracker {
     }
 
     /// Writes the QP for the error e0 at time t, the first command at most the rates times
-    /// `elapsed` \[s\] from `previous`, the later ones the rates times the step.
+    /// `elapsed` \[s\] from `previous`, the later ones the rates times the step. A previous
+    /// command outside the bounds (a robot started faster than v_max) counts as clamped into
+    /// them: its actuators bring it within them at once ([`Robot::limit`]: the rates give way to
+    /// the bounds), and the QP stays feasible.
     fn build(&mut self, t: f64, e0: &Vector3<f64>, previous: [f64; 2], elapsed: f64) {
         let s = self.settings;
         let dt = s.period;
         let robot = self.robot;
         let limit = [robot.v_max, robot.omega_max];
-        let mut before = previous;
+        let mut before = [previous[0].clamp(-limit[0], limit[0]), previous[1].clamp(-limit[1], limit[1])];
         for k in 0..s.horizon {
             let r = reference_at(self.reference.as_ref(), t + k as f64 * dt);
             // e_{k+1} ≈ next + A (e_k − ē_k) + B (δu_k − δū_k) at the linearization point.
