@@ -175,6 +175,24 @@ def test_random_tasks_on_the_built_in_maps_park_without_touching_them():
     assert turned >= 5, "starts facing away from their path turn in place"
 
 
+def test_a_differential_drive_plans_with_headroom_on_its_wheels_and_parks_off_the_map():
+    """The plans keep 0.9 of every bound, the wheel-speed limit too (the plan left the trackers
+    no room on the wheels before: 9 of 60 noisy random tasks on a drive failed or touched the
+    map, 2 after); the robot parks under noise without touching the map."""
+    drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=14.0)
+    robot = nh.Robot(v_max=0.8, omega_max=1.0, a_max=0.5, omega_dot_max=2.0, radius=0.2, drive=drive)
+    scenario = dataclasses.replace(default_scenario(), robot=robot, controller="lqr", gains={})
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    assert clearance(result) > 0.0
+    for plan in result.plans:
+        ref = plan.reference.sample(np.linspace(0.0, plan.reference.duration, 4000))
+        wheels = np.abs(ref.v[:, None] + np.array([-1, 1]) * 0.15 * ref.omega[:, None]) / 0.05
+        assert wheels.max() <= 0.9 * 14.0 * (1 + 1e-9), wheels.max()
+        assert wheels.max() >= 0.85 * 14.0, "the wheels bind the plan"
+
+
 def test_the_lecture_rescaling_is_the_navigators_other_timing():
     """With timing = "lecture" every plan keeps 0.9·v_max and 0.9·omega_max at every sample but
     ends moving (the lecture's law does not bound a); the robot still parks."""

@@ -128,6 +128,11 @@ impl DiffDrive {
         })
     }
 
+    /// The same drive with its wheel-speed limit scaled by `fraction` (a plan's headroom).
+    pub fn scaled(&self, fraction: f64) -> DiffDrive {
+        DiffDrive { wheel_speed_max: fraction * self.wheel_speed_max, ..*self }
+    }
+
     /// Wheel radius \[m\].
     pub fn wheel_radius(&self) -> f64 {
         self.wheel_radius

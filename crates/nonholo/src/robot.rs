@@ -45,13 +45,15 @@ impl Robot {
         Ok(())
     }
 
-    /// The same robot with every bound scaled by `fraction` (a plan's headroom).
+    /// The same robot with every bound scaled by `fraction` (a plan's headroom), the drive's
+    /// wheel-speed limit included.
     pub fn scaled(&self, fraction: f64) -> Robot {
         Robot {
             v_max: fraction * self.v_max,
             omega_max: fraction * self.omega_max,
             a_max: fraction * self.a_max,
             omega_dot_max: fraction * self.omega_dot_max,
+            drive: self.drive.map(|drive| drive.scaled(fraction)),
             ..*self
         }
     }
