@@ -175,6 +175,29 @@ def test_random_tasks_on_the_built_in_maps_park_without_touching_them():
     assert turned >= 5, "starts facing away from their path turn in place"
 
 
+def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again_at_rest():
+    """Pure pursuit at 0.36 m/s in the maze under noise, seed 2: braking before a wall, the
+    replan from the robot's heading finds no spline clear of it (the run failed there before).
+    The robot now stops (mode 'stop', zero commands), plans again at rest and parks. On the way
+    pure pursuit grazes the wall by 7 mm (docs/robustness.md): the clearance is not asserted."""
+    base = default_scenario()
+    scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"),
+                                   start=(0.3568027877359614, 5.148888202713703, -0.21233380514734268),
+                                   goal=(9.171677731928522, 6.292262544910105, 0.08870378968601944),
+                                   controller="pure_pursuit", gains={}, obstacles=(), max_time=300.0,
+                                   robot=base.robot.replace(v_max=0.36021203385784456), input_noise=(0.02, 0.05),
+                                   measurement_noise=(0.01,) * 4, seed=2)
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    modes = np.array(result.modes)
+    stopping = np.flatnonzero(modes == "stop")
+    assert len(stopping) > 0 and np.all(result.commands[stopping] == 0.0)
+    after = stopping[-1] + 1
+    assert modes[after] == "plan" and np.all(np.abs(result.limited[after - 1]) < nh.AT_REST), "planned at rest"
+    assert any(abs(p.t - result.t[after]) < 1e-9 for p in result.plans)
+
+
 def test_a_differential_drive_plans_with_headroom_on_its_wheels_and_parks_off_the_map():
     """The plans keep 0.9 of every bound, the wheel-speed limit too (the plan left the trackers
     no room on the wheels before: 9 of 60 noisy random tasks on a drive failed or touched the

@@ -164,6 +164,8 @@ pub struct Navigator {
     /// The heading to turn to in place before the plan's reference starts.
     turn: Option<f64>,
     pending: Option<Replan>,
+    /// Braking to rest before the pending plan (in motion, none could be made).
+    stopping: bool,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
     steps: Vec<NavStep>,
@@ -219,6 +221,7 @@ impl Navigator {
             controller: None,
             turn: None,
             pending: Some(Replan::Start),
+            stopping: false,
             next_obstacle: 0,
             plans: Vec::new(),
             steps: Vec::new(),
@@ -408,18 +411,26 @@ impl Navigator {
         }
         let estimate = self.plant.measure(&self.state);
         let mut phase = Phase::default();
-        if let Some(reason) = self.pending.take() {
+        let at_rest = self.plant.previous().iter().all(|c| c.abs() < AT_REST);
+        // A plan that waits for the robot to stop is made once it is at rest.
+        if let Some(reason) = self.pending.take_if(|_| at_rest || !self.stopping) {
             let [distance, _] = pose_of_state(&estimate).error_to(&self.config.goal);
             let made = if reason == Replan::Start && distance <= self.config.goal_tolerance[0] {
                 self.park_where_it_stands()
             } else {
                 self.plan(&estimate, reason)
             };
-            if let Err(error) = made {
-                return self.fail(Failure::Planning { t: self.t, error });
+            match made {
+                Ok(()) => (phase.planned, self.stopping) = (true, false),
+                // In motion no path from the robot's heading may clear the obstacles: stop, and
+                // plan again at rest, where the plan may turn the robot in place first.
+                Err(Error::Infeasible(_)) if !at_rest && self.controller.is_some() => {
+                    (self.pending, self.stopping) = (Some(reason), true);
+                }
+                Err(error) => return self.fail(Failure::Planning { t: self.t, error }),
             }
-            phase.planned = true;
         }
+        phase.stopping = self.stopping;
         let Some((controller, t0)) = self.controller.as_mut() else {
             unreachable!("the first period plans, and a failed plan ends the run")
         };
@@ -431,6 +442,8 @@ impl Navigator {
         let local = self.t - *t0;
         phase.turning = self.turn.is_some();
         let (mut command, parked, solver) = match self.turn {
+            // The actuators brake to rest at the robot's a_max and omega_dot_max.
+            _ if self.stopping => ([0.0; 2], false, None),
             Some(heading) => {
                 *t0 = self.t; // the reference waits for the turn
                 let k2 = self.config.park.k2;

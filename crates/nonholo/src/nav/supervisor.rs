@@ -10,6 +10,8 @@ use crate::error::Error;
 pub enum NavMode {
     /// Planning (a tick where a plan is made).
     Plan,
+    /// Braking to rest to plan again: in motion, no plan from the robot's heading could be made.
+    Stop,
     /// Turning in place to the direction of a plan made at rest, before tracking it.
     Turn,
     /// Tracking the plan.
@@ -27,6 +29,7 @@ impl NavMode {
     pub fn name(&self) -> &'static str {
         match self {
             NavMode::Plan => "plan",
+            NavMode::Stop => "stop",
             NavMode::Turn => "turn",
             NavMode::Track => "track",
             NavMode::Park => "park",
@@ -41,6 +44,8 @@ impl NavMode {
 pub struct Phase {
     /// A plan was made this period.
     pub planned: bool,
+    /// Braking to rest before planning again.
+    pub stopping: bool,
     /// Turning in place before the plan's reference starts.
     pub turning: bool,
     /// The controller has handed over to the posture regulator.
@@ -49,11 +54,12 @@ pub struct Phase {
     pub parked_at_rest: bool,
 }
 
-/// The mode of a period: done once parked at rest; otherwise plan, turn, park or track.
+/// The mode of a period: done once parked at rest; otherwise plan, stop, turn, park or track.
 pub fn supervise(phase: Phase) -> NavMode {
     match phase {
         Phase { parked_at_rest: true, .. } => NavMode::Done,
         Phase { planned: true, .. } => NavMode::Plan,
+        Phase { stopping: true, .. } => NavMode::Stop,
         Phase { turning: true, .. } => NavMode::Turn,
         Phase { parking: true, .. } => NavMode::Park,
         _ => NavMode::Track,
@@ -124,20 +130,23 @@ impl fmt::Display for Failure {
 mod tests {
     use super::*;
 
-    /// Every combination: parked at rest wins, then a plan, the turn, parking, tracking.
+    /// Every combination: parked at rest wins, then a plan, the stop, the turn, parking, tracking.
     #[test]
     fn the_mode_follows_the_phase_in_order_of_precedence() {
-        for bits in 0..16u8 {
+        for bits in 0..32u8 {
             let phase = Phase {
                 planned: bits & 1 != 0,
                 turning: bits & 2 != 0,
                 parking: bits & 4 != 0,
                 parked_at_rest: bits & 8 != 0,
+                stopping: bits & 16 != 0,
             };
             let expected = if phase.parked_at_rest {
                 NavMode::Done
             } else if phase.planned {
                 NavMode::Plan
+            } else if phase.stopping {
+                NavMode::Stop
             } else if phase.turning {
                 NavMode::Turn
             } else if phase.parking {
