@@ -198,13 +198,15 @@ def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again
     assert any(abs(p.t - result.t[after]) < 1e-9 for p in result.plans)
 
 
-def test_a_differential_drive_plans_with_headroom_on_its_wheels_and_parks_off_the_map():
-    """The plans keep 0.9 of every bound, the wheel-speed limit too (the plan left the trackers
-    no room on the wheels before: 9 of 60 noisy random tasks on a drive failed or touched the
-    map, 2 after); the robot parks under noise without touching the map."""
+@pytest.mark.parametrize("timing", ["optimal", "lecture"])
+def test_a_differential_drive_plans_with_headroom_on_its_wheels_and_parks_off_the_map(timing):
+    """The plans keep 0.9 of every bound, the wheel-speed limit too, under either timing (the
+    plans ran the wheels at their limit, or past it under the lecture's law, and left the
+    trackers no room: of 60 noisy random tasks on a drive 9 failed or touched the map, 14 with
+    the lecture's law; 2 and 4 after); the robot parks under noise without touching the map."""
     drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=14.0)
     robot = nh.Robot(v_max=0.8, omega_max=1.0, a_max=0.5, omega_dot_max=2.0, radius=0.2, drive=drive)
-    scenario = dataclasses.replace(default_scenario(), robot=robot, controller="lqr", gains={})
+    scenario = dataclasses.replace(default_scenario(), robot=robot, controller="lqr", gains={}, timing=timing)
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m

@@ -45,6 +45,25 @@ def test_rescaled_reference_respects_bounds_on_the_same_path(start, goal, tf):
     np.testing.assert_allclose(scaled.sample(scaled.duration).pose, plan.sample(plan.duration).pose, atol=1e-9)
 
 
+def test_rescaling_for_a_differential_drive_keeps_its_wheels_within_their_limit():
+    """With a drive the lecture's stretch also takes the wheels' ratios |V ± bω/2|/(r·w_max):
+    every sample within all three bounds, the wheels' active somewhere, and the duration the
+    integral of the largest ratio (computed here from the original samples)."""
+    plan = lecture_plan()
+    drive = nh.DiffDrive(wheel_radius=0.05, track_width=0.3, wheel_speed_max=9.0)
+    scaled = plan.rescaled(v_max=0.5, omega_max=1.0, drive=drive)
+    s = scaled.sample(np.linspace(0, scaled.duration, 20001))
+    wheels = np.abs(s.v[:, None] + np.array([-1, 1]) * 0.15 * s.omega[:, None]) / 0.05
+    assert np.all(np.abs(s.v) <= 0.5 * (1 + 1e-12)) and np.all(np.abs(s.omega) <= 1.0 * (1 + 1e-12))
+    assert wheels.max() <= 9.0 * (1 + 1e-12) and wheels.max() >= 9.0 * (1 - 1e-9)
+    t = np.linspace(0, plan.duration, 40001)
+    o = plan.sample(t)
+    rim = np.abs(o.v[:, None] + np.array([-1, 1]) * 0.15 * o.omega[:, None]).max(axis=1) / (0.05 * 9.0)
+    r = np.maximum.reduce([np.ones_like(t), o.v / 0.5, np.abs(o.omega) / 1.0, rim])
+    assert scaled.duration == pytest.approx(float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(t))), rel=1e-4)
+    assert scaled.duration > plan.rescaled(v_max=0.5, omega_max=1.0).duration
+
+
 def test_rescaling_with_loose_bounds_changes_nothing():
     plan = lecture_plan()
     scaled = plan.rescaled(v_max=10.0, omega_max=10.0)

@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from nonholo import _core
 from nonholo._args import number, numbers, short
 from nonholo.errors import InvalidInputError
-from nonholo.model import Robot
+from nonholo.model import DiffDrive, Robot
 from nonholo.tables import Columns, write_csv, write_parquet
 
 if TYPE_CHECKING:
@@ -136,11 +136,12 @@ class Trajectory:
         table = self.table(dt).as_array()
         return {f: (UNITS[f], table[:, i]) for i, f in enumerate(FIELDS)}
 
-    def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000) -> Trajectory:
+    def rescaled(self, *, v_max: float, omega_max: float, grid: int = 1000, drive: DiffDrive | None = None) -> Trajectory:
         """The same path rescaled in time (the lecture's law) so that |V| ≤ v_max [m/s] and
-        |ω| ≤ omega_max [rad/s]: Ṽ = min(V, v_max, omega_max·V/|ω|)."""
+        |ω| ≤ omega_max [rad/s]: Ṽ = min(V, v_max, omega_max·V/|ω|); with a ``drive``, each
+        wheel within its limit as well."""
         return Trajectory(self._core.rescaled(v_max=number("v_max", v_max), omega_max=number("omega_max", omega_max),
-                                              grid=grid))
+                                              grid=grid, drive=drive))
 
     def time_optimal(self, robot: Robot, *, v_start: float | None = None, v_end: float | None = None,
                      **options: Any) -> TimeOptimalResult:

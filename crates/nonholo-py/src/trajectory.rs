@@ -9,6 +9,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 
 use crate::convert::{count, fixed, invalid, rows, samples_to_array, slice, to_py, ArrayPair};
+use crate::model::DiffDrive;
 use crate::path::Path;
 
 /// A time-parameterized reference: a geometric path composed with a timing law.
@@ -51,12 +52,21 @@ impl Trajectory {
         Ok(samples_to_array(py, &samples))
     }
 
-    /// The same path under the lecture's rescaling to |V| ≤ v_max, |ω| ≤ omega_max.
-    #[pyo3(signature = (*, v_max, omega_max, grid))]
-    fn rescaled(&self, py: Python<'_>, v_max: f64, omega_max: f64, grid: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
+    /// The same path under the lecture's rescaling to |V| ≤ v_max, |ω| ≤ omega_max, and the
+    /// wheels of `drive` (if given) within their limit.
+    #[pyo3(signature = (*, v_max, omega_max, grid, drive = None))]
+    fn rescaled(
+        &self,
+        py: Python<'_>,
+        v_max: f64,
+        omega_max: f64,
+        grid: &Bound<'_, PyAny>,
+        drive: Option<PyRef<'_, DiffDrive>>,
+    ) -> PyResult<Trajectory> {
         let grid = count("grid", grid)?;
         let (path, law) = (self.inner.path().clone(), self.inner.law().clone());
-        let law = py.detach(|| LectureRescaling::new(path, law, v_max, omega_max, grid)).map_err(to_py)?;
+        let drive = drive.map(|d| d.inner);
+        let law = py.detach(|| LectureRescaling::new(path, law, v_max, omega_max, drive, grid)).map_err(to_py)?;
         Ok(Trajectory { inner: Arc::new(self.inner.with_law(Arc::new(law))) })
     }
 

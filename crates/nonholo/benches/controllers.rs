@@ -91,7 +91,7 @@ fn main() {
         ("its own time (identity)", plan.law().clone()),
         (
             "the lecture's rescaling to 0.5 m/s, 0.5 rad/s",
-            Arc::new(LectureRescaling::new(path.clone(), plan.law().clone(), 0.5, 0.5, 1000).unwrap()),
+            Arc::new(LectureRescaling::new(path.clone(), plan.law().clone(), 0.5, 0.5, None, 1000).unwrap()),
         ),
         ("the uniform law over 20 s", Arc::new(UniformLaw::new(path.clone(), 20.0).unwrap())),
     ];

@@ -24,7 +24,7 @@ fn lecture() -> Arc<dyn Trajectory> {
     let plan = PathTrajectory::from_flat(
         flat::plan(flat::LECTURE_START, flat::LECTURE_GOAL, flat::LECTURE_TF, FlatOptions::default()).unwrap(),
     );
-    let law = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, 1000).unwrap();
+    let law = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, None, 1000).unwrap();
     Arc::new(plan.with_law(Arc::new(law)))
 }
 

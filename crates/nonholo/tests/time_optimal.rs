@@ -103,7 +103,7 @@ fn random_paths_converge_and_respect_bounds() {
         // The lecture's rescaling ignores acceleration: compare with a_max = ω̇_max = ∞.
         let loose = limits(0.8, 1.0, INF, INF);
         let v_ends = [plan.sample(0.0).v.min(0.8), plan.sample(plan.duration()).v.min(0.8)];
-        let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.8, 1.0, 4000).unwrap();
+        let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.8, 1.0, None, 4000).unwrap();
         let optimal = solve(path, &loose, v_ends, 1000);
         assert!(
             optimal.law.duration() <= lecture.duration() * (1.0 + 1e-4),
@@ -138,7 +138,7 @@ fn lecture_case_starts_and_ends_at_its_speeds() {
     assert!(
         (reference.sample(0.0).v - 0.5).abs() < 1e-9 && (reference.sample(reference.duration()).v - 0.5).abs() < 1e-9
     );
-    let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, 1000).unwrap();
+    let lecture = LectureRescaling::new(plan.path().clone(), plan.law().clone(), 0.5, 1.0, None, 1000).unwrap();
     assert!(result.law.duration() < lecture.duration(), "{} vs {}", result.law.duration(), lecture.duration());
     assert!(result.active.contains(&"v_max") && result.active.contains(&"omega_max"));
 }

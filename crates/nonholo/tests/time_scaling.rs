@@ -7,7 +7,7 @@ use nonholo::control::{reference_at, reference_position_and_speed_at};
 use nonholo::flat::{self, FlatOptions, FlatState};
 use nonholo::path::{CircularArc, Segment};
 use nonholo::timing::{Identity, LectureRescaling, PhaseProfile, TimingLaw, UniformLaw};
-use nonholo::{ArcLength, Error, Path, PathTrajectory, Trajectory};
+use nonholo::{ArcLength, DiffDrive, Error, Path, PathTrajectory, Sample, Trajectory};
 
 fn lecture_plan() -> PathTrajectory {
     PathTrajectory::from_flat(
@@ -15,9 +15,9 @@ fn lecture_plan() -> PathTrajectory {
     )
 }
 
-fn rescaled(reference: &PathTrajectory, v_max: f64, omega_max: f64) -> PathTrajectory {
-    let law = LectureRescaling::new(reference.path().clone(), reference.law().clone(), v_max, omega_max, 1000).unwrap();
-    reference.with_law(Arc::new(law))
+fn rescaled(reference: &PathTrajectory, v_max: f64, omega_max: f64, drive: Option<DiffDrive>) -> PathTrajectory {
+    let (path, law) = (reference.path().clone(), reference.law().clone());
+    reference.with_law(Arc::new(LectureRescaling::new(path, law, v_max, omega_max, drive, 1000).unwrap()))
 }
 
 #[test]
@@ -124,7 +124,7 @@ fn partial_evaluations_are_the_samples() {
     );
     for (name, reference) in [
         ("identity", plan.clone()),
-        ("rescaling", rescaled(&plan, 0.5, 0.4)),
+        ("rescaling", rescaled(&plan, 0.5, 0.4, None)),
         ("uniform", uniform),
         ("segment", segment),
     ] {
@@ -153,15 +153,28 @@ fn path_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
 }
 
 /// Bounds at every sample, the same path, duration ≥ L/V_max, the duration equal to
-/// ∫ max(1, V/V_max, |ω|/ω_max) dt computed independently, and a = dV/dt.
-fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64) {
-    let scaled = rescaled(reference, v_max, omega_max);
+/// ∫ max(1, V/V_max, |ω|/ω_max, the wheels' |V ± bω/2|/(r_w·w_max)) dt computed
+/// independently, and a = dV/dt.
+fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64, drive: Option<DiffDrive>) {
+    let scaled = rescaled(reference, v_max, omega_max, drive);
+    // The ratios of the inputs to their bounds, the wheels' from V and ω; the largest, and
+    // which one it is (the active bound, whose switches are kinks of V).
+    let ratios = |s: &Sample| {
+        let [left, right] =
+            drive.map_or([0.0; 2], |d| d.wheel_speeds(s.v, s.omega).map(|w| w.abs() / d.wheel_speed_max()));
+        [s.v.abs() / v_max, s.omega.abs() / omega_max, left, right]
+    };
+    let ratio = |s: &Sample| ratios(s).into_iter().fold(0.0, f64::max);
+    let active_bound = |s: &Sample| {
+        let r = ratios(s);
+        (0..4).filter(|&i| r[i] > 1.0 - 1e-6).max_by(|&i, &j| r[i].total_cmp(&r[j]))
+    };
     let dense: Vec<_> = (0..=20000).map(|k| scaled.sample(scaled.duration() * k as f64 / 20000.0)).collect();
-    let worst = dense.iter().map(|s| (s.v.abs() / v_max).max(s.omega.abs() / omega_max)).fold(0.0, f64::max);
+    let worst = dense.iter().map(ratio).fold(0.0, f64::max);
     assert!(worst <= 1.0 + 1e-12, "the bound ratio reaches {worst}");
-    let active = dense.iter().filter(|s| (s.v / v_max).max(s.omega.abs() / omega_max) > 1.0 - 1e-9).count();
+    let active = dense.iter().filter(|s| ratio(s) > 1.0 - 1e-9).count();
     assert!(active > 100, "a bound is active along the rescaled reference");
-    for w in dense.windows(3).step_by(97) {
+    for w in dense.windows(3).step_by(97).filter(|w| active_bound(&w[0]) == active_bound(&w[2])) {
         let derivative = (w[2].v - w[0].v) / (w[2].t - w[0].t);
         assert!(
             (derivative - w[1].a).abs() < 1e-3 * (1.0 + w[1].a.abs()),
@@ -184,10 +197,7 @@ fn check_rescaling(reference: &PathTrajectory, v_max: f64, omega_max: f64) {
     // Independent duration: Simpson's rule on the stretch factor of the original timing.
     let n = 20000;
     let h = reference.duration() / n as f64;
-    let stretch = |t: f64| {
-        let s = reference.sample(t);
-        1f64.max(s.v / v_max).max(s.omega.abs() / omega_max)
-    };
+    let stretch = |t: f64| 1f64.max(ratio(&reference.sample(t)));
     let simpson: f64 = (0..n)
         .map(|k| {
             let t = k as f64 * h;
@@ -205,7 +215,13 @@ fn lecture_case_rescaled_within_bounds() {
     let reference = lecture_plan();
     let peak = (0..=1000).map(|k| reference.sample(0.015 * k as f64)).fold(0.0f64, |m, s| m.max(s.v));
     assert!(peak > 0.5, "the lecture's plan exceeds V_max before scaling");
-    check_rescaling(&reference, 0.5, 1.0);
+    check_rescaling(&reference, 0.5, 1.0, None);
+    // A drive whose wheels bind before V and ω: 0.45 m/s straight, less in the turns.
+    let drive = DiffDrive::new(0.05, 0.3, 9.0).unwrap();
+    check_rescaling(&reference, 0.5, 1.0, Some(drive));
+    let wheel_free = DiffDrive::new(0.05, 0.3, f64::INFINITY).unwrap();
+    let (with, without) = (rescaled(&reference, 0.5, 1.0, Some(wheel_free)), rescaled(&reference, 0.5, 1.0, None));
+    assert_eq!(with.duration(), without.duration(), "wheels without a limit change nothing");
 }
 
 #[test]
@@ -217,7 +233,8 @@ fn rest_ends_and_westward_rescaled_within_bounds() {
     ];
     for (start, goal, tf) in cases {
         let reference = PathTrajectory::from_flat(flat::plan(start, goal, tf, FlatOptions::default()).unwrap());
-        check_rescaling(&reference, 0.4, 0.7);
+        check_rescaling(&reference, 0.4, 0.7, None);
+        check_rescaling(&reference, 0.4, 0.7, Some(DiffDrive::new(0.04, 0.4, 8.0).unwrap()));
     }
 }
 
@@ -230,6 +247,7 @@ fn bad_inputs_of_timing() {
         law.clone(),
         v_max,
         omega_max,
+        None,
         grid,
     ) {
         Err(e) => e.to_string(),
@@ -268,7 +286,8 @@ fn cumulative_inverse_meets_its_value() {
     )
     .unwrap();
     let reference = lecture_plan();
-    let stretch = LectureRescaling::new(reference.path().clone(), reference.law().clone(), 0.4, 0.3, 1000).unwrap();
+    let stretch =
+        LectureRescaling::new(reference.path().clone(), reference.law().clone(), 0.4, 0.3, None, 1000).unwrap();
     let speed = |u: f64| rest.rates(u).ds_du;
     let clock = |u: f64| 1.0 / stretch.phase_at(u)[0];
     let smooth = |u: f64| 2.0 + u.sin();

@@ -334,6 +334,7 @@ impl Navigator {
                     Arc::new(nominal),
                     planned.v_max,
                     planned.omega_max,
+                    planned.drive,
                     1000,
                 )?)
             }

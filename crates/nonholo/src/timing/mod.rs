@@ -14,6 +14,7 @@ pub use lateral::LateralAccelerationBound;
 pub use optimal::{time_optimal, time_optimal_under, Hold, OptimalOptions, TimeOptimal};
 
 use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
+use crate::model::DiffDrive;
 use crate::path::{ArcLength, Path};
 use crate::quadrature::{knot_interval, uniform_knots, Cumulative, KnotIndex};
 
@@ -216,7 +217,8 @@ pub const CLOCK_TOLERANCE: f64 = 1e-10;
 
 /// The lecture's bound-enforcing rescaling of a nominal law (Siciliano et al. 2010, §11.5.3):
 /// Ṽ = min(V, V_max, ω_max·V/|ω|) at every point of the path, i.e. the nominal u̇ divided by
-/// r(u) = max(1, V/V_max, |ω|/ω_max). The path is unchanged, and the bounds hold exactly at
+/// r(u) = max(1, V/V_max, |ω|/ω_max) (and, for a differential drive, its wheels' ratios to their
+/// limit). The path is unchanged, and the bounds hold exactly at
 /// every sample, since u̇ is evaluated where it is sampled; only the clock t(u) = ∫ du/u̇ is
 /// tabulated, adaptively from `grid` intervals to a relative [`CLOCK_TOLERANCE`] (its
 /// integrand has kinks where the active bound switches), so that the positions and the
@@ -228,16 +230,20 @@ pub struct LectureRescaling {
     nominal: Arc<dyn TimingLaw>,
     v_max: f64,
     omega_max: f64,
+    drive: Option<DiffDrive>,
     clock: Cumulative,
 }
 
 impl LectureRescaling {
-    /// Rescales `nominal` on `path` to |V| ≤ `v_max` [m/s] and |ω| ≤ `omega_max` [rad/s].
+    /// Rescales `nominal` on `path` to |V| ≤ `v_max` [m/s] and |ω| ≤ `omega_max` [rad/s], and
+    /// with a `drive` each wheel within its limit too: r(u) also takes the largest ratio of a
+    /// wheel's speed (V ± bω/2)/r_w to its limit, beyond the lecture's two.
     pub fn new(
         path: Arc<dyn Path>,
         nominal: Arc<dyn TimingLaw>,
         v_max: f64,
         omega_max: f64,
+        drive: Option<DiffDrive>,
         grid: usize,
     ) -> Result<Self> {
         positive("v_max", v_max, "m/s")?;
@@ -251,8 +257,8 @@ impl LectureRescaling {
                 "the nominal timing law stops at u={u:?}; rescaling needs a moving nominal"
             )));
         }
-        let mut law =
-            LectureRescaling { path, nominal, v_max, omega_max, clock: Cumulative::new(&|_| 0.0, (u0, u1), 1) };
+        let clock = Cumulative::new(&|_| 0.0, (u0, u1), 1);
+        let mut law = LectureRescaling { path, nominal, v_max, omega_max, drive, clock };
         law.clock = Cumulative::adaptive(&|u| 1.0 / law.phase_at(u)[0], (u0, u1), grid, CLOCK_TOLERANCE);
         Ok(law)
     }
@@ -280,8 +286,18 @@ impl TimingLaw for LectureRescaling {
             p.dtheta_du.abs() * rate / self.omega_max,
             sign * (p.d2theta_du2 * rate + p.dtheta_du * rate_du) / self.omega_max,
         );
-        let (r, r_du) =
-            [v_ratio, omega_ratio].into_iter().fold((1.0, 0.0), |best, c| if c.0 > best.0 { c } else { best });
+        // Each wheel's rim speed σ ± (b/2)θ′ times u̇ over its limit r_w·w_max.
+        let wheels = self.drive.map(|drive| {
+            let (half, rim) = (0.5 * drive.track_width(), drive.wheel_radius() * drive.wheel_speed_max());
+            [1.0, -1.0].map(|side| {
+                let (speed, speed_du) = (p.ds_du + side * half * p.dtheta_du, p.d2s_du2 + side * half * p.d2theta_du2);
+                (speed.abs() * rate / rim, speed.signum() * (speed_du * rate + speed * rate_du) / rim)
+            })
+        });
+        let (r, r_du) = [v_ratio, omega_ratio]
+            .into_iter()
+            .chain(wheels.into_iter().flatten())
+            .fold((1.0, 0.0), |best, c| if c.0 > best.0 { c } else { best });
         let scaled = rate / r;
         let scaled_du = (rate_du * r - rate * r_du) / (r * r);
         [scaled, scaled * scaled_du]
