@@ -58,12 +58,11 @@ impl Robot {
         }
     }
 
-    /// A multiple of the command and the largest factor f that keeps f times that within
-    /// |V| ≤ v_max, |ω| ≤ omega_max and the wheel-speed limit, with the command's multiple in
-    /// it: `(command, 1, f)` where none of the bounds' quotients by the command underflows (the
-    /// smallest is a normal number), else the command over its largest component, so that
-    /// neither huge commands nor tiny bounds lose the factor to underflow. `None` for a zero
-    /// command.
+    /// The command as `(c, size, f)`, c·size = command and f the largest factor that keeps f·c
+    /// within |V| ≤ v_max, |ω| ≤ omega_max and the wheel-speed limit: c is the command itself
+    /// (size 1) where no quotient of a bound by it underflows (their smallest is a normal
+    /// number), else the command over its largest component, so that neither huge commands nor
+    /// tiny bounds lose the factor to underflow. `None` for a zero command.
     fn normalized(&self, command: [f64; 2]) -> Option<([f64; 2], f64, f64)> {
         let size = command[0].abs().max(command[1].abs());
         if size == 0.0 {
