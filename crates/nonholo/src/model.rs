@@ -3,6 +3,7 @@
 
 use crate::error::{magnitude, positive_or_inf, Result};
 use crate::geometry::sinc;
+use crate::robot::Robot;
 
 /// Unicycle state `[x, y, θ]` [m, m, rad].
 pub type UnicycleState = [f64; 3];
@@ -161,20 +162,12 @@ impl DiffDrive {
     }
 
     /// (V, ω) scaled down together until both wheels are within the limit: the curvature
-    /// ω/V, hence the path, is kept. Scaled from (V, ω) over its largest component, so that
-    /// neither huge commands nor tiny limits overflow or underflow.
+    /// ω/V, hence the path, is kept. The saturation of a robot bounded by its wheels alone
+    /// ([`Robot::saturate`]).
     pub fn saturate(&self, v: f64, omega: f64) -> [f64; 2] {
-        let size = v.abs().max(omega.abs());
-        if size == 0.0 {
-            return [v, omega];
-        }
-        let unit = [v / size, omega / size];
-        let factor = self.factor(unit);
-        if factor < size {
-            [unit[0] * factor, unit[1] * factor]
-        } else {
-            [v, omega]
-        }
+        let wheels_only =
+            Robot { v_max: f64::INFINITY, omega_max: f64::INFINITY, drive: Some(*self), ..Robot::default() };
+        wheels_only.saturate([v, omega])
     }
 
     /// The largest f with both wheels of f·`command` within the limit (0 where the wheel

@@ -286,12 +286,14 @@ impl TimingLaw for LectureRescaling {
             p.dtheta_du.abs() * rate / self.omega_max,
             sign * (p.d2theta_du2 * rate + p.dtheta_du * rate_du) / self.omega_max,
         );
-        // Each wheel's rim speed σ ± (b/2)θ′ times u̇ over its limit r_w·w_max.
+        // Each wheel's speed per u̇, the drive's (linear) map of (σ, θ′), and its derivative
+        // the map of (σ′, θ″), times u̇ over the limit.
         let wheels = self.drive.map(|drive| {
-            let (half, rim) = (0.5 * drive.track_width(), drive.wheel_radius() * drive.wheel_speed_max());
-            [1.0, -1.0].map(|side| {
-                let (speed, speed_du) = (p.ds_du + side * half * p.dtheta_du, p.d2s_du2 + side * half * p.d2theta_du2);
-                (speed.abs() * rate / rim, speed.signum() * (speed_du * rate + speed * rate_du) / rim)
+            let (speed, speed_du) =
+                (drive.wheel_speeds(p.ds_du, p.dtheta_du), drive.wheel_speeds(p.d2s_du2, p.d2theta_du2));
+            let limit = drive.wheel_speed_max();
+            [0, 1].map(|i| {
+                (speed[i].abs() * rate / limit, speed[i].signum() * (speed_du[i] * rate + speed[i] * rate_du) / limit)
             })
         });
         let (r, r_du) = [v_ratio, omega_ratio]
