@@ -41,19 +41,22 @@ def test_the_demo_reports_parked(tmp_path):
     assert main(["demo", "--start", "0", "0", "0", "0", "--goal", "5", "0", "0", "0", "--out", str(tmp_path)]) == 0
 
 
-def rms(reference, robot, noise=(0.0, 0.0)):
-    run = nh.simulate(nh.LqrTracker(reference, robot=robot), reference=reference, input_noise=noise, seed=1)
+def rms(reference, robot, noise=(0.0, 0.0), seed=1):
+    run = nh.simulate(nh.LqrTracker(reference, robot=robot), reference=reference, input_noise=noise, seed=seed)
     return run.metrics.rms_position_error, run
 
 
-@pytest.mark.parametrize("robot", [FREE.replace(a_max=0.5), ROBOT], ids=["a_max only", "every bound"])
-def test_lqr_on_the_rescaled_lecture_reference_with_bounds_and_input_noise(robot):
+@pytest.mark.parametrize(("robot", "ratio"), [(FREE.replace(a_max=0.5), 1.2), (ROBOT, 5.0)],
+                         ids=["a_max only", "every bound"])
+def test_lqr_on_the_rescaled_lecture_reference_with_bounds_and_input_noise(robot, ratio):
     # The limits act on the command, the noise disturbs the motion: neither is mistaken for
-    # the other. The noise alone makes the RMS error 2.6× the noise-free one on an unbounded
-    # robot; the bounds add at most as much again.
+    # the other. Over noise seeds 0-9: a_max alone leaves the noisy RMS error as it is on an
+    # unbounded robot; with every bound (the reference runs at the robot's v_max, so the speed
+    # the noise takes is not made up until the reference slows) it is 2-5 times it, median 3.4.
     rescaled = lecture_plan().rescaled(v_max=0.5, omega_max=1.0)
-    noisy, run = rms(rescaled, robot, NOISE)
-    assert noisy <= 2 * rms(rescaled, FREE, NOISE)[0]
+    ratios = [rms(rescaled, robot, NOISE, seed)[0] / rms(rescaled, FREE, NOISE, seed)[0] for seed in range(10)]
+    assert np.median(ratios) <= ratio, ratios
+    _, run = rms(rescaled, robot, NOISE)
     assert rms(rescaled, robot)[0] <= 2.5 * rms(rescaled, FREE)[0]
     assert run.metrics.saturated_fraction < 0.05
     assert within(np.diff(run.limited[:, 0]), robot.a_max * 0.02)

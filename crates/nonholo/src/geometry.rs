@@ -8,13 +8,19 @@ use std::f64::consts::PI;
 /// the (software) remainder is not computed.
 pub fn wrap_angle(angle: f64) -> f64 {
     let turn = 2.0 * PI;
-    let r = if angle.abs() < turn { angle } else { angle % turn };
-    if r >= PI {
-        r - turn
-    } else if r < -PI {
-        r + turn
+    wrap_within_turn(if angle.abs() < turn { angle } else { angle % turn })
+}
+
+/// [`wrap_angle`] of an angle within one turn (|angle| < 2π), by selects.
+#[inline(always)]
+pub(crate) fn wrap_within_turn(angle: f64) -> f64 {
+    let turn = 2.0 * PI;
+    if angle >= PI {
+        angle - turn
+    } else if angle < -PI {
+        angle + turn
     } else {
-        r
+        angle
     }
 }
 
@@ -22,21 +28,14 @@ pub fn wrap_angle(angle: f64) -> f64 {
 /// precision to underflow (within an ulp of `hypot`, and four to five times faster than
 /// glibc's), `hypot` beyond and for zero, infinities and NaN.
 pub fn norm(x: f64, y: f64) -> f64 {
-    let squared = x * x + y * y;
-    if (1e-290..1e290).contains(&squared) {
-        squared.sqrt()
-    } else {
-        x.hypot(y)
-    }
+    norm_direct(x, y).unwrap_or_else(|| x.hypot(y))
 }
 
-/// sin(x)/x given sin x, = 1 at x = 0 (unnormalized, unlike numpy's sinc).
-pub fn sinc(x: f64, sin_x: f64) -> f64 {
-    if x.abs() < 1e-4 {
-        1.0 - x * x / 6.0
-    } else {
-        sin_x / x
-    }
+/// [`norm`] where the sum of squares is in range, by a square root (None elsewhere).
+#[inline(always)]
+pub(crate) fn norm_direct(x: f64, y: f64) -> Option<f64> {
+    let squared = x * x + y * y;
+    (1e-290..1e290).contains(&squared).then_some(squared.sqrt())
 }
 
 /// The representative of `angle` (mod 2π) nearest to `reference` \[rad\]: unwrapping.
@@ -70,6 +69,15 @@ impl Pose {
     /// `other`: the one pose error of the project.
     pub fn error_to(&self, other: &Pose) -> [f64; 2] {
         [norm(self.x - other.x, self.y - other.y), wrap_angle(self.theta - other.theta).abs()]
+    }
+
+    /// [`Pose::error_to`] where the distance needs no `hypot` and the heading difference is
+    /// within a turn (None elsewhere): selects and a square root.
+    #[inline(always)]
+    pub(crate) fn error_direct(&self, other: &Pose) -> Option<[f64; 2]> {
+        let heading = self.theta - other.theta;
+        let distance = norm_direct(self.x - other.x, self.y - other.y);
+        distance.filter(|_| heading.abs() < 2.0 * PI).map(|d| [d, wrap_within_turn(heading).abs()])
     }
 }
 

@@ -5,9 +5,11 @@
 //!
 //! SI units and radians; frames per REP 103 (x forward, y left, θ counter-clockwise).
 //!
-//! Sines, cosines and atan2 come from the `libm` crate: inlined, faster than a call into the
-//! system's library (a sincos 21 → 10 ns here), and the same bits on every platform, so that
-//! a seeded run reproduces exactly on another machine.
+//! Sines, cosines and atan2 come from the `libm` crate (inlined, faster than a call into the
+//! system's library, and the same bits on every platform, so that a seeded run reproduces
+//! exactly on another machine); those of the closed loop's plant and of the laws that run in
+//! lanes from [`elementary`], in plain arithmetic that vectorizes (the same bits everywhere
+//! too).
 //!
 //! ```
 //! use nonholo::{flat, FlatState, Trajectory, PathTrajectory};
@@ -19,6 +21,7 @@
 //! ```
 
 pub mod control;
+pub mod elementary;
 pub mod error;
 pub mod flat;
 pub mod geometry;

@@ -1,8 +1,8 @@
 //! Kinematic models: the unicycle (x, y, θ; V, ω), the dynamically extended unicycle
 //! (x, y, θ, V; a, ω), and the differential drive (wheel speeds ↔ V, ω).
 
+use crate::elementary::{sinc, sincos};
 use crate::error::{magnitude, positive_or_inf, Result};
-use crate::geometry::sinc;
 use crate::robot::Robot;
 
 /// Unicycle state `[x, y, θ]` [m, m, rad].
@@ -85,10 +85,22 @@ fn exact_displacement(theta0: f64, v0: f64, a: f64, omega: f64, h: f64) -> [f64;
 /// Exact unicycle step over h \[s\] for constant input `[V, ω]`: the chord of the arc,
 /// V·h·sinc(ωh/2) along the heading at mid-step θ + ωh/2 (no cancellation at small turns).
 pub fn unicycle_step_exact(state: &UnicycleState, input: [f64; 2], h: f64) -> UnicycleState {
-    let [v, omega] = input;
+    unicycle_step_exact_with(state, input, h, |x| sinc(x, || sincos(x).0), sincos)
+}
+
+/// [`unicycle_step_exact`] with `sinc` for sinc(ωh/2) and `sincos` for the sine and cosine of
+/// θ + ωh/2.
+#[inline(always)]
+pub(crate) fn unicycle_step_exact_with(
+    state: &UnicycleState,
+    [v, omega]: [f64; 2],
+    h: f64,
+    sinc: impl Fn(f64) -> f64,
+    sincos: impl Fn(f64) -> (f64, f64),
+) -> UnicycleState {
     let half = 0.5 * omega * h;
-    let chord = v * h * sinc(half, libm::sin(half));
-    let (sin, cos) = libm::sincos(state[2] + half);
+    let chord = v * h * sinc(half);
+    let (sin, cos) = sincos(state[2] + half);
     [state[0] + chord * cos, state[1] + chord * sin, state[2] + omega * h]
 }
 
@@ -150,6 +162,7 @@ impl DiffDrive {
     }
 
     /// (ω_L, ω_R) [rad/s] for body velocity (V [m/s], ω [rad/s]).
+    #[inline(always)]
     pub fn wheel_speeds(&self, v: f64, omega: f64) -> [f64; 2] {
         let half = 0.5 * self.track_width * omega;
         [(v - half) / self.wheel_radius, (v + half) / self.wheel_radius]
@@ -172,6 +185,7 @@ impl DiffDrive {
 
     /// The largest f with both wheels of f·`command` within the limit (0 where the wheel
     /// speeds overflow: a command of largest component 1 keeps them finite).
+    #[inline(always)]
     pub fn factor(&self, command: [f64; 2]) -> f64 {
         let [left, right] = self.wheel_speeds(command[0], command[1]);
         self.wheel_speed_max / left.abs().max(right.abs())

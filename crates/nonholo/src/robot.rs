@@ -77,19 +77,15 @@ impl Robot {
     }
 
     /// The largest f with f·`command` within the bounds on V, ω and the wheel speeds (inf for
-    /// no bound), by one quotient per bound.
+    /// no bound), by one quotient per bound (a zero component bounds nothing).
+    #[inline(always)]
     fn factor(&self, [v, omega]: [f64; 2]) -> f64 {
-        let mut factor = f64::INFINITY;
-        if v != 0.0 {
-            factor = factor.min(self.v_max / v.abs());
+        let bound = |limit: f64, c: f64| if c != 0.0 { limit / c.abs() } else { f64::INFINITY };
+        let factor = bound(self.v_max, v).min(bound(self.omega_max, omega));
+        match self.drive {
+            Some(drive) => factor.min(drive.factor([v, omega])),
+            None => factor,
         }
-        if omega != 0.0 {
-            factor = factor.min(self.omega_max / omega.abs());
-        }
-        if let Some(drive) = self.drive {
-            factor = factor.min(drive.factor([v, omega]));
-        }
-        factor
     }
 
     /// The command (V [m/s], ω [rad/s]) scaled down, both by one factor, until it is within the
@@ -99,10 +95,20 @@ impl Robot {
         if self.within(command) {
             return command;
         }
-        match self.normalized(command) {
+        self.saturate_direct(command).unwrap_or_else(|| match self.normalized(command) {
             Some((unit, size, factor)) if factor < size => [unit[0] * factor, unit[1] * factor],
             _ => command,
-        }
+        })
+    }
+
+    /// [`Robot::saturate`] where the bounds' quotients by the command itself do not underflow
+    /// (None where they do, where the drive's wheel speeds overflow, and for NaN): a few selects
+    /// and one factor, what a loop over robots in lanes vectorizes.
+    #[inline(always)]
+    pub(crate) fn saturate_direct(&self, command: [f64; 2]) -> Option<[f64; 2]> {
+        let factor = self.factor(command);
+        let scaled = if factor < 1.0 { [command[0] * factor, command[1] * factor] } else { command };
+        (factor >= f64::MIN_POSITIVE).then_some(scaled)
     }
 
     /// `command` limited for one period of `dt` \[s\] after `previous`: saturated, each
@@ -111,19 +117,52 @@ impl Robot {
     /// Every bound holds on the result when `previous` is within the bounds (the rates give way
     /// to the bounds when it is not).
     pub fn limit(&self, command: [f64; 2], previous: [f64; 2], dt: f64) -> [f64; 2] {
-        let target = self.saturate(command);
+        match self.limit_with(command, previous, dt, |c| Some(self.saturate(c))) {
+            Some(limited) => limited,
+            None => unreachable!("saturate always gives a command"),
+        }
+    }
+
+    /// [`Robot::limit`] with [`Robot::saturate_direct`] for the saturation: None where that
+    /// needs the normalized quotients.
+    #[inline(always)]
+    pub(crate) fn limit_direct(&self, command: [f64; 2], previous: [f64; 2], dt: f64) -> Option<[f64; 2]> {
+        self.limit_with(command, previous, dt, |c| self.saturate_direct(c))
+    }
+
+    #[inline(always)]
+    fn limit_with(
+        &self,
+        command: [f64; 2],
+        previous: [f64; 2],
+        dt: f64,
+        saturate: impl Fn([f64; 2]) -> Option<[f64; 2]>,
+    ) -> Option<[f64; 2]> {
+        let target = saturate(command)?;
         let step = [self.a_max * dt, self.omega_dot_max * dt];
-        let moved: [f64; 2] = std::array::from_fn(|i| target[i].clamp(previous[i] - step[i], previous[i] + step[i]));
+        // f64::clamp without its check of the bounds' order (they are ordered: step ≥ 0).
+        let toward = |i: usize| {
+            let (low, high) = (previous[i] - step[i], previous[i] + step[i]);
+            if target[i] < low {
+                low
+            } else if target[i] > high {
+                high
+            } else {
+                target[i]
+            }
+        };
+        let moved = [toward(0), toward(1)];
         // Between two commands within the convex set of bounds, the segment's points are too:
         // the largest fraction of the move from `previous` that the wheels allow.
         let delta = [moved[0] - previous[0], moved[1] - previous[1]];
         let s = self.scale_along(previous, delta);
         // At s = 1 the move itself: previous + (moved − previous) may differ from it by rounding.
         let drawn = if s < 1.0 { [previous[0] + s * delta[0], previous[1] + s * delta[1]] } else { moved };
-        self.saturate(drawn)
+        saturate(drawn)
     }
 
     /// The largest s in [0, 1] with the wheels of previous + s·delta within their limit.
+    #[inline(always)]
     fn scale_along(&self, previous: [f64; 2], delta: [f64; 2]) -> f64 {
         let Some(drive) = self.drive else { return 1.0 };
         let (w0, dw) = (

@@ -112,3 +112,62 @@ fn a_tracker_given_its_reference_sample_commands_as_it_does_alone() {
     let park = controller(5, &reference, &reference);
     assert!(park.sampled().is_none(), "the posture regulator tracks no reference");
 }
+
+/// Runs in lanes (Kanayama's law on the batch's reference and one robot, metrics only) are
+/// their runs alone to the bit, over partial groups and every stage's rare branch: input and
+/// measurement noise, a delay, rate limits, a differential drive whose wheels bind, stopping at
+/// the goal, a start that is not finite, a heading beyond a million radians (libm's sincos),
+/// and a start 1e250 m away (the saturation's normalized quotients, the distance's hypot).
+#[test]
+fn runs_in_lanes_are_their_runs_alone() {
+    use nonholo::model::DiffDrive;
+    let reference: Arc<dyn Trajectory> = Arc::new(lecture());
+    let drive = DiffDrive::new(0.05, 0.3, 16.0).unwrap();
+    let mut rng = StdRng::seed_from_u64(23);
+    let s0 = reference.sample(0.0);
+    for robot in [robot(), Robot { drive: Some(drive), ..robot() }] {
+        let n = 3 * nonholo::sim::lanes::WIDTH + 5;
+        let initials: Vec<[f64; 4]> = (0..n)
+            .map(|i| match i {
+                3 => [f64::NAN, 0.0, 0.0, 0.0],
+                9 => [s0.x, s0.y, 3.2e6, 0.2],
+                14 => [1e250, -1e250, s0.theta, 0.0],
+                _ => [s0.x + rng.random_range(-0.3..0.3), s0.y + rng.random_range(-0.3..0.3), s0.theta, 0.3],
+            })
+            .collect();
+        let noise = Noise { input: [0.02, 0.05], measurement: [0.01, 0.01, 0.02, 0.01] };
+        let goal = Pose::new(flat::LECTURE_GOAL.x, flat::LECTURE_GOAL.y, 0.0);
+        for options in [
+            ClosedLoopOptions { duration: 12.0, noise, delay: 2, record: false, ..Default::default() },
+            ClosedLoopOptions { duration: 30.0, stop_at_goal: Some([0.3, 3.0]), record: false, ..Default::default() },
+        ] {
+            let gains = |i: usize| KanayamaGains { kx: 0.5 + 0.1 * i as f64, ..Default::default() };
+            let mut controllers: Vec<KanayamaTracker> =
+                (0..n).map(|i| KanayamaTracker::new(reference.clone(), gains(i), robot).unwrap()).collect();
+            let mut runs: Vec<Run<'_>> = controllers
+                .iter_mut()
+                .zip(&initials)
+                .enumerate()
+                .map(|(i, (c, &initial))| Run { controller: c, initial, seed: 77 * i as u64 })
+                .collect();
+            let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), Some(goal), &options);
+            let mut stopped = 0;
+            for (i, outcome) in batch.iter().enumerate() {
+                let mut one = KanayamaTracker::new(reference.clone(), gains(i), robot).unwrap();
+                let options = ClosedLoopOptions { seed: 77 * i as u64, ..options };
+                let single = closed_loop(&mut one, initials[i], Some(reference.as_ref()), Some(goal), &options);
+                match (outcome, single) {
+                    (Ok(run), Ok(single)) => {
+                        assert_eq!(format!("{:?}", run.metrics), format!("{:?}", single.metrics), "run {i}");
+                        assert_eq!(run.stopped_at_goal, single.stopped_at_goal, "run {i}");
+                        stopped += usize::from(run.stopped_at_goal);
+                    }
+                    (Err(error), Err(single)) => assert_eq!(error.to_string(), single.to_string(), "run {i}"),
+                    (outcome, single) => panic!("run {i}: batch {:?}, single {:?}", outcome.is_ok(), single.is_ok()),
+                }
+            }
+            assert!(batch[3].is_err() && batch[14].is_ok());
+            assert!(options.stop_at_goal.is_none() || stopped > n / 2, "the runs stop at the goal: {stopped}");
+        }
+    }
+}

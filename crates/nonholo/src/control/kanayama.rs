@@ -3,7 +3,8 @@
 //! (e_x, e_y, e_θ) of the reference in the robot frame,
 //! V = V_d cos e_θ + k_x e_x, ω = ω_d + V_d (k_y e_y + k_θ sin e_θ).
 
-use super::{gain, reference_at, Controller, Reference};
+use super::{gain, reference_at, Controller, LaneLaw, Reference};
+use crate::elementary::sincos;
 use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -19,6 +20,20 @@ pub struct KanayamaGains {
     pub ky: f64,
     /// Heading gain [1/m].
     pub ktheta: f64,
+}
+
+impl KanayamaGains {
+    /// The law, unbounded, at the measured state, given (sin θ, cos θ) of its heading, and the
+    /// reference's sample `s`. V_d cos e_θ and V_d sin e_θ are the reference's velocity
+    /// (ẋ_d, ẏ_d) = V_d (cos θ_d, sin θ_d) in the robot frame, which needs no angle: one sincos
+    /// (the robot's heading) per tick, not two.
+    #[inline(always)]
+    pub fn law(&self, s: &Sample, state: &ExtendedState, (sin, cos): (f64, f64)) -> [f64; 2] {
+        let (dx, dy) = (s.x - state[0], s.y - state[1]);
+        let (ex, ey) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+        let (v_cos, v_sin) = (cos * s.xd + sin * s.yd, cos * s.yd - sin * s.xd);
+        [v_cos + self.kx * ex, s.omega + self.ky * s.v * ey + self.ktheta * v_sin]
+    }
 }
 
 impl Default for KanayamaGains {
@@ -44,16 +59,14 @@ impl KanayamaTracker {
         Ok(KanayamaTracker { reference, gains, robot })
     }
 
-    /// The law, unbounded, at the measured state and the reference's sample `s`. V_d cos e_θ
-    /// and V_d sin e_θ are the reference's velocity (ẋ_d, ẏ_d) = V_d (cos θ_d, sin θ_d) in the
-    /// robot frame, which needs no angle: one sincos (the robot's heading) per tick, not two.
+    /// The law, unbounded, at the measured state and the reference's sample `s`.
     pub fn unbounded(&self, s: &Sample, state: &ExtendedState) -> [f64; 2] {
-        let (sin, cos) = libm::sincos(state[2]);
-        let (dx, dy) = (s.x - state[0], s.y - state[1]);
-        let (ex, ey) = (cos * dx + sin * dy, -sin * dx + cos * dy);
-        let (v_cos, v_sin) = (cos * s.xd + sin * s.yd, cos * s.yd - sin * s.xd);
-        let g = &self.gains;
-        [v_cos + g.kx * ex, s.omega + g.ky * s.v * ey + g.ktheta * v_sin]
+        self.gains.law(s, state, sincos(state[2]))
+    }
+
+    /// Its gains.
+    pub fn gains(&self) -> KanayamaGains {
+        self.gains
     }
 }
 
@@ -75,6 +88,10 @@ impl Controller for KanayamaTracker {
     }
 
     fn reset(&mut self) {}
+
+    fn lane_law(&self) -> Option<LaneLaw> {
+        Some(LaneLaw::Kanayama(self.gains))
+    }
 
     fn robot(&self) -> &Robot {
         &self.robot

@@ -66,10 +66,34 @@ pub trait Controller: Send {
         let _ = sample;
         self.command(t, state)
     }
+    /// For a tracker of [`Controller::sampled`]'s reference without internal state whose law
+    /// runs in lanes: that law. A batch runs the robots that share it, its robot and the
+    /// reference vectorized ([`crate::sim::lanes`]).
+    fn lane_law(&self) -> Option<LaneLaw> {
+        None
+    }
     /// What the optimization behind the last command did (MPC: its QP); None for a controller
     /// without one, before its first command, or when its last command did not run it.
     fn solver(&self) -> Option<SolverTick> {
         None
+    }
+}
+
+/// A law that runs in lanes, with its gains: its command at a robot's measured state, given
+/// the sine and cosine of its heading, and the reference's sample, saturated by the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LaneLaw {
+    /// Kanayama et al.'s ([`KanayamaTracker`]).
+    Kanayama(KanayamaGains),
+}
+
+impl LaneLaw {
+    /// The law, unbounded ([`KanayamaGains::law`]).
+    #[inline(always)]
+    pub fn unbounded(&self, s: &Sample, state: &ExtendedState, sincos: (f64, f64)) -> [f64; 2] {
+        match self {
+            LaneLaw::Kanayama(gains) => gains.law(s, state, sincos),
+        }
     }
 }
 

@@ -8,8 +8,9 @@
 //! Lyapunov function L = ½ρ² + ½(α² + k3 δ²) decreases: L̇ = −k1 ρ² cos²α − k2 α² ≤ 0.
 
 use super::{gain, pose_of_state, Controller, Mode};
+use crate::elementary::sinc;
 use crate::error::Result;
-use crate::geometry::{norm, sinc, wrap_angle, Frame, Pose};
+use crate::geometry::{norm, wrap_angle, Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 
@@ -88,7 +89,7 @@ impl PostureRegulator {
         }
         let AicardiGains { k1, k2, k3 } = self.gains;
         let (sin, cos) = libm::sincos(alpha);
-        [k1 * rho * cos, k2 * alpha + k1 * sinc(alpha, sin) * cos * (alpha + k3 * delta)]
+        [k1 * rho * cos, k2 * alpha + k1 * sinc(alpha, || sin) * cos * (alpha + k3 * delta)]
     }
 }
 

@@ -1,13 +1,18 @@
 //! Many closed-loop runs at once, in parallel over the cores: each is the single run's closed
 //! loop ([`closed_loop`](super::closed_loop)'s own period), with its own controller, initial
-//! state and noise seed, so a batch equals its runs one by one. The runs go in chunks of
-//! [`LANES`], a period of each run of a chunk at a time, so that the reference is sampled once
-//! per period for every tracker of it in the chunk.
+//! state and noise seed, so a batch equals its runs one by one.
+//!
+//! Without a record, the runs of a [`LaneLaw`](crate::control::LaneLaw) that track the batch's
+//! reference on one robot run in lanes ([`super::lanes`]), vectorized, on the reference's
+//! samples computed once. The others go in chunks of [`LANES`], a period of each run of a chunk
+//! at a time, so that the reference is sampled once per period for every tracker of it in the
+//! chunk.
 
 use rayon::prelude::*;
 
-use super::{side_by_side, ClosedLoop, ClosedLoopOptions, Lane};
-use crate::control::Controller;
+use super::lanes::{run_group, LaneRun, WIDTH};
+use super::{period_time, shares_sample, side_by_side, validate, ClosedLoop, ClosedLoopOptions, Lane};
+use crate::control::{reference_at, Controller};
 use crate::error::Result;
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
@@ -34,12 +39,52 @@ pub fn closed_loop_many(
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
 ) -> Vec<Result<ClosedLoop>> {
-    runs.par_chunks_mut(LANES).flat_map_iter(|chunk| chunk_of_runs(chunk, reference, goal, options)).collect()
+    let (in_lanes, general) = lane_runs(runs, reference, options);
+    let mut results: Vec<Option<Result<ClosedLoop>>> = (0..runs.len()).map(|_| None).collect();
+    if let (Some(robot), Some(reference), Ok(steps)) =
+        (in_lanes.first().map(|&i| *runs[i].controller.robot()), reference, validate(options))
+    {
+        let samples: Vec<_> = (0..=steps).map(|k| reference_at(reference, period_time(k, options))).collect();
+        let lanes: Vec<LaneRun> = in_lanes
+            .iter()
+            .map(|&i| {
+                let law = runs[i].controller.lane_law().expect("a run in lanes has a lane law");
+                LaneRun { law, initial: runs[i].initial, seed: runs[i].seed }
+            })
+            .collect();
+        let outcomes: Vec<Result<ClosedLoop>> =
+            lanes.par_chunks(WIDTH).flat_map_iter(|group| run_group(group, &robot, &samples, goal, options)).collect();
+        for (&i, outcome) in in_lanes.iter().zip(outcomes) {
+            results[i] = Some(outcome);
+        }
+    }
+    let mut others: Vec<&mut Run<'_>> =
+        runs.iter_mut().enumerate().filter(|(i, _)| general.binary_search(i).is_ok()).map(|(_, run)| run).collect();
+    let outcomes: Vec<Result<ClosedLoop>> =
+        others.par_chunks_mut(LANES).flat_map_iter(|chunk| chunk_of_runs(chunk, reference, goal, options)).collect();
+    for (&i, outcome) in general.iter().zip(outcomes) {
+        results[i] = Some(outcome);
+    }
+    results.into_iter().map(|result| result.expect("every run is in lanes or in a chunk")).collect()
+}
+
+/// The indices of the runs that run in lanes (a [`LaneLaw`](crate::control::LaneLaw) tracking
+/// `reference` on the first such run's robot, without a record) and of the others, in order.
+fn lane_runs(
+    runs: &[Run<'_>],
+    reference: Option<&dyn Trajectory>,
+    options: &ClosedLoopOptions,
+) -> (Vec<usize>, Vec<usize>) {
+    let eligible = |run: &Run<'_>| {
+        !options.record && run.controller.lane_law().is_some() && shares_sample(&*run.controller, reference)
+    };
+    let robot = runs.iter().find(|run| eligible(run)).map(|run| *run.controller.robot());
+    (0..runs.len()).partition(|&i| eligible(&runs[i]) && Some(*runs[i].controller.robot()) == robot)
 }
 
 /// The runs of one chunk, side by side ([`side_by_side`]).
 fn chunk_of_runs(
-    chunk: &mut [Run<'_>],
+    chunk: &mut [&mut Run<'_>],
     reference: Option<&dyn Trajectory>,
     goal: Option<Pose>,
     options: &ClosedLoopOptions,

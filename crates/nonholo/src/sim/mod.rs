@@ -2,10 +2,13 @@
 //! controller through the [`Plant`] (zero-order hold, delay, the robot's limits, seeded noise).
 
 pub mod batch;
+pub mod lanes;
+pub mod noise;
 pub mod plant;
 
 pub use batch::{closed_loop_many, Run};
-pub use plant::{advance, Actuation, Noise, Plant};
+pub use noise::Noise;
+pub use plant::{advance, Actuation, Plant};
 
 use std::sync::Arc;
 
@@ -13,7 +16,7 @@ use crate::control::{pose_of, pose_of_state, reference_at, reference_pose_at, Co
 use crate::error::{positive, Result};
 use crate::geometry::Pose;
 use crate::model::{extended_rate, rk4_step, unicycle_rate, ExtendedState, UnicycleState};
-use crate::robot::AT_REST;
+use crate::robot::{Robot, AT_REST};
 use crate::trajectory::{Sample, Trajectory};
 
 /// RK4 from `initial` with the reference's sample at each stage time; step ≤ `dt`, the last
@@ -176,6 +179,24 @@ fn validate(options: &ClosedLoopOptions) -> Result<usize> {
     Ok(steps)
 }
 
+/// Whether `controller` tracks `reference` itself through its sample at t
+/// ([`Controller::sampled`]).
+fn shares_sample(controller: &dyn Controller, reference: Option<&dyn Trajectory>) -> bool {
+    match (controller.sampled(), reference) {
+        (Some(own), Some(run)) => std::ptr::addr_eq(Arc::as_ptr(own), run as *const dyn Trajectory),
+        _ => false,
+    }
+}
+
+/// Checks a run's options, initial state and robot, in that order; returns the number of
+/// control periods.
+fn check_run(robot: &Robot, initial: &ExtendedState, options: &ClosedLoopOptions) -> Result<usize> {
+    let steps = validate(options)?;
+    crate::error::finite_each("initial", initial)?;
+    robot.validate()?;
+    Ok(steps)
+}
+
 /// Runs `controller` in closed loop on its robot from `initial` `[x, y, θ, V]`, through the
 /// [`Plant`]; errors are measured against `reference` (if any) and the final pose against
 /// `goal` (if any). Without `options.record` the run keeps no record, only its metrics.
@@ -249,14 +270,10 @@ impl<'c> Lane<'c> {
         goal: Option<Pose>,
         options: &ClosedLoopOptions,
     ) -> Result<Self> {
-        let steps = validate(options)?;
-        crate::error::finite_each("initial", &initial)?;
+        let steps = check_run(controller.robot(), &initial, options)?;
         let plant =
             Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
-        let shares_sample = match (controller.sampled(), reference) {
-            (Some(own), Some(run)) => std::ptr::addr_eq(Arc::as_ptr(own), run as *const dyn Trajectory),
-            _ => false,
-        };
+        let shares_sample = shares_sample(controller, reference);
         let capacity = if options.record { steps + 1 } else { 0 };
         controller.reset();
         Ok(Lane {
@@ -309,7 +326,7 @@ impl<'c> Lane<'c> {
             (Some(reference), None) => Some(pose_of_state(&state).error_to(&reference_pose_at(reference, t))),
             (None, _) => None,
         };
-        self.tally.add(&step, errors);
+        self.tally.add(t, &state, applied, saturated, step.solver_failed(), errors);
         if self.options.record {
             self.record.push(step);
         }
@@ -368,20 +385,32 @@ impl Tally {
         }
     }
 
-    fn add(&mut self, step: &Step, errors: Option<[f64; 2]>) {
+    /// The period at t \[s\]: the state at its start, the motion input applied, whether a
+    /// limit changed the command, whether the controller's optimization failed, the errors to
+    /// the reference.
+    #[inline]
+    fn add(
+        &mut self,
+        t: f64,
+        state: &ExtendedState,
+        applied: [f64; 2],
+        saturated: bool,
+        solver_failed: bool,
+        errors: Option<[f64; 2]>,
+    ) {
         self.periods += 1;
         if let Some([e, h]) = errors {
             self.squared = [self.squared[0] + e * e, self.squared[1] + h * h];
             self.largest = [self.largest[0].max(e), self.largest[1].max(h)];
         }
-        self.effort += (step.applied[0].powi(2) + step.applied[1].powi(2)) * self.period;
-        self.saturated += usize::from(step.saturated);
-        self.solver_failures += usize::from(step.solver_failed());
-        self.last = step.state;
+        self.effort += (applied[0].powi(2) + applied[1].powi(2)) * self.period;
+        self.saturated += usize::from(saturated);
+        self.solver_failures += usize::from(solver_failed);
+        self.last = *state;
         if let Some(goal) = self.goal {
-            let [p, h] = pose_of_state(&step.state).error_to(&goal);
+            let [p, h] = pose_of_state(state).error_to(&goal);
             let within = p <= self.tolerance[0] && h <= self.tolerance[1];
-            self.within_since = if within { self.within_since.or(Some(step.t)) } else { None };
+            self.within_since = if within { self.within_since.or(Some(t)) } else { None };
         }
     }
 

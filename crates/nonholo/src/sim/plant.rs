@@ -6,34 +6,14 @@
 //! limits a_max and omega_dot_max from the previous limited command). Input noise is a
 //! disturbance on the motion, added to the limited command; the unicycle then moves by its
 //! exact step under that input held over the period. The state estimate is the true state plus
-//! measurement noise. Noise comes from one seeded generator, measurement first each period.
+//! measurement noise. The noise of period k is [`normal_pair`]'s for the run's seed and k.
 
 use std::collections::VecDeque;
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
-use rand_distr::StandardNormal;
-
-use crate::error::{finite, non_negative_each, positive, Result};
+use super::noise::{normal_pair, Noise, INPUT_PAIR};
+use crate::error::{finite, positive, Result};
 use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::robot::Robot;
-
-/// Standard deviations of the Gaussian noise, 0 for none.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Noise {
-    /// On the motion: (σ_V [m/s], σ_ω [rad/s]) added to the limited command.
-    pub input: [f64; 2],
-    /// On the estimate: (σ_x, σ_y \[m\], σ_θ \[rad\], σ_V [m/s]).
-    pub measurement: [f64; 4],
-}
-
-impl Noise {
-    /// Every standard deviation finite and ≥ 0; the error names `input_noise[i]` or
-    /// `measurement_noise[i]`.
-    pub fn validate(&self) -> Result<()> {
-        non_negative_each("input_noise", &self.input, "m/s, rad/s")?;
-        non_negative_each("measurement_noise", &self.measurement, "m, m, rad, m/s")
-    }
-}
 
 /// What the actuators made of one command.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,7 +33,9 @@ pub struct Plant {
     robot: Robot,
     period: f64,
     noise: Noise,
-    rng: StdRng,
+    seed: u64,
+    /// The period being run, from 0: the index of its noise.
+    k: u64,
     queue: VecDeque<[f64; 2]>,
     previous: [f64; 2],
 }
@@ -69,7 +51,7 @@ impl Plant {
         finite("speed", speed)?;
         let mut queue = VecDeque::with_capacity(delay + 1);
         queue.extend(std::iter::repeat_n([0.0; 2], delay));
-        Ok(Plant { robot, period, noise, rng: StdRng::seed_from_u64(seed), queue, previous: [speed, 0.0] })
+        Ok(Plant { robot, period, noise, seed, k: 0, queue, previous: [speed, 0.0] })
     }
 
     /// The robot.
@@ -77,21 +59,9 @@ impl Plant {
         &self.robot
     }
 
-    fn normal(&mut self, sigma: f64) -> f64 {
-        if sigma > 0.0 {
-            sigma * self.rng.sample::<f64, _>(StandardNormal)
-        } else {
-            0.0
-        }
-    }
-
-    /// The estimate of `state` `[x, y, θ, V]`: the state plus measurement noise.
-    pub fn measure(&mut self, state: &ExtendedState) -> ExtendedState {
-        let mut estimate = *state;
-        for (i, e) in estimate.iter_mut().enumerate() {
-            *e += self.normal(self.noise.measurement[i]);
-        }
-        estimate
+    /// The estimate of `state` `[x, y, θ, V]` this period: the state plus measurement noise.
+    pub fn measure(&self, state: &ExtendedState) -> ExtendedState {
+        measured(state, &self.noise.measurement, self.seed, self.k)
     }
 
     /// The last limited command (the speed and turn rate the actuators hold).
@@ -104,22 +74,63 @@ impl Plant {
         self.robot.limit(command, self.previous, self.period)
     }
 
-    /// Issues `command` for this period: delay, limits, then the input noise.
+    /// Issues `command` for this period (delay, limits, then the input noise) and ends it.
     pub fn actuate(&mut self, command: [f64; 2]) -> Actuation {
         self.queue.push_back(command);
         let issued = self.queue.pop_front().unwrap_or(command);
         let limited = self.limited(issued);
         self.previous = limited;
-        let applied = [limited[0] + self.normal(self.noise.input[0]), limited[1] + self.normal(self.noise.input[1])];
-        // A change within rounding is not saturation: a controller limiting its command over the
-        // time since its previous one (t − t0) may differ from the period by an ulp.
-        let changed = (0..2).any(|i| (limited[i] - issued[i]).abs() > 1e-12 * issued[i].abs().max(1.0));
-        Actuation { issued, limited, applied, saturated: changed }
+        let applied = disturbed(limited, self.noise.input, input_draws(&self.noise.input, self.seed, self.k));
+        self.k += 1;
+        Actuation { issued, limited, applied, saturated: saturated(issued, limited) }
     }
+}
+
+/// `state` plus the measurement noise of standard deviations `sigma` of period `k` of the run
+/// seeded `seed` (its pairs 0 and 1; a pair whose deviations are both 0 is not drawn).
+#[inline(always)]
+pub(crate) fn measured(state: &ExtendedState, sigma: &[f64; 4], seed: u64, k: u64) -> ExtendedState {
+    let mut estimate = *state;
+    for pair in 0..2 {
+        let [a, b] = [sigma[2 * pair], sigma[2 * pair + 1]];
+        if a > 0.0 || b > 0.0 {
+            let [da, db] = normal_pair(seed, k, pair as u64);
+            estimate[2 * pair] += a * da;
+            estimate[2 * pair + 1] += b * db;
+        }
+    }
+    estimate
+}
+
+/// The standard normals of the input noise of period `k` of the run seeded `seed`; zeros,
+/// drawn from nothing, where both deviations `sigma` are 0.
+#[inline(always)]
+pub(crate) fn input_draws(sigma: &[f64; 2], seed: u64, k: u64) -> [f64; 2] {
+    if sigma[0] > 0.0 || sigma[1] > 0.0 {
+        normal_pair(seed, k, INPUT_PAIR)
+    } else {
+        [0.0; 2]
+    }
+}
+
+/// The motion input: the `limited` command plus `sigma` times the standard normals `draws`.
+#[inline(always)]
+pub(crate) fn disturbed(limited: [f64; 2], sigma: [f64; 2], draws: [f64; 2]) -> [f64; 2] {
+    [limited[0] + sigma[0] * draws[0], limited[1] + sigma[1] * draws[1]]
+}
+
+/// Whether a limit changed the `issued` command into `limited`. A change within rounding is
+/// not saturation: a controller limiting its command over the time since its previous one
+/// (t − t0) may differ from the period by an ulp.
+#[inline(always)]
+pub(crate) fn saturated(issued: [f64; 2], limited: [f64; 2]) -> bool {
+    let changed = |i: usize| (limited[i] - issued[i]).abs() > 1e-12 * issued[i].abs().max(1.0);
+    changed(0) | changed(1)
 }
 
 /// The state after driving `applied` (V, ω) for `h` \[s\] from `state`: the exact unicycle step,
 /// with V the speed applied.
+#[inline]
 pub fn advance(state: &ExtendedState, applied: [f64; 2], h: f64) -> ExtendedState {
     let pose = unicycle_step_exact(&[state[0], state[1], state[2]], applied, h);
     [pose[0], pose[1], pose[2], applied[0]]
