@@ -5,10 +5,11 @@ in the same run, at N = 1e3, 1e4, 1e5 robots.
     python benches/batch.py [--write]
 
 Both run the law, its saturation into the robot's |V| ≤ 1 m/s and |ω| ≤ 2 rad/s (one factor),
-Gaussian input noise and the exact unicycle step, for 200 periods of 20 ms from starts spread
+Gaussian input noise and the exact unicycle step, for 1000 periods of 20 ms from starts spread
 around the lecture's flat plan, and both report each robot's RMS position error. The robot has
-no rate bounds, so the plant's rate limits do nothing in either. numpy evaluates the reference
-once per step for all robots; the core evaluates it per robot (each run is a full `simulate`).
+no rate bounds, so the plant's rate limits do nothing in either. Both evaluate the reference
+once per period for all robots; the core runs the robots eight at a time in the lanes of the
+CPU's vector unit (AVX-512 here), each run equal to its `simulate` to the bit.
 """
 
 from __future__ import annotations
@@ -25,14 +26,14 @@ import nonholo as nh
 import numpy as np
 from _report import machine, report
 
-STEPS, PERIOD = 200, 0.02
+STEPS, PERIOD = 1000, 0.02
 ROBOT = nh.Robot(v_max=1.0, omega_max=2.0, a_max=math.inf, omega_dot_max=math.inf)
 NOISE = (0.02, 0.05)
 GAINS = dict(kx=1.0, ky=4.0, ktheta=2.0)
 
 
 def reference() -> nh.Trajectory:
-    return nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
+    return nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 20.0)
 
 
 def starts(n: int) -> np.ndarray:

@@ -157,7 +157,7 @@ fn group(
     let mut previous: [[f64; WIDTH]; 2] = [state[3], [0.0; WIDTH]];
     // The delay's commands in a ring: slot k mod delay holds the one issued `delay` periods ago.
     let mut queue = vec![[[0.0; WIDTH]; 2]; options.delay];
-    let mut tallies: [Tally; WIDTH] = std::array::from_fn(|_| Tally::new(goal, options));
+    let mut tally: Tally<WIDTH> = Tally::new(goal, options);
     let (noise, period) = (options.noise, options.period);
     let measurement_noise = noise.measurement.iter().any(|&s| s > 0.0);
     let input_noise = noise.input.iter().any(|&s| s > 0.0);
@@ -181,10 +181,17 @@ fn group(
         }
         let command =
             per_lane!(2; |i| direct(robot.saturate_direct(lane(&unbounded, i))), robot.saturate(lane(&unbounded, i)));
-        for i in 0..runs.len() {
-            let command = lane(&command, i);
-            if active[i] && !command.iter().all(|c| c.is_finite()) {
-                let message = format!("the controller returned a non-finite command {command:?} at t={t:?} s");
+        let mut finite = [true; WIDTH];
+        for i in 0..WIDTH {
+            finite[i] = command[0][i].is_finite() & command[1][i].is_finite();
+        }
+        if finite.contains(&false) {
+            for i in (0..runs.len()).filter(|&i| !finite[i]) {
+                if !active[i] {
+                    continue;
+                }
+                let message =
+                    format!("the controller returned a non-finite command {:?} at t={t:?} s", lane(&command, i));
                 (results[i], active[i]) = (Some(Err(Error::Infeasible(message))), false);
             }
         }
@@ -212,24 +219,27 @@ fn group(
             |i| direct(pose_of_state(&lane(&state, i)).error_direct(&reference)),
             tracking_errors(&lane(&state, i), sample)
         );
-        for i in 0..runs.len() {
-            if !active[i] {
-                continue;
-            }
-            let (here, limited) = (lane(&state, i), lane(&limited, i));
-            let changed = saturated(lane(&issued, i), limited);
-            tallies[i].add(t, &here, lane(&applied, i), changed, false, Some(lane(&errors, i)));
-            let parked = match (goal, options.stop_at_goal) {
-                (Some(goal), Some([tol_p, tol_h])) => {
-                    let [p, h] = pose_of_state(&here).error_to(&goal);
-                    p <= tol_p && h <= tol_h && limited.iter().all(|c| c.abs() < AT_REST)
+        let mut changed = [false; WIDTH];
+        for i in 0..WIDTH {
+            changed[i] = saturated(lane(&issued, i), lane(&limited, i));
+        }
+        tally.add(t, &state, &applied, &changed, &[false; WIDTH], Some(&errors));
+        let stop_at = goal.zip(options.stop_at_goal);
+        if stop_at.is_some() || k == steps {
+            for i in 0..runs.len() {
+                if !active[i] {
+                    continue;
                 }
-                _ => false,
-            };
-            if parked || k == steps {
-                let metrics = tallies[i].metrics();
-                let run = ClosedLoop { steps: Vec::new(), tracked: Vec::new(), metrics, stopped_at_goal: parked };
-                (results[i], active[i]) = (Some(Ok(run)), false);
+                // As the single run stops: within the tolerance, with the limited command at rest.
+                let parked = stop_at.is_some_and(|(goal, [tol_p, tol_h])| {
+                    let [p, h] = pose_of_state(&lane(&state, i)).error_to(&goal);
+                    p <= tol_p && h <= tol_h && lane(&limited, i).iter().all(|c| c.abs() < AT_REST)
+                });
+                if parked || k == steps {
+                    let metrics = tally.metrics(i);
+                    let run = ClosedLoop { steps: Vec::new(), tracked: Vec::new(), metrics, stopped_at_goal: parked };
+                    (results[i], active[i]) = (Some(Ok(run)), false);
+                }
             }
         }
         // The last period is shortened so that the run ends at `duration`.

@@ -258,7 +258,7 @@ struct Lane<'c> {
     state: ExtendedState,
     record: Vec<Step>,
     tracked: Vec<(Sample, [f64; 2])>,
-    tally: Tally,
+    tally: Tally<1>,
     stopped: bool,
 }
 
@@ -326,7 +326,15 @@ impl<'c> Lane<'c> {
             (Some(reference), None) => Some(pose_of_state(&state).error_to(&reference_pose_at(reference, t))),
             (None, _) => None,
         };
-        self.tally.add(t, &state, applied, saturated, step.solver_failed(), errors);
+        let errors = errors.map(|e| e.map(|c| [c]));
+        self.tally.add(
+            t,
+            &state.map(|c| [c]),
+            &applied.map(|c| [c]),
+            &[saturated],
+            &[step.solver_failed()],
+            errors.as_ref(),
+        );
         if self.options.record {
             self.record.push(step);
         }
@@ -346,90 +354,102 @@ impl<'c> Lane<'c> {
     }
 
     fn finish(self) -> ClosedLoop {
-        let metrics = self.tally.metrics();
+        let metrics = self.tally.metrics(0);
         ClosedLoop { steps: self.record, tracked: self.tracked, metrics, stopped_at_goal: self.stopped }
     }
 }
 
-/// The metrics of a run, summed period by period (in order, so that they do not depend on
-/// whether the run keeps its record).
-struct Tally {
+/// The metrics of N runs side by side (one for a single run), summed period by period (in
+/// order, so that they do not depend on whether the run keeps its record). Each run's values
+/// are a lane of arrays, updated together in loops that vectorize; a run that ended is read
+/// ([`Tally::metrics`]) when it ends, and what is added after does not matter.
+struct Tally<const N: usize> {
     goal: Option<Pose>,
     tolerance: [f64; 2],
     period: f64,
     periods: usize,
-    squared: [f64; 2],
-    largest: [f64; 2],
-    effort: f64,
-    saturated: usize,
-    solver_failures: usize,
-    last: ExtendedState,
+    squared: [[f64; N]; 2],
+    largest: [[f64; N]; 2],
+    effort: [f64; N],
+    saturated: [usize; N],
+    solver_failures: [usize; N],
+    last: [[f64; N]; 4],
     /// The time from which every period so far was within the goal tolerance.
-    within_since: Option<f64>,
+    within_since: [Option<f64>; N],
 }
 
-impl Tally {
+impl<const N: usize> Tally<N> {
     fn new(goal: Option<Pose>, options: &ClosedLoopOptions) -> Self {
         Tally {
             goal,
             tolerance: options.stop_at_goal.unwrap_or([0.05, 0.05]),
             period: options.period,
             periods: 0,
-            squared: [0.0; 2],
-            largest: [0.0; 2],
-            effort: 0.0,
-            saturated: 0,
-            solver_failures: 0,
-            last: [0.0; 4],
-            within_since: None,
+            squared: [[0.0; N]; 2],
+            largest: [[0.0; N]; 2],
+            effort: [0.0; N],
+            saturated: [0; N],
+            solver_failures: [0; N],
+            last: [[0.0; N]; 4],
+            within_since: [None; N],
         }
     }
 
-    /// The period at t \[s\]: the state at its start, the motion input applied, whether a
-    /// limit changed the command, whether the controller's optimization failed, the errors to
-    /// the reference.
-    #[inline]
+    /// The period at t \[s\]: per run, the state at its start (component c of run i at
+    /// `state[c][i]`), the motion input applied, whether a limit changed the command, whether
+    /// the controller's optimization failed, the errors to the reference.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // a run is indexed in step across the arrays
     fn add(
         &mut self,
         t: f64,
-        state: &ExtendedState,
-        applied: [f64; 2],
-        saturated: bool,
-        solver_failed: bool,
-        errors: Option<[f64; 2]>,
+        state: &[[f64; N]; 4],
+        applied: &[[f64; N]; 2],
+        saturated: &[bool; N],
+        solver_failed: &[bool; N],
+        errors: Option<&[[f64; N]; 2]>,
     ) {
         self.periods += 1;
-        if let Some([e, h]) = errors {
-            self.squared = [self.squared[0] + e * e, self.squared[1] + h * h];
-            self.largest = [self.largest[0].max(e), self.largest[1].max(h)];
+        for i in 0..N {
+            if let Some(errors) = errors {
+                for c in 0..2 {
+                    let e = errors[c][i];
+                    self.squared[c][i] += e * e;
+                    self.largest[c][i] = self.largest[c][i].max(e);
+                }
+            }
+            self.effort[i] += (applied[0][i].powi(2) + applied[1][i].powi(2)) * self.period;
+            self.saturated[i] += usize::from(saturated[i]);
+            self.solver_failures[i] += usize::from(solver_failed[i]);
         }
-        self.effort += (applied[0].powi(2) + applied[1].powi(2)) * self.period;
-        self.saturated += usize::from(saturated);
-        self.solver_failures += usize::from(solver_failed);
         self.last = *state;
         if let Some(goal) = self.goal {
-            let [p, h] = pose_of_state(state).error_to(&goal);
-            let within = p <= self.tolerance[0] && h <= self.tolerance[1];
-            self.within_since = if within { self.within_since.or(Some(t)) } else { None };
+            for i in 0..N {
+                let [p, h] = Pose::new(state[0][i], state[1][i], state[2][i]).error_to(&goal);
+                let within = p <= self.tolerance[0] && h <= self.tolerance[1];
+                self.within_since[i] = if within { self.within_since[i].or(Some(t)) } else { None };
+            }
         }
     }
 
-    fn metrics(&self) -> Metrics {
+    /// The metrics of run i.
+    fn metrics(&self, i: usize) -> Metrics {
         let n = self.periods as f64;
         let mut m = Metrics {
-            rms_position_error: (self.squared[0] / n).sqrt(),
-            rms_heading_error: (self.squared[1] / n).sqrt(),
-            max_position_error: self.largest[0],
-            max_heading_error: self.largest[1],
+            rms_position_error: (self.squared[0][i] / n).sqrt(),
+            rms_heading_error: (self.squared[1][i] / n).sqrt(),
+            max_position_error: self.largest[0][i],
+            max_heading_error: self.largest[1][i],
             time_to_goal: f64::NAN,
-            control_effort: self.effort,
-            saturated_fraction: self.saturated as f64 / n,
-            solver_failures: self.solver_failures,
+            control_effort: self.effort[i],
+            saturated_fraction: self.saturated[i] as f64 / n,
+            solver_failures: self.solver_failures[i],
             ..Metrics::default()
         };
         if let Some(goal) = self.goal {
-            [m.final_position_error, m.final_heading_error] = pose_of_state(&self.last).error_to(&goal);
-            m.time_to_goal = self.within_since.unwrap_or(f64::NAN);
+            let last = Pose::new(self.last[0][i], self.last[1][i], self.last[2][i]);
+            [m.final_position_error, m.final_heading_error] = last.error_to(&goal);
+            m.time_to_goal = self.within_since[i].unwrap_or(f64::NAN);
         }
         m
     }
