@@ -8,19 +8,13 @@ use std::f64::consts::PI;
 /// the (software) remainder is not computed.
 pub fn wrap_angle(angle: f64) -> f64 {
     let turn = 2.0 * PI;
-    wrap_within_turn(if angle.abs() < turn { angle } else { angle % turn })
-}
-
-/// [`wrap_angle`] of an angle within one turn (|angle| < 2π), by selects.
-#[inline(always)]
-pub(crate) fn wrap_within_turn(angle: f64) -> f64 {
-    let turn = 2.0 * PI;
-    if angle >= PI {
-        angle - turn
-    } else if angle < -PI {
-        angle + turn
+    let r = if angle.abs() < turn { angle } else { angle % turn };
+    if r >= PI {
+        r - turn
+    } else if r < -PI {
+        r + turn
     } else {
-        angle
+        r
     }
 }
 
@@ -28,14 +22,12 @@ pub(crate) fn wrap_within_turn(angle: f64) -> f64 {
 /// precision to underflow (within an ulp of `hypot`, and four to five times faster than
 /// glibc's), `hypot` beyond and for zero, infinities and NaN.
 pub fn norm(x: f64, y: f64) -> f64 {
-    norm_direct(x, y).unwrap_or_else(|| x.hypot(y))
-}
-
-/// [`norm`] where the sum of squares is in range, by a square root (None elsewhere).
-#[inline(always)]
-pub(crate) fn norm_direct(x: f64, y: f64) -> Option<f64> {
     let squared = x * x + y * y;
-    (1e-290..1e290).contains(&squared).then_some(squared.sqrt())
+    if (1e-290..1e290).contains(&squared) {
+        squared.sqrt()
+    } else {
+        x.hypot(y)
+    }
 }
 
 /// The representative of `angle` (mod 2π) nearest to `reference` \[rad\]: unwrapping.
@@ -72,12 +64,22 @@ impl Pose {
     }
 
     /// [`Pose::error_to`] where the distance needs no `hypot` and the heading difference is
-    /// within a turn (None elsewhere): selects and a square root.
+    /// within a turn, and whether those hold (the errors are not meaningful where they do not):
+    /// selects and a square root, a value and a flag rather than an Option so that a loop over
+    /// lanes vectorizes.
     #[inline(always)]
-    pub(crate) fn error_direct(&self, other: &Pose) -> Option<[f64; 2]> {
+    pub(crate) fn error_direct(&self, other: &Pose) -> ([f64; 2], bool) {
         let heading = self.theta - other.theta;
-        let distance = norm_direct(self.x - other.x, self.y - other.y);
-        distance.filter(|_| heading.abs() < 2.0 * PI).map(|d| [d, wrap_within_turn(heading).abs()])
+        let (dx, dy) = (self.x - other.x, self.y - other.y);
+        let squared = dx * dx + dy * dy;
+        // Non-short-circuit: a branch would keep the loop from vectorizing.
+        #[allow(clippy::manual_range_contains)]
+        let holds = (squared >= 1e-290) & (squared < 1e290) & (heading.abs() < 2.0 * PI);
+        // |wrap_angle(heading)| within a turn, by arithmetic on the comparisons (the same bits:
+        // adding a zero changes at most the sign of a zero, which the absolute value drops).
+        let turn = 2.0 * PI;
+        let wrapped = heading - turn * f64::from(u8::from(heading >= PI)) + turn * f64::from(u8::from(heading < -PI));
+        ([squared.sqrt(), wrapped.abs()], holds)
     }
 }
 
@@ -121,6 +123,43 @@ impl Frame {
 mod tests {
     use super::*;
     use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// The pose error's direct form is `error_to` to the bit wherever it says it holds (seeded
+    /// poses, heading differences across ±π and beyond a turn, distances from 1e-160 to 1e160),
+    /// and says so exactly where the sum of squares is in range and the heading within a turn.
+    #[test]
+    fn the_direct_pose_error_is_error_to_where_it_holds() {
+        let mut rng = StdRng::seed_from_u64(29);
+        for i in 0..200_000 {
+            let scale = 10f64.powf(rng.random_range(-160.0..160.0));
+            let a = Pose::new(
+                rng.random_range(-1.0..1.0) * scale,
+                rng.random_range(-1.0..1.0) * scale,
+                rng.random_range(-8.0..8.0),
+            );
+            let heading = if i % 4 == 0 {
+                a.theta + PI * if rng.random_bool(0.5) { 1.0 } else { -1.0 }
+            } else {
+                rng.random_range(-8.0..8.0)
+            };
+            let b = Pose::new(0.0, 0.0, heading);
+            let (direct, holds) = a.error_direct(&b);
+            let squared = a.x * a.x + a.y * a.y;
+            assert_eq!(
+                holds,
+                (1e-290..1e290).contains(&squared) && (a.theta - b.theta).abs() < 2.0 * PI,
+                "{a:?} {b:?}"
+            );
+            if holds {
+                let general = a.error_to(&b);
+                assert_eq!(
+                    [direct[0].to_bits(), direct[1].to_bits()],
+                    [general[0].to_bits(), general[1].to_bits()],
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+    }
 
     /// `norm` is `hypot` within an ulp at every scale (seeded components from 1e-300 to 1e300,
     /// each side of the sum-of-squares range), and `hypot` itself at 0, ±inf and NaN.

@@ -216,7 +216,7 @@ fn group(
         }
         let reference = pose_of(sample);
         let errors = per_lane!(2;
-            |i| direct(pose_of_state(&lane(&state, i)).error_direct(&reference)),
+            |i| pose_of_state(&lane(&state, i)).error_direct(&reference),
             tracking_errors(&lane(&state, i), sample)
         );
         let mut changed = [false; WIDTH];

@@ -374,8 +374,9 @@ struct Tally<const N: usize> {
     saturated: [usize; N],
     solver_failures: [usize; N],
     last: [[f64; N]; 4],
-    /// The time from which every period so far was within the goal tolerance.
-    within_since: [Option<f64>; N],
+    /// The time from which every period so far was within the goal tolerance (NaN: the last
+    /// one was not).
+    within_since: [f64; N],
 }
 
 impl<const N: usize> Tally<N> {
@@ -391,7 +392,7 @@ impl<const N: usize> Tally<N> {
             saturated: [0; N],
             solver_failures: [0; N],
             last: [[0.0; N]; 4],
-            within_since: [None; N],
+            within_since: [f64::NAN; N],
         }
     }
 
@@ -423,12 +424,28 @@ impl<const N: usize> Tally<N> {
             self.solver_failures[i] += usize::from(solver_failed[i]);
         }
         self.last = *state;
-        if let Some(goal) = self.goal {
-            for i in 0..N {
-                let [p, h] = Pose::new(state[0][i], state[1][i], state[2][i]).error_to(&goal);
-                let within = p <= self.tolerance[0] && h <= self.tolerance[1];
-                self.within_since[i] = if within { self.within_since[i].or(Some(t)) } else { None };
-            }
+        let Some(goal) = self.goal else { return };
+        // The error to the goal by its direct form, in a loop that vectorizes; by the general
+        // one where that does not hold.
+        let (mut distance, mut heading, mut direct) = ([0.0; N], [0.0; N], [true; N]);
+        for i in 0..N {
+            let [d, h];
+            ([d, h], direct[i]) = Pose::new(state[0][i], state[1][i], state[2][i]).error_direct(&goal);
+            (distance[i], heading[i]) = (d, h);
+        }
+        for i in (0..N).filter(|&i| !direct[i]) {
+            [distance[i], heading[i]] = Pose::new(state[0][i], state[1][i], state[2][i]).error_to(&goal);
+        }
+        for i in 0..N {
+            let within = (distance[i] <= self.tolerance[0]) & (heading[i] <= self.tolerance[1]);
+            let since = self.within_since[i];
+            self.within_since[i] = if !within {
+                f64::NAN
+            } else if since.is_nan() {
+                t
+            } else {
+                since
+            };
         }
     }
 
@@ -449,7 +466,7 @@ impl<const N: usize> Tally<N> {
         if let Some(goal) = self.goal {
             let last = Pose::new(self.last[0][i], self.last[1][i], self.last[2][i]);
             [m.final_position_error, m.final_heading_error] = last.error_to(&goal);
-            m.time_to_goal = self.within_since[i].unwrap_or(f64::NAN);
+            m.time_to_goal = self.within_since[i];
         }
         m
     }
