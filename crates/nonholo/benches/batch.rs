@@ -25,10 +25,12 @@ fn main() {
     )
     .expect("the bench's plan");
     let reference: Arc<dyn Trajectory> = Arc::new(PathTrajectory::from_flat(plan));
-    let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, ..Robot::default() };
+    let robot =
+        Robot { v_max: 1.0, omega_max: 2.0, a_max: f64::INFINITY, omega_dot_max: f64::INFINITY, ..Robot::default() };
     let gains = KanayamaGains { kx: 1.0, ky: 4.0, ktheta: 2.0 };
-    let mut controllers: Vec<KanayamaTracker> =
-        (0..robots).map(|_| KanayamaTracker::new(reference.clone(), gains, robot).expect("the bench's tracker")).collect();
+    let mut controllers: Vec<KanayamaTracker> = (0..robots)
+        .map(|_| KanayamaTracker::new(reference.clone(), gains, robot).expect("the bench's tracker"))
+        .collect();
     let (s0, end) = (reference.sample(0.0), reference.sample(reference.duration()));
     // Starts spread evenly over ±0.1 m and ±0.1 rad (a fixed pattern: no generator needed).
     let spread = |i: usize, prime: usize| 0.1 * (((i * prime) % 200) as f64 / 100.0 - 1.0);
