@@ -22,12 +22,22 @@ pub fn wrap_angle(angle: f64) -> f64 {
 /// precision to underflow (within an ulp of `hypot`, and four to five times faster than
 /// glibc's), `hypot` beyond and for zero, infinities and NaN.
 pub fn norm(x: f64, y: f64) -> f64 {
-    let squared = x * x + y * y;
-    if (1e-290..1e290).contains(&squared) {
-        squared.sqrt()
-    } else {
-        x.hypot(y)
+    match norm_direct(x, y) {
+        (norm, true) => norm,
+        _ => x.hypot(y),
     }
+}
+
+/// √(x² + y²) by the square root of the sum of squares, and whether that is [`norm`] (the
+/// sum neither overflows nor underflows); a value and a flag, so that a loop over lanes
+/// vectorizes.
+#[inline(always)]
+pub(crate) fn norm_direct(x: f64, y: f64) -> (f64, bool) {
+    let squared = x * x + y * y;
+    // Non-short-circuit: a branch would keep a loop over lanes from vectorizing.
+    #[allow(clippy::manual_range_contains)]
+    let holds = (squared >= 1e-290) & (squared < 1e290);
+    (squared.sqrt(), holds)
 }
 
 /// The representative of `angle` (mod 2π) nearest to `reference` \[rad\]: unwrapping.
@@ -70,16 +80,12 @@ impl Pose {
     #[inline(always)]
     pub(crate) fn error_direct(&self, other: &Pose) -> ([f64; 2], bool) {
         let heading = self.theta - other.theta;
-        let (dx, dy) = (self.x - other.x, self.y - other.y);
-        let squared = dx * dx + dy * dy;
-        // Non-short-circuit: a branch would keep the loop from vectorizing.
-        #[allow(clippy::manual_range_contains)]
-        let holds = (squared >= 1e-290) & (squared < 1e290) & (heading.abs() < 2.0 * PI);
+        let (distance, in_range) = norm_direct(self.x - other.x, self.y - other.y);
         // |wrap_angle(heading)| within a turn, by arithmetic on the comparisons (the same bits:
         // adding a zero changes at most the sign of a zero, which the absolute value drops).
         let turn = 2.0 * PI;
         let wrapped = heading - turn * f64::from(u8::from(heading >= PI)) + turn * f64::from(u8::from(heading < -PI));
-        ([squared.sqrt(), wrapped.abs()], holds)
+        ([distance, wrapped.abs()], in_range & (heading.abs() < turn))
     }
 }
 

@@ -63,11 +63,6 @@ impl KanayamaTracker {
     pub fn unbounded(&self, s: &Sample, state: &ExtendedState) -> [f64; 2] {
         self.gains.law(s, state, sincos(state[2]))
     }
-
-    /// Its gains.
-    pub fn gains(&self) -> KanayamaGains {
-        self.gains
-    }
 }
 
 impl Controller for KanayamaTracker {

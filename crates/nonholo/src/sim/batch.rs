@@ -16,6 +16,7 @@ use crate::control::{reference_at, Controller};
 use crate::error::Result;
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
+use crate::robot::Robot;
 use crate::trajectory::Trajectory;
 
 /// Runs per chunk: one task of rayon's pool, its runs a period at a time.
@@ -39,11 +40,9 @@ pub fn closed_loop_many(
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
 ) -> Vec<Result<ClosedLoop>> {
-    let (in_lanes, general) = lane_runs(runs, reference, options);
+    let (robot, in_lanes, general) = lane_runs(runs, reference, options);
     let mut results: Vec<Option<Result<ClosedLoop>>> = (0..runs.len()).map(|_| None).collect();
-    if let (Some(robot), Some(reference), Ok(steps)) =
-        (in_lanes.first().map(|&i| *runs[i].controller.robot()), reference, validate(options))
-    {
+    if let (Some(robot), Some(reference), Ok(steps)) = (robot, reference, validate(options)) {
         let samples: Vec<_> = (0..=steps).map(|k| reference_at(reference, period_time(k, options))).collect();
         let lanes: Vec<LaneRun> = in_lanes
             .iter()
@@ -68,18 +67,21 @@ pub fn closed_loop_many(
     results.into_iter().map(|result| result.expect("every run is in lanes or in a chunk")).collect()
 }
 
-/// The indices of the runs that run in lanes (a [`LaneLaw`](crate::control::LaneLaw) tracking
-/// `reference` on the first such run's robot, without a record) and of the others, in order.
+/// The robot of the runs in lanes (a [`LaneLaw`](crate::control::LaneLaw) tracking
+/// `reference`, without a record, on the first such run's robot), their indices and those of
+/// the others, in order.
 fn lane_runs(
     runs: &[Run<'_>],
     reference: Option<&dyn Trajectory>,
     options: &ClosedLoopOptions,
-) -> (Vec<usize>, Vec<usize>) {
+) -> (Option<Robot>, Vec<usize>, Vec<usize>) {
     let eligible = |run: &Run<'_>| {
         !options.record && run.controller.lane_law().is_some() && shares_sample(&*run.controller, reference)
     };
     let robot = runs.iter().find(|run| eligible(run)).map(|run| *run.controller.robot());
-    (0..runs.len()).partition(|&i| eligible(&runs[i]) && Some(*runs[i].controller.robot()) == robot)
+    let (in_lanes, others) =
+        (0..runs.len()).partition(|&i| eligible(&runs[i]) && Some(*runs[i].controller.robot()) == robot);
+    (robot, in_lanes, others)
 }
 
 /// The runs of one chunk, side by side ([`side_by_side`]).

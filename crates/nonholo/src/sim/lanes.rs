@@ -64,33 +64,29 @@ pub(crate) fn run_group(
     group(runs, robot, samples, goal, options)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
-unsafe fn group_avx512(
-    runs: &[LaneRun],
-    robot: &Robot,
-    samples: &[Sample],
-    goal: Option<Pose>,
-    options: &ClosedLoopOptions,
-) -> Vec<Result<ClosedLoop>> {
-    group(runs, robot, samples, goal, options)
+/// [`group`] compiled for a CPU's features: `unsafe` to call where the CPU lacks them.
+macro_rules! group_for {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $name(
+            runs: &[LaneRun],
+            robot: &Robot,
+            samples: &[Sample],
+            goal: Option<Pose>,
+            options: &ClosedLoopOptions,
+        ) -> Vec<Result<ClosedLoop>> {
+            group(runs, robot, samples, goal, options)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn group_avx2(
-    runs: &[LaneRun],
-    robot: &Robot,
-    samples: &[Sample],
-    goal: Option<Pose>,
-    options: &ClosedLoopOptions,
-) -> Vec<Result<ClosedLoop>> {
-    group(runs, robot, samples, goal, options)
-}
+group_for!(group_avx512, "avx512f,avx512dq,avx512vl,avx2");
+group_for!(group_avx2, "avx2");
 
 /// Per lane i, the N numbers of `direct(i)` (`([f64; N], bool)`: a value, and whether it
-/// holds) by a loop that vectorizes, and of `general(i)` where it does not hold; as N arrays over the lanes (a loop
-/// vectorizes over arrays of numbers, not over arrays of pairs).
+/// holds) by a loop that vectorizes, and of `general(i)` where it does not hold; as N arrays
+/// over the lanes (a loop vectorizes over arrays of numbers, not over arrays of pairs).
 macro_rules! per_lane {
     ($n:literal; |$i:ident| $direct:expr, $general:expr) => {{
         let mut done = [false; WIDTH];
@@ -159,14 +155,12 @@ fn group(
     let mut queue = vec![[[0.0; WIDTH]; 2]; options.delay];
     let mut tally: Tally<WIDTH> = Tally::new(goal, options);
     let (noise, period) = (options.noise, options.period);
-    let measurement_noise = noise.measurement.iter().any(|&s| s > 0.0);
-    let input_noise = noise.input.iter().any(|&s| s > 0.0);
     for (k, sample) in samples.iter().enumerate().take(steps + 1) {
         if !active.contains(&true) {
             break;
         }
         let t = period_time(k, options);
-        let estimate = if measurement_noise {
+        let estimate = if noise.on_measurement() {
             per_lane!(4; |i| (measured(&lane(&state, i), &noise.measurement, seeds[i], k as u64), true), [0.0; 4])
         } else {
             state
@@ -205,7 +199,7 @@ fn group(
         );
         previous = limited;
         let mut draws = [[0.0; WIDTH]; 2];
-        if input_noise {
+        if noise.on_input() {
             for i in 0..WIDTH {
                 [draws[0][i], draws[1][i]] = normal_pair(seeds[i], k as u64, INPUT_PAIR);
             }

@@ -28,6 +28,18 @@ impl Noise {
         non_negative_each("input_noise", &self.input, "m/s, rad/s")?;
         non_negative_each("measurement_noise", &self.measurement, "m, m, rad, m/s")
     }
+
+    /// Whether there is input noise (else its pair is not drawn).
+    #[inline(always)]
+    pub fn on_input(&self) -> bool {
+        self.input.iter().any(|&s| s > 0.0)
+    }
+
+    /// Whether there is measurement noise.
+    #[inline(always)]
+    pub fn on_measurement(&self) -> bool {
+        self.measurement.iter().any(|&s| s > 0.0)
+    }
 }
 
 /// SplitMix64's increment, 2^64 over the golden ratio (odd).

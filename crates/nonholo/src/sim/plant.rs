@@ -80,7 +80,8 @@ impl Plant {
         let issued = self.queue.pop_front().unwrap_or(command);
         let limited = self.limited(issued);
         self.previous = limited;
-        let applied = disturbed(limited, self.noise.input, input_draws(&self.noise.input, self.seed, self.k));
+        let draws = if self.noise.on_input() { normal_pair(self.seed, self.k, INPUT_PAIR) } else { [0.0; 2] };
+        let applied = disturbed(limited, self.noise.input, draws);
         self.k += 1;
         Actuation { issued, limited, applied, saturated: saturated(issued, limited) }
     }
@@ -100,17 +101,6 @@ pub(crate) fn measured(state: &ExtendedState, sigma: &[f64; 4], seed: u64, k: u6
         }
     }
     estimate
-}
-
-/// The standard normals of the input noise of period `k` of the run seeded `seed`; zeros,
-/// drawn from nothing, where both deviations `sigma` are 0.
-#[inline(always)]
-pub(crate) fn input_draws(sigma: &[f64; 2], seed: u64, k: u64) -> [f64; 2] {
-    if sigma[0] > 0.0 || sigma[1] > 0.0 {
-        normal_pair(seed, k, INPUT_PAIR)
-    } else {
-        [0.0; 2]
-    }
 }
 
 /// The motion input: the `limited` command plus `sigma` times the standard normals `draws`.
