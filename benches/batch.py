@@ -8,7 +8,7 @@ Both run the law, its saturation into the robot's |V| ≤ 1 m/s and |ω| ≤ 2 r
 Gaussian input noise and the exact unicycle step, for 1000 periods of 20 ms from starts spread
 around the lecture's flat plan, and both report each robot's RMS position error. The robot has
 no rate bounds, so the plant's rate limits do nothing in either. Both evaluate the reference
-once per period for all robots; the core runs the robots eight at a time in the lanes of the
+once per period for all robots; the core runs the robots sixteen at a time in the lanes of the
 CPU's vector unit (AVX-512 here), each run equal to its `simulate` to the bit.
 """
 

@@ -227,7 +227,7 @@ def simulate_many(
     one, to the last bit. With ``trajectories=False`` only the runs' metrics come back, as
     :class:`BatchMetrics` (an array per metric: the runs' arrays, and an object per run, are
     the costly part of a large batch), and the :class:`KanayamaTracker` runs of ``reference``
-    on one robot go eight at a time through the CPU's vector unit (AVX-512 or AVX2 where it
+    on one robot go sixteen at a time through the CPU's vector unit (AVX-512 or AVX2 where it
     has them), still to the last bit.
     """
     n = len(controllers)

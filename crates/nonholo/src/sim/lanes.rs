@@ -25,8 +25,10 @@ use crate::model::{unicycle_step_exact_with, ExtendedState};
 use crate::robot::{Robot, AT_REST};
 use crate::trajectory::Sample;
 
-/// Runs per group: eight doubles fill an AVX-512 register, or two AVX2 ones.
-pub const WIDTH: usize = 8;
+/// Runs per group: each value of the group fills two AVX-512 registers (four AVX2 ones), so that
+/// the arithmetic of two registers' chains overlaps; with one register a value, each stage waits
+/// on its operations' latency (28 ns a robot-step on one core against 16 with two).
+pub const WIDTH: usize = 16;
 
 /// A run in a lane.
 #[derive(Debug, Clone, Copy)]
