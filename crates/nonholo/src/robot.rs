@@ -130,6 +130,16 @@ impl Robot {
         self.limit_with(command, previous, dt, |c| self.saturate_direct(c))
     }
 
+    /// [`Robot::limit`] where `command` and the result are within the bounds (the rates alone,
+    /// no quotient), and whether they are: where they are, every saturation of the limit leaves
+    /// its command as it is.
+    #[inline(always)]
+    pub(crate) fn limit_within(&self, command: [f64; 2], previous: [f64; 2], dt: f64) -> ([f64; 2], bool) {
+        // With `Some` for the saturation, the limit always gives a command.
+        let limited = self.limit_with(command, previous, dt, Some).unwrap_or(command);
+        (limited, self.within(command) & self.within(limited))
+    }
+
     #[inline(always)]
     fn limit_with(
         &self,
@@ -182,7 +192,8 @@ impl Robot {
 
     /// Whether `command` is within the bounds on V, ω and the wheel speeds exactly (false for
     /// NaN): four comparisons, where [`Robot::normalized`] divides.
-    fn within(&self, [v, omega]: [f64; 2]) -> bool {
+    #[inline(always)]
+    pub(crate) fn within(&self, [v, omega]: [f64; 2]) -> bool {
         let wheels = self.drive.is_none_or(|drive| {
             let [left, right] = drive.wheel_speeds(v, omega);
             left.abs() <= drive.wheel_speed_max() && right.abs() <= drive.wheel_speed_max()

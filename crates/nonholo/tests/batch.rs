@@ -132,6 +132,9 @@ fn runs_in_lanes_are_their_runs_alone() {
                 3 => [f64::NAN, 0.0, 0.0, 0.0],
                 9 => [s0.x, s0.y, 3.2e6, 0.2],
                 14 => [1e250, -1e250, s0.theta, 0.0],
+                // Faster than the robot's bound: the rates give way to it (a group of commands
+                // within the bounds whose limits are not).
+                20 => [s0.x, s0.y, s0.theta, 1.5],
                 _ => [s0.x + rng.random_range(-0.3..0.3), s0.y + rng.random_range(-0.3..0.3), s0.theta, 0.3],
             })
             .collect();

@@ -7,7 +7,9 @@
 //! ([`sincos_reduced`], `Robot::saturate_direct`, `Robot::limit_direct`,
 //! `Pose::error_direct`); a lane that needs the rare branch (a heading beyond a million
 //! radians, a quotient that underflows) is computed again by the general form, so that every
-//! lane is its run alone ([`closed_loop`](super::closed_loop)) to the bit.
+//! lane is its run alone ([`closed_loop`](super::closed_loop)) to the bit. Where every active
+//! lane's command is within the robot's bounds (`Robot::within`, `Robot::limit_within`), the
+//! saturation's quotients are skipped for the group, since it would leave each command as is.
 
 // A lane is indexed in step across several arrays of components.
 #![allow(clippy::needless_range_loop)]
@@ -112,6 +114,27 @@ macro_rules! per_lane {
     }};
 }
 
+/// Per lane i, the N numbers of `fast(i)` (`([f64; N], bool)`: a value, and whether it holds)
+/// where it holds in every lane of `active`, else `otherwise` for the whole group.
+macro_rules! in_every_lane {
+    ($n:literal, $active:expr; |$i:ident| $fast:expr, $otherwise:expr) => {{
+        let mut every = true;
+        let mut values = [[0.0; WIDTH]; $n];
+        for $i in 0..WIDTH {
+            let (value, ok): ([f64; $n], bool) = $fast;
+            every &= ok | !$active[$i];
+            for c in 0..$n {
+                values[c][$i] = value[c];
+            }
+        }
+        if every {
+            values
+        } else {
+            $otherwise
+        }
+    }};
+}
+
 /// A direct form's value and whether it holds (zeros where it does not).
 #[inline(always)]
 fn direct<const N: usize>(value: Option<[f64; N]>) -> ([f64; N], bool) {
@@ -175,8 +198,10 @@ fn group(
         for i in 0..WIDTH {
             [unbounded[0][i], unbounded[1][i]] = laws[i].unbounded(sample, &lane(&estimate, i), (sin[i], cos[i]));
         }
-        let command =
-            per_lane!(2; |i| direct(robot.saturate_direct(lane(&unbounded, i))), robot.saturate(lane(&unbounded, i)));
+        // Saturation divides; within the bounds, it leaves the command as it is.
+        let command = in_every_lane!(2, active; |i| (lane(&unbounded, i), robot.within(lane(&unbounded, i))),
+            per_lane!(2; |i| direct(robot.saturate_direct(lane(&unbounded, i))), robot.saturate(lane(&unbounded, i)))
+        );
         let mut finite = [true; WIDTH];
         for i in 0..WIDTH {
             finite[i] = command[0][i].is_finite() & command[1][i].is_finite();
@@ -195,9 +220,11 @@ fn group(
             Some(slot) => std::mem::replace(slot, command),
             None => command,
         };
-        let limited = per_lane!(2;
-            |i| direct(robot.limit_direct(lane(&issued, i), lane(&previous, i), period)),
-            robot.limit(lane(&issued, i), lane(&previous, i), period)
+        let limited = in_every_lane!(2, active; |i| robot.limit_within(lane(&issued, i), lane(&previous, i), period),
+            per_lane!(2;
+                |i| direct(robot.limit_direct(lane(&issued, i), lane(&previous, i), period)),
+                robot.limit(lane(&issued, i), lane(&previous, i), period)
+            )
         );
         previous = limited;
         let mut draws = [[0.0; WIDTH]; 2];
