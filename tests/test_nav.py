@@ -191,18 +191,18 @@ def test_the_mpc_arriving_fast_by_a_wall_does_not_touch_it():
     """Random task 18: the MPC at 1.16 m/s in the maze, under noise, to a goal 5 cm inside the
     margin's edge facing the wall. The collision monitor's replans in motion start slower than
     the robot, which runs ahead of its reference and overshoots the goal toward the wall: its
-    disc touches the wall by 1.9 cm (in 3 of noise seeds 0-7; 2 of 8 under the generator before
-    this one)."""
+    disc touches the wall (by 0.4 cm at the test's seed; in 3 of noise seeds 0-7, by up to 3 cm,
+    and in 2 of 8 under the generator before this one)."""
     scenario = next(scenario for case, scenario in random_tasks() if case == GRAZES)
     assert scenario.controller == "mpc" and scenario.map_name == "maze"
     assert clearance(navigate(scenario)) > 0.0
 
 
 def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again_at_rest():
-    """Pure pursuit at 0.36 m/s in the maze under noise, seed 59 (the first of seeds 0-89 where
-    it happens): braking before a wall, the replan from the robot's heading finds no spline
-    clear of it (the run failed there before). The robot now stops (mode 'stop', zero
-    commands), plans again at rest and parks. Pure pursuit runs this close to the walls: in 7
+    """Pure pursuit at 0.36 m/s in the maze under noise, seed 0 (one of the four of seeds 0-89
+    where it happens): braking before a wall, the replan from the robot's heading finds no
+    spline clear of it (the run failed there before). The robot now stops (mode 'stop', zero
+    commands), plans again at rest and parks. Pure pursuit runs this close to the walls: in 9
     of seeds 0-89 it drives into the footprint's margin and the run fails (docs/robustness.md);
     the clearance is not asserted."""
     base = default_scenario()
@@ -211,7 +211,7 @@ def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again
                                    goal=(9.171677731928522, 6.292262544910105, 0.08870378968601944),
                                    controller="pure_pursuit", gains={}, obstacles=(), max_time=300.0,
                                    robot=base.robot.replace(v_max=0.36021203385784456), input_noise=(0.02, 0.05),
-                                   measurement_noise=(0.01,) * 4, seed=59)
+                                   measurement_noise=(0.01,) * 4, seed=0)
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m

@@ -52,7 +52,7 @@ def test_lqr_on_the_rescaled_lecture_reference_with_bounds_and_input_noise(robot
     # The limits act on the command, the noise disturbs the motion: neither is mistaken for
     # the other. Over noise seeds 0-9: a_max alone leaves the noisy RMS error as it is on an
     # unbounded robot; with every bound (the reference runs at the robot's v_max, so the speed
-    # the noise takes is not made up until the reference slows) it is 2-5 times it, median 3.4.
+    # the noise takes is not made up until the reference slows) it is 1.7-5.1 times it, median 2.6.
     rescaled = lecture_plan().rescaled(v_max=0.5, omega_max=1.0)
     ratios = [rms(rescaled, robot, NOISE, seed)[0] / rms(rescaled, FREE, NOISE, seed)[0] for seed in range(10)]
     assert np.median(ratios) <= ratio, ratios

@@ -16,30 +16,40 @@ const PI_2_PARTS: [f64; 3] = [1.570796325802803, 9.920935791635221e-10, 5.170182
 /// bits of the sum.
 const ROUNDER: f64 = 6755399441055744.0;
 
-/// Taylor coefficients of sin r / r − 1 in r² (−1/3!, 1/5!, …, 1/17!): on |r| ≤ π/4 the first
-/// term left out, r^19/19!, is below 1e-19.
-const SIN: [f64; 8] = [
-    -1.0 / 6.0,
-    1.0 / 120.0,
-    -1.0 / 5040.0,
-    1.0 / 362880.0,
-    -1.0 / 39916800.0,
-    1.0 / 6227020800.0,
-    -1.0 / 1307674368000.0,
-    1.0 / 355687428096000.0,
+// The polynomials' coefficients: near-minimax fits, rounded to doubles, that `tools/minimax.py`
+// derives and prints (the Python suite checks these against it).
+
+/// (sin r / r − 1)/r² in r², |r| ≤ π/4: fit error 2.0e-17.
+const SIN: [f64; 6] = [
+    -0.16666666666666666,
+    0.008333333333330948,
+    -0.00019841269836758574,
+    2.755731610255244e-06,
+    -2.5051131845003624e-08,
+    1.5918129294866608e-10,
 ];
 
-/// Taylor coefficients of (cos r − 1)/r² in r² (−1/2!, 1/4!, …, −1/18!).
-const COS: [f64; 9] = [
+/// (cos r − 1)/r² in r², |r| ≤ π/4: fit error 2.0e-19.
+const COS: [f64; 7] = [
     -0.5,
-    1.0 / 24.0,
-    -1.0 / 720.0,
-    1.0 / 40320.0,
-    -1.0 / 3628800.0,
-    1.0 / 479001600.0,
-    -1.0 / 87178291200.0,
-    1.0 / 20922789888000.0,
-    -1.0 / 6402373705728000.0,
+    0.04166666666666664,
+    -0.0013888888888880775,
+    2.480158729369346e-05,
+    -2.7557315566341895e-07,
+    2.0875886738047052e-09,
+    -1.1367998654022494e-11,
+];
+
+/// atanh f / f in f², |f| ≤ (√2 − 1)/(√2 + 1): fit error 1.2e-18.
+const ATANH: [f64; 8] = [
+    1.0,
+    0.33333333333333826,
+    0.1999999999965117,
+    0.1428571438032084,
+    0.11111098528363024,
+    0.09091815840114664,
+    0.07656264074182095,
+    0.07404855180327638,
 ];
 
 /// The polynomial `c[0] + c[1]·z + c[2]·z² + …` by Horner's rule.
@@ -49,14 +59,19 @@ fn horner(c: &[f64], z: f64) -> f64 {
 }
 
 /// (sin x, cos x) for |x| ≤ [`REDUCED`] (and NaN for NaN): x reduced by the nearest multiple
-/// k·π/2, the quadrant k mod 4 chosen by selects.
+/// k·π/2 (then [`sincos_in_quadrant`]).
 #[inline(always)]
 pub fn sincos_reduced(x: f64) -> (f64, f64) {
     let shifted = x * FRAC_2_PI + ROUNDER;
     let k = shifted - ROUNDER;
-    let quadrant = shifted.to_bits();
     let [p1, p2, p3] = PI_2_PARTS;
-    let r = ((x - k * p1) - k * p2) - k * p3;
+    sincos_in_quadrant(((x - k * p1) - k * p2) - k * p3, shifted.to_bits())
+}
+
+/// (sin, cos) of r + q·π/2 for |r| ≤ π/4, where the two low bits of `quadrant` are q mod 4:
+/// the polynomials at r, the quadrant chosen by selects.
+#[inline(always)]
+pub(crate) fn sincos_in_quadrant(r: f64, quadrant: u64) -> (f64, f64) {
     let r2 = r * r;
     let (sin, cos) = (r + r * r2 * horner(&SIN, r2), 1.0 + r2 * horner(&COS, r2));
     let (sin, cos) = if quadrant & 1 == 0 { (sin, cos) } else { (cos, -sin) };
@@ -77,8 +92,8 @@ pub fn sincos(x: f64) -> (f64, f64) {
     }
 }
 
-/// sin(x)/x (1 at 0, unnormalized, unlike numpy's): within π/4 its Taylor series
-/// (`sinc_series`), exact to an ulp at 0 and without a division; beyond, `sin_x()` / x, where
+/// sin(x)/x (1 at 0, unnormalized, unlike numpy's): within π/4 a polynomial (`sinc_series`),
+/// exact to an ulp at 0 and without a division; beyond, `sin_x()` / x, where
 /// `sin_x` gives sin x (it is not called within π/4).
 #[inline(always)]
 pub fn sinc(x: f64, sin_x: impl FnOnce() -> f64) -> f64 {
@@ -89,7 +104,7 @@ pub fn sinc(x: f64, sin_x: impl FnOnce() -> f64) -> f64 {
     }
 }
 
-/// The Taylor series of sin(x)/x, for |x| ≤ π/4: [`sincos_reduced`]'s sine polynomial over x.
+/// sin(x)/x for |x| ≤ π/4: [`sincos_reduced`]'s sine polynomial over x.
 #[inline(always)]
 pub(crate) fn sinc_series(x: f64) -> f64 {
     let x2 = x * x;
@@ -104,32 +119,17 @@ pub(crate) fn unit_interval(bits: u64) -> f64 {
 }
 
 /// ln x for a positive normal x: with its exponent e and mantissa m in (√2/2, √2],
-/// ln x = e ln 2 + 2 atanh((m − 1)/(m + 1)), the series to the 23rd power (the first term
-/// left out is below 1e-20).
+/// ln x = e ln 2 + 2 atanh((m − 1)/(m + 1)), atanh by a polynomial.
 #[inline(always)]
 pub(crate) fn ln(x: f64) -> f64 {
     const MANTISSA: u64 = (1 << 52) - 1;
-    const ODD: [f64; 12] = [
-        1.0,
-        1.0 / 3.0,
-        1.0 / 5.0,
-        1.0 / 7.0,
-        1.0 / 9.0,
-        1.0 / 11.0,
-        1.0 / 13.0,
-        1.0 / 15.0,
-        1.0 / 17.0,
-        1.0 / 19.0,
-        1.0 / 21.0,
-        1.0 / 23.0,
-    ];
     let bits = x.to_bits();
     let m = f64::from_bits((bits & MANTISSA) | 1f64.to_bits());
     // The biased exponent as a double: its bits as the mantissa of 2^52, minus 2^52.
     let biased = f64::from_bits((bits >> 52) | 0x4330_0000_0000_0000) - 4503599627370496.0;
     let (m, e) = if m > SQRT_2 { (0.5 * m, biased - 1022.0) } else { (m, biased - 1023.0) };
     let f = (m - 1.0) / (m + 1.0);
-    e * LN_2 + 2.0 * f * horner(&ODD, f * f)
+    e * LN_2 + 2.0 * f * horner(&ATANH, f * f)
 }
 
 #[cfg(test)]

@@ -7,9 +7,9 @@
 //! pseudorandom number generators"), its state the seed, taken at random indices; a pair of
 //! them makes two standard normals by the Box–Muller transform (Box and Muller 1958).
 
-use std::f64::consts::TAU;
+use std::f64::consts::FRAC_PI_2;
 
-use crate::elementary::{ln, sincos_reduced, unit_interval};
+use crate::elementary::{ln, sincos_in_quadrant, unit_interval};
 use crate::error::{non_negative_each, Result};
 
 /// Standard deviations of the Gaussian noise, 0 for none.
@@ -62,15 +62,16 @@ pub fn splitmix64(seed: u64, n: u64) -> u64 {
 }
 
 /// The `pair`-th pair of independent standard normals of period `k` of the run seeded `seed`:
-/// SplitMix64's outputs 2j and 2j + 1 (j = [`PAIRS_PER_PERIOD`]·k + pair) as uniforms u₁ in
-/// (0, 1] and u₂ in [0, 1) (52 bits each), then √(−2 ln u₁)·(cos 2πu₂, sin 2πu₂).
+/// SplitMix64's outputs 2j and 2j + 1 (j = [`PAIRS_PER_PERIOD`]·k + pair) as a uniform u₁ in
+/// (0, 1] (52 bits) and an angle φ uniform on the circle, then √(−2 ln u₁)·(cos φ, sin φ). The
+/// angle is φ = (q + g − ½)·π/2: its quadrant q the draw's two high bits, g in [0, 1) the next
+/// 52, so that it needs no reduction.
 #[inline(always)]
 pub fn normal_pair(seed: u64, k: u64, pair: u64) -> [f64; 2] {
     let j = k.wrapping_mul(PAIRS_PER_PERIOD).wrapping_add(pair);
     let (a, b) = (splitmix64(seed, 2 * j), splitmix64(seed, 2 * j + 1));
-    let (u1, u2) = (1.0 - unit_interval(a), unit_interval(b));
-    let radius = (-2.0 * ln(u1)).sqrt();
-    let (sin, cos) = sincos_reduced(TAU * u2);
+    let radius = (-2.0 * ln(1.0 - unit_interval(a))).sqrt();
+    let (sin, cos) = sincos_in_quadrant((unit_interval(b << 2) - 0.5) * FRAC_PI_2, b >> 62);
     [radius * cos, radius * sin]
 }
 
@@ -99,9 +100,10 @@ mod tests {
         for (seed, k, pair) in [(0u64, 0u64, 0u64), (7, 3, 2), (99, 123_456, 1), (u64::MAX, 5, 0)] {
             let j = 3 * k + pair;
             let unit = |bits: u64| (bits >> 12) as f64 / (1u64 << 52) as f64;
-            let (u1, u2) = (1.0 - unit(splitmix64(seed, 2 * j)), unit(splitmix64(seed, 2 * j + 1)));
-            let radius = (-2.0 * libm::log(u1)).sqrt();
-            let angle = 2.0 * std::f64::consts::PI * u2;
+            let (a, b) = (splitmix64(seed, 2 * j), splitmix64(seed, 2 * j + 1));
+            let radius = (-2.0 * libm::log(1.0 - unit(a))).sqrt();
+            // The quadrant from the two high bits, the place within it from the next 52.
+            let angle = ((b >> 62) as f64 + unit(b << 2) - 0.5) * std::f64::consts::FRAC_PI_2;
             let expected = [radius * libm::cos(angle), radius * libm::sin(angle)];
             let got = normal_pair(seed, k, pair);
             for i in 0..2 {
