@@ -123,7 +123,7 @@ def main() -> None:
             per[threads], rms_ours = float(out[0]), float(out[1])
         scale = 1e9 / (n * STEPS)
         t_np, t1, t2 = statistics.median(numpy_times) * scale, per[1] * scale, per[2] * scale
-        lines.append(f"| {n:,} | {t_np:.0f} | {t1:.0f} | {t2:.0f} | {t_np / t2:.2f} | {t1 / t2:.2f} | "
+        lines.append(f"| {n:,} | {t_np:.0f} | {t1:.1f} | {t2:.1f} | {t_np / t2:.2f} | {t1 / t2:.2f} | "
                      f"{100 * np.mean(rms_numpy):.2f} / {100 * rms_ours:.2f} |")
         print(lines[-1], flush=True)
     report("batch", lines, write=args.write)

@@ -52,10 +52,11 @@ const ATANH: [f64; 8] = [
     0.07404855180327638,
 ];
 
-/// The polynomial `c[0] + c[1]·z + c[2]·z² + …` by Horner's rule.
+/// The polynomial `c[0] + c[1]·z + … + c[N−1]·z^(N−1)` by Horner's rule, from the last
+/// coefficient (not from 0·z + c[N−1], which the compiler may not simplify: 0·inf is NaN).
 #[inline(always)]
-fn horner(c: &[f64], z: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &ci| acc * z + ci)
+fn horner<const N: usize>(c: &[f64; N], z: f64) -> f64 {
+    c[..N - 1].iter().rev().fold(c[N - 1], |acc, &ci| acc * z + ci)
 }
 
 /// (sin x, cos x) for |x| ≤ [`REDUCED`] (and NaN for NaN): x reduced by the nearest multiple
