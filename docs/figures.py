@@ -7,6 +7,7 @@ Each figure is what a user gets from the command beside it, at the size it is wr
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import tempfile
@@ -20,10 +21,11 @@ FIGURES = {
     "demo.png": (["demo"], "demo.png"),
     "tracking.png": (["demo"], "tracking.png"),
     "compare.png": (["compare"], "compare.png"),
-    "sweep.png": (["sweep", str(ROOT / "examples" / "08_trackers.sweep.toml"), "--quiet"], "sweep.png"),
-    "tune.png": (["tune", str(ROOT / "examples" / "10_tune_flatness.tune.toml"), "--quiet"], "tune.png"),
+    "sweep.png": (["sweep", "examples/08_trackers.sweep.toml", "--quiet"], "sweep.png"),
+    "tune.png": (["tune", "examples/10_tune_flatness.tune.toml", "--quiet"], "tune.png"),
 }
-"""Each figure: the command that writes it, and the file it writes in its --out folder."""
+"""Each figure: the command that writes it (run from the repository's root, whose relative paths
+the figures' titles show), and the file it writes in its --out folder."""
 
 
 def make(out: Path) -> dict[str, Path]:
@@ -57,6 +59,7 @@ def viewer_screenshot(out: Path, path: Path, index: int = 900) -> Path | None:
 
 
 if __name__ == "__main__":
+    os.chdir(ROOT)
     target = ROOT / "docs" / "figures"
     with tempfile.TemporaryDirectory() as scratch:
         for name, made in make(Path(scratch)).items():
