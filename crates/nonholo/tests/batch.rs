@@ -113,11 +113,12 @@ fn a_tracker_given_its_reference_sample_commands_as_it_does_alone() {
     assert!(park.sampled().is_none(), "the posture regulator tracks no reference");
 }
 
-/// Runs in lanes (Kanayama's law on the batch's reference and one robot, metrics only) are
-/// their runs alone to the bit, over partial groups and every stage's rare branch: input and
-/// measurement noise, a delay, rate limits, a differential drive whose wheels bind, stopping at
-/// the goal, a start that is not finite, a heading beyond a million radians (libm's sincos),
-/// and a start 1e250 m away (the saturation's normalized quotients, the distance's hypot).
+/// Runs in lanes (Kanayama's law and the flatness tracker's, mixed, on the batch's reference and
+/// one robot, metrics only) are their runs alone to the bit, over partial groups and every
+/// stage's rare branch: input and measurement noise, a delay, rate limits, a differential drive
+/// whose wheels bind, stopping at the goal, a start that is not finite, a heading beyond a
+/// million radians (libm's sincos), a start faster than the robot's bound, and a start 1e250 m
+/// away (the saturation's normalized quotients, the distance's hypot).
 #[test]
 fn runs_in_lanes_are_their_runs_alone() {
     use nonholo::model::DiffDrive;
@@ -144,21 +145,30 @@ fn runs_in_lanes_are_their_runs_alone() {
             ClosedLoopOptions { duration: 12.0, noise, delay: 2, record: false, ..Default::default() },
             ClosedLoopOptions { duration: 30.0, stop_at_goal: Some([0.3, 3.0]), record: false, ..Default::default() },
         ] {
-            let gains = |i: usize| KanayamaGains { kx: 0.5 + 0.1 * i as f64, ..Default::default() };
-            let mut controllers: Vec<KanayamaTracker> =
-                (0..n).map(|i| KanayamaTracker::new(reference.clone(), gains(i), robot).unwrap()).collect();
+            // Every third run the flatness tracker's, the others Kanayama's, each with gains of its own.
+            let controller = |i: usize| -> Box<dyn Controller> {
+                let f = 0.1 * i as f64;
+                if i % 3 == 0 {
+                    let gains = FlatnessGains { kpx: 1.0 + f, kdx: 2.0, kpy: 1.0, kdy: 2.0 - 0.02 * i as f64 };
+                    Box::new(FlatnessTracker::new(reference.clone(), gains, robot).unwrap())
+                } else {
+                    let gains = KanayamaGains { kx: 0.5 + f, ..Default::default() };
+                    Box::new(KanayamaTracker::new(reference.clone(), gains, robot).unwrap())
+                }
+            };
+            let mut controllers: Vec<Box<dyn Controller>> = (0..n).map(controller).collect();
             let mut runs: Vec<Run<'_>> = controllers
                 .iter_mut()
                 .zip(&initials)
                 .enumerate()
-                .map(|(i, (c, &initial))| Run { controller: c, initial, seed: 77 * i as u64 })
+                .map(|(i, (c, &initial))| Run { controller: c.as_mut(), initial, seed: 77 * i as u64 })
                 .collect();
             let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), Some(goal), &options);
             let mut stopped = 0;
             for (i, outcome) in batch.iter().enumerate() {
-                let mut one = KanayamaTracker::new(reference.clone(), gains(i), robot).unwrap();
+                let mut one = controller(i);
                 let options = ClosedLoopOptions { seed: 77 * i as u64, ..options };
-                let single = closed_loop(&mut one, initials[i], Some(reference.as_ref()), Some(goal), &options);
+                let single = closed_loop(one.as_mut(), initials[i], Some(reference.as_ref()), Some(goal), &options);
                 match (outcome, single) {
                     (Ok(run), Ok(single)) => {
                         assert_eq!(format!("{:?}", run.metrics), format!("{:?}", single.metrics), "run {i}");

@@ -2,7 +2,8 @@
 //! lecture): w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, [a, ω] = J⁻¹w with
 //! J = [[cos θ, −V sin θ], [sin θ, V cos θ]], and V integrated.
 
-use super::{gain, reference_at, Controller, Reference};
+use super::{gain, reference_at, Controller, LaneLaw, Reference};
+use crate::elementary::sincos;
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -42,6 +43,42 @@ impl FlatnessGains {
         }
         let (kp, kd) = (omega_n * omega_n, 2.0 * zeta * omega_n);
         Ok(FlatnessGains { kpx: kp, kdx: kd, kpy: kp, kdy: kd })
+    }
+
+    /// The tracker's command before the robot's saturation at the measured `state` (`sincos`
+    /// of its heading): the speed ξ integrated by a over `dt` \[s\] and clipped to ±v_max, and ω
+    /// (see [`FlatnessTracker`]).
+    #[inline(always)]
+    pub(crate) fn law(
+        &self,
+        robot: &Robot,
+        s: &Sample,
+        state: &ExtendedState,
+        sincos: (f64, f64),
+        xi: f64,
+        dt: f64,
+    ) -> [f64; 2] {
+        let (_, [a, omega]) = self.linearization(robot, s, state, sincos);
+        [(xi + a * dt).clamp(-robot.v_max, robot.v_max), omega]
+    }
+
+    /// The virtual input w and the bounded inputs (a, ω) of `robot` at `state`.
+    #[inline(always)]
+    fn linearization(
+        &self,
+        robot: &Robot,
+        s: &Sample,
+        state: &ExtendedState,
+        (sin, cos): (f64, f64),
+    ) -> ([f64; 2], [f64; 2]) {
+        let [x, y, _, v] = *state;
+        let w1 = s.xdd + self.kpx * (s.x - x) + self.kdx * (s.xd - v * cos);
+        let w2 = s.ydd + self.kpy * (s.y - y) + self.kdy * (s.yd - v * sin);
+        let (a_max, omega_max) = (robot.a_max, robot.omega_max);
+        let a = (cos * w1 + sin * w2).clamp(-a_max, a_max);
+        let lateral = -sin * w1 + cos * w2;
+        let omega = if v > 0.0 { (lateral / v).clamp(-omega_max, omega_max) } else { 0.0 };
+        ([w1, w2], [a, omega])
     }
 
     fn validate(&self) -> Result<()> {
@@ -97,16 +134,7 @@ impl FlatnessTracker {
     /// The virtual input w and the bounded inputs (a, ω) at the measured state, `s` the
     /// reference's sample.
     pub fn linearization(&self, s: &Sample, state: &ExtendedState) -> ([f64; 2], [f64; 2]) {
-        let [x, y, theta, v] = *state;
-        let (sin, cos) = libm::sincos(theta);
-        let g = &self.gains;
-        let w1 = s.xdd + g.kpx * (s.x - x) + g.kdx * (s.xd - v * cos);
-        let w2 = s.ydd + g.kpy * (s.y - y) + g.kdy * (s.yd - v * sin);
-        let (a_max, omega_max) = (self.robot.a_max, self.robot.omega_max);
-        let a = (cos * w1 + sin * w2).clamp(-a_max, a_max);
-        let lateral = -sin * w1 + cos * w2;
-        let omega = if v > 0.0 { (lateral / v).clamp(-omega_max, omega_max) } else { 0.0 };
-        ([w1, w2], [a, omega])
+        self.gains.linearization(&self.robot, s, state, sincos(state[2]))
     }
 }
 
@@ -116,16 +144,19 @@ impl Controller for FlatnessTracker {
     }
 
     fn command_at(&mut self, t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
-        let (_, [a, omega]) = self.linearization(sample, state);
         let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
-        let v_max = self.robot.v_max;
-        let command = self.robot.saturate([(xi + a * (t - previous_t).max(0.0)).clamp(-v_max, v_max), omega]);
+        let dt = (t - previous_t).max(0.0);
+        let command = self.robot.saturate(self.gains.law(&self.robot, sample, state, sincos(state[2]), xi, dt));
         self.speed = Some((t, command[0]));
         command
     }
 
     fn reset(&mut self) {
         self.speed = None;
+    }
+
+    fn lane_law(&self) -> Option<LaneLaw> {
+        Some(LaneLaw::Flatness(self.gains))
     }
 
     fn sampled(&self) -> Option<&Reference> {

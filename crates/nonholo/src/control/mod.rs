@@ -66,9 +66,10 @@ pub trait Controller: Send {
         let _ = sample;
         self.command(t, state)
     }
-    /// For a tracker of [`Controller::sampled`]'s reference without internal state whose law
-    /// runs in lanes: that law. A batch runs the robots that share it, its robot and the
-    /// reference vectorized ([`crate::sim::lanes`]).
+    /// For a tracker of [`Controller::sampled`]'s reference whose law runs in lanes: that law.
+    /// A batch runs the robots that share it, its robot and the reference vectorized
+    /// ([`crate::sim::lanes`]), the law's state (the flatness tracker's speed) held in the
+    /// lanes from its reset; the controller itself is left as it was.
     fn lane_law(&self) -> Option<LaneLaw> {
         None
     }
@@ -79,21 +80,50 @@ pub trait Controller: Send {
     }
 }
 
-/// A law that runs in lanes, with its gains: its command at a robot's measured state, given
-/// the sine and cosine of its heading, and the reference's sample, saturated by the robot.
+/// A law that runs in lanes, with its gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LaneLaw {
     /// Kanayama et al.'s ([`KanayamaTracker`]).
     Kanayama(KanayamaGains),
+    /// The flatness tracker's ([`FlatnessTracker`]).
+    Flatness(FlatnessGains),
 }
 
-impl LaneLaw {
-    /// The law, unbounded ([`KanayamaGains::law`]).
+/// The gains of a [`LaneLaw`], as the lanes run it: its command before the robot's saturation
+/// at a measured state, given the sine and cosine of its heading and the reference's sample.
+pub(crate) trait LaneGains: Copy {
+    /// The command; `xi` and `dt` \[s\] are the flatness tracker's speed (its last command's,
+    /// at first the measured one) and the time since its last command.
+    fn unbounded(
+        &self,
+        robot: &Robot,
+        s: &Sample,
+        state: &ExtendedState,
+        sincos: (f64, f64),
+        xi: f64,
+        dt: f64,
+    ) -> [f64; 2];
+}
+
+impl LaneGains for KanayamaGains {
     #[inline(always)]
-    pub fn unbounded(&self, s: &Sample, state: &ExtendedState, sincos: (f64, f64)) -> [f64; 2] {
-        match self {
-            LaneLaw::Kanayama(gains) => gains.law(s, state, sincos),
-        }
+    fn unbounded(&self, _: &Robot, s: &Sample, state: &ExtendedState, sincos: (f64, f64), _: f64, _: f64) -> [f64; 2] {
+        self.law(s, state, sincos)
+    }
+}
+
+impl LaneGains for FlatnessGains {
+    #[inline(always)]
+    fn unbounded(
+        &self,
+        robot: &Robot,
+        s: &Sample,
+        state: &ExtendedState,
+        sincos: (f64, f64),
+        xi: f64,
+        dt: f64,
+    ) -> [f64; 2] {
+        self.law(robot, s, state, sincos, xi, dt)
     }
 }
 

@@ -12,12 +12,12 @@ use rayon::prelude::*;
 
 use super::lanes::{run_group, LaneRun, WIDTH};
 use super::{period_time, shares_sample, side_by_side, validate, ClosedLoop, ClosedLoopOptions, Lane};
-use crate::control::{reference_at, Controller};
+use crate::control::{reference_at, Controller, LaneGains, LaneLaw};
 use crate::error::Result;
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{Sample, Trajectory};
 
 /// Runs per chunk: one task of rayon's pool, its runs a period at a time.
 pub const LANES: usize = 64;
@@ -44,16 +44,16 @@ pub fn closed_loop_many(
     let mut results: Vec<Option<Result<ClosedLoop>>> = (0..runs.len()).map(|_| None).collect();
     if let (Some(robot), Some(reference), Ok(steps)) = (robot, reference, validate(options)) {
         let samples: Vec<_> = (0..=steps).map(|k| reference_at(reference, period_time(k, options))).collect();
-        let lanes: Vec<LaneRun> = in_lanes
-            .iter()
-            .map(|&i| {
-                let law = runs[i].controller.lane_law().expect("a run in lanes has a lane law");
-                LaneRun { law, initial: runs[i].initial, seed: runs[i].seed }
-            })
-            .collect();
-        let outcomes: Vec<Result<ClosedLoop>> =
-            lanes.par_chunks(WIDTH).flat_map_iter(|group| run_group(group, &robot, &samples, goal, options)).collect();
-        for (&i, outcome) in in_lanes.iter().zip(outcomes) {
+        let (mut kanayama, mut flatness) = (Vec::new(), Vec::new());
+        for &i in &in_lanes {
+            let (initial, seed) = (runs[i].initial, runs[i].seed);
+            match runs[i].controller.lane_law().expect("a run in lanes has a lane law") {
+                LaneLaw::Kanayama(law) => kanayama.push((i, LaneRun { law, initial, seed })),
+                LaneLaw::Flatness(law) => flatness.push((i, LaneRun { law, initial, seed })),
+            }
+        }
+        let kanayama = in_groups(&kanayama, &robot, &samples, goal, options);
+        for (i, outcome) in kanayama.into_iter().chain(in_groups(&flatness, &robot, &samples, goal, options)) {
             results[i] = Some(outcome);
         }
     }
@@ -65,6 +65,23 @@ pub fn closed_loop_many(
         results[i] = Some(outcome);
     }
     results.into_iter().map(|result| result.expect("every run is in lanes or in a chunk")).collect()
+}
+
+/// The runs (each with its index) in groups of [`WIDTH`] on the cores, with their indices.
+fn in_groups<G: LaneGains + Send + Sync>(
+    lanes: &[(usize, LaneRun<G>)],
+    robot: &Robot,
+    samples: &[Sample],
+    goal: Option<Pose>,
+    options: &ClosedLoopOptions,
+) -> Vec<(usize, Result<ClosedLoop>)> {
+    lanes
+        .par_chunks(WIDTH)
+        .flat_map_iter(|group| {
+            let runs: Vec<LaneRun<G>> = group.iter().map(|&(_, run)| run).collect();
+            group.iter().map(|&(i, _)| i).zip(run_group(&runs, robot, samples, goal, options))
+        })
+        .collect()
 }
 
 /// The robot of the runs in lanes (a [`LaneLaw`](crate::control::LaneLaw) tracking

@@ -1,5 +1,5 @@
-//! Runs in lanes: [`WIDTH`] closed-loop runs of one [`LaneLaw`] on one robot along the batch's
-//! reference, a period of all of them at a time, each stage of the period (the law, the
+//! Runs in lanes: [`WIDTH`] closed-loop runs of one [`LaneLaw`](crate::control::LaneLaw)'s kind
+//! on one robot along the batch's reference, a period of all of them at a time, each stage of the period (the law, the
 //! robot's limits, the noise, the errors, the exact step) a loop over the lanes that the
 //! compiler vectorizes, for the widest vector unit the CPU has.
 //!
@@ -19,7 +19,7 @@ use std::f64::consts::FRAC_PI_4;
 use super::noise::{normal_pair, INPUT_PAIR};
 use super::plant::{advance, disturbed, measured, saturated};
 use super::{check_run, period_time, tracking_errors, ClosedLoop, ClosedLoopOptions, Tally};
-use crate::control::{pose_of, pose_of_state, LaneLaw};
+use crate::control::{pose_of, pose_of_state, LaneGains};
 use crate::elementary::{sinc_series, sincos, sincos_reduced, REDUCED};
 use crate::error::{Error, Result};
 use crate::geometry::Pose;
@@ -32,10 +32,10 @@ use crate::trajectory::Sample;
 /// on its operations' latency (28 ns a robot-step on one core against 16 with two).
 pub const WIDTH: usize = 16;
 
-/// A run in a lane.
+/// A run in a lane, its law's gains `G`.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct LaneRun {
-    pub law: LaneLaw,
+pub(crate) struct LaneRun<G> {
+    pub law: G,
     pub initial: ExtendedState,
     pub seed: u64,
 }
@@ -43,8 +43,8 @@ pub(crate) struct LaneRun {
 /// Up to [`WIDTH`] runs of `robot` along the reference whose samples at the periods' times are
 /// `samples`, metrics only: the results of [`closed_loop`](super::closed_loop) without a
 /// record, in the order of `runs`.
-pub(crate) fn run_group(
-    runs: &[LaneRun],
+pub(crate) fn run_group<G: LaneGains>(
+    runs: &[LaneRun<G>],
     robot: &Robot,
     samples: &[Sample],
     goal: Option<Pose>,
@@ -73,8 +73,8 @@ macro_rules! group_for {
     ($name:ident, $features:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        unsafe fn $name(
-            runs: &[LaneRun],
+        unsafe fn $name<G: LaneGains>(
+            runs: &[LaneRun<G>],
             robot: &Robot,
             samples: &[Sample],
             goal: Option<Pose>,
@@ -153,8 +153,8 @@ fn lane<const N: usize>(values: &[[f64; WIDTH]; N], i: usize) -> [f64; N] {
 /// [`run_group`]'s body, inlined into each CPU's version. The lanes' values are held as arrays
 /// of components (`state[c][i]`: component c of lane i).
 #[inline(always)]
-fn group(
-    runs: &[LaneRun],
+fn group<G: LaneGains>(
+    runs: &[LaneRun<G>],
     robot: &Robot,
     samples: &[Sample],
     goal: Option<Pose>,
@@ -172,13 +172,15 @@ fn group(
             Err(error) => results[i] = Some(Err(error)),
         }
     }
-    let laws: [LaneLaw; WIDTH] = std::array::from_fn(|i| run(i).law);
+    let laws: [G; WIDTH] = std::array::from_fn(|i| run(i).law);
     let seeds: [u64; WIDTH] = std::array::from_fn(|i| run(i).seed);
     let mut state: [[f64; WIDTH]; 4] = std::array::from_fn(|c| std::array::from_fn(|i| run(i).initial[c]));
     let mut previous: [[f64; WIDTH]; 2] = [state[3], [0.0; WIDTH]];
     // The delay's commands in a ring: slot k mod delay holds the one issued `delay` periods ago.
     let mut queue = vec![[[0.0; WIDTH]; 2]; options.delay];
     let mut tally: Tally<WIDTH> = Tally::new(goal, options);
+    // The flatness law's speed ξ (its last command's V) and the time of its last command.
+    let (mut xi, mut last_t): ([f64; WIDTH], Option<f64>) = ([0.0; WIDTH], None);
     let (noise, period) = (options.noise, options.period);
     for (k, sample) in samples.iter().enumerate().take(steps + 1) {
         if !active.contains(&true) {
@@ -194,14 +196,20 @@ fn group(
             |i| (sincos_reduced(estimate[2][i]).into(), estimate[2][i].abs() <= REDUCED),
             sincos(estimate[2][i]).into()
         );
+        let dt = last_t.map_or(0.0, |last| (t - last).max(0.0));
+        if last_t.is_none() {
+            xi = estimate[3];
+        }
         let mut unbounded = [[0.0; WIDTH]; 2];
         for i in 0..WIDTH {
-            [unbounded[0][i], unbounded[1][i]] = laws[i].unbounded(sample, &lane(&estimate, i), (sin[i], cos[i]));
+            let state = lane(&estimate, i);
+            [unbounded[0][i], unbounded[1][i]] = laws[i].unbounded(robot, sample, &state, (sin[i], cos[i]), xi[i], dt);
         }
         // Saturation divides; within the bounds, it leaves the command as it is.
         let command = in_every_lane!(2, active; |i| (lane(&unbounded, i), robot.within(lane(&unbounded, i))),
             per_lane!(2; |i| direct(robot.saturate_direct(lane(&unbounded, i))), robot.saturate(lane(&unbounded, i)))
         );
+        (xi, last_t) = (command[0], Some(t));
         let mut finite = [true; WIDTH];
         for i in 0..WIDTH {
             finite[i] = command[0][i].is_finite() & command[1][i].is_finite();
@@ -284,13 +292,13 @@ fn group(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::KanayamaGains;
+    use crate::control::{FlatnessGains, KanayamaGains};
     use crate::flat::{self, FlatOptions};
     use crate::sim::Noise;
     use crate::PathTrajectory;
 
     /// Every CPU's version of a group (the baseline, AVX2, AVX-512, as this CPU has them) gives
-    /// the same bits.
+    /// the same bits, for each law.
     #[test]
     fn every_cpus_version_gives_the_same_bits() {
         let plan =
@@ -307,30 +315,44 @@ mod tests {
         let samples: Vec<Sample> =
             (0..=steps).map(|k| crate::control::reference_at(&reference, period_time(k, &options))).collect();
         let s0 = samples[0];
-        let runs: Vec<LaneRun> = (0..WIDTH - 1)
-            .map(|i| LaneRun {
-                law: LaneLaw::Kanayama(KanayamaGains { ky: 2.0 + i as f64, ..Default::default() }),
-                initial: [s0.x + 0.05 * i as f64, s0.y, s0.theta + if i == 2 { 4e6 } else { 0.0 }, 0.2],
-                seed: i as u64,
-            })
-            .collect();
+        fn runs<G>(s0: Sample, law: impl Fn(f64) -> G) -> Vec<LaneRun<G>> {
+            (0..WIDTH - 1)
+                .map(|i| LaneRun {
+                    law: law(i as f64),
+                    initial: [s0.x + 0.05 * i as f64, s0.y, s0.theta + if i == 2 { 4e6 } else { 0.0 }, 0.2],
+                    seed: i as u64,
+                })
+                .collect()
+        }
         let robot = Robot { v_max: 1.0, omega_max: 2.0, a_max: 1.0, omega_dot_max: 4.0, ..Robot::default() };
+        let kanayama = runs(s0, |f| KanayamaGains { ky: 2.0 + f, ..Default::default() });
+        same_bits_everywhere(&kanayama, &robot, &samples, &options);
+        let flatness = runs(s0, |f| FlatnessGains { kpx: 1.0 + f, ..Default::default() });
+        same_bits_everywhere(&flatness, &robot, &samples, &options);
+    }
+
+    fn same_bits_everywhere<G: LaneGains>(
+        runs: &[LaneRun<G>],
+        robot: &Robot,
+        samples: &[Sample],
+        options: &ClosedLoopOptions,
+    ) {
         let bits = |results: Vec<Result<ClosedLoop>>| -> Vec<String> {
             results.into_iter().map(|r| format!("{:?}", r.map(|run| run.metrics))).collect()
         };
-        let baseline = bits(group(&runs, &robot, &samples, None, &options));
+        let baseline = bits(group(runs, robot, samples, None, options));
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") {
                 // SAFETY: the CPU has AVX2.
-                assert_eq!(bits(unsafe { group_avx2(&runs, &robot, &samples, None, &options) }), baseline);
+                assert_eq!(bits(unsafe { group_avx2(runs, robot, samples, None, options) }), baseline);
             }
             if has!("avx512f") && has!("avx512dq") && has!("avx512vl") {
                 // SAFETY: the CPU has AVX-512.
-                assert_eq!(bits(unsafe { group_avx512(&runs, &robot, &samples, None, &options) }), baseline);
+                assert_eq!(bits(unsafe { group_avx512(runs, robot, samples, None, options) }), baseline);
             }
         }
-        assert_eq!(bits(run_group(&runs, &robot, &samples, None, &options)), baseline);
+        assert_eq!(bits(run_group(runs, robot, samples, None, options)), baseline);
     }
 }
