@@ -1,6 +1,6 @@
 """Batch closed-loop simulation: ns per robot-step of ``nh.simulate_many`` (Kanayama's law on the
 plant, metrics only) on 1 and 2 threads, against the same law in vectorized numpy float64 code
-in the same run, at N = 1e3, 1e4, 1e5 robots.
+in the same run, at N = 1e3, 1e4, 1e5 robots; and the flatness tracker's runs on 2 threads.
 
     python benches/batch.py [--write]
 
@@ -70,10 +70,12 @@ def numpy_batch(initial: np.ndarray, seed: int = 0) -> np.ndarray:
     return np.sqrt(squared / STEPS)
 
 
-def ours(initial: np.ndarray) -> tuple[float, np.ndarray]:
-    """One simulate_many call (its wall time [s]) and the RMS errors."""
+def ours(initial: np.ndarray, law: str) -> tuple[float, np.ndarray]:
+    """One simulate_many call of ``law``'s trackers (its wall time [s]) and the RMS errors."""
     tracked = reference()
-    controllers = [nh.KanayamaTracker(tracked, robot=ROBOT, **GAINS) for _ in range(len(initial))]
+    make = {"kanayama": lambda: nh.KanayamaTracker(tracked, robot=ROBOT, **GAINS),
+            "flatness": lambda: nh.FlatnessTracker(tracked, robot=ROBOT)}[law]
+    controllers = [make() for _ in range(len(initial))]
     start = time.perf_counter()
     metrics = nh.simulate_many(controllers, initial=initial, reference=tracked, period=PERIOD,
                                duration=(STEPS - 1) * PERIOD, input_noise=NOISE, trajectories=False)
@@ -81,31 +83,31 @@ def ours(initial: np.ndarray) -> tuple[float, np.ndarray]:
     return elapsed, metrics.rms_position_error
 
 
-def measure_ours(n: int, repeats: int) -> None:
+def measure_ours(n: int, repeats: int, law: str) -> None:
     """In a child with RAYON_NUM_THREADS set: prints the median time and the mean RMS error."""
     initial = starts(n)
-    runs = [ours(initial) for _ in range(repeats)]
+    runs = [ours(initial, law) for _ in range(repeats)]
     print(statistics.median(t for t, _ in runs), float(np.mean(runs[0][1])))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--write", action="store_true", help="write the table to docs/benchmarks.md")
-    parser.add_argument("--child", nargs=2, type=int, metavar=("N", "REPEATS"), help=argparse.SUPPRESS)
+    parser.add_argument("--child", nargs=3, metavar=("N", "REPEATS", "LAW"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        measure_ours(*args.child)
+        measure_ours(int(args.child[0]), int(args.child[1]), args.child[2])
         return
     lines = [
         "## Batch closed loop against numpy",
         "",
         f"Kanayama's law on the plant, {STEPS} periods, metrics only; median wall time per "
         f"robot-step ({machine()}). numpy: the same law, saturation, noise and exact step, vectorized over the "
-        "robots. `python benches/batch.py`",
+        "robots. The flatness tracker's runs (no numpy version) in the last column but one. `python benches/batch.py`",
         "",
         "| robots | numpy [ns] | nonholo, 1 thread [ns] | nonholo, 2 threads [ns] | numpy / nonholo (2) | 2 threads / 1 |"
-        " mean RMS error numpy / nonholo [cm] |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
+        " flatness, 2 threads [ns] | mean RMS error numpy / nonholo [cm] |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for n in (1_000, 10_000, 100_000):
         repeats = 3 if n < 100_000 else 2
@@ -115,16 +117,16 @@ def main() -> None:
             start = time.perf_counter()
             rms_numpy = numpy_batch(initial)
             numpy_times.append(time.perf_counter() - start)
-        per = {}
-        for threads in (1, 2):
+        per, rms = {}, {}
+        for threads, law in ((1, "kanayama"), (2, "kanayama"), (2, "flatness")):
             env = {**os.environ, "RAYON_NUM_THREADS": str(threads)}
-            out = subprocess.run([sys.executable, __file__, "--child", str(n), str(repeats)], env=env, check=True,
+            out = subprocess.run([sys.executable, __file__, "--child", str(n), str(repeats), law], env=env, check=True,
                                  capture_output=True, text=True).stdout.split()
-            per[threads], rms_ours = float(out[0]), float(out[1])
+            per[threads, law], rms[law] = float(out[0]), float(out[1])
         scale = 1e9 / (n * STEPS)
-        t_np, t1, t2 = statistics.median(numpy_times) * scale, per[1] * scale, per[2] * scale
+        t_np, t1, t2 = (statistics.median(numpy_times) * scale, per[1, "kanayama"] * scale, per[2, "kanayama"] * scale)
         lines.append(f"| {n:,} | {t_np:.0f} | {t1:.1f} | {t2:.1f} | {t_np / t2:.2f} | {t1 / t2:.2f} | "
-                     f"{100 * np.mean(rms_numpy):.2f} / {100 * rms_ours:.2f} |")
+                     f"{per[2, 'flatness'] * scale:.1f} | {100 * np.mean(rms_numpy):.2f} / {100 * rms['kanayama']:.2f} |")
         print(lines[-1], flush=True)
     report("batch", lines, write=args.write)
 
