@@ -2,7 +2,7 @@
 //! lecture): w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, [a, ω] = J⁻¹w with
 //! J = [[cos θ, −V sin θ], [sin θ, V cos θ]], and V integrated.
 
-use super::{gain, reference_at, Controller, LaneLaw, Reference};
+use super::{gain, reference_at, Controller, LaneGains, LaneLaw, Reference};
 use crate::elementary::sincos;
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
@@ -45,23 +45,6 @@ impl FlatnessGains {
         Ok(FlatnessGains { kpx: kp, kdx: kd, kpy: kp, kdy: kd })
     }
 
-    /// The tracker's command before the robot's saturation at the measured `state` (`sincos`
-    /// of its heading): the speed ξ integrated by a over `dt` \[s\] and clipped to ±v_max, and ω
-    /// (see [`FlatnessTracker`]).
-    #[inline(always)]
-    pub(crate) fn law(
-        &self,
-        robot: &Robot,
-        s: &Sample,
-        state: &ExtendedState,
-        sincos: (f64, f64),
-        xi: f64,
-        dt: f64,
-    ) -> [f64; 2] {
-        let (_, [a, omega]) = self.linearization(robot, s, state, sincos);
-        [(xi + a * dt).clamp(-robot.v_max, robot.v_max), omega]
-    }
-
     /// The virtual input w and the bounded inputs (a, ω) of `robot` at `state`.
     #[inline(always)]
     fn linearization(
@@ -87,6 +70,24 @@ impl FlatnessGains {
         gain("kpy", self.kpy)?;
         gain("kdy", self.kdy)?;
         Ok(())
+    }
+}
+
+/// The tracker's command before the robot's saturation: the speed ξ integrated by a over `dt`
+/// \[s\] and clipped to ±v_max, and ω (see [`FlatnessTracker`]).
+impl LaneGains for FlatnessGains {
+    #[inline(always)]
+    fn unbounded(
+        &self,
+        robot: &Robot,
+        s: &Sample,
+        state: &ExtendedState,
+        sincos: (f64, f64),
+        xi: f64,
+        dt: f64,
+    ) -> [f64; 2] {
+        let (_, [a, omega]) = self.linearization(robot, s, state, sincos);
+        [(xi + a * dt).clamp(-robot.v_max, robot.v_max), omega]
     }
 }
 
@@ -146,7 +147,7 @@ impl Controller for FlatnessTracker {
     fn command_at(&mut self, t: f64, sample: &Sample, state: &ExtendedState) -> [f64; 2] {
         let (previous_t, xi) = self.speed.unwrap_or((t, state[3]));
         let dt = (t - previous_t).max(0.0);
-        let command = self.robot.saturate(self.gains.law(&self.robot, sample, state, sincos(state[2]), xi, dt));
+        let command = self.robot.saturate(self.gains.unbounded(&self.robot, sample, state, sincos(state[2]), xi, dt));
         self.speed = Some((t, command[0]));
         command
     }

@@ -3,7 +3,7 @@
 //! (e_x, e_y, e_θ) of the reference in the robot frame,
 //! V = V_d cos e_θ + k_x e_x, ω = ω_d + V_d (k_y e_y + k_θ sin e_θ).
 
-use super::{gain, reference_at, Controller, LaneLaw, Reference};
+use super::{gain, reference_at, Controller, LaneGains, LaneLaw, Reference};
 use crate::elementary::sincos;
 use crate::error::Result;
 use crate::model::ExtendedState;
@@ -33,6 +33,13 @@ impl KanayamaGains {
         let (ex, ey) = (cos * dx + sin * dy, -sin * dx + cos * dy);
         let (v_cos, v_sin) = (cos * s.xd + sin * s.yd, cos * s.yd - sin * s.xd);
         [v_cos + self.kx * ex, s.omega + self.ky * s.v * ey + self.ktheta * v_sin]
+    }
+}
+
+impl LaneGains for KanayamaGains {
+    #[inline(always)]
+    fn unbounded(&self, _: &Robot, s: &Sample, state: &ExtendedState, sincos: (f64, f64), _: f64, _: f64) -> [f64; 2] {
+        self.law(s, state, sincos)
     }
 }
 

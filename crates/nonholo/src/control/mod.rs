@@ -105,28 +105,6 @@ pub(crate) trait LaneGains: Copy {
     ) -> [f64; 2];
 }
 
-impl LaneGains for KanayamaGains {
-    #[inline(always)]
-    fn unbounded(&self, _: &Robot, s: &Sample, state: &ExtendedState, sincos: (f64, f64), _: f64, _: f64) -> [f64; 2] {
-        self.law(s, state, sincos)
-    }
-}
-
-impl LaneGains for FlatnessGains {
-    #[inline(always)]
-    fn unbounded(
-        &self,
-        robot: &Robot,
-        s: &Sample,
-        state: &ExtendedState,
-        sincos: (f64, f64),
-        xi: f64,
-        dt: f64,
-    ) -> [f64; 2] {
-        self.law(robot, s, state, sincos, xi, dt)
-    }
-}
-
 /// The reference at t; past its end, its final pose at rest (a reference is never held past
 /// its end with a non-zero velocity).
 pub fn reference_at(reference: &dyn Trajectory, t: f64) -> Sample {
