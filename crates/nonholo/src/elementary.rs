@@ -60,7 +60,7 @@ fn horner<const N: usize>(c: &[f64; N], z: f64) -> f64 {
 }
 
 /// (sin x, cos x) for |x| ≤ [`REDUCED`] (and NaN for NaN): x reduced by the nearest multiple
-/// k·π/2 (then [`sincos_in_quadrant`]).
+/// k·π/2 (then `sincos_in_quadrant`).
 #[inline(always)]
 pub fn sincos_reduced(x: f64) -> (f64, f64) {
     let shifted = x * FRAC_2_PI + ROUNDER;

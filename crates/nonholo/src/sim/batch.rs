@@ -2,7 +2,7 @@
 //! loop ([`closed_loop`](super::closed_loop)'s own period), with its own controller, initial
 //! state and noise seed, so a batch equals its runs one by one.
 //!
-//! Without a record, the runs of a [`LaneLaw`](crate::control::LaneLaw) that track the batch's
+//! Without a record, the runs of a [`LaneLaw`] that track the batch's
 //! reference on one robot run in lanes ([`super::lanes`]), vectorized, on the reference's
 //! samples computed once. The others go in chunks of [`LANES`], a period of each run of a chunk
 //! at a time, so that the reference is sampled once per period for every tracker of it in the
@@ -84,7 +84,7 @@ fn in_groups<G: LaneGains + Send + Sync>(
         .collect()
 }
 
-/// The robot of the runs in lanes (a [`LaneLaw`](crate::control::LaneLaw) tracking
+/// The robot of the runs in lanes (a [`LaneLaw`] tracking
 /// `reference`, without a record, on the first such run's robot), their indices and those of
 /// the others, in order.
 fn lane_runs(
