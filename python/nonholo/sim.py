@@ -227,8 +227,8 @@ def simulate_many(
     one, to the last bit. With ``trajectories=False`` only the runs' metrics come back, as
     :class:`BatchMetrics` (an array per metric: the runs' arrays, and an object per run, are
     the costly part of a large batch), and the :class:`KanayamaTracker` and
-    :class:`FlatnessTracker` runs of ``reference`` on one robot go sixteen at a time through the CPU's vector unit (AVX-512 or AVX2 where it
-    has them), still to the last bit.
+    :class:`FlatnessTracker` runs of ``reference`` on one robot go sixteen at a time through
+    the CPU's vector unit (AVX-512 or AVX2 where it has them), still to the last bit.
     """
     n = len(controllers)
     if initial is None:
