@@ -198,21 +198,27 @@ def test_the_mpc_arriving_fast_by_a_wall_does_not_touch_it():
     assert clearance(navigate(scenario)) > 0.0
 
 
+def pursuit_in_the_maze(seed: int):
+    """Pure pursuit at 0.36 m/s across the maze under input and measurement noise (a random
+    task of an earlier suite)."""
+    base = default_scenario()
+    return dataclasses.replace(base, map_name="maze", map=builtin_map("maze"),
+                               start=(0.3568027877359614, 5.148888202713703, -0.21233380514734268),
+                               goal=(9.171677731928522, 6.292262544910105, 0.08870378968601944),
+                               controller="pure_pursuit", gains={}, obstacles=(), max_time=300.0,
+                               robot=base.robot.replace(v_max=0.36021203385784456), input_noise=(0.02, 0.05),
+                               measurement_noise=(0.01,) * 4, seed=seed)
+
+
 def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again_at_rest():
     """Pure pursuit at 0.36 m/s in the maze under noise, seed 0 (one of the four of seeds 0-89
     where it happens): braking before a wall, the replan from the robot's heading finds no
     spline clear of it (the run failed there before). The robot now stops (mode 'stop', zero
-    commands), plans again at rest and parks. Pure pursuit runs this close to the walls: in 9
-    of seeds 0-89 it drives into the footprint's margin and the run fails (docs/robustness.md);
-    the clearance is not asserted."""
-    base = default_scenario()
-    scenario = dataclasses.replace(base, map_name="maze", map=builtin_map("maze"),
-                                   start=(0.3568027877359614, 5.148888202713703, -0.21233380514734268),
-                                   goal=(9.171677731928522, 6.292262544910105, 0.08870378968601944),
-                                   controller="pure_pursuit", gains={}, obstacles=(), max_time=300.0,
-                                   robot=base.robot.replace(v_max=0.36021203385784456), input_noise=(0.02, 0.05),
-                                   measurement_noise=(0.01,) * 4, seed=0)
-    result = navigate(scenario)
+    commands), plans again at rest and parks. Pure pursuit runs this close to the walls: its
+    disc touches one in 26 of seeds 0-89 (by up to 7 cm: it cuts corners, and the collision
+    monitor checks cell centres); in 9 the estimate puts it on the wall, where it escapes, and
+    2 of those fail (docs/robustness.md). The clearance is not asserted."""
+    result = navigate(pursuit_in_the_maze(seed=0))
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
     modes = np.array(result.modes)
@@ -221,6 +227,21 @@ def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again
     after = stopping[-1] + 1
     assert modes[after] == "plan" and np.all(np.abs(result.limited[after - 1]) < nh.AT_REST), "planned at rest"
     assert any(abs(p.t - result.t[after]) < 1e-9 for p in result.plans)
+
+
+def test_a_robot_whose_disc_the_estimate_puts_on_a_wall_escapes_and_parks():
+    """The stop-and-replan test's task at seed 37 (one of the 9 of seeds 0-89 where it happens):
+    the estimate puts the robot's disc on a wall, where no plan starts; the robot drives straight
+    away from it at a quarter of v_max, then plans again and parks."""
+    scenario = pursuit_in_the_maze(seed=37)
+    result = navigate(scenario)
+    m = result.metrics()
+    assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
+    escaping = np.flatnonzero(np.array(result.modes) == "escape")
+    assert len(escaping) > 0
+    commands = result.commands[escaping]
+    assert np.allclose(np.abs(commands[:, 0]), 0.25 * scenario.robot.v_max) and np.all(commands[:, 1] == 0.0)
+    assert "plan" in result.modes[escaping[-1]:]
 
 
 @pytest.mark.parametrize("timing", ["optimal", "lecture"])

@@ -64,8 +64,9 @@ class NavResult(Tabular):
     applied: NDArray[np.float64]
     """The motion input (n, 2): the limited command plus the input noise."""
     modes: tuple[str, ...]
-    """Mode per period: plan, stop (braking to plan again at rest, where no plan could be made in
-    motion), turn (in place, before a plan made at rest), track, park, done, failed."""
+    """Mode per period: plan, escape (driving straight away from an obstacle the robot's disc
+    touches, where no plan can start), stop (braking to plan again at rest, where no plan could
+    be made in motion), turn (in place, before a plan made at rest), track, park, done, failed."""
     reference: NDArray[np.float64]
     """The reference pose tracked (n, 3): x [m], y [m], θ [rad]; NaN in the periods without one
     (planning, turning in place, parking)."""

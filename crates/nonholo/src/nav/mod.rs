@@ -7,7 +7,9 @@
 //! regulator and a tracker off its plan know nothing of the map. A plan made at rest
 //! facing away from its path (more than [`TURN_ANGLE`]) starts with a turn in place to the
 //! path's direction: a forward plan that starts behind the robot is otherwise tracked in
-//! reverse. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and
+//! reverse. Where the estimate puts the robot's disc on an obstacle, no plan starts: the robot
+//! escapes, driving straight (forward or back, whichever leads away from the nearest blocked
+//! cell) until its centre is clear, and plans again at rest. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and
 //! the robot is at rest. The robot's actuators and noise are the simulator's [`Plant`].
 //!
 //! In parts: what it is asked ([`config`]: the task, robot, tracker and settings), where its
@@ -55,6 +57,20 @@ const LEAD: f64 = 0.5;
 
 /// The turn in place ends within this of the path's direction \[rad\].
 const TURN_TOLERANCE: f64 = 0.05;
+
+/// An escape from an obstacle drives at this fraction of v_max.
+const ESCAPE_SPEED: f64 = 0.25;
+
+/// Driving straight away from the obstacle the robot's disc touches, where no plan can start.
+struct Escape {
+    /// +1 forward, −1 back: the way along the heading that leads away from the nearest blocked
+    /// cell.
+    direction: f64,
+    /// Where it started \[m\].
+    from: [f64; 2],
+    /// Why no plan could start there.
+    error: Error,
+}
 
 /// A plan the navigator made.
 #[derive(Clone)]
@@ -166,6 +182,8 @@ pub struct Navigator {
     pending: Option<Replan>,
     /// Braking to rest before the pending plan (in motion, none could be made).
     stopping: bool,
+    /// Driving away from an obstacle before the pending plan (none can start where it is).
+    escape: Option<Escape>,
     next_obstacle: usize,
     plans: Vec<NavPlan>,
     steps: Vec<NavStep>,
@@ -222,6 +240,7 @@ impl Navigator {
             turn: None,
             pending: Some(Replan::Start),
             stopping: false,
+            escape: None,
             next_obstacle: 0,
             plans: Vec::new(),
             steps: Vec::new(),
@@ -385,6 +404,28 @@ impl Navigator {
         })
     }
 
+    /// +1 or −1: the way along the estimate's heading that leads away from the nearest blocked
+    /// cell of the map within the robot's radius and margin (back where none is, or where it
+    /// lies square to the heading).
+    fn away_from_obstacle(&self, estimate: &ExtendedState) -> f64 {
+        let reach = self.config.robot.radius + self.config.margin + self.map.resolution();
+        let cells = (reach / self.map.resolution()).ceil() as isize;
+        let Some((col, row)) = self.map.cell_of(estimate[0], estimate[1]) else { return -1.0 };
+        let nearest = (-cells..=cells)
+            .flat_map(|dr| (-cells..=cells).map(move |dc| (col as isize + dc, row as isize + dr)))
+            .filter(|&(c, r)| c >= 0 && r >= 0 && (c as usize) < self.map.width() && (r as usize) < self.map.height())
+            .map(|(c, r)| (c as usize, r as usize))
+            .filter(|&cell| !self.map.is_free(cell))
+            .map(|cell| self.map.centre_of(cell))
+            .map(|[x, y]| ([estimate[0] - x, estimate[1] - y], (estimate[0] - x).hypot(estimate[1] - y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let (sin, cos) = libm::sincos(estimate[2]);
+        match nearest {
+            Some(([dx, dy], _)) if cos * dx + sin * dy > 0.0 => 1.0,
+            _ => -1.0,
+        }
+    }
+
     /// One control period.
     pub fn step(&mut self) -> NavMode {
         if matches!(self.mode, NavMode::Done | NavMode::Failed) {
@@ -413,8 +454,18 @@ impl Navigator {
         let estimate = self.plant.measure(&self.state);
         let mut phase = Phase::default();
         let at_rest = self.plant.previous().iter().all(|c| c.abs() < AT_REST);
+        if let Some(escape) = &self.escape {
+            // Clear of the obstacle: brake, and plan at rest. Farther than the robot's radius
+            // from where it started and still touching: there is no way out straight.
+            if self.footprint.is_free_at(estimate[0], estimate[1]) {
+                (self.escape, self.stopping) = (None, true);
+            } else if (estimate[0] - escape.from[0]).hypot(estimate[1] - escape.from[1]) > self.config.robot.radius {
+                let error = escape.error.clone();
+                return self.fail(Failure::Planning { t: self.t, error });
+            }
+        }
         // A plan that waits for the robot to stop is made once it is at rest.
-        if let Some(reason) = self.pending.take_if(|_| at_rest || !self.stopping) {
+        if let Some(reason) = self.pending.take_if(|_| self.escape.is_none() && (at_rest || !self.stopping)) {
             let [distance, _] = pose_of_state(&estimate).error_to(&self.config.goal);
             let made = if reason == Replan::Start && distance <= self.config.goal_tolerance[0] {
                 self.park_where_it_stands()
@@ -428,10 +479,20 @@ impl Navigator {
                 Err(Error::Infeasible(_)) if !at_rest && self.controller.is_some() => {
                     (self.pending, self.stopping) = (Some(reason), true);
                 }
+                // The estimate puts the robot's disc on an obstacle (noise, a tracker that cut a
+                // corner): drive away from it, then plan again.
+                Err(error)
+                    if self.controller.is_some()
+                        && matches!(&error, Error::InvalidInput { name, .. } if name == "start") =>
+                {
+                    let direction = self.away_from_obstacle(&estimate);
+                    self.escape = Some(Escape { direction, from: [estimate[0], estimate[1]], error });
+                    self.pending = Some(reason);
+                }
                 Err(error) => return self.fail(Failure::Planning { t: self.t, error }),
             }
         }
-        phase.stopping = self.stopping;
+        (phase.stopping, phase.escaping) = (self.stopping, self.escape.is_some());
         let Some((controller, t0)) = self.controller.as_mut() else {
             unreachable!("the first period plans, and a failed plan ends the run")
         };
@@ -442,7 +503,9 @@ impl Navigator {
         }
         let local = self.t - *t0;
         phase.turning = self.turn.is_some();
+        let escape_speed = self.escape.as_ref().map(|e| e.direction * ESCAPE_SPEED * self.config.robot.v_max);
         let (mut command, parked, solver) = match self.turn {
+            _ if escape_speed.is_some() => ([escape_speed.unwrap_or(0.0), 0.0], false, None),
             // The actuators brake to rest at the robot's a_max and omega_dot_max.
             _ if self.stopping => ([0.0; 2], false, None),
             Some(heading) => {
@@ -548,6 +611,31 @@ mod tests {
     use crate::sim::Noise;
     use crate::Robot;
 
+    /// An 8 m × 4 m floor without obstacles, in cells of 10 cm.
+    fn open_floor() -> OccupancyGrid {
+        OccupancyGrid::new(80, 40, 0.1, Pose::default(), vec![Occupancy::Free; 80 * 40]).unwrap()
+    }
+
+    /// From (1, 2) to (7, 2) on [`open_floor`], the flatness tracker, no noise, the `obstacles`.
+    fn across_open_floor(obstacles: Vec<Obstacle>) -> NavConfig {
+        NavConfig {
+            start: Pose::new(1.0, 2.0, 0.0),
+            goal: Pose::new(7.0, 2.0, 0.0),
+            robot: Robot::default(),
+            margin: 0.05,
+            timing: Timing::TimeOptimal,
+            tracker: TrackerSpec::Flatness(TrackerSpec::flatness_gains()),
+            park: AicardiGains::default(),
+            period: 0.02,
+            noise: Noise::default(),
+            seed: 0,
+            replan_deviation: 0.3,
+            goal_tolerance: [0.05, 0.05],
+            max_time: 60.0,
+            obstacles,
+        }
+    }
+
     /// A* behind a planner that counts what the navigator asks of it.
     struct Counting {
         inner: AstarPlanner,
@@ -571,32 +659,50 @@ mod tests {
     /// it when the map changes; the run parks with it.
     #[test]
     fn a_planner_of_ones_own_stands_in_for_a_star() {
-        let map = OccupancyGrid::new(80, 40, 0.1, Pose::default(), vec![Occupancy::Free; 80 * 40]).unwrap();
-        let config = NavConfig {
-            start: Pose::new(1.0, 2.0, 0.0),
-            goal: Pose::new(7.0, 2.0, 0.0),
-            robot: Robot::default(),
-            margin: 0.05,
-            timing: Timing::TimeOptimal,
-            tracker: TrackerSpec::Flatness(TrackerSpec::flatness_gains()),
-            park: AicardiGains::default(),
-            period: 0.02,
-            noise: Noise::default(),
-            seed: 0,
-            replan_deviation: 0.3,
-            goal_tolerance: [0.05, 0.05],
-            max_time: 60.0,
-            obstacles: vec![Obstacle { t: 2.0, x: 4.5, y: 2.0, radius: 0.3 }],
-        };
+        let config = across_open_floor(vec![Obstacle { t: 2.0, x: 4.5, y: 2.0, radius: 0.3 }]);
         let (plans, invalidations) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
         let planner =
             Counting { inner: AstarPlanner::default(), plans: plans.clone(), invalidations: invalidations.clone() };
-        let mut navigator = Navigator::with_planner(map, config, Box::new(planner)).unwrap();
+        let mut navigator = Navigator::with_planner(open_floor(), config, Box::new(planner)).unwrap();
         assert_eq!(navigator.run_until(60.0), NavMode::Done, "{:?}", navigator.failure());
         assert_eq!(plans.load(Ordering::Relaxed), navigator.plans().len());
         assert_eq!(invalidations.load(Ordering::Relaxed), 1);
         assert_eq!(navigator.plans()[0].reason, Replan::Start);
         assert!(navigator.plans().len() >= 2, "the obstacle lies on the first plan");
         assert_eq!(navigator.plans()[1].reason, Replan::ObstacleOnPlan);
+    }
+
+    /// An obstacle that appears on the robot's disc (its centre within the radius of it) leaves
+    /// no plan that can start there: the robot drives straight away from it (at a quarter of
+    /// v_max, no turn), brakes once its centre is clear, plans at rest and parks.
+    #[test]
+    fn a_robot_that_an_obstacle_touches_escapes_it_and_plans_again() {
+        let mut free = Navigator::new(open_floor(), across_open_floor(Vec::new())).unwrap();
+        free.run_until(3.0);
+        let [x, y, theta, _] = free.state;
+        // A disc ahead and to the left of the robot, 3 cm into its own.
+        let (radius, obstacle) = (Robot::default().radius, 0.2);
+        let gap = radius + obstacle - 0.03;
+        let (ox, oy) = (x + gap * (theta + 0.5).cos(), y + gap * (theta + 0.5).sin());
+        let obstacles = vec![Obstacle { t: 3.0, x: ox, y: oy, radius: obstacle }];
+        let mut navigator = Navigator::new(open_floor(), across_open_floor(obstacles)).unwrap();
+        assert_eq!(navigator.run_until(60.0), NavMode::Done, "{:?}", navigator.failure());
+        let steps = navigator.steps();
+        let escaping: Vec<&NavStep> = steps.iter().filter(|s| s.mode == NavMode::Escape).collect();
+        assert!(!escaping.is_empty(), "the robot escapes");
+        let v_escape = -ESCAPE_SPEED * Robot::default().v_max;
+        assert!(escaping.iter().all(|s| s.command == [v_escape, 0.0]), "straight back, away from the disc ahead");
+        let distance = |s: &NavStep| (s.state[0] - ox).hypot(s.state[1] - oy);
+        assert!(distance(escaping[escaping.len() - 1]) > distance(escaping[0]));
+        let after = steps.iter().position(|s| s.t > escaping[escaping.len() - 1].t).unwrap();
+        assert!(navigator.footprint.is_free_at(steps[after].estimate[0], steps[after].estimate[1]));
+        let plan = after + steps[after..].iter().position(|s| s.mode == NavMode::Plan).unwrap();
+        assert!(steps[plan - 1].limited.iter().all(|c| c.abs() < AT_REST), "planned at rest");
+        assert_eq!(navigator.plans().last().map(|p| p.reason), Some(Replan::ObstacleOnPlan));
+        // Heading away from the nearest blocked cell, the way out is forward; with none near, back.
+        let ahead = [ox - gap * (theta + 0.5).cos(), oy - gap * (theta + 0.5).sin(), theta, 0.0];
+        assert_eq!(navigator.away_from_obstacle(&[ahead[0], ahead[1], theta + std::f64::consts::PI, 0.0]), 1.0);
+        assert_eq!(navigator.away_from_obstacle(&ahead), -1.0);
+        assert_eq!(navigator.away_from_obstacle(&[6.0, 3.0, 0.0, 0.0]), -1.0);
     }
 }

@@ -12,6 +12,9 @@ pub enum NavMode {
     Plan,
     /// Braking to rest to plan again: in motion, no plan from the robot's heading could be made.
     Stop,
+    /// Driving straight away from the obstacle its disc touches (a plan cannot start there),
+    /// forward or back, to plan again once clear.
+    Escape,
     /// Turning in place to the direction of a plan made at rest, before tracking it.
     Turn,
     /// Tracking the plan.
@@ -30,6 +33,7 @@ impl NavMode {
         match self {
             NavMode::Plan => "plan",
             NavMode::Stop => "stop",
+            NavMode::Escape => "escape",
             NavMode::Turn => "turn",
             NavMode::Track => "track",
             NavMode::Park => "park",
@@ -46,6 +50,8 @@ pub struct Phase {
     pub planned: bool,
     /// Braking to rest before planning again.
     pub stopping: bool,
+    /// Driving away from an obstacle the robot touches, before planning again.
+    pub escaping: bool,
     /// Turning in place before the plan's reference starts.
     pub turning: bool,
     /// The controller has handed over to the posture regulator.
@@ -54,11 +60,13 @@ pub struct Phase {
     pub parked_at_rest: bool,
 }
 
-/// The mode of a period: done once parked at rest; otherwise plan, stop, turn, park or track.
+/// The mode of a period: done once parked at rest; otherwise plan, escape, stop, turn, park or
+/// track.
 pub fn supervise(phase: Phase) -> NavMode {
     match phase {
         Phase { parked_at_rest: true, .. } => NavMode::Done,
         Phase { planned: true, .. } => NavMode::Plan,
+        Phase { escaping: true, .. } => NavMode::Escape,
         Phase { stopping: true, .. } => NavMode::Stop,
         Phase { turning: true, .. } => NavMode::Turn,
         Phase { parking: true, .. } => NavMode::Park,
@@ -130,21 +138,25 @@ impl fmt::Display for Failure {
 mod tests {
     use super::*;
 
-    /// Every combination: parked at rest wins, then a plan, the stop, the turn, parking, tracking.
+    /// Every combination: parked at rest wins, then a plan, the escape, the stop, the turn,
+    /// parking, tracking.
     #[test]
     fn the_mode_follows_the_phase_in_order_of_precedence() {
-        for bits in 0..32u8 {
+        for bits in 0..64u8 {
             let phase = Phase {
                 planned: bits & 1 != 0,
                 turning: bits & 2 != 0,
                 parking: bits & 4 != 0,
                 parked_at_rest: bits & 8 != 0,
                 stopping: bits & 16 != 0,
+                escaping: bits & 32 != 0,
             };
             let expected = if phase.parked_at_rest {
                 NavMode::Done
             } else if phase.planned {
                 NavMode::Plan
+            } else if phase.escaping {
+                NavMode::Escape
             } else if phase.stopping {
                 NavMode::Stop
             } else if phase.turning {
