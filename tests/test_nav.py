@@ -211,14 +211,15 @@ def pursuit_in_the_maze(seed: int):
 
 
 def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again_at_rest():
-    """Pure pursuit at 0.36 m/s in the maze under noise, seed 0 (one of the four of seeds 0-89
-    where it happens): braking before a wall, the replan from the robot's heading finds no
+    """Pure pursuit at 0.36 m/s in the maze under noise, seed 2 (the first of the nine of seeds
+    0-89 where it happens): braking before a wall, the replan from the robot's heading finds no
     spline clear of it (the run failed there before). The robot now stops (mode 'stop', zero
     commands), plans again at rest and parks. Pure pursuit runs this close to the walls: its
-    disc touches one in 26 of seeds 0-89 (by up to 7 cm: it cuts corners, and the collision
-    monitor checks cell centres); in 9 the estimate puts it on the wall, where it escapes, and
-    2 of those fail (docs/robustness.md). The clearance is not asserted."""
-    result = navigate(pursuit_in_the_maze(seed=0))
+    disc touches one in 16 of seeds 0-89, by up to 2.5 cm (it cuts corners, and the collision
+    monitor acts on the noisy estimate); in 3 the estimate puts its centre on the wall's
+    footprint, where it escapes, and 1 of those fails (docs/robustness.md). The clearance is
+    not asserted."""
+    result = navigate(pursuit_in_the_maze(seed=2))
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
     modes = np.array(result.modes)
@@ -229,11 +230,21 @@ def test_a_replan_in_motion_that_no_spline_makes_stops_the_robot_and_plans_again
     assert any(abs(p.t - result.t[after]) < 1e-9 for p in result.plans)
 
 
+def test_the_collision_monitor_keeps_pure_pursuit_within_its_estimates_noise_of_the_walls():
+    """The stop-and-replan test's task over seeds 0-29: pure pursuit cuts the maze's corners,
+    and the collision monitor brakes a motion that would put the disc on a blocked cell's
+    square (it checked the centre against the footprint map's cells, which let the disc
+    overlap a wall by up to a cell's diagonal: 6.5 cm at seed 9). What overlap is left comes
+    from acting on an estimate with 1 cm of noise: at most 2.5 cm here."""
+    overlaps = [clearance(navigate(pursuit_in_the_maze(seed))) for seed in range(30)]
+    assert min(overlaps) > -0.03, np.round(overlaps, 3)
+
+
 def test_a_robot_whose_disc_the_estimate_puts_on_a_wall_escapes_and_parks():
-    """The stop-and-replan test's task at seed 37 (one of the 9 of seeds 0-89 where it happens):
+    """The stop-and-replan test's task at seed 15 (one of the three of seeds 0-89 where it happens):
     the estimate puts the robot's disc on a wall, where no plan starts; the robot drives straight
     away from it at a quarter of v_max, then plans again and parks."""
-    scenario = pursuit_in_the_maze(seed=37)
+    scenario = pursuit_in_the_maze(seed=15)
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m

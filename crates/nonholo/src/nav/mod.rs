@@ -386,8 +386,9 @@ impl Navigator {
 
     /// Whether driving `motion` [V, ω] from the pose of `estimate` for one period and then for
     /// as long as braking at a_max takes would put the robot's disc on an obstacle (checked every
-    /// half cell along the arc). From a pose already touching one it does not say: the next plan
-    /// starts there on the footprint map.
+    /// half cell along the arc): its centre on the footprint map's blocked cells, or the disc on
+    /// a blocked cell's square, deeper than it is now (a robot that touches may drive out). From
+    /// a centre already on the footprint map's blocked cells it does not say: the robot escapes.
     fn heads_into_obstacle(&self, estimate: &ExtendedState, motion: [f64; 2]) -> bool {
         let pose = [estimate[0], estimate[1], estimate[2]];
         let (speed, a_max) = (motion[0].abs(), self.config.robot.a_max);
@@ -398,9 +399,15 @@ impl Navigator {
         let diagonal = self.map.resolution() * (self.map.width() as f64).hypot(self.map.height() as f64);
         let reach = (speed * self.config.period + braking).min(diagonal);
         let samples = (reach / (0.5 * self.map.resolution())).ceil() as usize;
+        // The gap between the disc and the nearest blocked square (< 0: they overlap): a motion
+        // that would overlap, deeper than the robot does now, is braked.
+        let radius = self.config.robot.radius;
+        let gap = |p: [f64; 3]| self.map.clearance(p[0], p[1], radius + self.map.resolution()) - radius;
+        let now = gap(pose);
         (1..=samples).any(|k| {
             let p = unicycle_step_exact(&pose, motion, reach * k as f64 / samples as f64 / speed);
-            !self.footprint.is_free_at(p[0], p[1])
+            let g = gap(p);
+            !self.footprint.is_free_at(p[0], p[1]) || (g < 0.0 && g < now)
         })
     }
 

@@ -180,14 +180,48 @@ impl OccupancyGrid {
 
     /// The cell holding world point (x, y), if inside the map.
     pub fn cell_of(&self, x: f64, y: f64) -> Option<Cell> {
-        let (s, c) = libm::sincos(self.origin.theta);
-        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
-        let (u, v) = ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution);
+        let (u, v) = self.in_cells(x, y);
         if u < 0.0 || v < 0.0 || !u.is_finite() || !v.is_finite() {
             return None;
         }
         let (col, row) = (u.floor() as usize, v.floor() as usize);
         (col < self.width && row < self.height).then_some((col, row))
+    }
+
+    /// The world point (x, y) in the grid's frame, in cells: (column, row) coordinates, the
+    /// cell (i, j) spanning [i, i + 1) × [j, j + 1).
+    fn in_cells(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = libm::sincos(self.origin.theta);
+        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
+        ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution)
+    }
+
+    /// The distance \[m\] from the world point (x, y) to the nearest blocked cell's square or
+    /// the map's edge, or `reach` \[m\] if none is nearer (0 on a blocked cell, off the map,
+    /// and for NaN).
+    pub fn clearance(&self, x: f64, y: f64, reach: f64) -> f64 {
+        let (u, v) = self.in_cells(x, y);
+        let (width, height) = (self.width as f64, self.height as f64);
+        let edge = u.min(v).min(width - u).min(height - v);
+        // Off the map, on its edge, or NaN.
+        if !(u.is_finite() && v.is_finite()) || edge <= 0.0 {
+            return 0.0;
+        }
+        let mut nearest = (reach / self.resolution).min(edge).max(0.0);
+        let r = nearest;
+        let span = |centre: f64, cells: f64| {
+            (centre - r).floor().clamp(0.0, cells) as usize..(centre + r).ceil().clamp(0.0, cells) as usize
+        };
+        for row in span(v, height) {
+            for col in span(u, width) {
+                if !self.is_free((col, row)) {
+                    let du = (col as f64 - u).max(u - (col + 1) as f64).max(0.0);
+                    let dv = (row as f64 - v).max(v - (row + 1) as f64).max(0.0);
+                    nearest = nearest.min(du.hypot(dv));
+                }
+            }
+        }
+        nearest * self.resolution
     }
 
     /// The world position of a cell's centre.
@@ -292,9 +326,7 @@ impl OccupancyGrid {
     /// The cells whose centres lie within `radius` \[m\] of the world point (x, y), found in
     /// the disc's bounding box (not over the whole grid).
     fn disc_cells(&self, x: f64, y: f64, radius: f64) -> Vec<Cell> {
-        let (s, c) = libm::sincos(self.origin.theta);
-        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
-        let (u, v) = ((c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution);
+        let (u, v) = self.in_cells(x, y);
         let r = radius / self.resolution;
         let span = |centre: f64, cells: usize| {
             let lo = (centre - r - 1.0).floor().clamp(0.0, cells as f64) as usize;
@@ -432,6 +464,73 @@ mod discs {
                 inflated.add_inflated_disc(x, y, radius, inflation).unwrap();
                 assert_eq!(inflated, map.inflated(inflation).unwrap(), "case {case}");
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod clearance {
+    use super::{Occupancy, OccupancyGrid};
+    use crate::geometry::Pose;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// The distance from a point to the nearest blocked square or the map's edge, against every
+    /// blocked cell's four corners taken in the world frame (the distance to a square is to its
+    /// nearest point: a corner, or the foot on a side), on random clutter and origins with yaw,
+    /// capped at the reach; 0 on a blocked cell and off the map.
+    #[test]
+    fn clearance_is_the_distance_to_the_nearest_blocked_square_or_the_edge() {
+        let mut rng = StdRng::seed_from_u64(21);
+        let distance_to_segment = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+            let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
+            let s = ((ap[0] * ab[0] + ap[1] * ab[1]) / (ab[0] * ab[0] + ab[1] * ab[1])).clamp(0.0, 1.0);
+            (p[0] - a[0] - s * ab[0]).hypot(p[1] - a[1] - s * ab[1])
+        };
+        for case in 0..200 {
+            let (w, h) = (rng.random_range(2..30), rng.random_range(2..30));
+            let cells: Vec<Occupancy> =
+                (0..w * h).map(|_| if rng.random_bool(0.1) { Occupancy::Occupied } else { Occupancy::Free }).collect();
+            let origin =
+                Pose::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0), rng.random_range(-3.0..3.0));
+            let resolution = 0.05;
+            let grid = OccupancyGrid::new(w, h, resolution, origin, cells).unwrap();
+            // A grid point (u, v) in cells, in the world frame.
+            let world = |u: f64, v: f64| {
+                let (s, c) = origin.theta.sin_cos();
+                let (du, dv) = (u * resolution, v * resolution);
+                [origin.x + c * du - s * dv, origin.y + s * du + c * dv]
+            };
+            for _ in 0..20 {
+                let (u, v) = (rng.random_range(-1.0..w as f64 + 1.0), rng.random_range(-1.0..h as f64 + 1.0));
+                let p = world(u, v);
+                let reach = rng.random_range(0.0..0.5);
+                let got = grid.clearance(p[0], p[1], reach);
+                let inside = u >= 0.0 && v >= 0.0 && u < w as f64 && v < h as f64;
+                let on_blocked = inside && !grid.is_free((u as usize, v as usize));
+                if !inside || on_blocked {
+                    assert_eq!(got, 0.0, "case {case}: off the map or on a blocked cell");
+                    continue;
+                }
+                let square = |c: f64, r: f64| {
+                    let corners = [world(c, r), world(c + 1.0, r), world(c + 1.0, r + 1.0), world(c, r + 1.0)];
+                    (0..4)
+                        .map(|k| distance_to_segment(p, corners[k], corners[(k + 1) % 4]))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let edge = [world(0.0, 0.0), world(w as f64, 0.0), world(w as f64, h as f64), world(0.0, h as f64)];
+                let mut expected =
+                    (0..4).map(|k| distance_to_segment(p, edge[k], edge[(k + 1) % 4])).fold(reach, f64::min);
+                for row in 0..h {
+                    for col in 0..w {
+                        if !grid.is_free((col, row)) {
+                            expected = expected.min(square(col as f64, row as f64));
+                        }
+                    }
+                }
+                assert!((got - expected).abs() < 1e-12, "case {case}: {got} against {expected}");
+            }
+            assert_eq!(grid.clearance(f64::NAN, origin.y, 1.0), 0.0);
+            assert_eq!(grid.clearance(origin.x, f64::INFINITY, 1.0), 0.0);
         }
     }
 }
