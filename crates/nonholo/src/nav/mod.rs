@@ -7,10 +7,11 @@
 //! regulator and a tracker off its plan know nothing of the map. A plan made at rest
 //! facing away from its path (more than [`TURN_ANGLE`]) starts with a turn in place to the
 //! path's direction: a forward plan that starts behind the robot is otherwise tracked in
-//! reverse. Where the estimate puts the robot's disc on an obstacle, no plan starts: the robot
-//! escapes, driving straight (forward or back, whichever leads away from the nearest blocked
-//! cell) until its centre is clear, and plans again at rest. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and
-//! the robot is at rest. The robot's actuators and noise are the simulator's [`Plant`].
+//! reverse. Where the estimate puts the robot's centre on the footprint map (its disc on an
+//! obstacle), no plan starts: the robot escapes, driving straight (forward or back, whichever
+//! leads away from the nearest blocked cell) until its centre is clear, and plans again at
+//! rest. Parking is the library's [`TrackThenPark`]; the run is done once it is parked and the
+//! robot is at rest. The robot's actuators and noise are the simulator's [`Plant`].
 //!
 //! In parts: what it is asked ([`config`]: the task, robot, tracker and settings), where its
 //! grid paths come from ([`Planner`], A* by default, its search grids kept until the map

@@ -1,7 +1,7 @@
 //! Runs in lanes: [`WIDTH`] closed-loop runs of one [`LaneLaw`](crate::control::LaneLaw)'s kind
-//! on one robot along the batch's reference, a period of all of them at a time, each stage of the period (the law, the
-//! robot's limits, the noise, the errors, the exact step) a loop over the lanes that the
-//! compiler vectorizes, for the widest vector unit the CPU has.
+//! on one robot along the batch's reference, a period of all of them at a time, each stage of
+//! the period (the law, the robot's limits, the noise, the errors, the exact step) a loop over
+//! the lanes that the compiler vectorizes, for the widest vector unit the CPU has.
 //!
 //! Each stage calls the single run's own functions, in their forms without a rare branch
 //! ([`sincos_reduced`], `Robot::saturate_direct`, `Robot::limit_direct`,
