@@ -33,6 +33,11 @@ def test_a_batch_is_its_runs_one_by_one(reference, kind):
         one = nh.simulate(nh.TRACKERS[kind](reference, robot=ROBOT), initial=initials[i], seed=seeds[i], **settings)
         assert np.array_equal(run.states, one.states) and np.array_equal(run.commands, one.commands)
         assert run.metrics == one.metrics
+    # The arrays stacked over the runs (n, steps, …).
+    for name in nh.BatchRuns.STACKED:
+        stacked = getattr(batch, name)
+        assert stacked.shape == (n, *np.shape(getattr(batch[0], name))), name
+        assert all(np.array_equal(stacked[i], getattr(run, name)) for i, run in enumerate(batch)), name
     # Different seeds give different runs.
     assert not np.array_equal(batch[0].states, batch[1].states)
     metrics = nh.simulate_many([nh.TRACKERS[kind](reference, robot=ROBOT) for _ in range(n)], initial=initials,
@@ -65,3 +70,18 @@ def test_a_batch_refuses_what_it_cannot_run(reference):
                                "and one seed each")
     with pytest.raises(nh.InvalidInputError, match=r"initials\[0, 2\]=NaN must be finite"):
         nh.simulate_many([nh.KanayamaTracker(reference)], initial=[[0, 0, math.nan, 0]], reference=reference)
+
+
+def test_runs_that_stop_at_the_goal_are_stacked_with_nan_past_their_end():
+    goal = (2.0, 1.0, 0.5)
+    initials = [(1.5, 1.0, 0.5, 0.0), (0.0, 0.0, 0.0, 0.0)]
+    batch = nh.simulate_many([nh.PostureRegulator(goal, robot=ROBOT) for _ in initials], initial=initials, goal=goal,
+                             duration=60.0, stop_at_goal=(0.02, 0.05))
+    lengths = [len(run.t) for run in batch]
+    assert all(run.stopped_at_goal for run in batch) and lengths[0] != lengths[1], lengths
+    states = batch.states
+    assert states.shape == (2, max(lengths), 4)
+    for i, run in enumerate(batch):
+        assert np.array_equal(states[i, :lengths[i]], run.states) and np.isnan(states[i, lengths[i]:]).all()
+    with pytest.raises(AttributeError, match="no stacked array 'modes'"):
+        _ = batch.modes

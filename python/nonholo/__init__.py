@@ -28,7 +28,7 @@ from nonholo.path import (
     plan_path,
     waypoint_path,
 )
-from nonholo.sim import BatchMetrics, Metrics, SimResult, simulate, simulate_many
+from nonholo.sim import BatchMetrics, BatchRuns, Metrics, SimResult, simulate, simulate_many
 from nonholo.trajectory import (
     FIELDS,
     LECTURE_GOAL,
@@ -56,6 +56,7 @@ __all__ = [
     "KanayamaTracker",
     "LqrTracker",
     "BatchMetrics",
+    "BatchRuns",
     "Metrics",
     "Path",
     "PathGeometry",

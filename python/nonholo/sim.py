@@ -149,6 +149,26 @@ class SimResult(Tabular):
         return self.errors[:, 1]
 
 
+class BatchRuns(list[SimResult]):
+    """The runs of a batch with their trajectories: ``batch[i]`` is run i's :class:`SimResult`,
+    and each of its arrays per period is also stacked over the runs as an array (n_runs, steps,
+    …): ``batch.states`` (n_runs, steps, 4), ``batch.t``, ``batch.commands``, ``measured``,
+    ``limited``, ``applied`` and ``errors``; NaN past the end of a run that stopped at the goal."""
+
+    STACKED = ("t", "states", "measured", "commands", "limited", "applied", "errors")
+
+    def __getattr__(self, name: str) -> NDArray[np.float64]:
+        if name not in self.STACKED:
+            raise AttributeError(f"BatchRuns has no stacked array {name!r}: one of {', '.join(self.STACKED)}")
+        arrays = [getattr(run, name) for run in self]
+        if any(a is None for a in arrays):
+            raise AttributeError(f"{name!r} is None in a run (a run without a reference has no errors)")
+        stacked = np.full((len(arrays), max((len(a) for a in arrays), default=0), *np.shape(arrays[0])[1:]), np.nan)
+        for i, a in enumerate(arrays):
+            stacked[i, :len(a)] = a
+        return stacked
+
+
 def simulate(
     controller: Controller | ControllerLike,
     *,
@@ -193,7 +213,7 @@ def simulate_many(
     reference: Trajectory | None = ..., goal: Sequence[float] | None = ..., period: float = ...,
     duration: float | None = ..., input_noise: Sequence[float] = ..., measurement_noise: Sequence[float] = ...,
     delay: int = ..., stop_at_goal: Sequence[float] | None = ..., trajectories: Literal[True] = ...,
-) -> list[SimResult]: ...
+) -> BatchRuns: ...
 
 
 @overload
@@ -219,14 +239,15 @@ def simulate_many(
     delay: int = 0,
     stop_at_goal: Sequence[float] | None = None,
     trajectories: bool = True,
-) -> list[SimResult] | BatchMetrics:
+) -> BatchRuns | BatchMetrics:
     """Runs each of the native ``controllers`` (one object per run, nonholo's own classes) as
     :func:`simulate` would, in parallel over the cores: run i starts at ``initial[i]`` ((n, 4),
     or one state for all; default the reference's start) with noise from ``seeds[i]`` (default
     0, 1, …, n − 1); the other settings are shared. The results equal those of the runs one by
-    one, to the last bit. With ``trajectories=False`` only the runs' metrics come back, as
-    :class:`BatchMetrics` (an array per metric: the runs' arrays, and an object per run, are
-    the costly part of a large batch), and the :class:`KanayamaTracker` and
+    one, to the last bit: a :class:`BatchRuns`, the runs' results and their arrays stacked
+    (``batch.states``: (n, steps, 4)). With ``trajectories=False`` only the runs' metrics come
+    back, as :class:`BatchMetrics` (an array per metric: the runs' arrays, and an object per
+    run, are the costly part of a large batch), and the :class:`KanayamaTracker` and
     :class:`FlatnessTracker` runs of ``reference`` on one robot go sixteen at a time through
     the CPU's vector unit (AVX-512 or AVX2 where it has them), still to the last bit.
     """
@@ -247,7 +268,7 @@ def simulate_many(
     )
     if isinstance(outs, dict):  # trajectories=False: the metrics' columns
         return BatchMetrics(outs)
-    return [_result(out) for out in outs]
+    return BatchRuns(_result(out) for out in outs)
 
 
 def _defaults(

@@ -413,23 +413,13 @@ impl Navigator {
     }
 
     /// +1 or −1: the way along the estimate's heading that leads away from the nearest blocked
-    /// cell of the map within the robot's radius and margin (back where none is, or where it
+    /// square of the map within the robot's radius and margin (back where none is, or where it
     /// lies square to the heading).
     fn away_from_obstacle(&self, estimate: &ExtendedState) -> f64 {
         let reach = self.config.robot.radius + self.config.margin + self.map.resolution();
-        let cells = (reach / self.map.resolution()).ceil() as isize;
-        let Some((col, row)) = self.map.cell_of(estimate[0], estimate[1]) else { return -1.0 };
-        let nearest = (-cells..=cells)
-            .flat_map(|dr| (-cells..=cells).map(move |dc| (col as isize + dc, row as isize + dr)))
-            .filter(|&(c, r)| c >= 0 && r >= 0 && (c as usize) < self.map.width() && (r as usize) < self.map.height())
-            .map(|(c, r)| (c as usize, r as usize))
-            .filter(|&cell| !self.map.is_free(cell))
-            .map(|cell| self.map.centre_of(cell))
-            .map(|[x, y]| ([estimate[0] - x, estimate[1] - y], (estimate[0] - x).hypot(estimate[1] - y)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
         let (sin, cos) = libm::sincos(estimate[2]);
-        match nearest {
-            Some(([dx, dy], _)) if cos * dx + sin * dy > 0.0 => 1.0,
+        match self.map.nearest_blocked(estimate[0], estimate[1], reach) {
+            Some(([x, y], _)) if cos * (estimate[0] - x) + sin * (estimate[1] - y) > 0.0 => 1.0,
             _ => -1.0,
         }
     }
@@ -511,17 +501,16 @@ impl Navigator {
         }
         let local = self.t - *t0;
         phase.turning = self.turn.is_some();
-        let escape_speed = self.escape.as_ref().map(|e| e.direction * ESCAPE_SPEED * self.config.robot.v_max);
-        let (mut command, parked, solver) = match self.turn {
-            _ if escape_speed.is_some() => ([escape_speed.unwrap_or(0.0), 0.0], false, None),
+        let (mut command, parked, solver) = match (self.turn, &self.escape) {
+            (_, Some(escape)) => ([escape.direction * ESCAPE_SPEED * self.config.robot.v_max, 0.0], false, None),
             // The actuators brake to rest at the robot's a_max and omega_dot_max.
             _ if self.stopping => ([0.0; 2], false, None),
-            Some(heading) => {
+            (Some(heading), None) => {
                 *t0 = self.t; // the reference waits for the turn
                 let k2 = self.config.park.k2;
                 (self.config.robot.saturate(turn_in_place(k2, heading, estimate[2])), false, None)
             }
-            None => {
+            (None, None) => {
                 let command = controller.command(local, &estimate);
                 phase.parking = controller.mode() != Mode::Track;
                 (command, controller.parked(), controller.solver())

@@ -201,34 +201,58 @@ impl OccupancyGrid {
     /// and for NaN).
     pub fn clearance(&self, x: f64, y: f64, reach: f64) -> f64 {
         let (u, v) = self.in_cells(x, y);
-        let (width, height) = (self.width as f64, self.height as f64);
-        let edge = u.min(v).min(width - u).min(height - v);
+        let edge = u.min(v).min(self.width as f64 - u).min(self.height as f64 - v);
         // Off the map, on its edge, or NaN.
         if !(u.is_finite() && v.is_finite()) || edge <= 0.0 {
             return 0.0;
         }
-        let mut nearest = (reach / self.resolution).min(edge).max(0.0);
-        let r = nearest;
-        let span = |centre: f64, cells: f64| {
+        let within = (reach / self.resolution).min(edge).max(0.0);
+        self.nearest_square(u, v, within).map_or(within, |(_, d)| d) * self.resolution
+    }
+
+    /// The point of a blocked cell's square nearest the world point (x, y) within `reach`
+    /// \[m\] (the point itself on a blocked cell), and its distance \[m\]; None if there is none
+    /// that near, and for NaN.
+    pub fn nearest_blocked(&self, x: f64, y: f64, reach: f64) -> Option<([f64; 2], f64)> {
+        let (u, v) = self.in_cells(x, y);
+        if !(u.is_finite() && v.is_finite()) {
+            return None;
+        }
+        let ((qu, qv), d) = self.nearest_square(u, v, (reach / self.resolution).max(0.0))?;
+        Some((self.world_of(qu, qv), d * self.resolution))
+    }
+
+    /// In cells: the point of a blocked cell's square nearest (u, v) within r, and its distance.
+    fn nearest_square(&self, u: f64, v: f64, r: f64) -> Option<((f64, f64), f64)> {
+        let span = |centre: f64, cells: usize| {
+            let cells = cells as f64;
             (centre - r).floor().clamp(0.0, cells) as usize..(centre + r).ceil().clamp(0.0, cells) as usize
         };
-        for row in span(v, height) {
-            for col in span(u, width) {
+        let mut nearest: Option<((f64, f64), f64)> = None;
+        for row in span(v, self.height) {
+            for col in span(u, self.width) {
                 if !self.is_free((col, row)) {
-                    let du = (col as f64 - u).max(u - (col + 1) as f64).max(0.0);
-                    let dv = (row as f64 - v).max(v - (row + 1) as f64).max(0.0);
-                    nearest = nearest.min(du.hypot(dv));
+                    let q = (u.clamp(col as f64, (col + 1) as f64), v.clamp(row as f64, (row + 1) as f64));
+                    let d = (u - q.0).abs().hypot((v - q.1).abs());
+                    if d <= r && nearest.is_none_or(|(_, best)| d < best) {
+                        nearest = Some((q, d));
+                    }
                 }
             }
         }
-        nearest * self.resolution
+        nearest
+    }
+
+    /// The world point at (u, v) in cells (the inverse of `in_cells`).
+    fn world_of(&self, u: f64, v: f64) -> [f64; 2] {
+        let (u, v) = (u * self.resolution, v * self.resolution);
+        let (s, c) = libm::sincos(self.origin.theta);
+        [self.origin.x + c * u - s * v, self.origin.y + s * u + c * v]
     }
 
     /// The world position of a cell's centre.
     pub fn centre_of(&self, cell: Cell) -> [f64; 2] {
-        let (u, v) = ((cell.0 as f64 + 0.5) * self.resolution, (cell.1 as f64 + 0.5) * self.resolution);
-        let (s, c) = libm::sincos(self.origin.theta);
-        [self.origin.x + c * u - s * v, self.origin.y + s * u + c * v]
+        self.world_of(cell.0 as f64 + 0.5, cell.1 as f64 + 0.5)
     }
 
     /// Whether the world point is inside the map and in a free cell.
@@ -474,7 +498,8 @@ mod clearance {
     use crate::geometry::Pose;
     use rand::{rngs::StdRng, Rng, SeedableRng};
 
-    /// The distance from a point to the nearest blocked square or the map's edge, against every
+    /// The distance from a point to the nearest blocked square or the map's edge, and that
+    /// square's nearest point, against every
     /// blocked cell's four corners taken in the world frame (the distance to a square is to its
     /// nearest point: a corner, or the foot on a side), on random clutter and origins with yaw,
     /// capped at the reach; 0 on a blocked cell and off the map.
@@ -518,18 +543,31 @@ mod clearance {
                         .fold(f64::INFINITY, f64::min)
                 };
                 let edge = [world(0.0, 0.0), world(w as f64, 0.0), world(w as f64, h as f64), world(0.0, h as f64)];
-                let mut expected =
-                    (0..4).map(|k| distance_to_segment(p, edge[k], edge[(k + 1) % 4])).fold(reach, f64::min);
+                let to_edge = (0..4).map(|k| distance_to_segment(p, edge[k], edge[(k + 1) % 4])).fold(reach, f64::min);
+                let mut to_square = f64::INFINITY;
                 for row in 0..h {
                     for col in 0..w {
                         if !grid.is_free((col, row)) {
-                            expected = expected.min(square(col as f64, row as f64));
+                            to_square = to_square.min(square(col as f64, row as f64));
                         }
                     }
                 }
+                let expected = to_edge.min(to_square);
                 assert!((got - expected).abs() < 1e-12, "case {case}: {got} against {expected}");
+                // The nearest blocked square's point: at that distance, and a hair beyond it (away
+                // from p) inside a blocked cell.
+                match grid.nearest_blocked(p[0], p[1], reach) {
+                    Some((q, d)) => {
+                        assert!((d - to_square).abs() < 1e-12 && d <= reach, "case {case}: {d} against {to_square}");
+                        assert!(((q[0] - p[0]).hypot(q[1] - p[1]) - d).abs() < 1e-12);
+                        let beyond = [q[0] + (q[0] - p[0]) * 1e-6 / d, q[1] + (q[1] - p[1]) * 1e-6 / d];
+                        assert!(!grid.is_free_at(beyond[0], beyond[1]), "case {case}");
+                    }
+                    None => assert!(to_square > reach - 1e-12, "case {case}: a square at {to_square} within {reach}"),
+                }
             }
             assert_eq!(grid.clearance(f64::NAN, origin.y, 1.0), 0.0);
+            assert_eq!(grid.nearest_blocked(f64::NAN, origin.y, 1.0), None);
             assert_eq!(grid.clearance(origin.x, f64::INFINITY, 1.0), 0.0);
         }
     }

@@ -179,8 +179,8 @@ fn group<G: LaneGains>(
     // The delay's commands in a ring: slot k mod delay holds the one issued `delay` periods ago.
     let mut queue = vec![[[0.0; WIDTH]; 2]; options.delay];
     let mut tally: Tally<WIDTH> = Tally::new(goal, options);
-    // The flatness law's speed ξ (its last command's V) and the time of its last command.
-    let (mut xi, mut last_t): ([f64; WIDTH], Option<f64>) = ([0.0; WIDTH], None);
+    // The flatness law's speed ξ: the estimate's V at the first period, then its last command's.
+    let mut xi = [0.0; WIDTH];
     let (noise, period) = (options.noise, options.period);
     for (k, sample) in samples.iter().enumerate().take(steps + 1) {
         if !active.contains(&true) {
@@ -196,8 +196,9 @@ fn group<G: LaneGains>(
             |i| (sincos_reduced(estimate[2][i]).into(), estimate[2][i].abs() <= REDUCED),
             sincos(estimate[2][i]).into()
         );
-        let dt = last_t.map_or(0.0, |last| (t - last).max(0.0));
-        if last_t.is_none() {
+        // The time since the law's last command, the previous period's (none at the first).
+        let dt = if k == 0 { 0.0 } else { (t - period_time(k - 1, options)).max(0.0) };
+        if k == 0 {
             xi = estimate[3];
         }
         let mut unbounded = [[0.0; WIDTH]; 2];
@@ -209,7 +210,7 @@ fn group<G: LaneGains>(
         let command = in_every_lane!(2, active; |i| (lane(&unbounded, i), robot.within(lane(&unbounded, i))),
             per_lane!(2; |i| direct(robot.saturate_direct(lane(&unbounded, i))), robot.saturate(lane(&unbounded, i)))
         );
-        (xi, last_t) = (command[0], Some(t));
+        xi = command[0];
         let mut finite = [true; WIDTH];
         for i in 0..WIDTH {
             finite[i] = command[0][i].is_finite() & command[1][i].is_finite();
