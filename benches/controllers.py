@@ -192,7 +192,7 @@ def main() -> None:
     plan = nh.plan_flat((0, 0, -math.pi / 2, 0.5), (5, 5, -math.pi / 2, 0.5), 15.0)
     python_side = {
         "flatness": nh.FlatnessTracker(plan, robot=ROBOT),
-        "pure_pursuit": nh.PurePursuit(plan, robot=ROBOT),
+        "pure_pursuit": nh.PurePursuitTracker(plan, robot=ROBOT),
         "lqr": nh.LqrTracker(plan, robot=ROBOT),
         "kanayama": nh.KanayamaTracker(plan, robot=ROBOT),
         "mpc": nh.MpcTracker(plan, robot=ROBOT),

@@ -101,3 +101,67 @@ def test_an_mpc_runs_bag_reports_each_qp_on_diagnostics(tmp_path):
     levels = [s.level for s in statuses]
     assert levels == [1 if failed else 0 for failed in run.solver_failed] and 0 in levels and 1 in levels
     assert [int(s.values[0].value) for s in statuses] == run.solver_iterations.tolist()
+
+
+def test_every_stamp_is_the_runs_time_read_back_by_an_independent_reader(navigation, tmp_path):
+    """Each message's header stamp (sec + nanosec) and log time are the run's time to the
+    nanosecond, at whole seconds too, where t = 4.999999999999981 must not be stamped 4 s."""
+    assert any(abs(t - round(t)) < 1e-9 and t != round(t) for t in navigation.t)  # times just below whole seconds
+    topics = read(write_bag(navigation, tmp_path / "bag"))
+    expected = [round(t * 1e9) for t in navigation.t]
+    tracked = [round(t * 1e9) for t, mode in zip(navigation.t, navigation.modes, strict=True) if mode == "track"]
+
+    def nanoseconds(stamp):
+        assert 0 <= stamp.nanosec < 1_000_000_000
+        return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+    for topic, times in (("/odom", expected), ("/odom/estimate", expected), ("/reference", tracked)):
+        assert [nanoseconds(m.header.stamp) for _, m in topics[topic][1]] == times, topic
+        assert [log for log, _ in topics[topic][1]] == times, topic
+    for frame in (0, 1):
+        assert [nanoseconds(m.transforms[frame].header.stamp) for _, m in topics["/tf"][1]] == expected
+
+
+def test_a_run_past_the_latest_stamp_is_refused_by_name(tmp_path):
+    run = nh.simulate(nh.PostureRegulator((1.0, 0.0, 0.0)), initial=(0, 0, 0, 0), period=1e10, duration=3e10)
+    with pytest.raises(nh.InvalidInputError, match=r"cannot be stamped: a ROS 2 bag holds times in \[0, 2147483647\] s"):
+        write_bag(run, tmp_path / "bag")
+    assert not (tmp_path / "bag").exists()
+
+
+@pytest.fixture
+def short_run():
+    return nh.simulate(nh.PostureRegulator((0.5, 0.0, 0.0)), initial=(0, 0, 0, 0), duration=0.5)
+
+
+@pytest.mark.parametrize("path", ["", ".", "..", "./"])
+def test_a_bag_never_replaces_the_working_folder(path, short_run, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.txt").write_text("keep")
+    with pytest.raises(nh.InvalidInputError, match=f"path={path!r} must name a file of its own|must name"):
+        write_bag(short_run, path, overwrite=True)
+    assert (tmp_path / "mine.txt").read_text() == "keep"
+
+
+def test_a_bag_replaces_only_a_bag_it_wrote(short_run, tmp_path):
+    bag = tmp_path / "bag"
+    first = write_bag(short_run, bag)
+    write_bag(short_run, bag, overwrite=True)  # an earlier bag: replaced, file by file
+    assert sorted(p.name for p in bag.iterdir()) == sorted(["metadata.yaml", first.name])
+    (bag / "notes.txt").write_text("keep")
+    with pytest.raises(nh.InvalidInputError, match=r"holds files that are not a bag's \(notes.txt\)"):
+        write_bag(short_run, bag, overwrite=True)
+    assert (bag / "notes.txt").read_text() == "keep" and first.exists()
+
+
+def test_a_bag_through_a_symbolic_link_or_onto_a_file_is_refused(short_run, tmp_path):
+    target = tmp_path / "elsewhere"
+    target.mkdir()
+    (target / "keep.txt").write_text("keep")
+    (tmp_path / "link").symlink_to(target)
+    with pytest.raises(nh.InvalidInputError, match="is a symbolic link"):
+        write_bag(short_run, tmp_path / "link", overwrite=True)
+    (tmp_path / "file").write_text("keep")
+    with pytest.raises(nh.InvalidInputError, match="is a file, not a bag's folder"):
+        write_bag(short_run, tmp_path / "file", overwrite=True)
+    assert (target / "keep.txt").read_text() == "keep" and (tmp_path / "file").read_text() == "keep"

@@ -32,7 +32,7 @@ def test_trackers_follow_the_time_optimal_lecture_reference_within_a_centimetre(
         run = nh.simulate(nh.TRACKERS[name](optimal, robot=ROBOT), reference=optimal, period=0.01)
         assert before_the_end(run, optimal) < 0.01 and run.metrics.max_position_error < 0.03, name
         assert run.position_error.max() == pytest.approx(run.metrics.max_position_error, rel=1e-9)
-    pursuit = nh.PurePursuit(optimal, lookahead=0.05, lookahead_time=0.1, kv=2.0, robot=ROBOT)
+    pursuit = nh.PurePursuitTracker(optimal, lookahead=0.05, lookahead_time=0.1, kv=2.0, robot=ROBOT)
     assert nh.simulate(pursuit, reference=optimal, period=0.01).metrics.max_position_error < 0.01
 
 
@@ -164,7 +164,7 @@ def test_a_command_for_a_non_finite_or_short_state_is_refused(optimal, t, state,
          "input_noise has 1 value, expected 2: [sigma_v, sigma_omega]"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, goal=(5, 5, 0), stop_at_goal=(0.1, 0.1, 0.1)),
          "stop_at_goal has 3 values, expected 2: [position, heading]"),
-        (lambda r: nh.PurePursuit(r, lookahead=0.0), "lookahead=0.0 must be finite and > 0"),
+        (lambda r: nh.PurePursuitTracker(r, lookahead=0.0), "lookahead=0.0 must be finite and > 0"),
         (lambda r: nh.PostureRegulator((0, 0, 0), k3=-2.0), "k3=-2.0 must be finite and > 0"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, period=0.0), "period=0.0 must be > 0 [s]"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, duration=1e300),
@@ -206,7 +206,7 @@ def test_pure_pursuit_matches_the_arc_formula():
     # On a straight reference the target is the reference point lookahead_time ahead (it is
     # farther than the lookahead distance): κ = 2·y/ℓ² in the robot frame, V = V_d + kv·e_x.
     reference = nh.line((0.0, 0.0, 0.0), length=20.0, speed=0.5)
-    pursuit = nh.PurePursuit(reference, lookahead=0.1, lookahead_time=2.0, kv=1.5, robot=FREE)
+    pursuit = nh.PurePursuitTracker(reference, lookahead=0.1, lookahead_time=2.0, kv=1.5, robot=FREE)
     rng = np.random.default_rng(7)
     for _ in range(200):
         t = rng.uniform(0, 8)
@@ -233,7 +233,7 @@ def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
 
 @pytest.mark.parametrize(
     ("controller", "kind"),
-    [(nh.FlatnessTracker, "flatness"), (nh.PurePursuit, "pure_pursuit"), (nh.LqrTracker, "lqr"),
+    [(nh.FlatnessTracker, "flatness"), (nh.PurePursuitTracker, "pure_pursuit"), (nh.LqrTracker, "lqr"),
      (nh.KanayamaTracker, "kanayama"), (nh.MpcTracker, "mpc"), (nh.PostureRegulator, "posture")],
 )
 def test_python_defaults_are_the_cores(controller, kind):

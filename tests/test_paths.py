@@ -73,6 +73,58 @@ def test_bounds_hold_at_every_instant_on_random_paths(kind):
         assert result.duration <= fine.duration * 1.001, (result.duration, fine.duration)
 
 
+def motion_rates(result, samples=200_001):
+    """|V|, |ω|, |a| and |ω̇| of the motion itself, by finite differences of the sampled positions
+    and headings on a uniform clock (not the law's V, ω, a, ω̇ fields): a step of ω at a joint
+    shows as an ω̇ of the step over the sampling period."""
+    t = np.linspace(0.0, result.duration, samples)
+    s = result.trajectory.sample(t)
+    dt = t[1] - t[0]
+    speed = np.hypot(np.diff(s.x), np.diff(s.y)) / dt
+    turn = np.diff(s.theta) / dt
+    return speed, turn, np.diff(speed) / dt, np.diff(turn) / dt
+
+
+def composed_with_joints(rng):
+    return (nh.line_path(float(rng.uniform(0.3, 2.0))) + nh.arc_path(float(rng.uniform(0.5, 2.0)), float(rng.uniform(-2, 2)))
+            + nh.clothoid_path(float(rng.uniform(0.3, 2.0)), float(rng.uniform(-1, 1)), float(rng.uniform(-1, 1))))
+
+
+@pytest.mark.parametrize("kind", ["composed", "curvature", "waypoints"])
+def test_the_motion_holds_every_bound_across_the_paths_breakpoints(kind):
+    """Where κ jumps at a joint and ω̇ is bounded, ω = κV must not step: the law rests there.
+    Checked on the motion (finite differences across every breakpoint), and at every knot time
+    every field of a sample comes from one side (ω̇ within its bound to rounding)."""
+    rng = np.random.default_rng({"composed": 4, "curvature": 5, "waypoints": 6}[kind])
+    make = {"composed": composed_with_joints, "curvature": random_curvature, "waypoints": random_waypoints}[kind]
+    for _ in range(4):
+        robot = nh.Robot(v_max=float(rng.uniform(0.5, 1.5)), omega_max=float(rng.uniform(0.4, 1.5)),
+                         a_max=float(rng.uniform(0.3, 1.0)), omega_dot_max=float(rng.uniform(0.2, 1.0)))
+        result = make(rng).time_optimal(robot)
+        assert result.certified, result.caveat
+        speed, turn, accel, turn_accel = motion_rates(result)
+        # Differences of a smooth motion: within 1 % of each bound (the sampling's own error).
+        assert speed.max() <= robot.v_max * 1.01 and np.abs(turn).max() <= robot.omega_max * 1.01
+        assert np.abs(accel).max() <= robot.a_max * 1.01, np.abs(accel).max()
+        assert np.abs(turn_accel).max() <= robot.omega_dot_max * 1.01, np.abs(turn_accel).max()
+        at_knots = result.trajectory.sample(result.knot_times)
+        assert np.abs(at_knots.omega_dot).max() <= robot.omega_dot_max * (1 + 1e-9)
+        assert np.abs(at_knots.a).max() <= robot.a_max * (1 + 1e-9)
+
+
+def test_a_law_rests_at_a_joint_where_the_curvature_jumps():
+    """A line joined to an arc under a bounded ω̇: V = 0 at the joint (2 m along), and only
+    there; with ω̇ unbounded the law crosses the joint at speed."""
+    path = nh.line_path(2) + nh.arc_path(1.5, math.pi / 2)
+    result = path.time_optimal(ROBOT)
+    joint = np.interp(2.0, result.arc_length, result.knot_times)
+    assert result.trajectory.sample([joint]).v[0] == pytest.approx(0.0, abs=1e-9)
+    assert "omega_dot_max" in result.active
+    free = path.time_optimal(nh.Robot(v_max=1, omega_max=0.6, a_max=0.5, omega_dot_max=math.inf))
+    crossing = free.trajectory.sample([np.interp(2.0, free.arc_length, free.knot_times)]).v[0]
+    assert crossing == pytest.approx(0.6 * 1.5, rel=1e-6)  # at the arc's cap ω_max·R
+
+
 @pytest.mark.parametrize("name", ["office", "maze", "parking"])
 def test_bounds_hold_on_the_planners_splines(name):
     starts = {"office": ((1.0, 1.0, 0.0), (14.0, 8.0, 0.0)), "maze": ((1.0, 1.0, 1.5708), (9.0, 9.0, 1.5708)),

@@ -63,23 +63,29 @@ def test_a_navigator_busy_running_makes_the_other_thread_wait():
 
 def test_long_native_calls_release_the_gil_so_python_threads_run_beside_them():
     # While a long native call (the lecture's rescaling on a fine clock table) runs in one
-    # thread, this thread keeps counting: the call does not hold the GIL. Held, the count would
-    # stay near 0 until it returns. Compared with the count in the same time alone, so that a
-    # loaded machine slows both alike.
+    # thread, this thread keeps running: it records the time at each turn of its loop, and one
+    # of those times falls in the middle half of the call. Were the GIL held, this thread could
+    # not run from the call's start to its end. The verdict asks for progress at all, not for
+    # a rate, so that a loaded machine cannot fail it.
     import threading
     import time
 
     import nonholo as nh
 
     plan = nh.plan_flat(nh.LECTURE_START, nh.LECTURE_GOAL, nh.LECTURE_TF)
-    worker = threading.Thread(target=lambda: plan.rescaled(v_max=0.5, omega_max=1.0, grid=2_000_000))
-    start = time.perf_counter()
+    call: dict[str, float] = {}
+
+    def rescale() -> None:
+        call["enter"] = time.perf_counter()
+        plan.rescaled(v_max=0.5, omega_max=1.0, grid=2_000_000)
+        call["exit"] = time.perf_counter()
+
+    worker = threading.Thread(target=rescale)
     worker.start()
-    beside = 0
+    turns = []
     while worker.is_alive():
-        beside += 1
-    elapsed = time.perf_counter() - start
-    alone, until = 0, time.perf_counter() + elapsed
-    while time.perf_counter() < until:
-        alone += 1
-    assert beside > 0.2 * alone, (beside, alone, elapsed)
+        turns.append(time.perf_counter())
+    worker.join()
+    quarter = 0.25 * (call["exit"] - call["enter"])
+    middle = [t for t in turns if call["enter"] + quarter < t < call["exit"] - quarter]
+    assert middle, (len(turns), call)

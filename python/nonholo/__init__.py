@@ -13,6 +13,7 @@ from nonholo.control import (
     MpcTracker,
     PostureRegulator,
     PurePursuit,
+    PurePursuitTracker,
     TrackThenPark,
 )
 from nonholo.errors import InfeasibleError, InvalidInputError
@@ -70,6 +71,7 @@ __all__ = [
     "MpcTracker",
     "PostureRegulator",
     "PurePursuit",
+    "PurePursuitTracker",
     "SimResult",
     "TrackThenPark",
     "simulate",

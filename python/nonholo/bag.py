@@ -23,19 +23,31 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from nonholo.errors import InvalidInputError
+from nonholo.files import bag_folder
 from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 
 
-def _ros() -> tuple[Any, Any, Any]:
+LATEST = 2**31 - 1
+"""The latest time a ROS 2 stamp holds [s] (builtin_interfaces/Time's sec is an int32)."""
+
+
+def nanoseconds(t: float) -> int:
+    """Time ``t`` [s] ≥ 0 in whole nanoseconds, as the bag's log time and every stamp take it."""
+    if not 0.0 <= t <= LATEST:
+        raise InvalidInputError(f"a message at t={t!r} s cannot be stamped: a ROS 2 bag holds times in [0, {LATEST}] s")
+    return round(t * 1e9)
+
+
+def bag_writer() -> tuple[Any, Any, Any]:
     try:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
@@ -74,8 +86,8 @@ class _Messages:
         return self.make(kind.replace("__", "/"))
 
     def stamp(self, t: float) -> Any:
-        sec = math.floor(t)
-        return self.make("builtin_interfaces/msg/Time", sec=sec, nanosec=round((t - sec) * 1e9) % 1_000_000_000)
+        sec, nanosec = divmod(nanoseconds(t), 1_000_000_000)
+        return self.make("builtin_interfaces/msg/Time", sec=sec, nanosec=nanosec)
 
     def header(self, t: float, frame: str) -> Any:
         return self.make("std_msgs/msg/Header", stamp=self.stamp(t), frame_id=frame)
@@ -183,12 +195,7 @@ def _navigation_messages(m: _Messages, result: NavResult) -> Iterator[Message]:
 def write_bag(result: NavResult | SimResult, path: str | Path, *, overwrite: bool = False) -> Path:
     """Writes ``result`` as a ROS 2 bag: the folder ``path`` with ``metadata.yaml`` and one
     MCAP file (open the .mcap in Foxglove; ``ros2 bag info path``); returns the MCAP file."""
-    Writer, StoragePlugin, typestore = _ros()
-    path = Path(path)
-    if path.exists():
-        if not overwrite:
-            raise FileExistsError(f"{path} exists (overwrite=True replaces it)")
-        shutil.rmtree(path)
+    Writer, StoragePlugin, typestore = bag_writer()
     m = _Messages(typestore)
     if isinstance(result, NavResult):
         messages = _navigation_messages(m, result)
@@ -196,13 +203,14 @@ def write_bag(result: NavResult | SimResult, path: str | Path, *, overwrite: boo
         reference = None if result.reference is None else result.reference.pose
         messages = _run_messages(m, result, result.measured, reference)
     ordered = sorted(messages, key=lambda message: message[2])  # stable: the order within a time is kept
+    path = bag_folder(path, overwrite=overwrite)
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connections: dict[str, Any] = {}
         for topic, kind, t, message in ordered:
             if topic not in connections:
                 connections[topic] = writer.add_connection(topic, kind, typestore=typestore)
-            writer.write(connections[topic], round(t * 1e9), typestore.serialize_cdr(message, kind))
+            writer.write(connections[topic], nanoseconds(t), typestore.serialize_cdr(message, kind))
     return next(path.glob("*.mcap"))
 
 
-__all__ = ["write_bag"]
+__all__ = ["bag_writer", "write_bag"]

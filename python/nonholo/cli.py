@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from nonholo.bag import write_bag
+from nonholo.bag import bag_writer, write_bag
 from nonholo.control import TRACKERS, FlatnessTracker, PostureRegulator, TrackThenPark
 from nonholo.errors import InfeasibleError, InvalidInputError
+from nonholo.files import output_folder
 from nonholo.model import Robot, wrap_angle
 from nonholo.nav import UNITS as NAV_UNITS
 from nonholo.nav import navigate
@@ -151,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, timing=args.timing)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
+    if args.mcap:
+        bag_writer()  # before the run: without rosbags, say what to install at once
     out = _output_folder(args.out, ("run.png", "run.csv", "metrics.json", "run.gif", "run.html", "bag"))
     started = time.monotonic()
 
@@ -187,9 +190,7 @@ def run(args: argparse.Namespace) -> int:
 def sweep(args: argparse.Namespace) -> int:
     """Runs a sweep (resuming from its table in --out); writes the run table, the summary and the figure."""
     definition = load_sweep(args.sweep)
-    out = Path(args.out)
-    if not args.out.strip():
-        raise InvalidInputError(f"--out={args.out!r} must name a folder")
+    out = output_folder(args.out, what="--out")
     settings = definition.settings()
     print(f"sweep {definition.source}: {len(settings)} settings × {definition.runs} runs, "
           f"{'navigation' if definition.kind == 'navigate' else 'tracking then parking'}"
@@ -235,10 +236,7 @@ def tune_gains(args: argparse.Namespace) -> int:
 
 def _output_folder(text: str, files: Sequence[str]) -> Path:
     """The output folder, made if need be; says so when it replaces an earlier run's files."""
-    if not text.strip():
-        raise InvalidInputError(f"--out={text!r} must name a folder")
-    out = Path(text)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(text, what="--out")
     earlier = [name for name in files if (out / name).exists()]
     if earlier:
         print(f"replacing {', '.join(earlier)} of an earlier run in {out}", file=sys.stderr)
@@ -320,12 +318,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.start, args.goal = _state(args.start), _state(args.goal)
     try:
         return int(args.run(args))
-    except (InvalidInputError, InfeasibleError) as error:
+    except (InvalidInputError, InfeasibleError, ImportError) as error:
         print(f"nonholo {args.command}: {error}", file=sys.stderr)
         return 2
-    except OSError as error:  # an output folder or file that cannot be written, a closed pipe
-        what = f"cannot write '{error.filename}'" if error.filename else "cannot write its output"
-        print(f"nonholo {args.command}: {what}: {error.strerror}", file=sys.stderr)
+    except OSError as error:  # a file that cannot be written, a cluster out of reach, a closed pipe
+        what = f"cannot write '{error.filename}': {error.strerror}" if error.filename else str(error) or repr(error)
+        print(f"nonholo {args.command}: {what}", file=sys.stderr)
         return 2
 
 

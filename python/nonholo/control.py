@@ -77,13 +77,21 @@ class Controller:
         """The phase: 'track', 'park' or 'align' (turning in place at the goal)."""
         return self._native.mode
 
+    @property
+    def solver(self) -> _core.SolverTick | None:
+        """What the optimization behind the last command did (the MPC's QP): its ``status``
+        ('solved', or why not: its iteration or time budget, infeasible), ``iterations`` and
+        ``solved``; None for a controller without one or before its first command."""
+        return self._native.solver
+
 
 class FlatnessTracker(Controller):
     """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
     w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, gains kpx, kpy [1/s²],
-    kdx, kdy [1/s]. Within the robot: a is clamped to ±a_max, ω = w⊥/V to ±omega_max (at
-    V = 0, where det J = V vanishes, ω = 0 and the robot accelerates forward first), and the
-    speed command ξ += a·Δt is held within the bounds (no wind-up).
+    kdx, kdy [1/s]. Within the robot: a is clamped to ±a_max, ω = w⊥/V to ±omega_max, forward
+    and in reverse; det J = V vanishes only at rest, and below 5 % of v_max the V in J is held
+    at ±5 % of v_max with the sign of V (at V = 0, the reference's direction). The speed
+    command ξ += a·Δt is held within the bounds (no wind-up).
     """
 
     def __init__(
@@ -107,7 +115,7 @@ class FlatnessTracker(Controller):
         return _core.flatness_tracker(self.reference._core, self.robot, **gains)
 
 
-class PurePursuit(Controller):
+class PurePursuitTracker(Controller):
     """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
@@ -120,6 +128,10 @@ class PurePursuit(Controller):
     def _build(self) -> _core.Controller:
         return _core.pure_pursuit(self.reference._core, self.robot, **{k: number(k, v) for k, v in self.settings.items()})
 
+
+
+PurePursuit = PurePursuitTracker
+"""The former name of :class:`PurePursuitTracker`."""
 
 class LqrTracker(Controller):
     """Time-varying LQR on the error dynamics linearized along the reference, gains scheduled
@@ -246,7 +258,7 @@ class TrackThenPark(Controller):
 
 TRACKERS = {
     "flatness": FlatnessTracker,
-    "pure_pursuit": PurePursuit,
+    "pure_pursuit": PurePursuitTracker,
     "lqr": LqrTracker,
     "kanayama": KanayamaTracker,
     "mpc": MpcTracker,

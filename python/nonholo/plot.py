@@ -13,6 +13,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from nonholo.files import output_file
 from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import Metrics, SimResult
@@ -269,6 +270,7 @@ def animate_navigation(result: NavResult, path: str, *, fps: int = 10, speed: fl
 
     from PIL import Image
 
+    path = str(output_file(path))
     frames = navigation_frames(result, fps=fps, speed=speed)
     # One palette for every frame, from the first and the last (all colours appear by then).
     palette = Image.fromarray(np.concatenate([frames[0], frames[-1]])).quantize(colors=64, method=Image.Quantize.MEDIANCUT)

@@ -19,6 +19,7 @@ from typing import Any
 from tqdm import tqdm
 
 from nonholo.errors import InvalidInputError
+from nonholo.files import output_folder
 from nonholo.stats import STATISTICS, summarize
 from nonholo.sweep import OUTCOMES, Sweep, chunks, run_task
 from nonholo.tables import CsvTable, columns_of, has_parquet, read_csv, write_csv, write_parquet
@@ -60,7 +61,7 @@ def run_sweep(sweep: Sweep, out: Path, *, ray_address: str | None = None, progre
     """Runs what ``out``'s run table lacks of ``sweep`` (locally, or on the Ray cluster at
     ``ray_address``, 'local' to start one here), then writes the summary (CSV, and Parquet
     where pyarrow is installed) and the figure. Raises :class:`SweepInterrupted` on Ctrl-C."""
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(out)
     settings = sweep.settings()
     path = out / RUNS_FILE
     finished = _finished_runs(path, sweep)

@@ -16,6 +16,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from nonholo.files import output_file
+
 UNITS_PREFIX = "# units: "
 CHUNK = 65536
 """Rows converted to text at a time."""
@@ -46,8 +48,8 @@ class CsvTable:
     keeps what it wrote): ``units`` maps each column to its unit, in order."""
 
     def __init__(self, path: Path, units: dict[str, str], *, append: bool = False) -> None:
-        self.path, self.columns = path, list(units)
-        self.file = path.open("a" if append else "w", newline="", encoding="utf-8")
+        self.path, self.columns = output_file(path), list(units)
+        self.file = self.path.open("a" if append else "w", newline="", encoding="utf-8")
         self.writer = csv.writer(self.file)
         if not append:
             self.file.write(units_line(units) + "\n")
@@ -110,6 +112,7 @@ def write_parquet(path: Path, columns: Columns) -> Path:
     table = pa.table({name: [json.dumps(x) if isinstance(x, (list, tuple, dict)) else x for x in v]
                       for name, v in values.items()})
     fields = [field.with_metadata({"unit": columns[field.name][0]}) for field in table.schema]
+    path = output_file(path)
     pq.write_table(table.cast(pa.schema(fields)), path)
     return path
 
@@ -117,6 +120,7 @@ def write_parquet(path: Path, columns: Columns) -> Path:
 def write_csv(path: Path, columns: Columns) -> Path:
     """Writes ``columns`` as CSV: the units line, the header, a row per entry; a list or a
     table in a cell is JSON text."""
+    path = output_file(path)
     with path.open("w", newline="", encoding="utf-8") as file:
         file.write(units_line({name: unit for name, (unit, _) in columns.items()}) + "\n")
         writer = csv.writer(file)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from nonholo.files import output_file
 from nonholo.nav import NavResult
 
 SPEED = 5.0
@@ -64,7 +65,7 @@ def write_viewer(result: NavResult, path: str | Path) -> Path:
     """Writes the run's viewer page to ``path``."""
     page = (resources.files("nonholo") / "viewer.html").read_text(encoding="utf-8")
     data = json.dumps(viewer_data(result), separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
-    path = Path(path)
+    path = output_file(path)
     path.write_text(page.replace("/*RUN*/", data), encoding="utf-8")
     return path
 

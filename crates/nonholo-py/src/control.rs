@@ -113,6 +113,43 @@ impl Controller {
     fn mode(&self, py: Python<'_>) -> PyResult<&'static str> {
         self.with(py, |c| c.mode().name())
     }
+
+    /// What the optimization behind the last command did (the MPC's QP), or None.
+    #[getter]
+    fn solver(&self, py: Python<'_>) -> PyResult<Option<SolverTick>> {
+        self.with(py, |c| c.solver().map(|inner| SolverTick { inner }))
+    }
+}
+
+/// One tick of a controller's optimization: how it ended and its iterations.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct SolverTick {
+    inner: control::SolverTick,
+}
+
+#[pymethods]
+impl SolverTick {
+    /// How it ended: 'solved', or why not (its budget, infeasible, ...).
+    #[getter]
+    fn status(&self) -> String {
+        self.inner.status.to_string()
+    }
+
+    /// Its interior-point iterations.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+
+    /// Whether it solved the problem to tolerance.
+    #[getter]
+    fn solved(&self) -> bool {
+        self.inner.solved()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("SolverTick(status={:?}, iterations={})", self.inner.status.to_string(), self.inner.iterations)
+    }
 }
 
 fn reference_of(reference: &Trajectory) -> Arc<dyn nonholo::Trajectory> {

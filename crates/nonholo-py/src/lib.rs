@@ -30,6 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::DiffDrive>()?;
     m.add_class::<model::Robot>()?;
     m.add_class::<control::Controller>()?;
+    m.add_class::<control::SolverTick>()?;
     m.add_class::<maps::OccupancyGrid>()?;
     m.add_class::<nav::Navigator>()?;
     m.add_class::<nav::TrackerSpec>()?;

@@ -303,26 +303,35 @@ impl FlatTrajectory {
         }
         let peak = norms.iter().cloned().fold(0.0, f64::max);
         if let Some(k) = norms.iter().position(|&q| q <= 1e-9 * peak) {
-            return Err(Error::Infeasible(format!(
-                "the flat trajectory stops at t={:.4} s (a cusp, where the heading flips): change tf or the boundary speeds",
-                self.tf * k as f64 / n as f64
-            )));
+            return Err(cusp(self.tf * k as f64 / n as f64));
         }
         let omega_peak = omegas.into_iter().fold(0.0, f64::max);
         let direction = |t| Poly::eval_pair(&self.q, t);
-        HeadingTable::new((0.0, self.tf), self.start.theta, &direction, omega_peak).ok_or_else(|| {
+        let table = HeadingTable::new((0.0, self.tf), self.start.theta, &direction, omega_peak).ok_or_else(|| {
             Error::Infeasible(format!(
                 "the flat trajectory turns at up to {omega_peak:.3e} rad/s, too fast to follow its heading over \
                  tf={:?} s: change tf or the boundary speeds",
                 self.tf
             ))
-        })
+        })?;
+        match table.reversal() {
+            Some(t) => Err(cusp(t)),
+            None => Ok(table),
+        }
     }
 
     /// The continuous heading θ(t) \[rad\], θ(0) = start.θ.
     pub fn heading(&self, t: f64) -> f64 {
         self.heading_along(t, Poly::eval_pair(&self.q, t))
     }
+}
+
+/// The error of a flat trajectory that stops and reverses near time t \[s\].
+fn cusp(t: f64) -> Error {
+    Error::Infeasible(format!(
+        "the flat trajectory stops and reverses at t={t:.4} s (a cusp, where its heading flips by pi): a unicycle \
+         cannot follow it without turning in place; change tf or the boundary speeds"
+    ))
 }
 
 impl Path for FlatTrajectory {

@@ -60,7 +60,7 @@ impl FlatnessGains {
         let (a_max, omega_max) = (robot.a_max, robot.omega_max);
         let a = (cos * w1 + sin * w2).clamp(-a_max, a_max);
         let lateral = -sin * w1 + cos * w2;
-        let omega = if v > 0.0 { (lateral / v).clamp(-omega_max, omega_max) } else { 0.0 };
+        let omega = (lateral / inverted_speed(robot, v, s.v)).clamp(-omega_max, omega_max);
         ([w1, w2], [a, omega])
     }
 
@@ -70,6 +70,24 @@ impl FlatnessGains {
         gain("kpy", self.kpy)?;
         gain("kdy", self.kdy)?;
         Ok(())
+    }
+}
+
+/// The fraction of v_max below which the speed in J is held away from 0.
+pub const LOW_SPEED: f64 = 0.05;
+
+/// The speed J is inverted at: the measured V where |V| ≥ LOW_SPEED·v_max, else
+/// ±LOW_SPEED·v_max with the sign of V, and at V = 0 with the reference's direction (forward
+/// where the reference is at rest).
+#[inline(always)]
+fn inverted_speed(robot: &Robot, v: f64, reference_v: f64) -> f64 {
+    let floor = LOW_SPEED * robot.v_max.min(crate::error::LARGEST);
+    if v.abs() >= floor {
+        v
+    } else if v != 0.0 {
+        floor.copysign(v)
+    } else {
+        floor.copysign(if reference_v < 0.0 { -1.0 } else { 1.0 })
     }
 }
 
@@ -103,10 +121,11 @@ impl Default for FlatnessGains {
 /// The inputs are bounded by the robot: |a| ≤ a_max, |ω| ≤ omega_max. Within them, (a, ω) is
 /// the bounded input whose acceleration J·(a, ω) lies nearest the virtual input w: a = w∥ =
 /// cos θ·w1 + sin θ·w2 clipped, and ω = w⊥/V (w⊥ = −sin θ·w1 + cos θ·w2) clipped to
-/// ±omega_max. This is J⁻¹w wherever that is within the bounds; at low speed the lateral
-/// acceleration V·ω the robot can make is small and the tracker turns at omega_max at most.
-/// At rest (measured V ≤ 0) ω moves the point nowhere, and the tracker accelerates along its
-/// heading with ω = 0, turning once it moves. The tracker drives forward.
+/// ±omega_max. This is J⁻¹w wherever that is within the bounds, forward and in reverse
+/// (det J = V ≠ 0 either way). J is singular only at V = 0: below [`LOW_SPEED`]·v_max the
+/// speed in J is held at ±LOW_SPEED·v_max with the sign of V (at V = 0, the reference's
+/// direction), so that ω stays finite and of the sign that turns w⊥ into lateral
+/// acceleration; the lateral acceleration V·ω the robot can make there is small anyway.
 ///
 /// The compensator's state is the commanded speed ξ, integrated as ξ += a·Δt (Δt the time
 /// since the previous call; ξ starts at the measured speed) and held within the robot's

@@ -47,9 +47,11 @@ pub trait Controller: Send {
     fn mode(&self) -> Mode {
         Mode::Track
     }
-    /// The law as a pure function of (t, state), before the robot's bounds: (V, ω) for the
-    /// laws on V and ω; (a, ω) for the flatness tracker, which integrates a into its speed
-    /// command; None where the command depends on earlier ones (MPC, the switch).
+    /// The law as a pure function of (t, state), before the robot's saturation of the command:
+    /// (V, ω) for the laws on V and ω; (a, ω) for the flatness tracker, which integrates a into
+    /// its speed command and whose law is itself bounded (|a| ≤ a_max, |ω| ≤ omega_max: the
+    /// bounded input nearest J⁻¹w); None where the command depends on earlier ones (MPC, the
+    /// switch).
     fn law(&self, _t: f64, _state: &ExtendedState) -> Option<[f64; 2]> {
         None
     }

@@ -310,6 +310,14 @@ impl HeadingTable {
         Some(HeadingTable { start: domain.0, density: intervals as f64 / span, knots })
     }
 
+    /// The first u where the direction turns by more than π/2 from one knot to the next, faster
+    /// than the table's rate bound allows: a cusp, where the direction reverses (it passes
+    /// through 0), and the heading of the motion jumps by π.
+    pub fn reversal(&self) -> Option<f64> {
+        let k = self.knots.windows(2).position(|w| (w[1][0] - w[0][0]).abs() > std::f64::consts::FRAC_PI_2)?;
+        Some(self.start + (k as f64 + 0.5) / self.density)
+    }
+
     /// The continuous heading \[rad\] at u of `direction`, the field's (non-zero) vector there.
     pub fn heading(&self, u: f64, direction: [f64; 2]) -> f64 {
         // The conversion truncates toward 0 and saturates (NaN to 0): the nearest knot.

@@ -15,6 +15,10 @@
 //! α, β and x (x between its knot values): α·ü + β·x is multilinear in them, so its extremes
 //! over the box are corners. The grid has knots at the path's breakpoints, so that each
 //! interval is smooth, and is refined where the active bound switches.
+//!
+//! An acceleration row bounds the rate of α·u̇ (a = d(σu̇)/dt, ω̇ = d(θ′u̇)/dt), which is finite
+//! only where α·u̇ is continuous. Where α jumps at a breakpoint (a line joined to an arc: κ, so
+//! ω = κV, steps), the law must come to rest there: x = 0 at that knot.
 
 use std::time::{Duration, Instant};
 
@@ -138,14 +142,23 @@ struct Grid<'a> {
     rows: Vec<StageRow>,
     /// The cap on x at each knot, and the constraint that sets it.
     caps: Vec<(f64, Option<usize>)>,
+    /// The breakpoints where a row's α jumps, each with the constraint whose row it is: the law
+    /// rests there.
+    joints: &'a [(f64, usize)],
 }
 
 impl<'a> Grid<'a> {
-    fn new(path: &'a dyn Path, constraints: &'a [&'a dyn Constraint], hold: Hold, us: Vec<f64>) -> Self {
+    fn new(
+        path: &'a dyn Path,
+        constraints: &'a [&'a dyn Constraint],
+        joints: &'a [(f64, usize)],
+        hold: Hold,
+        us: Vec<f64>,
+    ) -> Self {
         let mut rates = Vec::with_capacity(us.len());
         path.extend_rates(&us, &mut rates);
         let knots: Vec<Knot> = us.into_iter().zip(rates).map(|(u, rates)| Knot { u, rates }).collect();
-        let mut grid = Grid::empty(path, constraints, hold, knots.len());
+        let mut grid = Grid::empty(path, constraints, joints, hold, knots.len());
         grid.knots = knots;
         for i in 0..grid.knots.len() - 1 {
             grid.push_stage(grid.knots[i], grid.knots[i + 1]);
@@ -154,12 +167,18 @@ impl<'a> Grid<'a> {
         grid
     }
 
-    fn empty(path: &'a dyn Path, constraints: &'a [&'a dyn Constraint], hold: Hold, capacity: usize) -> Self {
+    fn empty(
+        path: &'a dyn Path,
+        constraints: &'a [&'a dyn Constraint],
+        joints: &'a [(f64, usize)],
+        hold: Hold,
+        capacity: usize,
+    ) -> Self {
         let (mut stages, mut rows) = SPARE.with(|spare| spare.borrow_mut().pop()).unwrap_or_default();
         stages.clear();
         rows.clear();
         stages.reserve(capacity);
-        Grid { path, constraints, hold, knots: Vec::with_capacity(capacity), stages, rows, caps: Vec::new() }
+        Grid { path, constraints, hold, knots: Vec::with_capacity(capacity), stages, rows, caps: Vec::new(), joints }
     }
 
     /// The grid with interval i split into `parts[i]` equal parts; the other intervals' stages
@@ -177,7 +196,7 @@ impl<'a> Grid<'a> {
         let mut rates = Vec::with_capacity(inside.len());
         self.path.extend_rates(&inside, &mut rates);
         let mut added = inside.into_iter().zip(rates).map(|(u, rates)| Knot { u, rates });
-        let mut grid = Grid::empty(self.path, self.constraints, self.hold, self.knots.len() + added.len());
+        let mut grid = Grid::empty(self.path, self.constraints, self.joints, self.hold, self.knots.len() + added.len());
         for (i, &p) in parts.iter().enumerate() {
             grid.knots.push(self.knots[i]);
             if p == 1 {
@@ -219,7 +238,8 @@ impl<'a> Grid<'a> {
         self.stages.push(stage);
     }
 
-    /// A knot's cap: its own point's (at knots), or the caps of the intervals on either side.
+    /// A knot's cap: its own point's (at knots), or the caps of the intervals on either side;
+    /// 0 at a joint.
     fn set_caps(&mut self) {
         let n = self.stages.len();
         self.caps = match self.hold {
@@ -231,6 +251,10 @@ impl<'a> Grid<'a> {
                 })
                 .collect(),
         };
+        for &(u, k) in self.joints {
+            let i = self.knots.partition_point(|knot| knot.u < u);
+            self.caps[i] = (0.0, Some(k));
+        }
     }
 
     /// The cap on x over rates in `bounds`, and the constraint that sets it.
@@ -400,6 +424,31 @@ fn tighter(best: (f64, Option<usize>), cap: (f64, Option<usize>)) -> (f64, Optio
     }
 }
 
+/// Relative size of a jump of a row's α at a breakpoint that is taken for rounding (a C¹
+/// spline's pieces meeting), against the larger of |α| on its two sides and over the path.
+const JUMP: f64 = 1e-9;
+
+/// The breakpoints where the α of some constraint's row jumps, with that constraint (the first
+/// one): there α·u̇ is continuous only at u̇ = 0.
+fn joints(path: &dyn Path, constraints: &[&dyn Constraint], breakpoints: &[f64]) -> Vec<(f64, usize)> {
+    let alpha = |k: usize, u: f64| constraints[k].row(&RateBounds::at(&path.rates(u))).map(|row| row.alpha.lo);
+    let scale = |k: usize| {
+        let domain = path.domain();
+        uniform_knots(domain, 64).filter_map(|u| alpha(k, u)).fold(0.0, |m: f64, a| m.max(a.abs()))
+    };
+    let scales: Vec<f64> = (0..constraints.len()).map(scale).collect();
+    breakpoints
+        .iter()
+        .filter_map(|&b| {
+            (0..constraints.len()).find_map(|k| {
+                let (left, right) = (alpha(k, b.next_down())?, alpha(k, b)?);
+                let size = left.abs().max(right.abs()).max(scales[k]);
+                ((left - right).abs() > JUMP * size).then_some((b, k))
+            })
+        })
+        .collect()
+}
+
 /// The corners of an enclosure: one value for a point, both ends otherwise.
 fn corners(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
     std::iter::once(lo).chain((hi != lo).then_some(hi))
@@ -538,10 +587,16 @@ pub fn time_optimal_under(
             us.extend([domain.0 + offset, domain.1 - offset]);
         }
     }
-    us.extend(path.breakpoints().into_iter().filter(|&b| b > domain.0 && b < domain.1));
+    let breakpoints: Vec<f64> = path.breakpoints().into_iter().filter(|&b| b > domain.0 && b < domain.1).collect();
+    // The breakpoints are knots themselves, with a knot between two of them (a law at rest at
+    // both must move between them).
+    us.retain(|&u| breakpoints.iter().all(|&b| (u - b).abs() > narrowest));
+    us.extend(breakpoints.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    us.extend(&breakpoints);
     us.sort_by(f64::total_cmp);
     us.dedup_by(|b, a| *b - *a <= narrowest && *b != domain.1);
-    let mut grid = Grid::new(path, constraints, options.hold, us);
+    let joints = joints(path, constraints, &breakpoints);
+    let mut grid = Grid::new(path, constraints, &joints, options.hold, us);
     let mut sets = Vec::with_capacity(grid.knots.len());
     let mut refinements = 0;
     loop {
