@@ -138,7 +138,7 @@ def short_run():
 def test_a_bag_never_replaces_the_working_folder(path, short_run, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mine.txt").write_text("keep")
-    with pytest.raises(nh.InvalidInputError, match=f"path={path!r} must name a file of its own|must name"):
+    with pytest.raises(nh.InvalidInputError, match=f"^path={path!r} must name a folder of its own$"):
         write_bag(short_run, path, overwrite=True)
     assert (tmp_path / "mine.txt").read_text() == "keep"
 

@@ -72,6 +72,36 @@ def test_a_batch_refuses_what_it_cannot_run(reference):
         nh.simulate_many([nh.KanayamaTracker(reference)], initial=[[0, 0, math.nan, 0]], reference=reference)
 
 
+BAD_SETTINGS = [dict(period=-0.02), dict(period=math.nan), dict(period=0.0), dict(duration=-1.0), dict(period=2.0, duration=1.0),
+                dict(input_noise=(-1.0, 0.0)), dict(measurement_noise=(0.0, 0.0, math.inf, 0.0)), dict(delay=-1),
+                dict(delay=10**6), dict(stop_at_goal=(0.0, 0.1))]
+
+
+@pytest.mark.parametrize("settings", BAD_SETTINGS, ids=[str(s) for s in BAD_SETTINGS])
+@pytest.mark.parametrize("trajectories", [True, False])
+def test_a_batch_refuses_exactly_what_simulate_refuses_with_its_message(reference, settings, trajectories):
+    """Lanes (Kanayama, flatness) and chunks (LQR) alike: the batch's shared settings go through
+    simulate's check, never a panic."""
+    with pytest.raises(nh.InvalidInputError) as alone:
+        nh.simulate(nh.KanayamaTracker(reference, robot=ROBOT), reference=reference, **settings)
+    trackers = [nh.KanayamaTracker(reference, robot=ROBOT), nh.FlatnessTracker(reference, robot=ROBOT),
+                nh.LqrTracker(reference, robot=ROBOT)]
+    with pytest.raises(nh.InvalidInputError) as batch:
+        nh.simulate_many(trackers, reference=reference, trajectories=trajectories, **settings)
+    assert str(batch.value) == str(alone.value)
+
+
+@pytest.mark.parametrize(("seed", "message"), [(-1, "seeds[1]=-1 must be an integer >= 0"),
+                                               (2**64, "seeds[1]=18446744073709551616 must be <= 18446744073709551615"),
+                                               ("a", "seeds[1]='a' must be an integer >= 0"),
+                                               (1.5, "seeds[1]=1.5 must be an integer >= 0")])
+def test_a_batch_refuses_a_seed_that_is_not_a_count_by_its_index(reference, seed, message):
+    trackers = [nh.KanayamaTracker(reference, robot=ROBOT) for _ in range(2)]
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.simulate_many(trackers, reference=reference, seeds=[0, seed], trajectories=False)
+    assert str(info.value) == message
+
+
 def test_runs_that_stop_at_the_goal_are_stacked_with_nan_past_their_end():
     goal = (2.0, 1.0, 0.5)
     initials = [(1.5, 1.0, 0.5, 0.0), (0.0, 0.0, 0.0, 0.0)]

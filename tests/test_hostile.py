@@ -318,3 +318,36 @@ def test_integers_too_large_for_a_float_are_refused_in_scenarios(table, field, t
     with pytest.raises(nh.InvalidInputError) as info:
         navigate(parse_scenario(text, source="s.toml", folder=tmp_path))
     assert str(info.value) == f"s.toml: {field}={'1' * 57}... must be a number within the floats' range"
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: nh.plan_flat((0, 0, 0, 0.5), (3, 1, 0, 0.5), 10.0).rescaled(v_max=2.2e-309, omega_max=1.0),
+         "v_max=2.2e-309 must be in [1e-100, 1e100] [m/s]"),
+        (lambda: nh.plan_flat((0, 0, 0, 0.5), (3, 1, 0, 0.5), 10.0).rescaled(v_max=1.0, omega_max=5e-324),
+         "omega_max=5e-324 must be in [1e-100, 1e100] [rad/s]"),
+        (lambda: nh.plan_flat((0, 0, 0, 0), (1, 1, 0, 0), 5.0, rest_acceleration=2.2e-309),
+         "rest_acceleration=2.2e-309 must be in [1e-100, 1e100] [m/s^2]"),
+        (lambda: nh._core.OccupancyGrid(np.zeros((2, 2, 0), dtype=np.uint8), resolution=0.1, origin=[0, 0, 0]),
+         "cells, an array of shape (2, 2, 0) and dtype uint8, must be a 2-D uint8 array (height, width) of cell codes"),
+        (lambda: nh._core.OccupancyGrid("x", resolution=0.1, origin=[0, 0, 0]),
+         "cells, a str, must be a 2-D uint8 array (height, width) of cell codes"),
+    ],
+)
+def test_subnormal_bounds_and_malformed_grids_are_refused_by_name(call, message):
+    with pytest.raises(nh.InvalidInputError) as info:
+        call()
+    assert str(info.value) == message
+
+
+def test_a_rest_acceleration_too_small_to_start_forward_is_blamed_with_the_others():
+    with pytest.raises(nh.InfeasibleError, match="change tf, the boundary speeds or rest_acceleration"):
+        nh.plan_flat((0, 0, 0, 0), (1, 1, 0, 0), 5.0, rest_acceleration=1e-10)
+
+
+def test_a_flat_plan_that_reverses_is_refused_as_a_cusp():
+    """Start and goal at rest facing +x, the goal 1 m behind: the flat outputs stop and reverse
+    (the heading of the motion flips by π while ω = 0): no unicycle follows that."""
+    with pytest.raises(nh.InfeasibleError, match=r"stops and reverses at t=0\.\d+ s \(a cusp"):
+        nh.plan_flat((0, 0, 0, 0), (-1, 0, 0, 0), 5, basis="quintic")

@@ -67,3 +67,19 @@ def test_a_navigation_run_reads_back_equal_from_csv_and_parquet(navigation, tmp_
     assert np.array_equal(parquet.column("x").to_numpy(), navigation.states[:, 0])
     assert parquet.column("mode").to_pylist() == list(navigation.modes)
     assert parquet.schema.field("v").metadata == {b"unit": b"m/s"}
+
+
+def test_a_table_is_never_written_over_a_folder_or_through_a_link(tmp_path):
+    run = nh.simulate(nh.PostureRegulator((0.5, 0.0, 0.0)), initial=(0, 0, 0, 0), duration=0.2)
+    with pytest.raises(nh.InvalidInputError, match=r"^path='' must name a file of its own$"):
+        run.to_csv("")
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "folder" / "keep.txt").write_text("keep")
+    with pytest.raises(nh.InvalidInputError, match="is a folder: give a file's path"):
+        run.to_csv(tmp_path / "folder")
+    (tmp_path / "target.csv").write_text("keep")
+    (tmp_path / "link.csv").symlink_to(tmp_path / "target.csv")
+    with pytest.raises(nh.InvalidInputError, match="is a symbolic link: give the file itself"):
+        run.to_csv(tmp_path / "link.csv")
+    assert (tmp_path / "target.csv").read_text() == "keep" and (tmp_path / "folder" / "keep.txt").read_text() == "keep"
+    assert run.to_csv(tmp_path / "run.csv").exists()

@@ -35,7 +35,6 @@ from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import SimResult
 
-
 LATEST = 2**31 - 1
 """The latest time a ROS 2 stamp holds [s] (builtin_interfaces/Time's sec is an int32)."""
 

@@ -12,17 +12,18 @@ BAG_FILES = ("metadata.yaml", "*.mcap")
 """What a ROS 2 bag folder that nonholo writes holds (rosbags' MCAP storage)."""
 
 
-def _named(path: str | Path, what: str) -> Path:
+def _named(path: str | Path, what: str, kind: str, *, here: bool = False) -> Path:
+    """``path``, refused when empty, or (unless ``here``) when it is '.' or '..'."""
     text = str(path)
-    if not text.strip() or Path(text) in (Path("."), Path("..")) or text.endswith(("/.", "/..")):
-        raise InvalidInputError(f"{what}={text!r} must name a {'folder' if what == 'out' else 'file'} of its own")
+    if not text.strip() or (not here and (Path(text) in (Path("."), Path("..")) or text.endswith(("/.", "/..")))):
+        raise InvalidInputError(f"{what}={text!r} must name a {kind}{'' if here else ' of its own'}")
     return Path(text)
 
 
 def output_file(path: str | Path, *, what: str = "path") -> Path:
     """``path`` as a file to write: refused when empty, a folder or a symbolic link (which
     would write where it points)."""
-    out = _named(path, what)
+    out = _named(path, what, "file")
     if out.is_symlink():
         raise InvalidInputError(f"{what}='{out}' is a symbolic link: give the file itself")
     if out.is_dir():
@@ -31,9 +32,9 @@ def output_file(path: str | Path, *, what: str = "path") -> Path:
 
 
 def output_folder(path: str | Path, *, what: str = "out") -> Path:
-    """``path`` as a folder to write files into, made if need be: refused when empty, '.' or
-    '..', or an existing file."""
-    out = _named(path, what)
+    """``path`` as a folder to write files into (the working folder too: only the writer's
+    own files are replaced), made if need be: refused when empty or an existing file."""
+    out = _named(path, what, "folder", here=True)
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"{what}='{out}' is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
@@ -44,7 +45,7 @@ def bag_folder(path: str | Path, *, overwrite: bool) -> Path:
     """``path`` as a ROS 2 bag's folder, which must not exist when written. An earlier bag
     there is replaced with ``overwrite=True``, file by file by name (``metadata.yaml``,
     ``*.mcap``); a folder holding anything else, a symbolic link or a file is refused."""
-    out = _named(path, "path")
+    out = _named(path, "path", "folder")
     if out.is_symlink():
         raise InvalidInputError(f"path='{out}' is a symbolic link: give the bag's folder itself")
     if not out.exists():

@@ -260,7 +260,7 @@ def simulate_many(
     initials = floats("initial", np.tile(floats("initial", initial, 1), (n, 1)) if one else initial, 2)
     if not all(isinstance(c, Controller) for c in controllers):
         raise InvalidInputError("controllers must be nonholo controllers (a controller of your own runs with simulate)")
-    seeds = list(range(n)) if seeds is None else [int(s) for s in seeds]
+    seeds = list(range(n)) if seeds is None else list(seeds)
     outs = _core.simulate_many(
         [c._native for c in controllers], initials, seeds,
         **_settings(reference, goal, period, duration, input_noise, measurement_noise, delay, stop_at_goal),

@@ -100,7 +100,7 @@ def columns_of(units: dict[str, str], rows: Sequence[dict[str, Any]]) -> Columns
     return {name: (unit, [row[name] for row in rows]) for name, unit in units.items()}
 
 
-def write_parquet(path: Path, columns: Columns) -> Path:
+def write_parquet(path: str | Path, columns: Columns) -> Path:
     """Writes ``columns`` as Parquet (needs pyarrow: ``pip install "nonholo[parquet]"``), each
     unit in its field's metadata (``unit``); a list or a table in a cell is JSON text."""
     try:
@@ -117,7 +117,7 @@ def write_parquet(path: Path, columns: Columns) -> Path:
     return path
 
 
-def write_csv(path: Path, columns: Columns) -> Path:
+def write_csv(path: str | Path, columns: Columns) -> Path:
     """Writes ``columns`` as CSV: the units line, the header, a row per entry; a list or a
     table in a cell is JSON text."""
     path = output_file(path)
@@ -162,11 +162,11 @@ class Tabular:
 
     def to_csv(self, path: str | Path) -> Path:
         """Writes :meth:`columns` as CSV with a units line (:mod:`nonholo.tables`)."""
-        return write_csv(Path(path), self.columns())
+        return write_csv(path, self.columns())
 
     def to_parquet(self, path: str | Path) -> Path:
         """Writes :meth:`columns` as Parquet, each unit in its field's metadata (needs pyarrow)."""
-        return write_parquet(Path(path), self.columns())
+        return write_parquet(path, self.columns())
 
 
 __all__ = ["STATE", "Columns", "CsvTable", "Tabular", "columns_of", "has_parquet", "input_columns", "read_csv",

@@ -19,7 +19,14 @@ impl OccupancyGrid {
     /// From cell codes (height, width) u8 (0 free, 1 occupied, 2 unknown), row 0 the lowest.
     #[new]
     #[pyo3(signature = (cells, *, resolution, origin))]
-    fn new(cells: numpy::PyReadonlyArray2<'_, u8>, resolution: f64, origin: Vec<f64>) -> PyResult<Self> {
+    fn new(cells: &Bound<'_, PyAny>, resolution: f64, origin: Vec<f64>) -> PyResult<Self> {
+        let cells = cells.extract::<numpy::PyReadonlyArray2<'_, u8>>().map_err(|_| {
+            let given = match (cells.getattr("shape"), cells.getattr("dtype")) {
+                (Ok(shape), Ok(dtype)) => format!("an array of shape {shape} and dtype {dtype}"),
+                _ => format!("a {}", cells.get_type().name().map_or_else(|_| "value".into(), |n| n.to_string())),
+            };
+            invalid(format!("cells, {given}, must be a 2-D uint8 array (height, width) of cell codes"))
+        })?;
         let array = cells.as_array();
         let (height, width) = (array.nrows(), array.ncols());
         let mut values = Vec::with_capacity(width * height);

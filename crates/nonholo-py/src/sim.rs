@@ -74,7 +74,7 @@ pub fn simulate_many<'py>(
     py: Python<'py>,
     controllers: Vec<Bound<'py, PyAny>>,
     initials: numpy::PyReadonlyArray2<'py, f64>,
-    seeds: Vec<u64>,
+    seeds: Vec<Bound<'py, PyAny>>,
     reference: Option<&Trajectory>,
     goal: Option<Vec<f64>>,
     period: f64,
@@ -89,6 +89,11 @@ pub fn simulate_many<'py>(
         record: trajectories,
         ..run_options(period, duration, input_noise, measurement_noise, delay, 0, stop_at_goal)?
     };
+    let seeds = seeds
+        .iter()
+        .enumerate()
+        .map(|(i, seed)| count(&format!("seeds[{i}]"), seed).map(|seed| seed as u64))
+        .collect::<PyResult<Vec<u64>>>()?;
     let initials = initials.as_array();
     let n = controllers.len();
     if initials.shape() != [n, 4] || seeds.len() != n {
@@ -134,7 +139,7 @@ pub fn simulate_many<'py>(
             Ok(Run { controller: controller.as_mut(), initial: [initial[0], initial[1], initial[2], initial[3]], seed })
         })
         .collect::<PyResult<Vec<Run<'_>>>>()?;
-    let outcomes = py.detach(|| closed_loop_many(&mut runs, reference, goal, &options));
+    let outcomes = py.detach(|| closed_loop_many(&mut runs, reference, goal, &options)).map_err(to_py)?;
     let runs = outcomes.into_iter().collect::<nonholo::Result<Vec<_>>>().map_err(to_py)?;
     if trajectories {
         let results = runs.iter().map(|run| results(py, run)).collect::<PyResult<Vec<_>>>()?;

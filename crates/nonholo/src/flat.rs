@@ -9,7 +9,7 @@
 //! the rest endpoints and q(t) ≠ 0 on [0, t_f]. Then θ = atan2(q_y, q_x), V = m|q| and
 //! ω = (q × q̇)/|q|² are regular everywhere, rest endpoints included.
 
-use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::error::{finite, magnitude, non_negative, positive, Error, Result};
 use crate::interval::taylor;
 use crate::path::{curve_rate_bounds, curve_rates, curve_speed, HeadingTable, Path, PathPoint, PathRates, RateBounds};
 
@@ -207,7 +207,7 @@ pub fn plan(start: FlatState, goal: FlatState, tf: f64, options: FlatOptions) ->
         ));
     }
     let rest_acceleration = match options.rest_acceleration {
-        Some(a) => positive("rest_acceleration", a, "m/s^2")?,
+        Some(a) => magnitude("rest_acceleration", a, "m/s^2")?,
         None => 6.0 * distance / (tf * tf),
     };
     if (rest_start || rest_goal) && rest_acceleration == 0.0 {
@@ -330,7 +330,7 @@ impl FlatTrajectory {
 fn cusp(t: f64) -> Error {
     Error::Infeasible(format!(
         "the flat trajectory stops and reverses at t={t:.4} s (a cusp, where its heading flips by pi): a unicycle \
-         cannot follow it without turning in place; change tf or the boundary speeds"
+         cannot follow it without turning in place; change tf, the boundary speeds or rest_acceleration"
     ))
 }
 

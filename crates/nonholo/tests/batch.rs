@@ -74,7 +74,7 @@ fn a_mixed_batch_over_several_chunks_is_its_runs_one_by_one() {
             .map(|(i, (c, &initial))| Run { controller: c.as_mut(), initial, seed: 1000 + i as u64 })
             .collect();
         let goal = Some(Pose::new(5.0, 5.0, 0.3));
-        let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), goal, &options);
+        let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), goal, &options).unwrap();
         assert_eq!(batch.len(), n);
         for (i, outcome) in batch.iter().enumerate() {
             let mut one = controller(i, &reference, &copy);
@@ -163,7 +163,7 @@ fn runs_in_lanes_are_their_runs_alone() {
                 .enumerate()
                 .map(|(i, (c, &initial))| Run { controller: c.as_mut(), initial, seed: 77 * i as u64 })
                 .collect();
-            let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), Some(goal), &options);
+            let batch = closed_loop_many(&mut runs, Some(reference.as_ref()), Some(goal), &options).unwrap();
             let mut stopped = 0;
             for (i, outcome) in batch.iter().enumerate() {
                 let mut one = controller(i);

@@ -33,16 +33,18 @@ pub struct Run<'a> {
 }
 
 /// The runs, each [`closed_loop`](super::closed_loop) with `options` but its own seed, on the
-/// cores (rayon's pool).
+/// cores (rayon's pool). The shared options are checked once, as [`closed_loop`](super::closed_loop)
+/// checks them (the same error); each run's own initial state and robot in its result.
 pub fn closed_loop_many(
     runs: &mut [Run<'_>],
     reference: Option<&dyn Trajectory>,
     goal: Option<Pose>,
     options: &ClosedLoopOptions,
-) -> Vec<Result<ClosedLoop>> {
+) -> Result<Vec<Result<ClosedLoop>>> {
+    let steps = validate(options)?;
     let (robot, in_lanes, general) = lane_runs(runs, reference, options);
     let mut results: Vec<Option<Result<ClosedLoop>>> = (0..runs.len()).map(|_| None).collect();
-    if let (Some(robot), Some(reference), Ok(steps)) = (robot, reference, validate(options)) {
+    if let (Some(robot), Some(reference)) = (robot, reference) {
         let samples: Vec<_> = (0..=steps).map(|k| reference_at(reference, period_time(k, options))).collect();
         let (mut kanayama, mut flatness) = (Vec::new(), Vec::new());
         for &i in &in_lanes {
@@ -64,7 +66,7 @@ pub fn closed_loop_many(
     for (&i, outcome) in general.iter().zip(outcomes) {
         results[i] = Some(outcome);
     }
-    results.into_iter().map(|result| result.expect("every run is in lanes or in a chunk")).collect()
+    Ok(results.into_iter().map(|result| result.expect("every run is in lanes or in a chunk")).collect())
 }
 
 /// The runs (each with its index) in groups of [`WIDTH`] on the cores, with their indices.

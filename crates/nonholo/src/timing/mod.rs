@@ -13,7 +13,7 @@ pub use constraint::{Constraint, Row};
 pub use lateral::LateralAccelerationBound;
 pub use optimal::{time_optimal, time_optimal_under, Hold, OptimalOptions, TimeOptimal};
 
-use crate::error::{count_in, positive, Error, Result, MAX_STEPS};
+use crate::error::{count_in, magnitude, positive, Error, Result, MAX_STEPS};
 use crate::model::DiffDrive;
 use crate::path::{ArcLength, Path};
 use crate::quadrature::{knot_interval, uniform_knots, Cumulative, KnotIndex};
@@ -246,8 +246,8 @@ impl LectureRescaling {
         drive: Option<DiffDrive>,
         grid: usize,
     ) -> Result<Self> {
-        positive("v_max", v_max, "m/s")?;
-        positive("omega_max", omega_max, "rad/s")?;
+        magnitude("v_max", v_max, "m/s")?;
+        magnitude("omega_max", omega_max, "rad/s")?;
         count_in("grid", grid, 2..=MAX_STEPS, "(intervals)")?;
         let (u0, u1) = path.domain();
         if let Some(u) =
