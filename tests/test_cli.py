@@ -33,10 +33,10 @@ def test_demo_writes_figure_csv_and_summary(tmp_path):
 
 
 def test_demo_under_absurd_noise_reports_a_wrapped_heading_error(tmp_path):
-    # Input noise of 1e300 rad/s turns the robot through about 1e298 rad: wrapping that angle
-    # used to leave an "error" of 7e283 rad, which overflowed the figure's log axis.
+    # Input noise of 1e100 rad/s (the largest allowed) turns the robot through about 1e98 rad: wrapping
+    # that angle once left an "error" of 1e83 rad, which overflowed the figure's log axis.
     run = subprocess.run(
-        [sys.executable, "-m", "nonholo.cli", "demo", "--input-noise", "1e300", "1e300", "--out", str(tmp_path)],
+        [sys.executable, "-m", "nonholo.cli", "demo", "--input-noise", "1e100", "1e100", "--out", str(tmp_path)],
         capture_output=True, text=True, check=True,
     )
     closed_loop = next(line for line in run.stdout.splitlines() if line.startswith("closed loop"))
@@ -105,3 +105,9 @@ def test_readme_python_examples_run(code, tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), {})
     if "to_csv" in code:
         assert (tmp_path / "lecture.csv").stat().st_size > 1000
+
+
+def test_demo_refuses_noise_past_the_largest_setting(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "nonholo.cli", "demo", "--input-noise", "1e300", "0", "--out", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.strip() == "nonholo demo: input_noise[0]=1e300 must be <= 1e100 [m/s, rad/s]"

@@ -317,3 +317,36 @@ def test_the_nonlinear_mpc_tracks_better_from_far_off(offset):
         linear, rti = (r.metrics for r in runs)
         assert rti.rms_position_error < linear.rms_position_error, (linear, rti)
         assert rti.final_position_error < 0.03 and rti.solver_failures == 0
+
+
+def test_the_flatness_tracker_inverts_j_in_reverse_and_holds_its_speed_off_zero():
+    """ω = w⊥/V for V < 0 too (det J = V ≠ 0); below 0.01 m/s the V in J is ±0.01 with V's
+    sign; at V = 0 the reference's direction. Checked against J's inverse written here."""
+    reference = nh.line((0.0, 0.0, 0.0), length=5.0, speed=0.5)
+    robot = nh.Robot(v_max=1.0, omega_max=100.0, a_max=100.0, omega_dot_max=math.inf)
+    tracker = nh.FlatnessTracker(reference, robot=robot)
+    s = reference.sample(1.0)
+    for state in [(0.4, 0.2, 0.3, -0.3), (0.6, -0.1, -0.2, 0.3), (0.5, 0.1, 0.1, -0.004), (0.5, 0.1, 0.1, 0.0)]:
+        x, y, theta, v = state
+        w1 = s.xdd[0] + (s.x[0] - x) + 2 * (s.xd[0] - v * math.cos(theta))
+        w2 = s.ydd[0] + (s.y[0] - y) + 2 * (s.yd[0] - v * math.sin(theta))
+        speed = v if abs(v) >= 0.01 else math.copysign(0.01, v) if v != 0 else 0.01
+        a, omega = np.linalg.solve([[math.cos(theta), -speed * math.sin(theta)], [math.sin(theta), speed * math.cos(theta)]],
+                                   [w1, w2])
+        assert tracker.law(1.0, state) == pytest.approx((a, omega), rel=1e-12)
+
+
+def test_the_flatness_tracker_does_not_lose_a_robot_that_reverses_under_noise():
+    """The lecture's time-optimal reference, from 25 cm and 0.4 rad off, under input and
+    measurement noise, 40 seeds: with ω = 0 at V < 0 most runs reversed and were lost (RMS of
+    metres); now every run stays within 25 cm RMS, as Kanayama's and LQR's do."""
+    from nonholo.suite import ROBOT, references
+
+    reference = references()["lecture"]
+    s = reference.sample(0.0)
+    theta = s.theta[0]
+    initial = (s.x[0] - 0.25 * math.sin(theta), s.y[0] + 0.25 * math.cos(theta), theta + 0.4, s.v[0])
+    batch = nh.simulate_many([nh.FlatnessTracker(reference, robot=ROBOT) for _ in range(40)], initial=initial,
+                             reference=reference, input_noise=(0.1, 0.3), measurement_noise=(0.005, 0.005, 0.01, 0.01),
+                             trajectories=False)
+    assert batch.rms_position_error.max() < 0.25, np.sort(batch.rms_position_error)[-5:]

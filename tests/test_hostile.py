@@ -351,3 +351,75 @@ def test_a_flat_plan_that_reverses_is_refused_as_a_cusp():
     (the heading of the motion flips by π while ω = 0): no unicycle follows that."""
     with pytest.raises(nh.InfeasibleError, match=r"stops and reverses at t=0\.\d+ s \(a cusp"):
         nh.plan_flat((0, 0, 0, 0), (-1, 0, 0, 0), 5, basis="quintic")
+
+
+SWEEP = 'runs = 2\n{top}\n[case]\nreference = "straight"\npark_time = 2.0\n{case}\n[vary]\n{vary}\n'
+TUNE = ('[case]\nreference = "straight"\npark_time = 2.0\n{case}\n[case.controller]\nkind = "kanayama"\n[tune]\n'
+        'gains = ["controller"]\ntrials = 2\ntrain_seeds = 1\ntest_seeds = 1\n{tune}\n[tune.cost]\n{cost}\n')
+KIND = '"controller.kind" = ["kanayama"]'
+HOSTILE_FILES = {
+    "first_seed past 2^64": ("sweep", SWEEP.format(top="first_seed = 18446744073709551615", case="", vary=KIND),
+                             "first_seed=18446744073709551615 must be an integer in [0, 18446744073709551614]"),
+    "a date as a value": ("sweep", SWEEP.format(top="", case="", vary='"controller.kx" = [1979-05-27]'),
+                          "vary.controller.kx[0]=1979-05-27 is a date or time, which no field takes"),
+    "a nesting bomb in a sweep": ("sweep", "x = " + "[" * 2000 + "]" * 2000 + "\n", "tables or arrays nest deeper than 16"),
+    "a nesting bomb in a scenario": ("run", "x = " + "[" * 2000 + "]" * 2000 + "\n", "tables or arrays nest deeper than 16"),
+    "1e7 settings": ("sweep", SWEEP.format(top="", case="", vary="\n".join(
+        f'"{k}" = [{", ".join(str(1 + i / 10) for i in range(10))}]' for k in
+        ("controller.kx", "controller.ky", "controller.ktheta", "park.k1", "park.k2", "park.k3", "park_time"))),
+        "vary gives 1e+07 settings (the product of its lists' lengths); at most 100000"),
+    "noise past 1e100": ("sweep", SWEEP.format(top="", case="[case.noise]\ninput = [1e300, 0.0]", vary=KIND),
+                         "noise.input[0]=1e300 must be <= 1e100 [m/s, rad/s]"),
+    "optuna's seed range": ("tune", TUNE.format(case="", tune="seed = 4294967296", cost="rms_tracking_error = 1.0"),
+                            "tune.seed=4294967296 must be an integer in [0, 4294967295]"),
+    "nested gains": ("tune", TUNE.format(case="", tune="", cost="rms_tracking_error = 1.0").replace(
+        'gains = ["controller"]', 'gains = [["controller"]]'), "tune.gains=[['controller']] must list 'controller', 'park' or both"),
+    "a huge failure weight": ("tune", TUNE.format(case="", tune="", cost="failure = 1e308"),
+                              "tune.cost.failure=1e+308 must be a weight in [0, 1e+100]"),
+    "a NaN weight": ("tune", TUNE.format(case="", tune="", cost="rms_tracking_error = nan"),
+                     "tune.cost.rms_tracking_error=nan must be a weight in [0, 1e+100]"),
+    "a NaN offset": ("tune", TUNE.format(case="", tune="offsets = [[nan, 0.0, 0.0]]", cost="failure = 1.0"),
+                     "tune.offsets[0]=[nan, 0.0, 0.0] must be [dx, dy, dtheta], each finite"),
+    "1e9 training seeds": ("tune", TUNE.format(case="", tune="", cost="failure = 1.0").replace("train_seeds = 1", "train_seeds = 1000000000"),
+                           "tune.train_seeds=1000000000 must be an integer in [1, 100000]"),
+    "noise past 1e100 in a tuning": ("tune", TUNE.format(case="[case.noise]\ninput = [1e300, 0.0]", tune="", cost="failure = 1.0"),
+                                     "noise.input[0]=1e300 must be <= 1e100 [m/s, rad/s]"),
+}
+
+
+@pytest.mark.parametrize(("command", "text", "message"), HOSTILE_FILES.values(), ids=HOSTILE_FILES.keys())
+def test_hostile_sweep_tune_and_scenario_files_exit_2_with_one_line_naming_the_field(command, text, message, tmp_path, capsys):
+    from nonholo.cli import main
+
+    path = tmp_path / "file.toml"
+    path.write_text(text)
+    assert main([command, str(path), "--out", str(tmp_path / "out"), *(["--quiet"] if command != "run" else [])]) == 2
+    err = capsys.readouterr().err.strip()  # a sweep names the setting too: "(setting 0: ...)"
+    assert err.startswith(f"nonholo {command}: {path}") and err.endswith(f": {message}") and "\n" not in err, err
+
+
+def test_a_sweep_resumed_from_an_edited_table_is_refused_by_line(tmp_path, capsys):
+    from nonholo.cli import main
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(SWEEP.format(top="", case="", vary='"controller.kind" = ["kanayama", "lqr"]'))
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 0
+    runs = out / "runs.csv"
+    lines = runs.read_text().splitlines()
+    for edited in (lines[2].replace("0,", "x,", 1), lines[2].rsplit(",", 1)[0] + ",abc"):
+        runs.write_text("\n".join([*lines[:2], edited, *lines[3:]]) + "\n")
+        capsys.readouterr()
+        assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 2
+        assert f"{runs}, line 3, is not a run of this sweep" in capsys.readouterr().err
+
+
+def test_seeds_past_int64_reach_the_tables(tmp_path):
+    from nonholo.cli import main
+    from nonholo.tables import read_csv
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(SWEEP.format(top="first_seed = 18446744073709551614", case="", vary=KIND))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    _, rows = read_csv(tmp_path / "out" / "runs.csv")
+    assert [int(r["seed"]) for r in rows] == [2**64 - 2, 2**64 - 1]

@@ -17,6 +17,9 @@ from nonholo.tune import HELD_OUT, parse_tuning, scenario_gains, tune
 pytest.importorskip("optuna")
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+SLOW = {"kpx": 0.1, "kdx": 0.6, "kpy": 0.1, "kdy": 0.6}
+SLOW_PARK = {"k1": 0.15, "k2": 0.4, "k3": 0.15}
+"""The case's own gains, deliberately slow: the defaults that the tuning must beat."""
 TUNING = """
 [case]
 reference = "lecture"
@@ -24,6 +27,8 @@ park_time = 15.0
 tolerance = [0.02, 0.05]
 robot = { v_max = 1.0, omega_max = 2.0, a_max = 1.0, omega_dot_max = 4.0 }
 noise = { input = [0.1, 0.3] }
+controller = { kind = "flatness", kpx = 0.1, kdx = 0.6, kpy = 0.1, kdy = 0.6 }
+park = { k1 = 0.15, k2 = 0.4, k3 = 0.15 }
 [tune]
 gains = ["controller", "park"]
 offsets = [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]
@@ -68,7 +73,7 @@ def test_the_tuned_gains_beat_the_defaults_on_held_out_seeds(tuned):
 
 def test_the_held_out_costs_are_those_of_plain_runs(tuned):
     seeds, offsets = range(HELD_OUT, HELD_OUT + 12), [(0.0, 0.0, 0.0), (0.3, -0.2, 0.5)]
-    assert tuned.default_cost == pytest.approx(plain_cost({}, {}, seeds, offsets), rel=1e-12)
+    assert tuned.default_cost == pytest.approx(plain_cost(SLOW, SLOW_PARK, seeds, offsets), rel=1e-12)
     controller = {k: v for k, v in tuned.gains["controller"].items() if k != "kind"}
     assert tuned.tuned_cost == pytest.approx(plain_cost(controller, tuned.gains["park"], seeds, offsets), rel=1e-12)
 
@@ -107,10 +112,10 @@ def test_the_cli_writes_the_tuned_toml_and_its_figure(tmp_path):
 
 @pytest.mark.parametrize("change, message", [
     (("gains = [\"controller\", \"park\"]", "gains = [\"wheels\"]"), "tune.gains=['wheels'] must list"),
-    (("trials = 16", "trials = 0"), "tune.trials=0 must be an integer >= 1"),
-    (("failure = 1.0", "failure = -1.0"), "must be weights >= 0"),
+    (("trials = 16", "trials = 0"), "tune.trials=0 must be an integer in [1, 100000]"),
+    (("failure = 1.0", "failure = -1.0"), "tune.cost.failure=-1.0 must be a weight in [0, 1e+100]"),
     (("failure = 1.0", "failures = 1.0"), "unknown field 'tune.cost.failures'"),
-    (("offsets = [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]", "offsets = [[0.0, 0.0]]"), "offset=[0.0, 0.0] must be"),
+    (("offsets = [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]", "offsets = [[0.0, 0.0]]"), "tune.offsets[0]=[0.0, 0.0] must be"),
     (("reference = \"lecture\"", "reference = \"nowhere\""), "reference='nowhere' must be one of"),
 ])
 def test_a_bad_tuning_is_refused_naming_the_field(change, message):

@@ -89,9 +89,9 @@ class FlatnessTracker(Controller):
     """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
     w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, gains kpx, kpy [1/s²],
     kdx, kdy [1/s]. Within the robot: a is clamped to ±a_max, ω = w⊥/V to ±omega_max, forward
-    and in reverse; det J = V vanishes only at rest, and below 5 % of v_max the V in J is held
-    at ±5 % of v_max with the sign of V (at V = 0, the reference's direction). The speed
-    command ξ += a·Δt is held within the bounds (no wind-up).
+    and in reverse; det J = V vanishes only at rest, and below 0.01 m/s (or 5 % of a smaller
+    v_max) the V in J is held at ± that floor with the sign of V (at V = 0, the reference's
+    direction). The speed command ξ += a·Δt is held within the bounds (no wind-up).
     """
 
     def __init__(

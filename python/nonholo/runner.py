@@ -126,13 +126,17 @@ def _finished_runs(path: Path, sweep: Sweep) -> dict[tuple[int, int], dict[str, 
                                 "use another output folder, or remove it to start again")
     settings, seeds = sweep.settings(), set(sweep.seeds)
     finished = {}
-    for row in rows:
-        i, seed = int(row["setting"]), int(row["seed"])
+    for number, row in enumerate(rows, start=3):  # after the units line and the header
+        try:
+            i, seed = int(row["setting"]), int(row["seed"])
+            outcome = {k: row[k] == "true" if k == "success" else float(row[k]) for k in OUTCOMES}
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInputError(f"{path}, line {number}, is not a run of this sweep (a value is missing or not a number); "
+                                    "use another output folder, or remove it to start again") from None
         expected = {k: json.dumps(v) for k, v in settings[i].items()} if i < len(settings) else None
         if expected is None or any(row[k] != v for k, v in expected.items()) or seed not in seeds:
             raise InvalidInputError(f"{path} holds setting {i}, seed {seed}, which this sweep does not have; "
                                     "use another output folder, or remove it to start again")
-        outcome = {k: row[k] == "true" if k == "success" else float(row[k]) for k in OUTCOMES}
         finished[(i, seed)] = _run_row(sweep, i, seed, outcome)
     return finished
 

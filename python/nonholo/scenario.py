@@ -20,6 +20,8 @@
 
 from __future__ import annotations
 
+import datetime
+import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -105,15 +107,17 @@ class FieldReader:
             raise self.error(str(error)) from None
 
     def integer(self, table: dict[str, Any], name: str, where: str, default: int | None, minimum: int,
-                unit: str = "") -> int:
-        """An integer field of at least ``minimum`` (a bool is not one)."""
-        allowed = f"an integer >= {minimum}{f' [{unit}]' if unit else ''}"
+                unit: str = "", maximum: int | None = None) -> int:
+        """An integer field in [``minimum``, ``maximum``] (a bool is not one)."""
+        bound = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        allowed = f"an integer {bound}{f' [{unit}]' if unit else ''}"
         if name not in table:
             if default is None:
                 raise self.error(f"missing field '{where}{name}' ({allowed})")
             return default
         value = table[name]
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        if (isinstance(value, bool) or not isinstance(value, int) or value < minimum
+                or (maximum is not None and value > maximum)):
             raise self.error(f"{where}{name}={value!r} must be {allowed}")
         return value
 
@@ -127,9 +131,12 @@ class FieldReader:
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
             raise self.error(f"{name}={value!r} must be {layout}")
         try:
-            return tuple(number(f"{name}[{i}]", v) for i, v in enumerate(value))
+            values = tuple(number(f"{name}[{i}]", v) for i, v in enumerate(value))
         except InvalidInputError as error:
             raise self.error(str(error)) from None
+        if not all(math.isfinite(v) for v in values):
+            raise self.error(f"{name}={value!r} must be {layout}, each finite")
+        return values
 
     def table(self, name: str) -> dict[str, Any]:
         value = self.data.get(name, {})
@@ -177,12 +184,31 @@ def parse_scenario(text: str, *, source: str = "<scenario>", folder: Path | None
     return scenario_from_data(read_toml(text, source), source=source, folder=folder)
 
 
+MAX_DEPTH = 16
+"""The deepest nesting of tables and arrays a nonholo file may have (its own go 4 deep)."""
+
+
 def read_toml(text: str, source: str) -> dict[str, Any]:
-    """The tables of TOML ``text``; ``source`` names it in the error."""
+    """The tables of TOML ``text``; ``source`` names it in the error. Refused: nesting deeper
+    than :data:`MAX_DEPTH`, and dates or times, which no nonholo file takes."""
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InvalidInputError(f"{source}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InvalidInputError(f"{source}: tables or arrays nest deeper than {MAX_DEPTH}") from None
+    stack: list[tuple[str, Any, int]] = [("", data, 0)]
+    while stack:
+        where, value, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise InvalidInputError(f"{source}: '{where}' nests tables or arrays deeper than {MAX_DEPTH}")
+        if isinstance(value, (datetime.date, datetime.time)):
+            raise InvalidInputError(f"{source}: {where}={value.isoformat()} is a date or time, which no field takes")
+        items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+        for key, item in items:
+            name = f"{where}[{key}]" if isinstance(key, int) else f"{where}.{key}" if where else key
+            stack.append((name, item, depth + 1))
+    return data
 
 
 def control_fields(r: FieldReader) -> dict[str, Any]:

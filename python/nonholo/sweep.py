@@ -59,6 +59,8 @@ LARGEST = 1e100
 """The largest offset [m, rad], as the core bounds a coordinate (squared distances stay finite)."""
 MAX_RUNS = 10_000_000
 """The most runs a sweep may ask for (settings × runs)."""
+MAX_SETTINGS = 100_000
+"""The most settings a sweep may vary over (each is checked before the first run)."""
 OUTCOMES = {
     "success": "",
     "final_position_error": "m",
@@ -162,6 +164,10 @@ def tracking_case(data: dict[str, Any], *, source: str) -> TrackingCase:
         park_time=park_time, delay=delay, **control_fields(r),
     )
     case.controllers(1)  # the gains checked now, not in the first run
+    try:
+        case.run([])  # and the run's settings, by the core's check of a batch
+    except InvalidInputError as error:
+        raise scenario_error(source, error) from None
     return case
 
 
@@ -290,7 +296,8 @@ def parse_sweep(text: str, *, source: str = "<sweep>", folder: Path | None = Non
     data = read_toml(text, source)
     r = FieldReader(source, data)
     r.keys(data, {"runs", "first_seed", "case", "vary"}, "")
-    counts = {"runs": r.integer(data, "runs", "", None, 1), "first_seed": r.integer(data, "first_seed", "", 0, 0)}
+    runs = r.integer(data, "runs", "", None, 1, maximum=MAX_RUNS)
+    counts = {"runs": runs, "first_seed": r.integer(data, "first_seed", "", 0, 0, maximum=2**64 - runs)}
     case, vary = r.table("case"), r.table("vary")
     allowed = TOP | {"scenario"} if "scenario" in case else TRACK
     for key, values in vary.items():
@@ -300,6 +307,8 @@ def parse_sweep(text: str, *, source: str = "<sweep>", folder: Path | None = Non
         if not isinstance(values, list) or not values:
             raise r.error(f"vary.'{key}'={values!r} must be a non-empty list of values")
     settings = math.prod(len(v) for v in vary.values())
+    if settings > MAX_SETTINGS:
+        raise r.error(f"vary gives {settings:.3g} settings (the product of its lists' lengths); at most {MAX_SETTINGS:g}")
     if settings * counts["runs"] > MAX_RUNS:
         total = settings * counts["runs"]
         raise r.error(f"{settings} settings × runs={counts['runs']} is {total:.3g} runs; at most {MAX_RUNS:g}")

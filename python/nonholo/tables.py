@@ -109,8 +109,13 @@ def write_parquet(path: str | Path, columns: Columns) -> Path:
     except ImportError:
         raise ImportError('writing Parquet needs pyarrow: pip install "nonholo[parquet]"') from None
     values = {name: v.tolist() if hasattr(v, "tolist") else list(v) for name, (_, v) in columns.items()}
-    table = pa.table({name: [json.dumps(x) if isinstance(x, (list, tuple, dict)) else x for x in v]
-                      for name, v in values.items()})
+    def array(v: list[Any]) -> Any:
+        cells = [json.dumps(x) if isinstance(x, (list, tuple, dict)) else x for x in v]
+        # Seeds past int64 (up to 2^64 - 1) as unsigned integers.
+        large = any(isinstance(x, int) and not isinstance(x, bool) and x >= 2**63 for x in cells)
+        return pa.array(cells, type=pa.uint64() if large else None)
+
+    table = pa.table({name: array(v) for name, v in values.items()})
     fields = [field.with_metadata({"unit": columns[field.name][0]}) for field in table.schema]
     path = output_file(path)
     pq.write_table(table.cast(pa.schema(fields)), path)

@@ -42,6 +42,12 @@ HELD_OUT = 100_000
 """The first held-out seed: far from any training seed."""
 COST = {"rms_tracking_error": 1.0, "final_position_error": 10.0, "failure": 1.0, "control_effort": 0.0}
 """The default weights of the cost."""
+LARGEST_WEIGHT = 1e100
+"""The largest weight of the cost (a sum of weighted outcomes stays finite)."""
+MAX_SEEDS = 100_000
+"""The most training or held-out seeds at each offset."""
+MAX_TRIALS = 100_000
+"""The most trials (optuna's sampler is quadratic in them)."""
 SEARCH: dict[str, dict[str, tuple[float, float]]] = {
     "flatness": {"zeta": (0.4, 2.0), "omega_n": (0.3, 6.0)},
     "kanayama": {"kx": (0.1, 10.0), "ky": (0.5, 50.0), "ktheta": (0.2, 20.0)},
@@ -121,21 +127,27 @@ def parse_tuning(text: str, *, source: str = "<tuning>") -> Tuning:
     r.keys(tune, {"gains", "offsets", "train_seeds", "test_seeds", "trials", "seed", "cost"}, "tune")
     tracking_case(case, source=source)  # the case checked now
     groups = tune.get("gains", ["controller", "park"])
-    if not isinstance(groups, list) or not groups or not set(groups) <= {"controller", "park"}:
+    if (not isinstance(groups, list) or not groups or not all(isinstance(g, str) for g in groups)
+            or not set(groups) <= {"controller", "park"}):
         raise r.error(f"tune.gains={groups!r} must list 'controller', 'park' or both")
     offsets = tune.get("offsets", [[0.0, 0.0, 0.0]])
     if not isinstance(offsets, list) or not offsets:
         raise r.error(f"tune.offsets={offsets!r} must be a non-empty list of [dx, dy, dtheta]")
-    parsed = tuple(r.vector({"offset": o}, "offset", 3, "[dx, dy, dtheta]") for o in offsets)
-    counts = {name: r.integer(tune, name, "tune.", default, 0 if name == "seed" else 1)
+    parsed = tuple(r.vector({f"tune.offsets[{i}]": o}, f"tune.offsets[{i}]", 3, "[dx, dy, dtheta]")
+                   for i, o in enumerate(offsets))
+    limits = {"train_seeds": MAX_SEEDS, "test_seeds": MAX_SEEDS, "trials": MAX_TRIALS, "seed": 2**32 - 1}
+    counts = {name: r.integer(tune, name, "tune.", default, 0 if name == "seed" else 1, maximum=limits[name])
               for name, default in (("train_seeds", 8), ("test_seeds", 24), ("trials", 60), ("seed", 0))}
     weights = tune.get("cost", {})
     if not isinstance(weights, dict):
         raise r.error("tune.cost must be a table of weights")
     r.keys(weights, set(COST), "tune.cost")
     cost = {name: r.number(weights, name, "tune.cost.", default) for name, default in COST.items()}
-    if any(w < 0 for w in cost.values()) or not any(cost.values()):
-        raise r.error(f"tune.cost={cost} must be weights >= 0, not all 0")
+    for name, weight in cost.items():
+        if not 0 <= weight <= LARGEST_WEIGHT:
+            raise r.error(f"tune.cost.{name}={weight!r} must be a weight in [0, {LARGEST_WEIGHT:g}]")
+    if not any(cost.values()):
+        raise r.error(f"tune.cost={cost} must not be all 0")
     return Tuning(source, case, tuple(groups), parsed, cost=cost, **counts)
 
 

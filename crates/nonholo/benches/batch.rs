@@ -51,7 +51,8 @@ fn main() {
     let mut times: Vec<f64> = (0..5)
         .map(|_| {
             let start = Instant::now();
-            let outcomes = closed_loop_many(&mut runs, Some(reference.as_ref()), goal, &options).expect("valid options");
+            let outcomes =
+                closed_loop_many(&mut runs, Some(reference.as_ref()), goal, &options).expect("valid options");
             let elapsed = start.elapsed().as_secs_f64();
             assert!(outcomes.iter().all(|run| run.is_ok()), "every run of the bench completes");
             elapsed

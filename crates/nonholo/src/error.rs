@@ -57,9 +57,12 @@ pub fn finite_each(name: &str, values: &[f64]) -> Result<()> {
     }
 }
 
-/// The elements of `values` must be finite and ≥ 0; the error names `name[i]`.
+/// The elements of `values` must be in [0, LARGEST]; the error names `name[i]`.
 pub fn non_negative_each(name: &str, values: &[f64], unit: &str) -> Result<()> {
-    match values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+    match values.iter().position(|v| !(v.is_finite() && (0.0..=LARGEST).contains(v))) {
+        Some(i) if values[i] > LARGEST && values[i].is_finite() => {
+            Err(Error::invalid(format!("{name}[{i}]"), values[i], format!("<= {LARGEST:e} [{unit}]")))
+        }
         Some(i) => non_negative(&format!("{name}[{i}]"), values[i], unit).map(drop),
         None => Ok(()),
     }

@@ -68,15 +68,18 @@ fn laws_match_independent_formulas() {
         let w2 = s.ydd + 0.7 * (s.y - x[1]) + 1.9 * (s.yd - x[3] * x[2].sin());
         let ([v1, v2], [a, omega]) = flatness.linearization(&s, &x);
         assert!((v1 - w1).abs() < 1e-12 && (v2 - w2).abs() < 1e-12);
-        if x[3] >= 0.05 {
-            // J [a, ω]ᵀ = w
+        // a along the heading; ω = w⊥/V, forward and in reverse (J [a, ω]ᵀ = w where ω is
+        // within omega_max = 1e9); below 0.01 m/s the V in J is ±0.01 with the sign of V.
+        let lateral = -x[2].sin() * w1 + x[2].cos() * w2;
+        assert!((a - (x[2].cos() * w1 + x[2].sin() * w2)).abs() < 1e-12);
+        let speed = if x[3].abs() >= 0.01 { x[3] } else { 0.01f64.copysign(x[3]) };
+        let expected = (lateral / speed).clamp(-1e9, 1e9);
+        assert!((omega - expected).abs() <= 1e-12 * expected.abs().max(1.0), "{omega} vs {expected}");
+        if x[3].abs() >= 0.05 {
             let j = [[x[2].cos(), -x[3] * x[2].sin()], [x[2].sin(), x[3] * x[2].cos()]];
             assert!(
                 (j[0][0] * a + j[0][1] * omega - w1).abs() < 1e-9 && (j[1][0] * a + j[1][1] * omega - w2).abs() < 1e-9
             );
-        } else if x[3] <= 0.0 {
-            // At rest (or measured backwards) ω moves the point nowhere: a along the heading, no turn.
-            assert!(omega == 0.0 && (a - (x[2].cos() * w1 + x[2].sin() * w2)).abs() < 1e-12);
         }
         // Kanayama: errors in the robot frame.
         let (dx, dy) = (s.x - x[0], s.y - x[1]);

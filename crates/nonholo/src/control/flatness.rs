@@ -6,7 +6,7 @@ use super::{gain, reference_at, Controller, LaneGains, LaneLaw, Reference};
 use crate::elementary::sincos;
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
-use crate::robot::Robot;
+use crate::robot::{Robot, AT_REST};
 use crate::trajectory::Sample;
 
 /// Gains of the flatness tracker: proportional (kpx, kpy) [1/s²] and derivative (kdx, kdy)
@@ -73,15 +73,16 @@ impl FlatnessGains {
     }
 }
 
-/// The fraction of v_max below which the speed in J is held away from 0.
+/// The fraction of v_max below which the speed in J is held away from 0, on a robot slower
+/// than [`AT_REST`] / LOW_SPEED.
 pub const LOW_SPEED: f64 = 0.05;
 
-/// The speed J is inverted at: the measured V where |V| ≥ LOW_SPEED·v_max, else
-/// ±LOW_SPEED·v_max with the sign of V, and at V = 0 with the reference's direction (forward
-/// where the reference is at rest).
+/// The speed J is inverted at: the measured V where |V| is at least the floor (the lesser of
+/// [`AT_REST`] and LOW_SPEED·v_max), else ± the floor with the sign of V, and at V = 0 with
+/// the reference's direction (forward where the reference is at rest).
 #[inline(always)]
-fn inverted_speed(robot: &Robot, v: f64, reference_v: f64) -> f64 {
-    let floor = LOW_SPEED * robot.v_max.min(crate::error::LARGEST);
+pub fn inverted_speed(robot: &Robot, v: f64, reference_v: f64) -> f64 {
+    let floor = AT_REST.min(LOW_SPEED * robot.v_max);
     if v.abs() >= floor {
         v
     } else if v != 0.0 {
@@ -122,10 +123,11 @@ impl Default for FlatnessGains {
 /// the bounded input whose acceleration J·(a, ω) lies nearest the virtual input w: a = w∥ =
 /// cos θ·w1 + sin θ·w2 clipped, and ω = w⊥/V (w⊥ = −sin θ·w1 + cos θ·w2) clipped to
 /// ±omega_max. This is J⁻¹w wherever that is within the bounds, forward and in reverse
-/// (det J = V ≠ 0 either way). J is singular only at V = 0: below [`LOW_SPEED`]·v_max the
-/// speed in J is held at ±LOW_SPEED·v_max with the sign of V (at V = 0, the reference's
-/// direction), so that ω stays finite and of the sign that turns w⊥ into lateral
-/// acceleration; the lateral acceleration V·ω the robot can make there is small anyway.
+/// (det J = V ≠ 0 either way). J is singular only at V = 0: below a floor (the lesser of
+/// [`AT_REST`] and [`LOW_SPEED`]·v_max) the speed in J is held at ± the floor with the sign
+/// of V (at V = 0, the reference's direction: see [`inverted_speed`]), so that ω stays finite
+/// and of the sign that turns w⊥ into lateral acceleration; the lateral acceleration V·ω the
+/// robot can make there is small anyway.
 ///
 /// The compensator's state is the commanded speed ξ, integrated as ξ += a·Δt (Δt the time
 /// since the previous call; ξ starts at the measured speed) and held within the robot's

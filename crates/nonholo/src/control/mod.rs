@@ -25,7 +25,7 @@ pub mod pursuit;
 mod stage_qp;
 pub mod switch;
 
-pub use flatness::{FlatnessGains, FlatnessTracker};
+pub use flatness::{inverted_speed, FlatnessGains, FlatnessTracker, LOW_SPEED};
 pub use kanayama::{KanayamaGains, KanayamaTracker};
 pub use lqr::{LqrTracker, LqrWeights};
 pub use mpc::{MpcSettings, MpcTracker};
