@@ -373,16 +373,18 @@ HOSTILE_FILES = {
     "optuna's seed range": ("tune", TUNE.format(case="", tune="seed = 4294967296", cost="rms_tracking_error = 1.0"),
                             "tune.seed=4294967296 must be an integer in [0, 4294967295]"),
     "nested gains": ("tune", TUNE.format(case="", tune="", cost="rms_tracking_error = 1.0").replace(
-        'gains = ["controller"]', 'gains = [["controller"]]'), "tune.gains=[['controller']] must list 'controller', 'park' or both"),
+        'gains = ["controller"]', 'gains = [["controller"]]'),
+        "tune.gains=[['controller']] must list 'controller', 'park' or both"),
     "a huge failure weight": ("tune", TUNE.format(case="", tune="", cost="failure = 1e308"),
                               "tune.cost.failure=1e+308 must be a weight in [0, 1e+100]"),
     "a NaN weight": ("tune", TUNE.format(case="", tune="", cost="rms_tracking_error = nan"),
                      "tune.cost.rms_tracking_error=nan must be a weight in [0, 1e+100]"),
     "a NaN offset": ("tune", TUNE.format(case="", tune="offsets = [[nan, 0.0, 0.0]]", cost="failure = 1.0"),
                      "tune.offsets[0]=[nan, 0.0, 0.0] must be [dx, dy, dtheta], each finite"),
-    "1e9 training seeds": ("tune", TUNE.format(case="", tune="", cost="failure = 1.0").replace("train_seeds = 1", "train_seeds = 1000000000"),
-                           "tune.train_seeds=1000000000 must be an integer in [1, 100000]"),
-    "noise past 1e100 in a tuning": ("tune", TUNE.format(case="[case.noise]\ninput = [1e300, 0.0]", tune="", cost="failure = 1.0"),
+    "1e9 training seeds": ("tune", TUNE.format(case="", tune="", cost="failure = 1.0").replace(
+        "train_seeds = 1", "train_seeds = 1000000000"), "tune.train_seeds=1000000000 must be an integer in [1, 100000]"),
+    "noise past 1e100 in a tuning": ("tune", TUNE.format(case="[case.noise]\ninput = [1e300, 0.0]", tune="",
+                                                          cost="failure = 1.0"),
                                      "noise.input[0]=1e300 must be <= 1e100 [m/s, rad/s]"),
 }
 
