@@ -40,8 +40,18 @@ def timed_alternately(
     return statistics.median(times[0]), statistics.median(times[1]), *results
 
 
+def vector_unit() -> str:
+    """The widest vector instructions the CPU has of those the core uses: AVX-512, AVX2 or neither."""
+    try:
+        flags = next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")), "")
+    except OSError:
+        return "vector unit unknown"
+    words = set(flags.split())
+    return "AVX-512" if "avx512f" in words else "AVX2" if "avx2" in words else "no AVX2"
+
+
 def machine() -> str:
-    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    return f"{platform.machine()} ({vector_unit()}), {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def write_section(name: str, body: str) -> None:

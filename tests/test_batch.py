@@ -115,3 +115,18 @@ def test_runs_that_stop_at_the_goal_are_stacked_with_nan_past_their_end():
         assert np.array_equal(states[i, :lengths[i]], run.states) and np.isnan(states[i, lengths[i]:]).all()
     with pytest.raises(AttributeError, match="no stacked array 'modes'"):
         _ = batch.modes
+
+
+def test_a_batch_that_would_record_more_than_a_run_may_is_refused_before_it_allocates():
+    """Recorded, a batch holds at most 10⁷ periods over all its runs, as one run may: 2000 runs of
+    10⁴ periods and 4 of 10⁷ are refused by name (they aborted the process); without the record
+    the same batch runs."""
+    regulators = [nh.PostureRegulator((1.0, 0.0, 0.0)) for _ in range(2000)]
+    with pytest.raises(nh.InvalidInputError) as info:
+        nh.simulate_many(regulators, initial=(0, 0, 0, 0), period=0.01, duration=100.0)
+    assert str(info.value) == ("runs=2000 must be <= 999 at 10001 periods each when their steps are recorded (at most "
+                               "10000000 in all, as one run); without the record (the metrics alone) any number")
+    with pytest.raises(nh.InvalidInputError, match=r"^runs=4 must be <= 0 at 10000001 periods"):
+        nh.simulate_many(regulators[:4], initial=(0, 0, 0, 0), period=0.01, duration=1e5)
+    batch = nh.simulate_many(regulators[:20], initial=(0, 0, 0, 0), period=0.01, duration=100.0, trajectories=False)
+    assert len(batch.final_position_error) == 20

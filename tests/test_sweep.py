@@ -210,7 +210,7 @@ def test_a_table_of_another_sweep_is_not_resumed(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("runs = 0\n[case]\nreference = 'lecture'", "runs=0 must be an integer >= 1"),
+    ("runs = 0\n[case]\nreference = 'lecture'", "runs=0 must be an integer in [1, 10000000]"),
     ("runs = 2\n[case]\nreference = 'eight'", "reference='eight' must be one of the suite's references"),
     ("runs = 2\n[case]\nreference = 'lecture'\n[vary]\nseed = [1, 2]", "'seed' is not a field of the case"),
     ("runs = 2\n[case]\nreference = 'lecture'\n[vary]\nwheels = [1]", "'wheels' is not a field of the case"),
@@ -233,10 +233,10 @@ def test_a_bad_sweep_is_refused_before_any_run_naming_the_field(text, message):
         parse_sweep(text, source="s.toml")
 
 
-def test_a_value_refused_in_a_run_is_named_with_its_setting(tmp_path):
-    sweep = parse_sweep("runs = 1\n[case]\nreference = 'lecture'\n[vary]\npark_time = [1.0, 1e300]", source="s.toml")
+def test_a_value_the_runs_would_refuse_is_named_with_its_setting_before_any_run():
+    """The core's check of a run's settings, through a batch of none, before the first run."""
     with pytest.raises(nh.InvalidInputError, match=re.escape("s.toml (setting 1: park_time = 1e+300): period=0.02 must be")):
-        run_sweep(sweep, tmp_path, progress=False)
+        parse_sweep("runs = 1\n[case]\nreference = 'lecture'\n[vary]\npark_time = [1.0, 1e300]", source="s.toml")
 
 
 def test_ray_gives_the_numbers_of_the_local_run(tmp_path, monkeypatch):

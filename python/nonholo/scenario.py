@@ -39,9 +39,14 @@ ROBOT = ("v_max", "omega_max", "a_max", "omega_dot_max", "radius")
 DRIVE = ("wheel_radius", "track_width", "wheel_speed_max")
 PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
 TIMINGS = tuple(_core.TIMINGS)
+NOISE = ("input", "measurement")
+REPLAN = ("deviation",)
+OBSTACLE = ("t", "x", "y", "radius")
 TOP = {"map", "start", "goal", "seed", "period", "max_time", "timing", "margin", "robot", "controller", "park",
        "noise", "replan", "tolerance", "obstacles"}
 """The fields of a scenario file."""
+TABLES = {"robot": (*ROBOT, *DRIVE), "park": tuple(PARK), "noise": NOISE, "replan": REPLAN, "obstacles": OBSTACLE}
+"""The keys of each of a scenario's tables but [controller] (its kind and the tracker's gains)."""
 
 
 @dataclass(frozen=True)
@@ -222,7 +227,7 @@ def control_fields(r: FieldReader) -> dict[str, Any]:
     park_table = r.table("park")
     r.keys(park_table, set(PARK), "park")
     noise = r.table("noise")
-    r.keys(noise, {"input", "measurement"}, "noise")
+    r.keys(noise, set(NOISE), "noise")
     seed = r.integer(data, "seed", "", 0, 0)
     return dict(
         robot=_robot(r),
@@ -251,7 +256,7 @@ def scenario_from_data(data: dict[str, Any], *, source: str, folder: Path | None
     if not isinstance(timing, str) or timing not in TIMINGS:
         raise r.error(f"timing={timing!r} must be one of {', '.join(map(repr, TIMINGS))}")
     replan = r.table("replan")
-    r.keys(replan, {"deviation"}, "replan")
+    r.keys(replan, set(REPLAN), "replan")
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, list):
         raise r.error("obstacles must be an array of tables ([[obstacles]])")
@@ -259,8 +264,8 @@ def scenario_from_data(data: dict[str, Any], *, source: str, folder: Path | None
     for i, o in enumerate(obstacles):
         if not isinstance(o, dict):
             raise r.error(f"obstacles[{i}] must be a table with t, x, y, radius")
-        r.keys(o, {"t", "x", "y", "radius"}, f"obstacles[{i}]")
-        parsed.append(Obstacle(*(r.number(o, k, f"obstacles[{i}].") for k in ("t", "x", "y", "radius"))))
+        r.keys(o, set(OBSTACLE), f"obstacles[{i}]")
+        parsed.append(Obstacle(*(r.number(o, k, f"obstacles[{i}].") for k in OBSTACLE)))
     return Scenario(
         source=source,
         map_name=map_name,

@@ -55,6 +55,8 @@ from nonholo.trajectory import Trajectory
 
 TRACK = {*CONTROL, "reference", "offset", "park_time", "delay"}
 """The fields of a tracking case."""
+SWEEP = {"runs", "first_seed", "case", "vary"}
+"""The fields of a sweep file."""
 LARGEST = 1e100
 """The largest offset [m, rad], as the core bounds a coordinate (squared distances stay finite)."""
 MAX_RUNS = 10_000_000
@@ -295,7 +297,7 @@ def parse_sweep(text: str, *, source: str = "<sweep>", folder: Path | None = Non
     """A sweep from TOML text; paths are relative to ``folder``."""
     data = read_toml(text, source)
     r = FieldReader(source, data)
-    r.keys(data, {"runs", "first_seed", "case", "vary"}, "")
+    r.keys(data, SWEEP, "")
     runs = r.integer(data, "runs", "", None, 1, maximum=MAX_RUNS)
     counts = {"runs": runs, "first_seed": r.integer(data, "first_seed", "", 0, 0, maximum=2**64 - runs)}
     case, vary = r.table("case"), r.table("vary")

@@ -42,6 +42,8 @@ HELD_OUT = 100_000
 """The first held-out seed: far from any training seed."""
 COST = {"rms_tracking_error": 1.0, "final_position_error": 10.0, "failure": 1.0, "control_effort": 0.0}
 """The default weights of the cost."""
+TUNE = ("gains", "offsets", "train_seeds", "test_seeds", "trials", "seed")
+"""The fields of a tuning's [tune] table but [tune.cost] (:data:`COST`)."""
 LARGEST_WEIGHT = 1e100
 """The largest weight of the cost (a sum of weighted outcomes stays finite)."""
 MAX_SEEDS = 100_000
@@ -124,7 +126,7 @@ def parse_tuning(text: str, *, source: str = "<tuning>") -> Tuning:
     r = FieldReader(source, data)
     r.keys(data, {"case", "tune"}, "")
     case, tune = r.table("case"), r.table("tune")
-    r.keys(tune, {"gains", "offsets", "train_seeds", "test_seeds", "trials", "seed", "cost"}, "tune")
+    r.keys(tune, {*TUNE, "cost"}, "tune")
     tracking_case(case, source=source)  # the case checked now
     groups = tune.get("gains", ["controller", "park"])
     if (not isinstance(groups, list) or not groups or not all(isinstance(g, str) for g in groups)

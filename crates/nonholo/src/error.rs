@@ -88,9 +88,10 @@ fn finite_from(name: &str, value: f64, in_range: bool, bound: &str, unit: &str) 
     }
 }
 
-/// The most steps a run, a table or a gain schedule may hold: 10⁷. A closed-loop run of that
-/// length records about 2.5 GB (its steps and, with a reference, its samples and errors), and
-/// as many again once handed to Python; a table of samples about 0.9 GB.
+/// The most steps a run, a table or a gain schedule may hold: 10⁷, and the most periods a
+/// batch records over all its runs. A run's record peaks at about 370 bytes a period from
+/// Python without a reference (3.7 GB at 10⁷ periods), about 500 with one (its samples and
+/// errors); a table of samples about 0.9 GB.
 pub const MAX_STEPS: usize = 10_000_000;
 
 /// The number of steps of at most `step` \[s\] that cover `span` \[s\], at least one: `step`

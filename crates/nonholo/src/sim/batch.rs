@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::lanes::{run_group, LaneRun, WIDTH};
 use super::{period_time, shares_sample, side_by_side, validate, ClosedLoop, ClosedLoopOptions, Lane};
 use crate::control::{reference_at, Controller, LaneGains, LaneLaw};
-use crate::error::Result;
+use crate::error::{Error, Result, MAX_STEPS};
 use crate::geometry::Pose;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
@@ -42,6 +42,18 @@ pub fn closed_loop_many(
     options: &ClosedLoopOptions,
 ) -> Result<Vec<Result<ClosedLoop>>> {
     let steps = validate(options)?;
+    if options.record && (steps + 1).saturating_mul(runs.len()) > MAX_STEPS {
+        let most = MAX_STEPS / (steps + 1);
+        return Err(Error::InvalidInput {
+            name: "runs".into(),
+            value: runs.len().to_string(),
+            allowed: format!(
+                "<= {most} at {} periods each when their steps are recorded (at most {MAX_STEPS} in all, as one run); \
+                 without the record (the metrics alone) any number",
+                steps + 1
+            ),
+        });
+    }
     let (robot, in_lanes, general) = lane_runs(runs, reference, options);
     let mut results: Vec<Option<Result<ClosedLoop>>> = (0..runs.len()).map(|_| None).collect();
     if let (Some(robot), Some(reference)) = (robot, reference) {
