@@ -9,7 +9,7 @@ Gaussian input noise and the exact unicycle step, for 1000 periods of 20 ms from
 around the lecture's flat plan, and both report each robot's RMS position error. The robot has
 no rate bounds, so the plant's rate limits do nothing in either. Both evaluate the reference
 once per period for all robots; the core runs the robots sixteen at a time in the lanes of the
-CPU's vector unit (AVX-512 here), each run equal to its `simulate` to the bit.
+CPU's vector unit (AVX-512 or AVX2, chosen at run time), each run equal to its `simulate` to the bit.
 """
 
 from __future__ import annotations

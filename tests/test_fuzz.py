@@ -178,6 +178,84 @@ def test_short_simulations_are_finite_or_refused(input_noise, measurement_noise,
     assert run is None or (finite(run.states) and finite(run.commands))
 
 
+@FUZZ
+@given(st.lists(wild, min_size=2, max_size=2), st.lists(wild, min_size=4, max_size=4), wild, wild,
+       st.integers(min_value=-2, max_value=5),
+       st.lists(st.one_of(st.integers(min_value=-2, max_value=2**70), st.floats(), st.text(max_size=2)), min_size=2,
+                max_size=2), st.booleans())
+def test_batches_are_finite_or_refused_as_simulate_is(input_noise, measurement_noise, period, duration, delay, seeds,
+                                                      trajectories):
+    """The batch surface (lanes for Kanayama and flatness, chunks for LQR): a typed error or
+    finite results, never a panic or a bare exception; what simulate refuses, it refuses."""
+    settings = dict(reference=REFERENCE, period=period, duration=duration if abs(duration) < 2 else 2.0,
+                    input_noise=input_noise, measurement_noise=measurement_noise, delay=delay)
+    alone = typed_or(lambda: nh.simulate(nh.KanayamaTracker(REFERENCE), **settings))
+    trackers = [nh.KanayamaTracker(REFERENCE), nh.FlatnessTracker(REFERENCE), nh.LqrTracker(REFERENCE)]
+    batch = typed_or(lambda: nh.simulate_many(trackers[:len(seeds)], seeds=seeds, trajectories=trajectories, **settings))
+    if alone is None:
+        assert batch is None
+    if batch is not None:
+        assert finite(batch.states if trajectories else batch.max_position_error)
+
+
+FILE_SURFACES = {
+    "sweep": ('runs = 2\nfirst_seed = 0\n[case]\nreference = "straight"\npark_time = 1.0\noffset = [0.1, 0.0, 0.1]\n'
+              '[case.noise]\ninput = [0.02, 0.05]\n[vary]\n"controller.kind" = ["kanayama", "lqr"]\n'),
+    "tune": ('[case]\nreference = "straight"\npark_time = 1.0\n[case.controller]\nkind = "kanayama"\n[tune]\n'
+             'gains = ["controller"]\noffsets = [[0.0, 0.0, 0.0]]\ntrain_seeds = 1\ntest_seeds = 1\ntrials = 2\n'
+             'seed = 0\n[tune.cost]\nrms_tracking_error = 1.0\nfailure = 1.0\n'),
+}
+
+
+@settings(max_examples=min(EXAMPLES, 40), derandomize=True, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(sorted(FILE_SURFACES)), st.data())
+def test_mutated_sweep_and_tuning_files_run_or_exit_2_with_one_line(tmp_path, kind, data):
+    """The CLI on a mutated sweep or tuning file: exit 0, or exit 2 with one line naming the
+    file; never a traceback."""
+    import contextlib
+    import io
+
+    from nonholo.cli import main
+
+    text = list(FILE_SURFACES[kind])
+    for _ in range(data.draw(st.integers(min_value=1, max_value=4))):
+        at = data.draw(st.integers(min_value=0, max_value=len(text) - 1))
+        text[at] = data.draw(st.sampled_from(list('[]{}="#.,-0123456789e\n xinfa')))
+    path = tmp_path / f"f.{kind}.toml"
+    path.write_text("".join(text))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main([kind, str(path), "--out", str(tmp_path / "out"), "--quiet"])
+    message = err.getvalue().strip()
+    assert code == 0 or (code == 2 and message.startswith(f"nonholo {kind}: ") and "\n" not in message), message
+
+
+@settings(max_examples=min(EXAMPLES, 30), derandomize=True, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.sampled_from([1e-3, 0.02, 0.5, 7.0, 1e6, 3e9, 1e10]), st.sampled_from(["", ".", "bag", "link", "file"]))
+def test_bags_are_written_or_refused_by_name(tmp_path, period, where):
+    """write_bag on runs of any period (stamps past int32 refused) and into any path: a bag, or
+    a typed error, and nothing the caller had is touched."""
+    pytest.importorskip("rosbags")
+    from nonholo.bag import write_bag
+
+    (tmp_path / "keep.txt").write_text("keep")
+    (tmp_path / "file").write_text("keep")
+    if not (tmp_path / "link").exists():
+        (tmp_path / "link").symlink_to(tmp_path / "keep.txt")
+    run = nh.simulate(nh.PostureRegulator((1.0, 0.0, 0.0)), initial=(0, 0, 0, 0), period=period, duration=3 * period)
+    target = tmp_path / where if where not in ("", ".") else where
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        bag = typed_or(lambda: write_bag(run, target, overwrite=True))
+    finally:
+        os.chdir(cwd)
+    assert (tmp_path / "keep.txt").read_text() == "keep" and (tmp_path / "file").read_text() == "keep"
+    assert bag is None or bag.suffix == ".mcap"
+
+
 OFFICE = (nh.scenario.resources.files("nonholo") / "scenarios" / "office.toml").read_text()
 
 
