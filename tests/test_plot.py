@@ -134,3 +134,28 @@ kind = "kanayama"
     assert list(rates) == pytest.approx(values if numeric else list(range(len(values))))
     labels = [label.get_text() for label in ax.get_xticklabels()]
     assert (labels == [json.dumps(v) for v in values]) != numeric
+
+
+def test_thousands_of_obstacles_are_drawn_as_one_collection_and_only_those_that_appeared():
+    """10⁴ obstacles once took minutes to draw (a patch and a label each): the figure draws the
+    ones that appeared before the run ended as one collection of discs, with their centres and
+    radii, and labels at most ANNOTATED of them; the frames show the same discs."""
+    import dataclasses
+
+    from matplotlib.collections import EllipseCollection
+    from nonholo.nav import navigate
+    from nonholo.plot import ANNOTATED, navigation_frames, plot_navigation
+    from nonholo.scenario import Obstacle, default_scenario
+
+    rng = np.random.default_rng(3)
+    corner = [Obstacle(t=0.0, x=float(x), y=float(y), radius=0.02) for x, y in rng.uniform([14.6, 0.3], [15.4, 0.7], (300, 2))]
+    later = [Obstacle(t=1e6, x=float(x), y=float(y), radius=0.05) for x, y in rng.uniform([1, 1], [14, 8], (9700, 2))]
+    result = navigate(dataclasses.replace(default_scenario(), obstacles=tuple(corner + later)))
+    fig = plot_navigation(result)
+    ax = fig.axes[0]
+    discs = [c for c in ax.collections if isinstance(c, EllipseCollection)]
+    assert len(discs) == 1 and np.array_equal(discs[0].get_offsets(), [(o.x, o.y) for o in corner])
+    assert sum(t.get_text().startswith("appears at") for t in ax.texts) == ANNOTATED
+    assert "obstacles (300)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    frames = navigation_frames(result, fps=1, speed=20.0)
+    assert len(frames) >= 2 and reddish(frames[0][300:, 700:]) > 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import json
 from collections.abc import Sequence
@@ -20,7 +21,10 @@ from nonholo.sim import Metrics, SimResult
 from nonholo.trajectory import Trajectory
 
 if TYPE_CHECKING:
+    from matplotlib.collections import EllipseCollection
+
     from nonholo.runner import SweepResult
+    from nonholo.scenario import Obstacle
     from nonholo.tune import TuneResult
 
 
@@ -172,8 +176,12 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
         replans = f"replans ({len(result.plans) - 1})" if k == 1 else None
         ax.plot(ref.x, ref.y, "-" if first else "--", color="tab:blue" if first else "tab:purple",
                 lw=1.1, zorder=4, label="plan at t = 0" if first else replans)
-    for o in s.obstacles:
-        ax.add_patch(Circle((o.x, o.y), o.radius, fill=False, color="tab:red", ls="--", lw=1, zorder=5))
+    appeared = [o for o in s.obstacles if o.t <= result.t[-1]]
+    if appeared:
+        ax.add_collection(_discs(ax, appeared, facecolors="none", edgecolors="tab:red", linestyles="--", linewidths=1,
+                                 zorder=5))
+        ax.plot([], [], "o", mfc="none", mec="tab:red", label=f"obstacles ({len(appeared)})")
+    for o in appeared[:ANNOTATED]:
         ax.annotate(f"appears at {o.t:g} s", (o.x, o.y + o.radius), color="tab:red", fontsize="small", ha="center",
                     va="bottom")
     _pose_arrow(ax, s.start, "tab:green", "start")
@@ -207,6 +215,20 @@ def plot_navigation(result: NavResult, *, footprint_every: float = 2.0) -> Figur
     return fig
 
 
+ANNOTATED = 12
+"""The most obstacles whose time of appearance a figure writes beside them."""
+
+
+def _discs(ax: Axes, obstacles: Sequence[Obstacle], **style: object) -> EllipseCollection:
+    """The obstacles as one collection of discs in data units (thousands draw in one call)."""
+    from matplotlib.collections import EllipseCollection
+
+    diameters = [2 * o.radius for o in obstacles]
+    centres = np.array([(o.x, o.y) for o in obstacles]).reshape(-1, 2)
+    return EllipseCollection(diameters, diameters, np.zeros(len(obstacles)), units="xy", offsets=centres,
+                             offset_transform=ax.transData, **style)
+
+
 def navigation_frames(result: NavResult, *, fps: int = 10, speed: float = 5.0) -> list[NDArray[np.uint8]]:
     """Frames (RGB, h × w × 3) of the run at ``speed``× real time: the map as it was at the
     start, each obstacle from when it appears, each plan from when it was made (the one in
@@ -226,8 +248,10 @@ def navigation_frames(result: NavResult, *, fps: int = 10, speed: float = 5.0) -
     title = ax.set_title(" ", family="monospace")
     canvas.draw()  # the layout, once: the frames must not jitter
     fig.set_layout_engine("none")
-    obstacles = [ax.add_patch(Circle((o.x, o.y), o.radius, color="tab:red", alpha=0.8, animated=True))
-                 for o in s.obstacles]
+    appearing = sorted((o for o in s.obstacles if o.t <= result.t[-1]), key=lambda o: o.t)
+    times = [o.t for o in appearing]
+    obstacles = _discs(ax, appearing, facecolors="tab:red", alpha=0.8, animated=True)
+    ax.add_collection(obstacles)
     plans = []
     for plan in result.plans:
         ref = plan.reference.sample(np.linspace(0, plan.reference.duration, 300))
@@ -244,9 +268,14 @@ def navigation_frames(result: NavResult, *, fps: int = 10, speed: float = 5.0) -
     for i in [*range(0, len(result.t), stride), len(result.t) - 1]:
         t = result.t[i]
         canvas.restore_region(background)
-        for o, patch in zip(s.obstacles, obstacles, strict=True):
-            if o.t <= t:
-                ax.draw_artist(patch)
+        shown = bisect.bisect_right(times, t)
+        if shown:
+            diameters = [2 * o.radius for o in appearing[:shown]]
+            obstacles.set_offsets([(o.x, o.y) for o in appearing[:shown]])
+            obstacles.set_widths(diameters)
+            obstacles.set_heights(diameters)
+            obstacles.set_angles(np.zeros(shown))
+            ax.draw_artist(obstacles)
         made = [k for k, plan in enumerate(result.plans) if plan.t <= t]
         for k in made:
             plans[k].set(color="tab:blue" if k == made[-1] else "#a5d8ff", alpha=1.0)
