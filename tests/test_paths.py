@@ -112,6 +112,19 @@ def test_the_motion_holds_every_bound_across_the_paths_breakpoints(kind):
         assert np.abs(at_knots.a).max() <= robot.a_max * (1 + 1e-9)
 
 
+def test_every_field_of_a_sample_at_a_knot_comes_from_one_side():
+    """A κ(s) table of 240 pieces (the README's S-curve), where κ′ jumps at every breakpoint:
+    the breakpoints are knots of the law, so that a sample at a knot takes the path's rates
+    and the law's ü from the same interval (a uniform knot left beside a breakpoint mixed
+    them: ω̇ up to 1.05× its bound at 5 knots)."""
+    s = np.linspace(0, 12, 241)
+    path = nh.curvature_path(s, 0.8 * np.sin(2 * np.pi * s / 6), start=(0, 0, 0))
+    result = path.time_optimal(ROBOT, v_start=0.0, v_end=0.0, a_lat_max=0.4)
+    at_knots = result.trajectory.sample(result.knot_times)
+    assert np.abs(at_knots.omega_dot).max() <= ROBOT.omega_dot_max * (1 + 1e-9)
+    assert np.abs(at_knots.v * at_knots.omega).max() <= 0.4 * (1 + 1e-9)
+
+
 def test_a_law_rests_at_a_joint_where_the_curvature_jumps():
     """A line joined to an arc under a bounded ω̇: V = 0 at the joint (2 m along), and only
     there; with ω̇ unbounded the law crosses the joint at speed."""

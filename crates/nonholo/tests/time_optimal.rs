@@ -209,3 +209,43 @@ fn a_slow_start_starts_at_the_fastest_admissible_speed_below_v_start() {
     assert_eq!(kept.duration(), exact.duration());
     assert!((start_speed(&kept, &segment) - 0.3).abs() < 1e-12);
 }
+
+/// A line joined to an arc (κ steps from 0 to 1/R): under a bounded ω̇ the law rests at the
+/// joint, and ω = κV taken from the motion's headings never steps by more than the bound allows
+/// in a sampling period; with ω̇ unbounded it crosses the joint at the arc's cap ω_max·R.
+#[test]
+fn a_law_rests_where_the_curvature_jumps() {
+    use nonholo::path::CurvaturePath;
+    use nonholo::TimingLaw;
+    let path = CurvaturePath::line([0.0, 0.0, 0.0], 2.0).unwrap();
+    let path = path.then(&CurvaturePath::arc([0.0, 0.0, 0.0], 1.5, PI / 2.0).unwrap()).unwrap();
+    let robot = limits(1.0, 0.6, 0.5, 0.3);
+    let result = solve(&path, &robot, [0.0, 0.0], 1000);
+    let joint = result.law.knots().iter().position(|&u| u == 2.0).expect("the joint is a knot");
+    assert_eq!(result.speed[joint], 0.0);
+    assert_eq!(result.active[joint], "omega_dot_max");
+    let reference = PathTrajectory::new(Arc::new(path.clone()), Arc::new(result.law.clone()));
+    let (n, duration) = (200_000, result.law.duration());
+    let dt = duration / n as f64;
+    let theta: Vec<f64> = (0..=n).map(|k| reference.pose(k as f64 * dt).theta).collect();
+    let omega: Vec<f64> = theta.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
+    let steepest = omega.windows(2).map(|w| ((w[1] - w[0]) / dt).abs()).fold(0.0, f64::max);
+    assert!(steepest <= 0.3 * 1.01, "the motion's ω̇ reaches {steepest}");
+    let free = solve(&path, &limits(1.0, 0.6, 0.5, INF), [0.0, 0.0], 1000);
+    let joint = free.law.knots().iter().position(|&u| u == 2.0).expect("the joint is a knot");
+    assert!((free.speed[joint] - 0.9).abs() < 1e-9, "{}", free.speed[joint]);
+}
+
+/// A flat plan that stops and reverses (the goal behind a start at rest facing it) is refused
+/// as a cusp, wherever the reversal falls between the heading table's knots.
+#[test]
+fn a_flat_plan_that_reverses_is_refused_as_a_cusp() {
+    for (goal, tf) in [(-1.0, 5.0), (-0.3, 2.0), (-7.0, 11.0)] {
+        let options = FlatOptions { basis: Some(flat::Basis::Quintic), ..Default::default() };
+        let plan = flat::plan(FlatState::new(0.0, 0.0, 0.0, 0.0), FlatState::new(goal, 0.0, 0.0, 0.0), tf, options);
+        match plan {
+            Err(Error::Infeasible(why)) => assert!(why.contains("stops and reverses"), "{why}"),
+            other => panic!("goal {goal}: {:?}", other.map(|_| ())),
+        }
+    }
+}
