@@ -111,3 +111,13 @@ def test_demo_refuses_noise_past_the_largest_setting(tmp_path):
     run = subprocess.run([sys.executable, "-m", "nonholo.cli", "demo", "--input-noise", "1e300", "0", "--out", str(tmp_path)],
                          capture_output=True, text=True)
     assert run.returncode == 2 and run.stderr.strip() == "nonholo demo: input_noise[0]=1e300 must be <= 1e100 [m/s, rad/s]"
+
+
+def test_run_with_mcap_but_without_rosbags_says_what_to_install_before_the_run(tmp_path, capsys, monkeypatch):
+    from nonholo.cli import main
+
+    monkeypatch.setitem(sys.modules, "rosbags", None)  # an import of it fails, as where it is not installed
+    monkeypatch.setitem(sys.modules, "rosbags.rosbag2", None)
+    assert main(["run", "--mcap", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == 'nonholo run: writing ROS 2 bags needs rosbags: pip install "nonholo[ros]"'
+    assert not (tmp_path / "run.png").exists()  # refused before the run

@@ -350,3 +350,26 @@ def test_the_flatness_tracker_does_not_lose_a_robot_that_reverses_under_noise():
                              reference=reference, input_noise=(0.1, 0.3), measurement_noise=(0.005, 0.005, 0.01, 0.01),
                              trajectories=False)
     assert batch.rms_position_error.max() < 0.25, np.sort(batch.rms_position_error)[-5:]
+
+
+def test_a_tracker_says_what_its_last_ticks_optimization_did():
+    """MpcTracker.solver after a command: 'Solved' with its iterations on an easy tick; stopped
+    by a budget of one iteration from 30 cm off; None before the first command and for a
+    tracker without an optimization."""
+    reference = nh.line((0.0, 0.0, 0.0), length=3.0, speed=0.5)
+    robot = nh.Robot(v_max=1.0, omega_max=2.0, a_max=1.0, omega_dot_max=4.0)
+    easy, capped = nh.MpcTracker(reference, robot=robot), nh.MpcTracker(reference, robot=robot, max_iterations=1)
+    assert easy.solver is None
+    easy.command(0.0, (0.0, 0.0, 0.0, 0.5))
+    assert easy.solver.solved and easy.solver.status == "Solved" and 1 <= easy.solver.iterations <= 100
+    capped.command(0.0, (0.0, 0.3, 0.5, 0.0))
+    assert not capped.solver.solved and capped.solver.iterations == 1 and capped.solver.status == "MaxIterations"
+    kanayama = nh.KanayamaTracker(reference, robot=robot)
+    kanayama.command(0.0, (0.0, 0.0, 0.0, 0.5))
+    assert kanayama.solver is None
+
+
+def test_pure_pursuit_goes_by_the_family_name_and_keeps_the_old_one():
+    reference = nh.line((0.0, 0.0, 0.0), length=3.0, speed=0.5)
+    assert nh.PurePursuit is nh.PurePursuitTracker and nh.TRACKERS["pure_pursuit"] is nh.PurePursuitTracker
+    assert isinstance(nh.PurePursuit(reference), nh.Controller)

@@ -63,9 +63,10 @@ class Controller:
 
     def law(self, t: float, state: Sequence[float] | NDArray[np.float64]) -> tuple[float, float] | None:
         """The law at time ``t`` [s] and the measured (x, y, θ, V), as a pure function, before
-        the robot's bounds: (V, ω), or (a [m/s²], ω) for the flatness tracker (it integrates
-        a into its speed command); None for the MPC and the switch (their command depends on
-        their earlier ones)."""
+        the robot's saturation of the command: (V, ω), or (a [m/s²], ω) for the flatness
+        tracker (it integrates a into its speed command; its law is itself bounded by a_max and
+        omega_max); None for the MPC and the switch (their command depends on their earlier
+        ones)."""
         return self._native.law(t, state)
 
     def reset(self) -> None:
@@ -80,8 +81,9 @@ class Controller:
     @property
     def solver(self) -> _core.SolverTick | None:
         """What the optimization behind the last command did (the MPC's QP): its ``status``
-        ('solved', or why not: its iteration or time budget, infeasible), ``iterations`` and
-        ``solved``; None for a controller without one or before its first command."""
+        ('Solved', or why not: 'MaxIterations', 'MaxTime', 'Infeasible', 'NumericalError'),
+        ``iterations`` and ``solved``; None for a controller without one or before its first
+        command."""
         return self._native.solver
 
 

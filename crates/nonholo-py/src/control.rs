@@ -89,8 +89,8 @@ impl Controller {
         Ok(rows(py, 2, commands))
     }
 
-    /// The law at (t, state) before the robot's bounds: (V, ω), or (a, ω) for the flatness
-    /// tracker; None for a controller whose command depends on its earlier ones.
+    /// The law at (t, state) before the robot's saturation of the command: (V, ω), or (a, ω)
+    /// for the flatness tracker; None for a controller whose command depends on its earlier ones.
     fn law(&self, py: Python<'_>, t: &Bound<'_, PyAny>, state: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64)>> {
         let t = real(|| "t".into(), t)?;
         let state = state4(state)?;
@@ -129,7 +129,7 @@ pub struct SolverTick {
 
 #[pymethods]
 impl SolverTick {
-    /// How it ended: 'solved', or why not (its budget, infeasible, ...).
+    /// How it ended: 'Solved', or why not ('MaxIterations', 'MaxTime', 'Infeasible', ...).
     #[getter]
     fn status(&self) -> String {
         self.inner.status.to_string()
