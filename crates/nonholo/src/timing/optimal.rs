@@ -441,12 +441,22 @@ fn joints(path: &dyn Path, constraints: &[&dyn Constraint], breakpoints: &[f64])
         .iter()
         .filter_map(|&b| {
             (0..constraints.len()).find_map(|k| {
-                let (left, right) = (alpha(k, b.next_down())?, alpha(k, b)?);
+                let (left, right) = (alpha(k, just_below(b))?, alpha(k, b)?);
                 let size = left.abs().max(right.abs()).max(scales[k]);
                 ((left - right).abs() > JUMP * size).then_some((b, k))
             })
         })
         .collect()
+}
+
+/// The largest double below the finite `x`: where a path evaluates its piece left of a
+/// breakpoint (`f64::next_down` is newer than the crate's Rust).
+fn just_below(x: f64) -> f64 {
+    match x {
+        0.0 => -f64::from_bits(1),
+        x if x > 0.0 => f64::from_bits(x.to_bits() - 1),
+        x => f64::from_bits(x.to_bits() + 1),
+    }
 }
 
 /// The corners of an enclosure: one value for a point, both ends otherwise.
