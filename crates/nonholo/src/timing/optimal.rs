@@ -600,7 +600,11 @@ pub fn time_optimal_under(
     let breakpoints: Vec<f64> = path.breakpoints().into_iter().filter(|&b| b > domain.0 && b < domain.1).collect();
     // The breakpoints are knots themselves, with a knot between two of them (a law at rest at
     // both must move between them).
-    us.retain(|&u| breakpoints.iter().all(|&b| (u - b).abs() > narrowest));
+    us.retain(|&u| {
+        let next = breakpoints.partition_point(|&b| b < u);
+        let near = |i: usize| breakpoints.get(i).is_some_and(|&b| (u - b).abs() <= narrowest);
+        !(near(next) || next.checked_sub(1).is_some_and(near))
+    });
     us.extend(breakpoints.windows(2).map(|w| 0.5 * (w[0] + w[1])));
     us.extend(&breakpoints);
     us.sort_by(f64::total_cmp);
