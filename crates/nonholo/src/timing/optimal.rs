@@ -425,25 +425,26 @@ fn tighter(best: (f64, Option<usize>), cap: (f64, Option<usize>)) -> (f64, Optio
 }
 
 /// Relative size of a jump of a row's α at a breakpoint that is taken for rounding (a C¹
-/// spline's pieces meeting), against the larger of |α| on its two sides and over the path.
+/// spline's pieces meeting), against the largest |α| on either side of any breakpoint.
 const JUMP: f64 = 1e-9;
 
 /// The breakpoints where the α of some constraint's row jumps, with that constraint (the first
 /// one): there α·u̇ is continuous only at u̇ = 0.
 fn joints(path: &dyn Path, constraints: &[&dyn Constraint], breakpoints: &[f64]) -> Vec<(f64, usize)> {
-    let alpha = |k: usize, u: f64| constraints[k].row(&RateBounds::at(&path.rates(u))).map(|row| row.alpha.lo);
-    let scale = |k: usize| {
-        let domain = path.domain();
-        uniform_knots(domain, 64).filter_map(|u| alpha(k, u)).fold(0.0, |m: f64, a| m.max(a.abs()))
-    };
-    let scales: Vec<f64> = (0..constraints.len()).map(scale).collect();
+    let sides: Vec<f64> = breakpoints.iter().flat_map(|&b| [just_below(b), b]).collect();
+    let mut rates = Vec::with_capacity(sides.len());
+    path.extend_rates(&sides, &mut rates);
+    let alpha = |k: usize, rates: &PathRates| constraints[k].row(&RateBounds::at(rates)).map(|row| row.alpha.lo);
+    let scales: Vec<f64> = (0..constraints.len())
+        .map(|k| rates.iter().filter_map(|r| alpha(k, r)).fold(0.0, |m: f64, a| m.max(a.abs())))
+        .collect();
     breakpoints
         .iter()
-        .filter_map(|&b| {
+        .zip(rates.chunks_exact(2))
+        .filter_map(|(&b, side)| {
             (0..constraints.len()).find_map(|k| {
-                let (left, right) = (alpha(k, just_below(b))?, alpha(k, b)?);
-                let size = left.abs().max(right.abs()).max(scales[k]);
-                ((left - right).abs() > JUMP * size).then_some((b, k))
+                let (left, right) = (alpha(k, &side[0])?, alpha(k, &side[1])?);
+                ((left - right).abs() > JUMP * scales[k]).then_some((b, k))
             })
         })
         .collect()
@@ -598,18 +599,18 @@ pub fn time_optimal_under(
         }
     }
     let breakpoints: Vec<f64> = path.breakpoints().into_iter().filter(|&b| b > domain.0 && b < domain.1).collect();
-    // The breakpoints are knots themselves, with a knot between two of them (a law at rest at
+    // The breakpoints are knots themselves, with a knot between two joints (a law at rest at
     // both must move between them).
     us.retain(|&u| {
         let next = breakpoints.partition_point(|&b| b < u);
         let near = |i: usize| breakpoints.get(i).is_some_and(|&b| (u - b).abs() <= narrowest);
         !(near(next) || next.checked_sub(1).is_some_and(near))
     });
-    us.extend(breakpoints.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    let joints = joints(path, constraints, &breakpoints);
+    us.extend(joints.windows(2).map(|w| 0.5 * (w[0].0 + w[1].0)));
     us.extend(&breakpoints);
     us.sort_by(f64::total_cmp);
     us.dedup_by(|b, a| *b - *a <= narrowest && *b != domain.1);
-    let joints = joints(path, constraints, &breakpoints);
     let mut grid = Grid::new(path, constraints, &joints, options.hold, us);
     let mut sets = Vec::with_capacity(grid.knots.len());
     let mut refinements = 0;
