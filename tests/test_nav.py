@@ -241,10 +241,10 @@ def test_the_collision_monitor_keeps_pure_pursuit_within_its_estimates_noise_of_
 
 
 def test_a_robot_whose_disc_the_estimate_puts_on_a_wall_escapes_and_parks():
-    """The stop-and-replan test's task at seed 30 (one of the three of seeds 0-89 where it happens):
+    """The stop-and-replan test's task at seed 15 (one of the three of seeds 0-89 where it happens):
     the estimate puts the robot's disc on a wall, where no plan starts; the robot drives straight
     away from it at a quarter of v_max, then plans again and parks."""
-    scenario = pursuit_in_the_maze(seed=30)
+    scenario = pursuit_in_the_maze(seed=15)
     result = navigate(scenario)
     m = result.metrics()
     assert result.status == "done" and m["final_position_error"] < 0.05 and m["final_heading_error"] < 0.05, m
