@@ -20,7 +20,15 @@ from nonholo.files import output_folder
 from nonholo.model import Robot, wrap_angle
 from nonholo.nav import UNITS as NAV_UNITS
 from nonholo.nav import navigate
-from nonholo.plot import animate_navigation, plot_closed_loop, plot_comparison, plot_navigation, plot_time_scaling, plot_tuning
+from nonholo.plot import (
+    animate_navigation,
+    plot_closed_loop,
+    plot_comparison,
+    plot_navigation,
+    plot_sweep,
+    plot_time_scaling,
+    plot_tuning,
+)
 from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
 from nonholo.sim import UNITS as SIM_UNITS
@@ -200,6 +208,8 @@ def sweep(args: argparse.Namespace) -> int:
     except SweepInterrupted as interrupted:
         print(f"nonholo sweep: {interrupted}", file=sys.stderr)
         return 130
+    plot_sweep(result).savefig(out / "sweep.png", dpi=110)
+    result.files.append(out / "sweep.png")
     labels = [definition.label(s) for s in settings]
     width = max(len("setting"), *map(len, labels)) + 2
     print(f"{'setting':<{width}}{'success [95 %]':>20}{'final p50 [cm]':>16}{'final p95 [cm]':>16}{'RMS [cm]':>10}"

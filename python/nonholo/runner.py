@@ -24,7 +24,7 @@ from nonholo.stats import STATISTICS, summarize
 from nonholo.sweep import OUTCOMES, Sweep, chunks, run_task
 from nonholo.tables import CsvTable, columns_of, has_parquet, read_csv, write_csv, write_parquet
 
-RUNS_FILE, SUMMARY_FILE, FIGURE_FILE = "runs.csv", "summary.csv", "sweep.png"
+RUNS_FILE, SUMMARY_FILE = "runs.csv", "summary.csv"
 TRACKING_CHUNK = 64
 """Runs per task of a tracking sweep: one batch simulation, in parallel over the cores."""
 POLL = 0.1
@@ -60,7 +60,8 @@ def run_units(sweep: Sweep) -> dict[str, str]:
 def run_sweep(sweep: Sweep, out: Path, *, ray_address: str | None = None, progress: bool = True) -> SweepResult:
     """Runs what ``out``'s run table lacks of ``sweep`` (locally, or on the Ray cluster at
     ``ray_address``, 'local' to start one here), then writes the summary (CSV, and Parquet
-    where pyarrow is installed) and the figure. Raises :class:`SweepInterrupted` on Ctrl-C."""
+    where pyarrow is installed); its figure is :func:`nonholo.plot.plot_sweep`'s. Raises
+    :class:`SweepInterrupted` on Ctrl-C."""
     out = output_folder(out)
     settings = sweep.settings()
     path = out / RUNS_FILE
@@ -91,12 +92,7 @@ def run_sweep(sweep: Sweep, out: Path, *, ray_address: str | None = None, progre
     if has_parquet():
         files += [write_parquet(out / "runs.parquet", columns_of(run_units(sweep), runs)),
                   write_parquet(out / "summary.parquet", columns_of(summary_units, summary))]
-    result = SweepResult(sweep, runs, summary, files)
-    from nonholo.plot import plot_sweep
-
-    plot_sweep(result).savefig(out / FIGURE_FILE, dpi=110)
-    files.append(out / FIGURE_FILE)
-    return result
+    return SweepResult(sweep, runs, summary, files)
 
 
 def _summary_units() -> dict[str, str]:

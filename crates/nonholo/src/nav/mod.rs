@@ -478,11 +478,8 @@ impl Navigator {
                     (self.pending, self.stopping) = (Some(reason), true);
                 }
                 // The estimate puts the robot's disc on an obstacle (noise, a tracker that cut a
-                // corner): drive away from it, then plan again.
-                Err(error)
-                    if self.controller.is_some()
-                        && matches!(&error, Error::InvalidInput { name, .. } if name == "start") =>
-                {
+                // corner), where no plan starts: drive away from it, then plan again.
+                Err(error) if self.controller.is_some() && !self.footprint.is_free_at(estimate[0], estimate[1]) => {
                     let direction = self.away_from_obstacle(&estimate);
                     self.escape = Some(Escape { direction, from: [estimate[0], estimate[1]], error });
                     self.pending = Some(reason);
