@@ -142,10 +142,10 @@ def test_a_command_for_a_non_finite_or_short_state_is_refused(optimal, t, state,
         (lambda r: nh.FlatnessTracker.from_damping(r, zeta=float("nan"), omega_n=1.0), "zeta=NaN must be finite and > 0"),
         (lambda r: nh.KanayamaTracker(r, ky=0.0), "ky=0.0 must be finite and > 0"),
         (lambda r: nh.MpcTracker(r, horizon=0), "horizon=0 must be >= 1 [control periods]"),
-        (lambda r: nh.MpcTracker(r, horizon=-3), "horizon=-3 must be an integer >= 0"),
+        (lambda r: nh.MpcTracker(r, horizon=-3), "horizon=-3 must be an integer >= 1"),
         (lambda r: nh.MpcTracker(r, horizon=1001), "horizon=1001 must be <= 1000 [control periods]"),
         (lambda r: nh.MpcTracker(r, max_iterations=0), "max_iterations=0 must be >= 1 [iterations]"),
-        (lambda r: nh.MpcTracker(r, max_iterations=2.5), "max_iterations=2.5 must be an integer >= 0"),
+        (lambda r: nh.MpcTracker(r, max_iterations=2.5), "max_iterations=2.5 must be an integer >= 1"),
         (lambda r: nh.MpcTracker(r, time_limit=0.0), "time_limit=0.0 must be > 0 [s] (inf for no bound)"),
         (lambda r: nh.MpcTracker(r, time_limit=float("nan")), "time_limit=NaN must be > 0 [s] (inf for no bound)"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, seed=-1), "seed=-1 must be an integer >= 0"),
@@ -155,8 +155,8 @@ def test_a_command_for_a_non_finite_or_short_state_is_refused(optimal, t, state,
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, duration=1.0, delay=10**9),
          "delay=1000000000 must be <= 50 [control periods] (the run's)"),
         (lambda r: nh.LqrTracker(r, q=(1.0, -1.0, 1.0)), "q[1]=-1.0 must be finite and > 0"),
-        (lambda r: nh.LqrTracker(r, q=(1.0, 1.0)), "q has 2 values, expected 3: [q_x, q_y, q_theta]"),
-        (lambda r: nh.MpcTracker(r, r=(1.0, 1.0, 1.0)), "r has 3 values, expected 2: [r_v, r_omega]"),
+        (lambda r: nh.LqrTracker(r, q=(1.0, 1.0)), "q=(1.0, 1.0) must be a list of 3 numbers"),
+        (lambda r: nh.MpcTracker(r, r=(1.0, 1.0, 1.0)), "r=(1.0, 1.0, 1.0) must be a list of 2 numbers"),
         (lambda r: nh.PostureRegulator((5.0, 5.0)).command(0.0, (0, 0, 0, 0)), "goal has 2 values, expected 3: [x, y, theta]"),
         (lambda r: nh.simulate(nh.FlatnessTracker(r), reference=r, initial=(0, 0, 0)),
          "initial has 3 values, expected 4: [x, y, theta, v]"),
@@ -231,23 +231,24 @@ def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
             assert run.metrics.max_position_error < 0.03, (ref_name, name, run.metrics.max_position_error)
 
 
-@pytest.mark.parametrize(
-    ("controller", "kind"),
-    [(nh.FlatnessTracker, "flatness"), (nh.PurePursuitTracker, "pure_pursuit"), (nh.LqrTracker, "lqr"),
-     (nh.KanayamaTracker, "kanayama"), (nh.MpcTracker, "mpc"), (nh.PostureRegulator, "posture")],
-)
-def test_python_defaults_are_the_cores(controller, kind):
-    """Each class's keyword defaults equal the core's `Default` settings (the signatures show
-    the numbers; this keeps them from drifting apart)."""
-    core = nh._core.controller_defaults()[kind]
-    parameters = inspect.signature(controller.__init__).parameters
-    for name, value in core.items():
-        default = parameters[name].default
-        if isinstance(value, list):
-            default, value = tuple(default), tuple(value)
-        assert default == value, name
-    if kind == "posture":
-        assert PARK == core
+def test_each_class_takes_its_trackers_fields_from_the_core():
+    """A tracker class's keywords are its core fields with their defaults, in order, and its
+    docstring lists them; a tracker built without settings is the one built with every
+    default given (the same commands), and a setting the tracker lacks is refused by name."""
+    reference = nh.line((0.0, 0.0, 0.0), length=3.0, speed=0.5)
+    assert list(nh.TRACKERS) == list(nh._core.TRACKERS)
+    for kind, cls in nh.TRACKERS.items():
+        fields = nh._core.TRACKERS[kind].fields
+        parameters = inspect.signature(cls).parameters
+        assert list(parameters) == ["reference", *(f.name for f in fields), "robot"]
+        assert all(parameters[f.name].default == f.default for f in fields)
+        assert all(f"{f.name}" in cls.__doc__ for f in fields)
+        explicit = cls(reference, **{f.name: f.default for f in fields})
+        assert cls(reference).command(1.0, (0.1, 0.05, 0.1, 0.4)) == explicit.command(1.0, (0.1, 0.05, 0.1, 0.4))
+        with pytest.raises(nh.InvalidInputError, match=f"^setting='wheels' must be one of {', '.join(f.name for f in fields)}$"):
+            cls(reference, wheels=1.0)
+    assert PARK == {f.name: f.default for f in nh._core.PARK_FIELDS}
+    assert list(inspect.signature(nh.PostureRegulator).parameters) == ["goal", "k1", "k2", "k3", "robot"]
 
 
 @pytest.mark.parametrize("kind", ["flatness", "pure_pursuit", "lqr", "kanayama", "mpc"])
@@ -324,7 +325,7 @@ def test_the_flatness_tracker_inverts_j_in_reverse_and_holds_its_speed_off_zero(
     sign; at V = 0 the reference's direction. Checked against J's inverse written here."""
     reference = nh.line((0.0, 0.0, 0.0), length=5.0, speed=0.5)
     robot = nh.Robot(v_max=1.0, omega_max=100.0, a_max=100.0, omega_dot_max=math.inf)
-    tracker = nh.FlatnessTracker(reference, robot=robot)
+    tracker = nh.FlatnessTracker(reference, kpx=1.0, kdx=2.0, kpy=1.0, kdy=2.0, robot=robot)
     s = reference.sample(1.0)
     for state in [(0.4, 0.2, 0.3, -0.3), (0.6, -0.1, -0.2, 0.3), (0.5, 0.1, 0.1, -0.004), (0.5, 0.1, 0.1, 0.0)]:
         x, y, theta, v = state

@@ -1,5 +1,6 @@
 """docs/scenarios.md lists exactly the keys that the scenario, sweep and tuning readers accept."""
 
+import importlib.util
 import re
 
 from conftest import ROOT
@@ -22,11 +23,20 @@ def documented() -> dict[str, set[str]]:
 
 
 def test_the_scenario_table_lists_every_key_the_reader_takes():
-    gains = {f"controller.{name}" for kind, defaults in _core.controller_defaults().items() if kind != "posture"
-             for name in defaults if name != "period"}
+    gains = {f"controller.{f.name}" for kind in _core.TRACKERS.values() for f in kind.fields if not f.run_period}
     tables = {f"{table}.{key}" for table, keys in TABLES.items() for key in keys}
     expected = {key for key in TOP if key not in {*TABLES, "controller"}} | tables | gains | {"controller.kind"}
     assert documented()["Scenario"] == expected
+
+
+def test_the_gains_table_is_the_cores_description():
+    """The table of gains is made from the core's fields (python docs/settings.py --write)."""
+    spec = importlib.util.spec_from_file_location("settings_doc", ROOT / "docs" / "settings.py")
+    assert spec is not None and spec.loader is not None
+    settings = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(settings)
+    assert settings.in_doc() == settings.block()
+    assert "| `controller.ktheta` | kanayama | 1/m | 2 | in (0, 1e100] | gain on the heading error |" in settings.table()
 
 
 def test_the_sweep_and_tuning_tables_list_every_key_their_readers_take():

@@ -34,7 +34,7 @@ from nonholo.nav import navigate
 from nonholo.scenario import default_scenario, tracker_spec
 s = default_scenario()
 n = _core.Navigator(s.map.grid, start=list(s.start), goal=list(s.goal), robot=s.robot, margin=s.margin,
-                    timing=s.timing, tracker=tracker_spec(s), park=[0.8, 1.5, 1.0], period=s.period,
+                    timing=s.timing, tracker=tracker_spec(s), park=None, period=s.period,
                     input_noise=[0.0, 0.0], measurement_noise=[0.0] * 4, seed=0, replan_deviation=0.3,
                     goal_tolerance=[0.05, 0.05], max_time=100.0, obstacles=[])
 worker = threading.Thread(target=lambda: n.run_until(100.0))

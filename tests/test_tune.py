@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from nonholo.scenario import parse_scenario
 from nonholo.suite import references
-from nonholo.tune import HELD_OUT, parse_tuning, scenario_gains, tune
+from nonholo.tune import HELD_OUT, parse_tuning, scenario_gains, search_space, tune
 
 pytest.importorskip("optuna")
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,20 +80,28 @@ def test_the_held_out_costs_are_those_of_plain_runs(tuned):
 
 def test_the_written_gains_are_scenario_ready(tuned):
     tables = tomllib.loads(tuned.toml())
-    assert tables["controller"]["kind"] == "flatness" and tables["controller"]["kpx"] == tables["controller"]["kpy"]
+    assert tables["controller"] == tuned.gains["controller"] and tables["controller"]["kind"] == "flatness"
     scenario = parse_scenario(
         'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n' + tuned.toml(), source="tuned.toml")
-    assert scenario.controller == "flatness" and scenario.gains["kdx"] == tuned.gains["controller"]["kdx"]
+    assert scenario.controller == "flatness"
+    assert scenario.gains == {k: v for k, v in tuned.gains["controller"].items() if k != "kind"}
     assert scenario.park == tuned.gains["park"]
 
 
-def test_flatness_is_searched_by_damping_and_natural_frequency():
-    gains = scenario_gains("flatness", {"zeta": 0.7, "omega_n": 2.0, "k1": 1.0})
-    assert gains["controller"] == {"kind": "flatness", "kpx": 4.0, "kdx": pytest.approx(2.8), "kpy": 4.0,
-                                   "kdy": pytest.approx(2.8)}
-    assert gains["park"] == {"k1": 1.0}
-    lqr = scenario_gains("mpc", {"horizon": 12.0, "q_x": 1.0, "q_y": 2.0, "q_theta": 3.0, "r_v": 4.0, "r_omega": 5.0})
-    assert lqr["controller"] == {"kind": "mpc", "horizon": 12, "q": [1.0, 2.0, 3.0], "r": [4.0, 5.0]}
+def test_the_search_space_is_the_cores_fields_and_its_trials_become_scenario_tables():
+    """Each searched field (each component of a list) is a parameter with the core's range;
+    a trial's parameters become the scenario's [controller] and [park] tables, lists in order."""
+    space = search_space("mpc", ["controller", "park"])
+    assert list(space) == ["controller.horizon", "controller.q[0]", "controller.q[1]", "controller.q[2]",
+                           "controller.r[0]", "controller.r[1]", "park.k1", "park.k2", "park.k3"]
+    q = next(f for f in nh._core.TRACKERS["mpc"].fields if f.name == "q")
+    assert space["controller.q[2]"] == (space["controller.q[2]"][0], q.search[2]) and q.search[2][2]
+    assert search_space("kanayama", ["park"]).keys() == {"park.k1", "park.k2", "park.k3"}
+    params = {"controller.r[1]": 5.0, "controller.horizon": 12, "controller.q[0]": 1.0, "controller.q[1]": 2.0,
+              "controller.q[2]": 3.0, "controller.r[0]": 4.0, "park.k1": 1.0}
+    gains = scenario_gains("mpc", params)
+    assert gains == {"controller": {"kind": "mpc", "horizon": 12, "q": [1.0, 2.0, 3.0], "r": [4.0, 5.0]},
+                     "park": {"k1": 1.0}}
 
 
 def test_the_cli_writes_the_tuned_toml_and_its_figure(tmp_path):

@@ -1,6 +1,7 @@
 """Typed stubs of the native module (checked against it by tests/test_stubs.py)."""
 
 import os
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -152,31 +153,52 @@ class SolverTick:
     @property
     def solved(self) -> bool: ...
 
-def flatness_tracker(
-    reference: Trajectory, robot: Robot, *, kpx: float, kdx: float, kpy: float, kdy: float
+Setting = float | int | bool | list[float]
+
+class Field:
+    @property
+    def name(self) -> str: ...
+    @property
+    def unit(self) -> str: ...
+    @property
+    def doc(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def length(self) -> int | None: ...
+    @property
+    def bounds(self) -> tuple[int, int] | None: ...
+    @property
+    def default(self) -> Setting: ...
+    @property
+    def search(self) -> list[tuple[float, float, bool]]: ...
+    @property
+    def run_period(self) -> bool: ...
+
+class TrackerKind:
+    @property
+    def name(self) -> str: ...
+    @property
+    def summary(self) -> str: ...
+    @property
+    def fields(self) -> list[Field]: ...
+
+TRACKERS: dict[str, TrackerKind]
+PARK_FIELDS: list[Field]
+
+def tracker(
+    kind: str, reference: Trajectory, robot: Robot, settings: Mapping[str, Setting] | None = None
 ) -> Controller: ...
 def flatness_gains_from_damping(*, zeta: float, omega_n: float) -> tuple[float, float]: ...
-def controller_defaults() -> dict[str, dict[str, float | int | list[float]]]: ...
-def pure_pursuit(
-    reference: Trajectory, robot: Robot, *, lookahead: float, lookahead_time: float, kv: float
-) -> Controller: ...
-def lqr_tracker(reference: Trajectory, robot: Robot, *, q: list[float], r: list[float], period: float) -> Controller: ...
-def kanayama_tracker(reference: Trajectory, robot: Robot, *, kx: float, ky: float, ktheta: float) -> Controller: ...
-def mpc_tracker(
-    reference: Trajectory, robot: Robot, *, horizon: int, period: float, q: list[float], r: list[float], nonlinear: bool,
-    max_iterations: int, time_limit: float,
-) -> Controller: ...
-def posture_regulator(goal: list[float], robot: Robot, *, k1: float, k2: float, k3: float) -> Controller: ...
+def posture_regulator(goal: list[float], robot: Robot, gains: Mapping[str, Setting] | None = None) -> Controller: ...
 def posture_lyapunov(
-    goal: list[float], states: NDArray[np.float64], *, k1: float, k2: float, k3: float
+    goal: list[float], states: NDArray[np.float64], gains: Mapping[str, Setting] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 def track_then_park(
     tracker: Controller,
     park_goal: list[float],
+    park: Mapping[str, Setting] | None,
     *,
-    k1: float,
-    k2: float,
-    k3: float,
     reference_end: float,
     handover_time: float,
     handover_radius: float,
@@ -239,25 +261,11 @@ def astar_cells_many(
 ) -> tuple[NDArray[np.float64], NDArray[np.uint64]]: ...
 
 class TrackerSpec:
-    @staticmethod
-    def flatness(
-        *, kpx: float | None = None, kdx: float | None = None, kpy: float | None = None, kdy: float | None = None
-    ) -> TrackerSpec: ...
-    @staticmethod
-    def pure_pursuit(
-        *, lookahead: float | None = None, lookahead_time: float | None = None, kv: float | None = None
-    ) -> TrackerSpec: ...
-    @staticmethod
-    def lqr(*, q: list[float] | None = None, r: list[float] | None = None) -> TrackerSpec: ...
-    @staticmethod
-    def kanayama(*, kx: float | None = None, ky: float | None = None, ktheta: float | None = None) -> TrackerSpec: ...
-    @staticmethod
-    def mpc(
-        *, horizon: int | None = None, q: list[float] | None = None, r: list[float] | None = None,
-        nonlinear: bool | None = None, max_iterations: int | None = None, time_limit: float | None = None,
-    ) -> TrackerSpec: ...
+    def __init__(self, kind: str, settings: Mapping[str, Setting] | None = None) -> None: ...
     @property
     def name(self) -> str: ...
+    @property
+    def settings(self) -> Mapping[str, Setting]: ...
 
 class Navigator:
     def __init__(
@@ -270,7 +278,7 @@ class Navigator:
         margin: float,
         timing: str,
         tracker: TrackerSpec,
-        park: list[float],
+        park: Mapping[str, Setting] | None,
         period: float,
         input_noise: list[float],
         measurement_noise: list[float],

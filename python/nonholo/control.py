@@ -12,9 +12,9 @@ bounds, rates included.
 
 from __future__ import annotations
 
-import math
+import inspect
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -87,22 +87,60 @@ class Controller:
         return self._native.solver
 
 
-class FlatnessTracker(Controller):
-    """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
-    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w, gains kpx, kpy [1/s²],
-    kdx, kdy [1/s]. Within the robot: a is clamped to ±a_max, ω = w⊥/V to ±omega_max, forward
-    and in reverse; det J = V vanishes only at rest, and below 0.01 m/s (or 5 % of a smaller
-    v_max) the V in J is held at ± that floor with the sign of V (at V = 0, the reference's
-    direction). The speed command ξ += a·Δt is held within the bounds (no wind-up).
-    """
+def _settings(fields: Sequence[_core.Field], given: dict[str, Any]) -> dict[str, Any]:
+    """Every setting of ``fields``: the ``given`` ones in place of their defaults (the core
+    checks them when the controller is built)."""
+    return {**{f.name: f.default for f in fields}, **given}
 
-    def __init__(
-        self, reference: Trajectory, *, kpx: float = 1.0, kdx: float = 2.0, kpy: float = 1.0, kdy: float = 2.0,
-        robot: Robot | None = None,
-    ) -> None:
+
+def _settings_doc(fields: Sequence[_core.Field]) -> str:
+    """The settings as the docstring lists them: name [unit] = default: meaning."""
+    def line(f: _core.Field) -> str:
+        unit = f" [{f.unit}]" if f.unit else ""
+        return f"    {f.name}{unit} = {f.default!r}: {f.doc}"
+    return "\n\nSettings (keyword arguments; the core's fields):\n\n" + "\n".join(map(line, fields))
+
+
+def _keywords(fields: Sequence[_core.Field], first: str) -> inspect.Signature:
+    """The class's signature ``(first, *, <each field>=default, robot=None)``."""
+    return inspect.Signature([
+        inspect.Parameter(first, inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        *(inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default) for f in fields),
+        inspect.Parameter("robot", inspect.Parameter.KEYWORD_ONLY, default=None),
+    ])
+
+
+class Tracker(Controller):
+    """A tracker of a reference, one of the core's :data:`nonholo._core.TRACKERS` (``kind``):
+    its settings are that tracker's fields, given as keyword arguments, the defaults for those
+    left out; ``settings`` holds them all."""
+
+    kind: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        fields = _core.TRACKERS[cls.kind].fields
+        cls.__doc__ = (cls.__doc__ or "") + _settings_doc(fields)
+        cls.__signature__ = _keywords(fields, "reference")  # type: ignore[attr-defined]
+
+    def __init__(self, reference: Trajectory, *, robot: Robot | None = None, **settings: Any) -> None:
         self.reference = _checked_reference(reference)
-        self.gains = dict(kpx=kpx, kdx=kdx, kpy=kpy, kdy=kdy)
+        self.settings = _settings(_core.TRACKERS[self.kind].fields, settings)
         super().__init__(robot)
+
+    def _build(self) -> _core.Controller:
+        return _core.tracker(self.kind, self.reference._core, self.robot, self.settings)
+
+
+class FlatnessTracker(Tracker):
+    """Flatness-based dynamic feedback linearization of the extended unicycle (the lecture):
+    w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, (a, ω) = J⁻¹w. Within the robot: a is
+    clamped to ±a_max, ω = w⊥/V to ±omega_max, forward and in reverse; det J = V vanishes only
+    at rest, and below 0.01 m/s (or 5 % of a smaller v_max) the V in J is held at ± that floor
+    with the sign of V (at V = 0, the reference's direction). The speed command ξ += a·Δt is
+    held within the bounds (no wind-up)."""
+
+    kind = "flatness"
 
     @classmethod
     def from_damping(
@@ -112,62 +150,34 @@ class FlatnessTracker(Controller):
         kp, kd = _core.flatness_gains_from_damping(zeta=number("zeta", zeta), omega_n=number("omega_n", omega_n))
         return cls(reference, kpx=kp, kdx=kd, kpy=kp, kdy=kd, robot=robot)
 
-    def _build(self) -> _core.Controller:
-        gains = {k: number(k, v) for k, v in self.gains.items()}
-        return _core.flatness_tracker(self.reference._core, self.robot, **gains)
 
-
-class PurePursuitTracker(Controller):
+class PurePursuitTracker(Tracker):
     """Pure pursuit (Coulter 1992): steer on the arc to a target point of the reference at
     least ``lookahead`` [m] from the robot and ``lookahead_time`` [s] ahead; V = V_d + kv·e_x."""
 
-    def __init__(self, reference: Trajectory, *, lookahead: float = 0.1, lookahead_time: float = 0.3, kv: float = 2.0,
-                 robot: Robot | None = None) -> None:
-        self.reference = _checked_reference(reference)
-        self.settings = dict(lookahead=lookahead, lookahead_time=lookahead_time, kv=kv)
-        super().__init__(robot)
-
-    def _build(self) -> _core.Controller:
-        return _core.pure_pursuit(self.reference._core, self.robot, **{k: number(k, v) for k, v in self.settings.items()})
-
+    kind = "pure_pursuit"
 
 
 PurePursuit = PurePursuitTracker
 """The former name of :class:`PurePursuitTracker`."""
 
-class LqrTracker(Controller):
+
+class LqrTracker(Tracker):
     """Time-varying LQR on the error dynamics linearized along the reference, gains scheduled
     at ``period`` [s] by a backward Riccati recursion; Q = diag(q) on (e_x, e_y, e_θ),
     R = diag(r) on (δV, δω)."""
 
-    def __init__(
-        self, reference: Trajectory, *, q: Sequence[float] = (10.0, 10.0, 1.0), r: Sequence[float] = (1.0, 1.0),
-        period: float = 0.02, robot: Robot | None = None,
-    ) -> None:
-        self.reference, self.q, self.r, self.period = _checked_reference(reference), q, r, period
-        super().__init__(robot)
-
-    def _build(self) -> _core.Controller:
-        return _core.lqr_tracker(
-            self.reference._core, self.robot, q=numbers("q", self.q), r=numbers("r", self.r),
-            period=number("period", self.period),
-        )
+    kind = "lqr"
 
 
-class KanayamaTracker(Controller):
+class KanayamaTracker(Tracker):
     """Kanayama et al. (1990): V = V_d cos e_θ + kx·e_x, ω = ω_d + V_d(ky·e_y + kθ·sin e_θ),
-    errors in the robot frame; kx [1/s], ky [1/m²], ktheta [1/m]."""
+    errors in the robot frame."""
 
-    def __init__(self, reference: Trajectory, *, kx: float = 1.0, ky: float = 4.0, ktheta: float = 2.0,
-                 robot: Robot | None = None) -> None:
-        self.reference, self.gains = _checked_reference(reference), dict(kx=kx, ky=ky, ktheta=ktheta)
-        super().__init__(robot)
-
-    def _build(self) -> _core.Controller:
-        return _core.kanayama_tracker(self.reference._core, self.robot, **{k: number(k, v) for k, v in self.gains.items()})
+    kind = "kanayama"
 
 
-class MpcTracker(Controller):
+class MpcTracker(Tracker):
     """MPC over ``horizon`` periods of ``period`` [s] on the tracking error's dynamics,
     Q = diag(q), R = diag(r), within the robot's bounds on V, ω and their rates (the finite
     ones), its QP solved each tick by an interior point with Riccati steps along the horizon.
@@ -183,23 +193,7 @@ class MpcTracker(Controller):
     ``metrics.solver_failures``; a run gives each period's ``solver_failed``, ``solver_status``
     and ``solver_iterations``."""
 
-    def __init__(
-        self, reference: Trajectory, *, horizon: int = 10, period: float = 0.05, q: Sequence[float] = (10.0, 10.0, 1.0),
-        r: Sequence[float] = (0.1, 0.1), nonlinear: bool = False, max_iterations: int = 100,
-        time_limit: float = math.inf, robot: Robot | None = None,
-    ) -> None:
-        self.reference = _checked_reference(reference)
-        self.settings: dict[str, Any] = dict(horizon=horizon, period=period, q=q, r=r, nonlinear=nonlinear,
-                                             max_iterations=max_iterations, time_limit=time_limit)
-        super().__init__(robot)
-
-    def _build(self) -> _core.Controller:
-        s = self.settings
-        return _core.mpc_tracker(
-            self.reference._core, self.robot, horizon=s["horizon"], period=number("period", s["period"]),
-            q=numbers("q", s["q"]), r=numbers("r", s["r"]), nonlinear=bool(s["nonlinear"]),
-            max_iterations=s["max_iterations"], time_limit=number("time_limit", s["time_limit"]),
-        )
+    kind = "mpc"
 
 
 class PostureRegulator(Controller):
@@ -207,24 +201,23 @@ class PostureRegulator(Controller):
     ω = k2 α + k1 (sin α cos α/α)(α + k3 δ), in the goal frame; gains > 0. Saturated by
     scaling V and ω together, which scales L̇ ≤ 0 by the same factor."""
 
-    def __init__(self, goal: Sequence[float], *, k1: float = 0.8, k2: float = 1.5, k3: float = 1.0,
-                 robot: Robot | None = None) -> None:
-        self.goal, self.gains = tuple(numbers("goal", goal)), dict(k1=k1, k2=k2, k3=k3)
+    def __init__(self, goal: Sequence[float], *, robot: Robot | None = None, **gains: float) -> None:
+        self.goal = tuple(numbers("goal", goal))
+        self.gains = _settings(_core.PARK_FIELDS, gains)
         super().__init__(robot)
 
     def _build(self) -> _core.Controller:
-        return _core.posture_regulator(list(self.goal), self.robot, **{k: number(k, v) for k, v in self.gains.items()})
+        return _core.posture_regulator(list(self.goal), self.robot, self.gains)
 
     def lyapunov(self, states: ArrayLike) -> NDArray[np.float64]:
         """L = ½ρ² + ½(α² + k3 δ²) at states (n, ≥3)."""
-        values, _ = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
-                                           **{k: number(k, v) for k, v in self.gains.items()})
+        values, _ = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)), self.gains)
         return values
 
     def polar(self, states: ArrayLike) -> NDArray[np.float64]:
         """(ρ [m], α [rad], δ [rad]) of states (n, ≥3) in the goal frame, shape (n, 3)."""
         _, coordinates = _core.posture_lyapunov(list(self.goal), np.atleast_2d(np.asarray(states, dtype=float)),
-                                                **{k: number(k, v) for k, v in self.gains.items()})
+                                                self.gains)
         return coordinates
 
 
@@ -238,31 +231,39 @@ class TrackThenPark(Controller):
 
     def __init__(self, tracker: Controller, park: PostureRegulator, *, handover_time: float = 0.5,
                  handover_radius: float = 0.0, tolerance: Sequence[float] = (0.05, 0.05)) -> None:
-        reference = getattr(tracker, "reference", None)
-        if not isinstance(reference, Trajectory):
+        if not isinstance(tracker, Tracker):
             raise InvalidInputError(f"tracker must be one of nonholo's trackers {sorted(TRACKERS)}, got {type(tracker).__name__}")
         if not isinstance(park, PostureRegulator):
             raise InvalidInputError(f"park must be a nonholo.PostureRegulator, got {type(park).__name__}")
         if park.robot != tracker.robot:
             raise InvalidInputError(f"park is for {park.robot!r}, must be for the tracker's robot {tracker.robot!r}")
-        self.tracker, self.park, self.reference_end = tracker, park, reference.duration
+        self.tracker, self.park, self.reference_end = tracker, park, tracker.reference.duration
         self.handover_time, self.handover_radius = handover_time, handover_radius
         self.tolerance = tuple(numbers("tolerance", tolerance))
         super().__init__(tracker.robot)
 
     def _build(self) -> _core.Controller:
         return _core.track_then_park(
-            self.tracker._build(), list(self.park.goal), **{k: number(k, v) for k, v in self.park.gains.items()},
+            self.tracker._build(), list(self.park.goal), self.park.gains,
             reference_end=self.reference_end, handover_time=number("handover_time", self.handover_time),
             handover_radius=number("handover_radius", self.handover_radius), tolerance=list(self.tolerance),
         )
 
 
-TRACKERS = {
-    "flatness": FlatnessTracker,
-    "pure_pursuit": PurePursuitTracker,
-    "lqr": LqrTracker,
-    "kanayama": KanayamaTracker,
-    "mpc": MpcTracker,
-}
-"""The trackers by name, as the CLI and scenario files spell them."""
+PostureRegulator.__doc__ = (PostureRegulator.__doc__ or "") + _settings_doc(_core.PARK_FIELDS)
+PostureRegulator.__signature__ = _keywords(_core.PARK_FIELDS, "goal")  # type: ignore[attr-defined]
+
+
+
+def _tracker_class(kind: str) -> type[Tracker]:
+    """The class of the core's tracker ``kind``: the one written here, or one made from the
+    core's description (a tracker registered in the core alone)."""
+    written = {cls.kind: cls for cls in Tracker.__subclasses__()}
+    if kind in written:
+        return written[kind]
+    name = "".join(part.capitalize() for part in kind.split("_")) + "Tracker"
+    return type(name, (Tracker,), {"kind": kind, "__doc__": _core.TRACKERS[kind].summary + ".", "__module__": __name__})
+
+
+TRACKERS: dict[str, type[Tracker]] = {kind: _tracker_class(kind) for kind in _core.TRACKERS}
+"""The trackers by name, as the CLI and scenario files spell them, in the core's order."""

@@ -126,7 +126,7 @@ def navigate(scenario: Scenario, *, progress: Callable[[float, str], None] | Non
             margin=s.margin,
             timing=s.timing,
             tracker=tracker,
-            park=[s.park["k1"], s.park["k2"], s.park["k3"]],
+            park=s.park,
             period=s.period,
             input_noise=list(s.input_noise),
             measurement_noise=list(s.measurement_noise),

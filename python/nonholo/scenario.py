@@ -26,10 +26,10 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from nonholo import _core
-from nonholo._args import number, numbers
+from nonholo._args import number
 from nonholo.control import TRACKERS
 from nonholo.errors import InvalidInputError
 from nonholo.maps import BUILTIN, Map, builtin_map, load_map
@@ -37,7 +37,7 @@ from nonholo.model import DiffDrive, Robot
 
 ROBOT = ("v_max", "omega_max", "a_max", "omega_dot_max", "radius")
 DRIVE = ("wheel_radius", "track_width", "wheel_speed_max")
-PARK = {"k1": 0.8, "k2": 1.5, "k3": 1.0}
+PARK = {f.name: cast(float, f.default) for f in _core.PARK_FIELDS}
 TIMINGS = tuple(_core.TIMINGS)
 NOISE = ("input", "measurement")
 REPLAN = ("deviation",)
@@ -284,7 +284,7 @@ def scenario_from_data(data: dict[str, Any], *, source: str, folder: Path | None
 # The core's names for the scenario's fields, where they differ (a tracker's period is the
 # scenario's).
 _FIELDS = {
-    **{name: f"controller.{name}" for gains in _core.controller_defaults().values() for name in gains},
+    **{f.name: f"controller.{f.name}" for kind in _core.TRACKERS.values() for f in kind.fields},
     **{name: f"robot.{name}" for name in ROBOT},
     **{name: f"park.{name}" for name in PARK},
     "period": "period",  # the scenario's, which is also the LQR's
@@ -307,58 +307,27 @@ def scenario_error(source: str, error: InvalidInputError) -> InvalidInputError:
     return InvalidInputError(f"{source}: {name}={error.value} must be {error.allowed}")
 
 
-def _setting_error(source: str, key: str, value: Any, default: Any) -> InvalidInputError | None:
-    """Why `value` cannot be the setting `key` whose default is `default`, or None."""
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if isinstance(default, bool):
-        if isinstance(value, bool):
-            return None
-        what = "true or false"
-    elif isinstance(default, list):
-        if isinstance(value, list) and len(value) == len(default) and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-        ):
-            return None
-        what = f"a list of {len(default)} numbers"
-    elif isinstance(default, int):
-        if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
-            return None
-        what = "an integer >= 1"
-    elif number:
-        return None
-    else:
-        what = "a number"
-    return InvalidInputError(f"{source}: controller.{key}={value!r} must be {what}")
-
-
-def tracker_settings(source: str, kind: str, gains: dict[str, Any]) -> dict[str, Any]:
-    """A [controller] table's settings of tracker ``kind``, each key and its type checked
-    against the tracker's settings (its period is the scenario's, not the table's)."""
-    defaults = {k: v for k, v in _core.controller_defaults()[kind].items() if k != "period"}
-    for key, value in gains.items():
-        if key not in defaults:
-            raise InvalidInputError(f"{source}: controller.{key} is not a setting of '{kind}'; allowed: {', '.join(defaults)}")
-        error = _setting_error(source, key, value, defaults[key])
-        if error is not None:
-            raise error
-    try:
-        return {key: numbers(f"controller.{key}", value) if isinstance(value, list) else
-                value if isinstance(value, int) and isinstance(defaults[key], int) else number(f"controller.{key}", value)
-                for key, value in gains.items()}
-    except InvalidInputError as error:
-        raise scenario_error(source, error) from None
+def tracker_settings(source: str, kind: str, gains: dict[str, Any], period: float) -> dict[str, Any]:
+    """A [controller] table's settings of tracker ``kind``, each key one of the tracker's
+    fields; a field set at the run's period (the LQR's schedule) is ``period`` [s], not the
+    table's. The core checks the values when it builds the tracker."""
+    fields = _core.TRACKERS[kind].fields
+    allowed = [f.name for f in fields if not f.run_period]
+    for key in gains:
+        if key not in allowed:
+            raise InvalidInputError(f"{source}: controller.{key} is not a setting of '{kind}'; allowed: {', '.join(allowed)}")
+    return {**gains, **{f.name: period for f in fields if f.run_period}}
 
 
 def tracker_spec(scenario: Scenario) -> _core.TrackerSpec:
     """The scenario's [controller] table as the core's typed tracker settings, the navigator's
     defaults for the rest (an LQR's gains are scheduled at the scenario's period, an MPC
     predicts at its own)."""
-    settings = tracker_settings(scenario.source, scenario.controller, scenario.gains)
+    settings = tracker_settings(scenario.source, scenario.controller, scenario.gains, scenario.period)
     try:
-        spec: _core.TrackerSpec = getattr(_core.TrackerSpec, scenario.controller)(**settings)
+        return _core.TrackerSpec(scenario.controller, settings)
     except InvalidInputError as error:
         raise scenario_error(scenario.source, error) from None
-    return spec
 
 
 def load_scenario(path: str | Path) -> Scenario:

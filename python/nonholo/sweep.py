@@ -103,9 +103,7 @@ class TrackingCase:
 
     def controllers(self, n: int) -> list[TrackThenPark]:
         """n fresh controllers of the case (one per run)."""
-        settings = tracker_settings(self.source, self.controller, self.gains)
-        if self.controller == "lqr":
-            settings["period"] = self.period
+        settings = tracker_settings(self.source, self.controller, self.gains, self.period)
         goal = self.reference.sample(self.reference.duration)
         goal_pose = (goal.x[0], goal.y[0], goal.theta[0])
         try:

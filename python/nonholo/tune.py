@@ -17,9 +17,8 @@ of seeds and start offsets; the result is judged against the defaults on held-ou
     failure = 1.0               # × 1 for a run that did not park within the tolerance
     control_effort = 0.0        # × ∫ (V² + ω²) dt
 
-The searched ranges (log-uniform but for pure pursuit's lookahead time and the MPC horizon)
-are in :data:`SEARCH`. The flatness tracker is searched by damping ratio ζ and natural
-frequency ω_n (k_p = ω_n², k_d = 2ζω_n, both axes).
+The searched ranges are the core's: each field's ``search`` (log-uniform or uniform, per
+component of a list such as the LQR's q), read by :func:`search_space`.
 """
 
 from __future__ import annotations
@@ -35,7 +34,7 @@ import numpy as np
 
 from nonholo import _core
 from nonholo.errors import InvalidInputError
-from nonholo.scenario import PARK, FieldReader, read_text, read_toml
+from nonholo.scenario import FieldReader, read_text, read_toml
 from nonholo.sweep import tracking_case
 
 HELD_OUT = 100_000
@@ -50,19 +49,17 @@ MAX_SEEDS = 100_000
 """The most training or held-out seeds at each offset."""
 MAX_TRIALS = 100_000
 """The most trials (optuna's sampler is quadratic in them)."""
-SEARCH: dict[str, dict[str, tuple[float, float]]] = {
-    "flatness": {"zeta": (0.4, 2.0), "omega_n": (0.3, 6.0)},
-    "kanayama": {"kx": (0.1, 10.0), "ky": (0.5, 50.0), "ktheta": (0.2, 20.0)},
-    "lqr": {"q_x": (0.1, 1000.0), "q_y": (0.1, 1000.0), "q_theta": (0.01, 100.0), "r_v": (0.01, 100.0),
-            "r_omega": (0.01, 100.0)},
-    "mpc": {"horizon": (5, 30), "q_x": (0.1, 1000.0), "q_y": (0.1, 1000.0), "q_theta": (0.01, 100.0),
-            "r_v": (0.01, 10.0), "r_omega": (0.01, 10.0)},
-    "pure_pursuit": {"lookahead": (0.05, 1.0), "lookahead_time": (0.0, 1.0), "kv": (0.1, 10.0)},
-    "park": {"k1": (0.1, 3.0), "k2": (0.3, 8.0), "k3": (0.1, 5.0)},
-}
-"""The range searched for each gain, per tracker, and for parking."""
-LINEAR = {"lookahead_time", "horizon"}
-"""Gains searched on a linear scale (the others on a log scale)."""
+Parameter = tuple[_core.Field, tuple[float, float, bool]]
+"""A searched parameter: its field and its range (low, high, log)."""
+
+
+def search_space(kind: str, groups: Sequence[str]) -> dict[str, Parameter]:
+    """The parameters a tuning of tracker ``kind`` searches over the tables ``groups``
+    ('controller', 'park'): each searched field (each component of a list field), named
+    ``table.field`` or ``table.field[i]``, with its range."""
+    tables = {"controller": _core.TRACKERS[kind].fields, "park": _core.PARK_FIELDS}
+    return {f"{table}.{f.name}" + (f"[{i}]" if f.length else ""): (f, searched)
+            for table in groups for f in tables[table] for i, searched in enumerate(f.search)}
 
 
 @dataclass(frozen=True)
@@ -102,22 +99,23 @@ class Tuning:
         return costs, outcomes
 
 
-def scenario_gains(kind: str, params: dict[str, float]) -> dict[str, dict[str, Any]]:
-    """A trial's parameters as a scenario's tables: [controller] (kind and gains) and [park]."""
-    tracker: dict[str, Any] = {k: v for k, v in params.items() if k not in PARK}
-    if kind == "flatness" and tracker:
-        kp, kd = _core.flatness_gains_from_damping(zeta=tracker.pop("zeta"), omega_n=tracker.pop("omega_n"))
-        tracker = {"kpx": kp, "kdx": kd, "kpy": kp, "kdy": kd}
-    elif kind in ("lqr", "mpc") and tracker:
-        tracker = {**({"horizon": int(tracker["horizon"])} if kind == "mpc" else {}),
-                   "q": [tracker["q_x"], tracker["q_y"], tracker["q_theta"]], "r": [tracker["r_v"], tracker["r_omega"]]}
-    out: dict[str, dict[str, Any]] = {}
-    if tracker:
-        out["controller"] = {"kind": kind, **tracker}
-    park = {k: v for k, v in params.items() if k in PARK}
-    if park:
-        out["park"] = park
-    return out
+def scenario_gains(kind: str, params: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """A trial's parameters (as :func:`search_space` names them) as a scenario's tables:
+    [controller] (kind and gains) and [park]."""
+    tables: dict[str, dict[str, Any]] = {}
+    components: dict[tuple[str, str], dict[int, float]] = {}
+    for key, value in params.items():
+        table, _, name = key.partition(".")
+        name, _, index = name.partition("[")
+        values = tables.setdefault(table, {"kind": kind} if table == "controller" else {})
+        if index:
+            components.setdefault((table, name), {})[int(index.rstrip("]"))] = float(value)
+            values[name] = None  # in the fields' order
+        else:
+            values[name] = value
+    for (table, name), parts in components.items():
+        tables[table][name] = [parts[i] for i in sorted(parts)]
+    return tables
 
 
 def parse_tuning(text: str, *, source: str = "<tuning>") -> Tuning:
@@ -202,19 +200,18 @@ def _toml_value(value: Any) -> str:
 
 
 def tune(tuning: Tuning, *, progress: bool = True) -> TuneResult:
-    """Minimises the training cost over :data:`SEARCH` with optuna's seeded TPE sampler, then
+    """Minimises the training cost over :func:`search_space` with optuna's seeded TPE sampler, then
     evaluates the defaults and the tuned gains on the held-out seeds."""
     try:
         import optuna
     except ImportError:
         raise InvalidInputError("nonholo tune needs optuna: pip install 'nonholo[tune]'") from None
-    space = {**(SEARCH[tuning.kind] if "controller" in tuning.groups else {}),
-             **(SEARCH["park"] if "park" in tuning.groups else {})}
+    space = search_space(tuning.kind, tuning.groups)
     train = list(range(tuning.train_seeds))
 
     def objective(trial: Any) -> float:
-        params = {name: (trial.suggest_int(name, int(lo), int(hi)) if name == "horizon" else
-                         trial.suggest_float(name, lo, hi, log=name not in LINEAR)) for name, (lo, hi) in space.items()}
+        params = {name: (trial.suggest_int(name, int(lo), int(hi)) if f.kind == "count" else
+                         trial.suggest_float(name, lo, hi, log=log)) for name, (f, (lo, hi, log)) in space.items()}
         costs, _ = tuning.evaluate(tuning.with_gains(scenario_gains(tuning.kind, params)), train)
         cost = float(np.mean(costs))
         return cost if math.isfinite(cost) else 1e9
@@ -229,4 +226,5 @@ def tune(tuning: Tuning, *, progress: bool = True) -> TuneResult:
     return TuneResult(tuning, gains, [t.value for t in study.trials if t.value is not None], *default, *tuned)
 
 
-__all__ = ["COST", "HELD_OUT", "SEARCH", "TuneResult", "Tuning", "load_tuning", "parse_tuning", "scenario_gains", "tune"]
+__all__ = ["COST", "HELD_OUT", "TuneResult", "Tuning", "load_tuning", "parse_tuning", "scenario_gains", "search_space",
+           "tune"]

@@ -1,7 +1,7 @@
 //! Controllers: the trackers, the posture regulator, track-then-park, and controllers
 //! written in Python.
 
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Mutex, MutexGuard};
 
 use nonholo::control;
 use numpy::IntoPyArray;
@@ -9,10 +9,12 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 
-use crate::convert::{
-    count, finite_array, fixed, invalid, pose, real, rows, slice, state4, to_py, ArrayPair, Q_LAYOUT, R_LAYOUT,
-};
+use nonholo::settings::Settings;
+use pyo3::types::PyDict;
+
+use crate::convert::{finite_array, fixed, invalid, pose, real, rows, slice, state4, to_py, ArrayPair};
 use crate::model::Robot;
+use crate::settings::{fields, values_of, Field};
 use crate::trajectory::Trajectory;
 
 /// A native controller. Built by the functions below; `take` moves it into a composite
@@ -152,61 +154,65 @@ impl SolverTick {
     }
 }
 
-fn reference_of(reference: &Trajectory) -> Arc<dyn nonholo::Trajectory> {
-    reference.inner.clone()
+/// A tracker of the core's [`TRACKERS`](control::TRACKERS): its name, law and settings.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct TrackerKind {
+    inner: &'static control::TrackerKind,
 }
 
-/// Flatness-based dynamic feedback linearization tracker.
+#[pymethods]
+impl TrackerKind {
+    /// Its name in files and on the command line.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.name
+    }
+
+    /// The law and its paper.
+    #[getter]
+    fn summary(&self) -> &'static str {
+        self.inner.summary
+    }
+
+    /// Its settings.
+    #[getter]
+    fn fields(&self) -> Vec<Field> {
+        fields(self.inner.fields)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("TrackerKind({:?})", self.inner.name)
+    }
+}
+
+/// Every tracker by name, in the core's order.
+pub fn trackers(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    for inner in &control::TRACKERS {
+        out.set_item(inner.name, TrackerKind { inner })?;
+    }
+    Ok(out)
+}
+
+/// The parking regulator's gains.
+pub fn park_fields() -> Vec<Field> {
+    fields(control::AicardiGains::FIELDS)
+}
+
+/// The tracker `kind` of `reference` for `robot`, with `settings` by name (the defaults for
+/// those left out).
 #[pyfunction]
-#[pyo3(signature = (reference, robot, *, kpx, kdx, kpy, kdy))]
-pub fn flatness_tracker(
+#[pyo3(signature = (kind, reference, robot, settings = None))]
+pub fn tracker(
+    kind: &str,
     reference: &Trajectory,
     robot: &Robot,
-    kpx: f64,
-    kdx: f64,
-    kpy: f64,
-    kdy: f64,
+    settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Controller> {
-    let gains = control::FlatnessGains { kpx, kdx, kpy, kdy };
-    Ok(Controller::wrap(control::FlatnessTracker::new(reference_of(reference), gains, robot.inner).map_err(to_py)?))
-}
-
-/// The core's default settings of each controller, by kind: {kind: {setting: value}}.
-#[pyfunction]
-pub fn controller_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
-    use pyo3::types::PyDict;
-    let all = PyDict::new(py);
-    let (f, p, l) =
-        (control::FlatnessGains::default(), control::PursuitSettings::default(), control::LqrWeights::default());
-    let (k, m, a) =
-        (control::KanayamaGains::default(), control::MpcSettings::default(), control::AicardiGains::default());
-    let table = |pairs: &[(&str, f64)]| -> PyResult<Bound<'_, PyDict>> {
-        let dict = PyDict::new(py);
-        for &(name, value) in pairs {
-            dict.set_item(name, value)?;
-        }
-        Ok(dict)
-    };
-    all.set_item("flatness", table(&[("kpx", f.kpx), ("kdx", f.kdx), ("kpy", f.kpy), ("kdy", f.kdy)])?)?;
-    all.set_item(
-        "pure_pursuit",
-        table(&[("lookahead", p.lookahead), ("lookahead_time", p.lookahead_time), ("kv", p.kv)])?,
-    )?;
-    let lqr = table(&[("period", l.period)])?;
-    lqr.set_item("q", l.q.to_vec())?;
-    lqr.set_item("r", l.r.to_vec())?;
-    all.set_item("lqr", lqr)?;
-    all.set_item("kanayama", table(&[("kx", k.kx), ("ky", k.ky), ("ktheta", k.ktheta)])?)?;
-    let mpc = table(&[("period", m.period)])?;
-    mpc.set_item("horizon", m.horizon)?;
-    mpc.set_item("q", m.q.to_vec())?;
-    mpc.set_item("r", m.r.to_vec())?;
-    mpc.set_item("nonlinear", m.nonlinear)?;
-    mpc.set_item("max_iterations", m.max_iterations)?;
-    mpc.set_item("time_limit", m.time_limit)?;
-    all.set_item("mpc", mpc)?;
-    all.set_item("posture", table(&[("k1", a.k1), ("k2", a.k2), ("k3", a.k3)])?)?;
-    Ok(all)
+    let kind = control::tracker_kind(kind).map_err(to_py)?;
+    let settings = values_of(kind.fields, settings)?;
+    let tracker = kind.build(reference.inner.clone(), &settings, robot.inner).map_err(to_py)?;
+    Ok(Controller { inner: Mutex::new(Some(tracker)) })
 }
 
 /// (kp, kd) for damping ratio ζ and natural frequency ω_n [rad/s].
@@ -217,89 +223,31 @@ pub fn flatness_gains_from_damping(zeta: f64, omega_n: f64) -> PyResult<(f64, f6
     Ok((g.kpx, g.kdx))
 }
 
-/// Pure pursuit with a lookahead distance \[m\] and time \[s\].
-#[pyfunction]
-#[pyo3(signature = (reference, robot, *, lookahead, lookahead_time, kv))]
-pub fn pure_pursuit(
-    reference: &Trajectory,
-    robot: &Robot,
-    lookahead: f64,
-    lookahead_time: f64,
-    kv: f64,
-) -> PyResult<Controller> {
-    let settings = control::PursuitSettings { lookahead, lookahead_time, kv };
-    Ok(Controller::wrap(control::PurePursuit::new(reference_of(reference), settings, robot.inner).map_err(to_py)?))
+/// The parking gains from a dict (the defaults for those left out).
+pub fn park_gains(gains: Option<&Bound<'_, PyDict>>) -> PyResult<control::AicardiGains> {
+    Ok(control::AicardiGains::from_values(&values_of(control::AicardiGains::FIELDS, gains)?))
 }
 
-/// Time-varying LQR on the linearized error dynamics.
+/// Aicardi et al. (1995) posture regulator to goal [x, y, θ], its gains by name.
 #[pyfunction]
-#[pyo3(signature = (reference, robot, *, q, r, period))]
-pub fn lqr_tracker(
-    reference: &Trajectory,
-    robot: &Robot,
-    q: Vec<f64>,
-    r: Vec<f64>,
-    period: f64,
-) -> PyResult<Controller> {
-    let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
-    let weights = control::LqrWeights { q, r, period };
-    Ok(Controller::wrap(control::LqrTracker::new(reference_of(reference), weights, robot.inner).map_err(to_py)?))
-}
-
-/// Kanayama et al. (1990) nonlinear tracking law.
-#[pyfunction]
-#[pyo3(signature = (reference, robot, *, kx, ky, ktheta))]
-pub fn kanayama_tracker(reference: &Trajectory, robot: &Robot, kx: f64, ky: f64, ktheta: f64) -> PyResult<Controller> {
-    let gains = control::KanayamaGains { kx, ky, ktheta };
-    Ok(Controller::wrap(control::KanayamaTracker::new(reference_of(reference), gains, robot.inner).map_err(to_py)?))
-}
-
-/// Model predictive control by a stage-wise interior point, within the robot's bounds: linear
-/// time-varying, or nonlinear by real-time iteration; each tick within `max_iterations` and
-/// `time_limit` [s].
-#[pyfunction]
-#[pyo3(signature = (reference, robot, *, horizon, period, q, r, nonlinear, max_iterations, time_limit))]
-#[allow(clippy::too_many_arguments)]
-pub fn mpc_tracker(
-    reference: &Trajectory,
-    robot: &Robot,
-    horizon: &Bound<'_, PyAny>,
-    period: f64,
-    q: Vec<f64>,
-    r: Vec<f64>,
-    nonlinear: bool,
-    max_iterations: &Bound<'_, PyAny>,
-    time_limit: f64,
-) -> PyResult<Controller> {
-    let horizon = count("horizon", horizon)?;
-    let max_iterations = count("max_iterations", max_iterations)?;
-    let (q, r) = (fixed("q", q, Q_LAYOUT)?, fixed("r", r, R_LAYOUT)?);
-    let settings = control::MpcSettings { horizon, period, q, r, nonlinear, max_iterations, time_limit };
-    Ok(Controller::wrap(control::MpcTracker::new(reference_of(reference), settings, robot.inner).map_err(to_py)?))
-}
-
-/// Aicardi et al. (1995) posture regulator to goal [x, y, θ].
-#[pyfunction]
-#[pyo3(signature = (goal, robot, *, k1, k2, k3))]
-pub fn posture_regulator(goal: Vec<f64>, robot: &Robot, k1: f64, k2: f64, k3: f64) -> PyResult<Controller> {
-    let gains = control::AicardiGains { k1, k2, k3 };
+#[pyo3(signature = (goal, robot, gains = None))]
+pub fn posture_regulator(goal: Vec<f64>, robot: &Robot, gains: Option<&Bound<'_, PyDict>>) -> PyResult<Controller> {
+    let gains = park_gains(gains)?;
     Ok(Controller::wrap(control::PostureRegulator::new(pose(goal, "goal")?, gains, robot.inner).map_err(to_py)?))
 }
 
 /// The Aicardi Lyapunov function ½ρ² + ½(α² + k3δ²) and the polar coordinates (ρ, α, δ) of
 /// states (n, ≥3) with respect to goal.
 #[pyfunction]
-#[pyo3(signature = (goal, states, *, k1, k2, k3))]
+#[pyo3(signature = (goal, states, gains = None))]
 pub fn posture_lyapunov<'py>(
     py: Python<'py>,
     goal: Vec<f64>,
     states: numpy::PyReadonlyArray2<'py, f64>,
-    k1: f64,
-    k2: f64,
-    k3: f64,
+    gains: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<ArrayPair<'py>> {
     let goal = pose(goal, "goal")?;
-    let gains = control::AicardiGains { k1, k2, k3 };
+    let gains = park_gains(gains)?;
     let regulator = control::PostureRegulator::new(goal, gains, nonholo::Robot::default()).map_err(to_py)?;
     let states = states.as_array();
     if states.ncols() < 3 {
@@ -322,15 +270,13 @@ pub fn posture_lyapunov<'py>(
 /// Track, then park: hands over from `tracker` (moved in) to the Aicardi regulator to
 /// `park_goal` for the tracker's robot; parked within `tolerance` (position \[m\], heading \[rad\]).
 #[pyfunction]
-#[pyo3(signature = (tracker, park_goal, *, k1, k2, k3, reference_end, handover_time, handover_radius, tolerance))]
+#[pyo3(signature = (tracker, park_goal, park, *, reference_end, handover_time, handover_radius, tolerance))]
 #[allow(clippy::too_many_arguments)]
 pub fn track_then_park(
     py: Python<'_>,
     tracker: &Controller,
     park_goal: Vec<f64>,
-    k1: f64,
-    k2: f64,
-    k3: f64,
+    park: Option<&Bound<'_, PyDict>>,
     reference_end: f64,
     handover_time: f64,
     handover_radius: f64,
@@ -339,8 +285,7 @@ pub fn track_then_park(
     let tolerance = fixed("tolerance", tolerance, "[position, heading]")?;
     let goal = pose(park_goal, "goal")?;
     let tracker = tracker.take(py)?;
-    let park =
-        control::PostureRegulator::new(goal, control::AicardiGains { k1, k2, k3 }, *tracker.robot()).map_err(to_py)?;
+    let park = control::PostureRegulator::new(goal, park_gains(park)?, *tracker.robot()).map_err(to_py)?;
     let switch = control::TrackThenPark::new(tracker, park, reference_end, handover_time, handover_radius, tolerance)
         .map_err(to_py)?;
     Ok(Controller::wrap(switch))

@@ -67,10 +67,6 @@ pub fn fixed<const N: usize>(name: &str, values: Vec<f64>, layout: &str) -> PyRe
     values.try_into().map_err(|_| invalid(format!("{name} has {count} {noun}, expected {N}: {layout}")))
 }
 
-/// The layouts of the LQR and MPC weights.
-pub const Q_LAYOUT: &str = "[q_x, q_y, q_theta]";
-pub const R_LAYOUT: &str = "[r_v, r_omega]";
-
 /// The input and measurement noise from deviations (σ_V, σ_ω) and (σ_x, σ_y, σ_θ, σ_V).
 pub fn noise(input: Vec<f64>, measurement: Vec<f64>) -> PyResult<Noise> {
     Ok(Noise {
@@ -87,7 +83,7 @@ pub fn pose(values: Vec<f64>, name: &str) -> PyResult<Pose> {
 }
 
 /// The repr of a Python value cut to 60 characters, for an error message.
-fn shown(value: &Bound<'_, PyAny>) -> String {
+pub fn shown(value: &Bound<'_, PyAny>) -> String {
     let text = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
     if text.chars().count() <= 60 {
         text

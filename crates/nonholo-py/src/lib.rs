@@ -7,6 +7,7 @@ mod maps;
 mod model;
 mod nav;
 mod path;
+mod settings;
 mod sim;
 mod trajectory;
 
@@ -24,6 +25,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("TIMINGS", nonholo::nav::Timing::ALL.map(|t| t.name()).to_vec())?;
     m.add("AT_REST", nonholo::robot::AT_REST)?;
+    m.add("TRACKERS", control::trackers(py)?)?;
+    m.add("PARK_FIELDS", control::park_fields())?;
     m.add_class::<trajectory::Trajectory>()?;
     m.add_class::<path::Path>()?;
     m.add_class::<path::TimeOptimalResult>()?;
@@ -31,6 +34,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Robot>()?;
     m.add_class::<control::Controller>()?;
     m.add_class::<control::SolverTick>()?;
+    m.add_class::<control::TrackerKind>()?;
+    m.add_class::<settings::Field>()?;
     m.add_class::<maps::OccupancyGrid>()?;
     m.add_class::<nav::Navigator>()?;
     m.add_class::<nav::TrackerSpec>()?;
@@ -48,13 +53,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(model::unicycle_step, m)?,
         wrap_pyfunction!(model::extended_step, m)?,
         wrap_pyfunction!(model::wrap_angle, m)?,
-        wrap_pyfunction!(control::flatness_tracker, m)?,
+        wrap_pyfunction!(control::tracker, m)?,
         wrap_pyfunction!(control::flatness_gains_from_damping, m)?,
-        wrap_pyfunction!(control::controller_defaults, m)?,
-        wrap_pyfunction!(control::pure_pursuit, m)?,
-        wrap_pyfunction!(control::lqr_tracker, m)?,
-        wrap_pyfunction!(control::kanayama_tracker, m)?,
-        wrap_pyfunction!(control::mpc_tracker, m)?,
         wrap_pyfunction!(control::posture_regulator, m)?,
         wrap_pyfunction!(control::posture_lyapunov, m)?,
         wrap_pyfunction!(control::track_then_park, m)?,

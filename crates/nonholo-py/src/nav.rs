@@ -9,9 +9,11 @@ use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::PyDict;
 
-use crate::convert::{column, count, fixed, invalid, noise, pose, rows, solver_columns, to_py, Q_LAYOUT, R_LAYOUT};
+use crate::control::park_gains;
+use crate::convert::{column, count, fixed, invalid, noise, pose, rows, solver_columns, to_py};
 use crate::maps::OccupancyGrid;
 use crate::model::Robot;
+use crate::settings::{to_dict, values_of};
 use crate::trajectory::Trajectory;
 
 /// The see-think-act navigator.
@@ -20,111 +22,38 @@ pub struct Navigator {
     inner: Mutex<nav::Navigator>,
 }
 
-/// Which tracker the navigator builds for each plan, with its settings (the navigator's
-/// defaults for those left out); checked when made.
+/// Which tracker the navigator builds for each plan, with its settings; checked when made,
+/// and against the navigator's robot when the navigator is made.
 #[pyclass(module = "nonholo._core", frozen)]
 pub struct TrackerSpec {
     inner: nav::TrackerSpec,
 }
 
-impl TrackerSpec {
-    fn checked(inner: nav::TrackerSpec) -> PyResult<Self> {
-        inner.check(&nonholo::Robot::default()).map_err(to_py)?;
-        Ok(TrackerSpec { inner })
-    }
-}
-
 #[pymethods]
 impl TrackerSpec {
-    /// The flatness tracker; its gains default to ζ = 1, ω_n = 1.5.
-    #[staticmethod]
-    #[pyo3(signature = (*, kpx = None, kdx = None, kpy = None, kdy = None))]
-    fn flatness(kpx: Option<f64>, kdx: Option<f64>, kpy: Option<f64>, kdy: Option<f64>) -> PyResult<Self> {
-        let d = nav::TrackerSpec::flatness_gains();
-        let gains = control::FlatnessGains {
-            kpx: kpx.unwrap_or(d.kpx),
-            kdx: kdx.unwrap_or(d.kdx),
-            kpy: kpy.unwrap_or(d.kpy),
-            kdy: kdy.unwrap_or(d.kdy),
-        };
-        Self::checked(nav::TrackerSpec::Flatness(gains))
+    /// The tracker `kind` with `settings` by name (the defaults for those left out), each
+    /// checked; a field set at the run's period (the LQR's) takes the navigator's.
+    #[new]
+    #[pyo3(signature = (kind, settings = None))]
+    fn new(kind: &str, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let kind = control::tracker_kind(kind).map_err(to_py)?;
+        Ok(TrackerSpec { inner: nav::TrackerSpec { kind, settings: values_of(kind.fields, settings)? } })
     }
 
-    /// Pure pursuit.
-    #[staticmethod]
-    #[pyo3(signature = (*, lookahead = None, lookahead_time = None, kv = None))]
-    fn pure_pursuit(lookahead: Option<f64>, lookahead_time: Option<f64>, kv: Option<f64>) -> PyResult<Self> {
-        let d = control::PursuitSettings::default();
-        let settings = control::PursuitSettings {
-            lookahead: lookahead.unwrap_or(d.lookahead),
-            lookahead_time: lookahead_time.unwrap_or(d.lookahead_time),
-            kv: kv.unwrap_or(d.kv),
-        };
-        Self::checked(nav::TrackerSpec::PurePursuit(settings))
-    }
-
-    /// Time-varying LQR, its gains scheduled at the navigator's control period.
-    #[staticmethod]
-    #[pyo3(signature = (*, q = None, r = None))]
-    fn lqr(q: Option<Vec<f64>>, r: Option<Vec<f64>>) -> PyResult<Self> {
-        let d = control::LqrWeights::default();
-        let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
-        let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
-        Self::checked(nav::TrackerSpec::Lqr(control::LqrWeights { q, r, ..d }))
-    }
-
-    /// Kanayama's law.
-    #[staticmethod]
-    #[pyo3(signature = (*, kx = None, ky = None, ktheta = None))]
-    fn kanayama(kx: Option<f64>, ky: Option<f64>, ktheta: Option<f64>) -> PyResult<Self> {
-        let d = control::KanayamaGains::default();
-        let gains = control::KanayamaGains {
-            kx: kx.unwrap_or(d.kx),
-            ky: ky.unwrap_or(d.ky),
-            ktheta: ktheta.unwrap_or(d.ktheta),
-        };
-        Self::checked(nav::TrackerSpec::Kanayama(gains))
-    }
-
-    /// MPC with its own prediction step, linear time-varying or nonlinear (real-time iteration),
-    /// each tick within `max_iterations` and `time_limit` [s].
-    #[staticmethod]
-    #[pyo3(signature = (*, horizon = None, q = None, r = None, nonlinear = None, max_iterations = None, time_limit = None))]
-    fn mpc(
-        horizon: Option<&Bound<'_, PyAny>>,
-        q: Option<Vec<f64>>,
-        r: Option<Vec<f64>>,
-        nonlinear: Option<bool>,
-        max_iterations: Option<&Bound<'_, PyAny>>,
-        time_limit: Option<f64>,
-    ) -> PyResult<Self> {
-        let d = control::MpcSettings::default();
-        let horizon = horizon.map(|h| count("horizon", h)).transpose()?.unwrap_or(d.horizon);
-        let max_iterations =
-            max_iterations.map(|m| count("max_iterations", m)).transpose()?.unwrap_or(d.max_iterations);
-        let q = q.map(|q| fixed("q", q, Q_LAYOUT)).transpose()?.unwrap_or(d.q);
-        let r = r.map(|r| fixed("r", r, R_LAYOUT)).transpose()?.unwrap_or(d.r);
-        let nonlinear = nonlinear.unwrap_or(d.nonlinear);
-        let time_limit = time_limit.unwrap_or(d.time_limit);
-        Self::checked(nav::TrackerSpec::Mpc(control::MpcSettings {
-            horizon,
-            q,
-            r,
-            nonlinear,
-            max_iterations,
-            time_limit,
-            ..d
-        }))
-    }
-
-    /// The tracker's name: 'flatness', 'pure_pursuit', 'lqr', 'kanayama' or 'mpc'.
+    /// The tracker's name.
     #[getter]
     fn name(&self) -> &'static str {
-        self.inner.name()
+        self.inner.kind.name
+    }
+
+    /// Its settings by name.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        to_dict(py, &self.inner.settings)
     }
 
     fn __repr__(&self) -> String {
-        format!("TrackerSpec({:?})", self.inner)
+        format!("TrackerSpec({:?})", self.inner.kind.name)
     }
 }
 
@@ -151,7 +80,7 @@ impl Navigator {
         margin: f64,
         timing: &str,
         tracker: &TrackerSpec,
-        park: Vec<f64>,
+        park: Option<&Bound<'_, PyDict>>,
         period: f64,
         input_noise: Vec<f64>,
         measurement_noise: Vec<f64>,
@@ -161,7 +90,6 @@ impl Navigator {
         max_time: f64,
         obstacles: Vec<[f64; 4]>,
     ) -> PyResult<Self> {
-        let [k1, k2, k3] = fixed("park", park, "[k1, k2, k3]")?;
         let config = nav::NavConfig {
             start: pose(start, "start")?,
             goal: pose(goal, "goal")?,
@@ -171,8 +99,8 @@ impl Navigator {
                 let names: Vec<String> = nav::Timing::ALL.iter().map(|t| format!("'{}'", t.name())).collect();
                 invalid(format!("timing='{timing}' must be one of {}", names.join(", ")))
             })?,
-            tracker: tracker.inner,
-            park: control::AicardiGains { k1, k2, k3 },
+            tracker: tracker.inner.clone(),
+            park: park_gains(park)?,
             period,
             noise: noise(input_noise, measurement_noise)?,
             seed: count("seed", seed)? as u64,

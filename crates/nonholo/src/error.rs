@@ -118,6 +118,15 @@ pub fn count_in(name: &str, value: usize, allowed: impl RangeBounds<usize>, what
     Err(Error::InvalidInput { name: name.into(), value: value.to_string(), allowed })
 }
 
+/// A gain: finite, > 0 and at most [`LARGEST`].
+pub fn gain(name: &str, value: f64) -> Result<f64> {
+    match value {
+        v if v.is_finite() && v > 0.0 && v <= LARGEST => Ok(v),
+        v if v.is_finite() && v > LARGEST => Err(Error::invalid(name, value, format!("<= {LARGEST:e}"))),
+        _ => Err(Error::invalid(name, value, "finite and > 0")),
+    }
+}
+
 /// `value` must be > 0 or +inf (a bound that may be switched off); NaN is refused.
 pub fn positive_or_inf(name: &str, value: f64, unit: &str) -> Result<f64> {
     if (1.0 / LARGEST..=LARGEST).contains(&value) || value == f64::INFINITY {

@@ -32,6 +32,7 @@ pub mod path;
 pub mod plan;
 pub mod quadrature;
 pub mod robot;
+pub mod settings;
 pub mod sim;
 pub mod timing;
 pub mod trajectory;

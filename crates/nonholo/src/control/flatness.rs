@@ -2,11 +2,12 @@
 //! lecture): w = z̈_d + k_p(z_d − z) + k_d(ż_d − ż) per axis, [a, ω] = J⁻¹w with
 //! J = [[cos θ, −V sin θ], [sin θ, V cos θ]], and V integrated.
 
-use super::{gain, reference_at, Controller, LaneGains, LaneLaw, Reference};
+use super::{reference_at, Controller, LaneGains, LaneLaw, Reference, TrackerKind};
 use crate::elementary::sincos;
-use crate::error::{Error, Result};
+use crate::error::{gain, Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::{Robot, AT_REST};
+use crate::settings::{Field, Search, Settings, Value, Values};
 use crate::trajectory::Sample;
 
 /// Gains of the flatness tracker: proportional (kpx, kpy) [1/s²] and derivative (kdx, kdy)
@@ -63,15 +64,41 @@ impl FlatnessGains {
         let omega = (lateral / inverted_speed(robot, v, s.v)).clamp(-omega_max, omega_max);
         ([w1, w2], [a, omega])
     }
+}
 
-    fn validate(&self) -> Result<()> {
-        gain("kpx", self.kpx)?;
-        gain("kdx", self.kdx)?;
-        gain("kpy", self.kpy)?;
-        gain("kdy", self.kdy)?;
-        Ok(())
+/// k_p = ω_n² = 2.25 and k_d = 2ζω_n = 3 (ζ = 1, ω_n = 1.5 rad/s) on both axes.
+const KP: f64 = 2.25;
+const KD: f64 = 3.0;
+const SEARCH_KP: &[Search] = &[Search::log(0.1, 36.0)];
+const SEARCH_KD: &[Search] = &[Search::log(0.3, 24.0)];
+
+impl Settings for FlatnessGains {
+    const FIELDS: &'static [Field] = &[
+        Field::gain("kpx", "1/s^2", KP, "position gain on x").searched(SEARCH_KP),
+        Field::gain("kdx", "1/s", KD, "velocity gain on x").searched(SEARCH_KD),
+        Field::gain("kpy", "1/s^2", KP, "position gain on y").searched(SEARCH_KP),
+        Field::gain("kdy", "1/s", KD, "velocity gain on y").searched(SEARCH_KD),
+    ];
+
+    fn from_values(values: &Values) -> Self {
+        let [kpx, kdx, kpy, kdy] = ["kpx", "kdx", "kpy", "kdy"].map(|name| values.real(name));
+        FlatnessGains { kpx, kdx, kpy, kdy }
+    }
+
+    fn to_list(&self) -> Vec<Value> {
+        [self.kpx, self.kdx, self.kpy, self.kdy].map(Value::Real).to_vec()
     }
 }
+
+/// The flatness tracker in [`super::TRACKERS`].
+pub const TRACKER: TrackerKind = TrackerKind {
+    name: "flatness",
+    summary: "flatness-based dynamic feedback linearization (Levine 2009; the lecture)",
+    fields: FlatnessGains::FIELDS,
+    build: |reference, values, robot| {
+        Ok(Box::new(FlatnessTracker::new(reference, FlatnessGains::from_values(values), robot)?))
+    },
+};
 
 /// The fraction of v_max below which the speed in J is held away from 0, on a robot slower
 /// than [`AT_REST`] / LOW_SPEED.
@@ -111,9 +138,9 @@ impl LaneGains for FlatnessGains {
 }
 
 impl Default for FlatnessGains {
-    /// ζ = 1, ω_n = 1 rad/s.
+    /// ζ = 1, ω_n = 1.5 rad/s.
     fn default() -> Self {
-        FlatnessGains { kpx: 1.0, kdx: 2.0, kpy: 1.0, kdy: 2.0 }
+        Self::defaults()
     }
 }
 
@@ -143,7 +170,7 @@ impl FlatnessTracker {
     /// A tracker of `reference` with `gains` for `robot`, whose omega_max must be finite (at
     /// rest det J = V vanishes, and only omega_max bounds the turn).
     pub fn new(reference: Reference, gains: FlatnessGains, robot: Robot) -> Result<Self> {
-        gains.validate()?;
+        gains.values()?;
         robot.validate()?;
         if !robot.omega_max.is_finite() {
             let why =

@@ -3,11 +3,12 @@
 //! (e_x, e_y, e_θ) of the reference in the robot frame,
 //! V = V_d cos e_θ + k_x e_x, ω = ω_d + V_d (k_y e_y + k_θ sin e_θ).
 
-use super::{gain, reference_at, Controller, LaneGains, LaneLaw, Reference};
+use super::{reference_at, Controller, LaneGains, LaneLaw, Reference, TrackerKind};
 use crate::elementary::sincos;
 use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Search, Settings, Value, Values};
 use crate::trajectory::Sample;
 
 /// Gains of the Kanayama law: k_x [1/s] on the longitudinal error, k_y [1/m²] on the lateral
@@ -43,11 +44,37 @@ impl LaneGains for KanayamaGains {
     }
 }
 
-impl Default for KanayamaGains {
-    fn default() -> Self {
-        KanayamaGains { kx: 1.0, ky: 4.0, ktheta: 2.0 }
+impl Settings for KanayamaGains {
+    const FIELDS: &'static [Field] = &[
+        Field::gain("kx", "1/s", 1.0, "gain on the longitudinal error").searched(&[Search::log(0.1, 10.0)]),
+        Field::gain("ky", "1/m^2", 4.0, "gain on the lateral error").searched(&[Search::log(0.5, 50.0)]),
+        Field::gain("ktheta", "1/m", 2.0, "gain on the heading error").searched(&[Search::log(0.2, 20.0)]),
+    ];
+
+    fn from_values(values: &Values) -> Self {
+        KanayamaGains { kx: values.real("kx"), ky: values.real("ky"), ktheta: values.real("ktheta") }
+    }
+
+    fn to_list(&self) -> Vec<Value> {
+        vec![Value::Real(self.kx), Value::Real(self.ky), Value::Real(self.ktheta)]
     }
 }
+
+impl Default for KanayamaGains {
+    fn default() -> Self {
+        Self::defaults()
+    }
+}
+
+/// The Kanayama tracker in [`super::TRACKERS`].
+pub const TRACKER: TrackerKind = TrackerKind {
+    name: "kanayama",
+    summary: "Kanayama et al. (1990) nonlinear Lyapunov tracking law",
+    fields: KanayamaGains::FIELDS,
+    build: |reference, values, robot| {
+        Ok(Box::new(KanayamaTracker::new(reference, KanayamaGains::from_values(values), robot)?))
+    },
+};
 
 /// The Kanayama tracker.
 pub struct KanayamaTracker {
@@ -59,9 +86,7 @@ pub struct KanayamaTracker {
 impl KanayamaTracker {
     /// A tracker of `reference` with `gains` (each > 0) for `robot`.
     pub fn new(reference: Reference, gains: KanayamaGains, robot: Robot) -> Result<Self> {
-        gain("kx", gains.kx)?;
-        gain("ky", gains.ky)?;
-        gain("ktheta", gains.ktheta)?;
+        gains.values()?;
         robot.validate()?;
         Ok(KanayamaTracker { reference, gains, robot })
     }

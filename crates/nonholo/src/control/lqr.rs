@@ -8,10 +8,11 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector3};
 
-use super::{frame_of, gain, pose_of_state, reference_at, Controller, Reference};
+use super::{frame_of, pose_of_state, reference_at, Controller, Reference, TrackerKind};
 use crate::error::{Error, Result};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Kind, Preset, Search, Settings, Value, Values};
 use crate::trajectory::Sample;
 
 /// One explicit-Euler step `dt` \[s\] of the tracking error's nonlinear dynamics along a reference
@@ -61,11 +62,54 @@ pub struct LqrWeights {
     pub period: f64,
 }
 
-impl Default for LqrWeights {
-    fn default() -> Self {
-        LqrWeights { q: [10.0, 10.0, 1.0], r: [1.0, 1.0], period: 0.02 }
+/// Q's default, and the ranges a tuner searches for it.
+pub(crate) const Q: &[f64] = &[10.0, 10.0, 1.0];
+pub(crate) const SEARCH_Q: &[Search] = &[Search::log(0.1, 1000.0), Search::log(0.1, 1000.0), Search::log(0.01, 100.0)];
+/// Q, the diagonal on (e_x, e_y, e_θ), with its default and searched ranges.
+pub(crate) const Q_FIELD: Field =
+    Field::gain("q", "", 0.0, "diagonal of Q on the errors (e_x [m], e_y [m], e_theta [rad])")
+        .of_kind(Kind::Gains { len: 3 })
+        .with_default(Preset::Reals(Q))
+        .searched(SEARCH_Q);
+/// R, the diagonal on (δV, δω), its default given.
+pub(crate) const fn r_field(default: &'static [f64], search: &'static [Search]) -> Field {
+    Field::gain("r", "", 0.0, "diagonal of R on the input corrections (dV [m/s], domega [rad/s])")
+        .of_kind(Kind::Gains { len: 2 })
+        .with_default(Preset::Reals(default))
+        .searched(search)
+}
+
+impl Settings for LqrWeights {
+    const FIELDS: &'static [Field] = &[
+        Q_FIELD,
+        r_field(&[1.0, 1.0], &[Search::log(0.01, 100.0), Search::log(0.01, 100.0)]),
+        Field::gain("period", "s", 0.02, "control period the gains are scheduled at")
+            .of_kind(Kind::Positive)
+            .at_run_period(),
+    ];
+
+    fn from_values(values: &Values) -> Self {
+        LqrWeights { q: values.reals("q"), r: values.reals("r"), period: values.real("period") }
+    }
+
+    fn to_list(&self) -> Vec<Value> {
+        vec![Value::Reals(self.q.to_vec()), Value::Reals(self.r.to_vec()), Value::Real(self.period)]
     }
 }
+
+impl Default for LqrWeights {
+    fn default() -> Self {
+        Self::defaults()
+    }
+}
+
+/// The LQR tracker in [`super::TRACKERS`].
+pub const TRACKER: TrackerKind = TrackerKind {
+    name: "lqr",
+    summary: "time-varying LQR on the error dynamics linearized along the reference",
+    fields: LqrWeights::FIELDS,
+    build: |reference, values, robot| Ok(Box::new(LqrTracker::new(reference, LqrWeights::from_values(values), robot)?)),
+};
 
 /// Time-varying LQR tracker.
 pub struct LqrTracker {
@@ -79,12 +123,7 @@ impl LqrTracker {
     /// Computes the gain schedule along `reference` (weights > 0, period > 0 \[s\]) for `robot`.
     pub fn new(reference: Reference, weights: LqrWeights, robot: Robot) -> Result<Self> {
         robot.validate()?;
-        for (i, &q) in weights.q.iter().enumerate() {
-            gain(&format!("q[{i}]"), q)?;
-        }
-        for (i, &r) in weights.r.iter().enumerate() {
-            gain(&format!("r[{i}]"), r)?;
-        }
+        weights.values()?;
         let period = weights.period;
         // The gains depend on Q and R only up to a common factor: scaled so that the largest
         // weight is 1, weights near the ends of the floats give the same gains without overflow.

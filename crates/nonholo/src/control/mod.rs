@@ -10,10 +10,11 @@
 
 use std::sync::Arc;
 
-use crate::error::{Error, Result, LARGEST};
+use crate::error::Result;
 use crate::geometry::{Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Values};
 use crate::trajectory::{Sample, Trajectory};
 
 pub mod flatness;
@@ -155,13 +156,58 @@ pub fn pose_of_state(state: &ExtendedState) -> Pose {
     Pose::new(state[0], state[1], state[2])
 }
 
-/// A gain must be finite and > 0.
-pub(crate) fn gain(name: &str, value: f64) -> Result<f64> {
-    match value {
-        v if v.is_finite() && v > 0.0 && v <= LARGEST => Ok(v),
-        v if v.is_finite() && v > LARGEST => Err(Error::invalid(name, value, format!("<= {LARGEST:e}"))),
-        _ => Err(Error::invalid(name, value, "finite and > 0")),
+/// A tracker as the scenario, sweep and tune files, the CLI and the Python classes know it:
+/// its name, its settings as data ([`Field`]s), and how to build it. Adding a tracker is its
+/// law's file and its entry in [`TRACKERS`].
+pub struct TrackerKind {
+    /// Its name in files and on the command line (`kanayama`).
+    pub name: &'static str,
+    /// The law and its paper, in one line.
+    pub summary: &'static str,
+    /// Its settings.
+    pub fields: &'static [Field],
+    build: fn(Reference, &Values, Robot) -> Result<Box<dyn Controller>>,
+}
+
+impl TrackerKind {
+    /// The tracker of `reference` for `robot` with `settings` (of this kind's fields).
+    pub fn build(&self, reference: Reference, settings: &Values, robot: Robot) -> Result<Box<dyn Controller>> {
+        assert!(std::ptr::eq(settings.fields(), self.fields), "the settings of another kind than {}", self.name);
+        (self.build)(reference, settings, robot)
     }
+
+    /// The default settings.
+    pub fn defaults(&self) -> Values {
+        Values::defaults(self.fields)
+    }
+}
+
+impl std::fmt::Debug for TrackerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "TrackerKind({})", self.name)
+    }
+}
+
+impl PartialEq for TrackerKind {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+    }
+}
+
+/// Every tracker, in the order the CLI and the tables list them.
+pub static TRACKERS: [TrackerKind; 5] =
+    [flatness::TRACKER, pursuit::TRACKER, lqr::TRACKER, kanayama::TRACKER, mpc::TRACKER];
+
+/// The tracker named `name`, or an error that lists the names.
+pub fn tracker_kind(name: &str) -> Result<&'static TrackerKind> {
+    TRACKERS.iter().find(|kind| kind.name == name).ok_or_else(|| {
+        let names: Vec<String> = TRACKERS.iter().map(|kind| format!("'{}'", kind.name)).collect();
+        crate::Error::InvalidInput {
+            name: "kind".into(),
+            value: format!("'{name}'"),
+            allowed: format!("one of {}", names.join(", ")),
+        }
+    })
 }
 
 /// A reference shared by a tracker.

@@ -24,11 +24,13 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::lqr::{error_step, tracking_error};
+use super::lqr::{r_field, Q_FIELD};
 use super::stage_qp::StageQp;
-use super::{gain, reference_at, Controller, Reference, SolverStatus, SolverTick};
-use crate::error::{count_in, positive, positive_or_inf, Result};
+use super::{reference_at, Controller, Reference, SolverStatus, SolverTick, TrackerKind};
+use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Kind, Preset, Search, Settings, Value, Values};
 
 /// The longest horizon \[control periods\].
 pub const MAX_HORIZON: usize = 1000;
@@ -57,19 +59,65 @@ pub struct MpcSettings {
     pub time_limit: f64,
 }
 
-impl Default for MpcSettings {
-    fn default() -> Self {
+impl Settings for MpcSettings {
+    const FIELDS: &'static [Field] = &[
+        Field::gain("horizon", "control periods", 0.0, "horizon N of the prediction")
+            .of_kind(Kind::Count { min: 1, max: MAX_HORIZON })
+            .with_default(Preset::Count(10))
+            .searched(&[Search::linear(5.0, 30.0)]),
+        Field::gain("period", "s", 0.05, "prediction step; the rate bounds hold per step").of_kind(Kind::Positive),
+        Q_FIELD,
+        r_field(&[0.1, 0.1], &[Search::log(0.01, 10.0), Search::log(0.01, 10.0)]),
+        Field::gain("nonlinear", "", 0.0, "predict with the nonlinear error dynamics (real-time iteration)")
+            .of_kind(Kind::Flag)
+            .with_default(Preset::Flag(false)),
+        Field::gain("max_iterations", "iterations", 0.0, "interior-point iterations a tick may take")
+            .of_kind(Kind::Count { min: 1, max: usize::MAX })
+            .with_default(Preset::Count(100)),
+        Field::gain("time_limit", "s", f64::INFINITY, "time a tick's QP may take (inf: no limit)")
+            .of_kind(Kind::PositiveOrInfinite),
+    ];
+
+    fn from_values(values: &Values) -> Self {
         MpcSettings {
-            horizon: 10,
-            period: 0.05,
-            q: [10.0, 10.0, 1.0],
-            r: [0.1, 0.1],
-            nonlinear: false,
-            max_iterations: 100,
-            time_limit: f64::INFINITY,
+            horizon: values.count("horizon"),
+            period: values.real("period"),
+            q: values.reals("q"),
+            r: values.reals("r"),
+            nonlinear: values.flag("nonlinear"),
+            max_iterations: values.count("max_iterations"),
+            time_limit: values.real("time_limit"),
         }
     }
+
+    fn to_list(&self) -> Vec<Value> {
+        vec![
+            Value::Count(self.horizon),
+            Value::Real(self.period),
+            Value::Reals(self.q.to_vec()),
+            Value::Reals(self.r.to_vec()),
+            Value::Flag(self.nonlinear),
+            Value::Count(self.max_iterations),
+            Value::Real(self.time_limit),
+        ]
+    }
 }
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self::defaults()
+    }
+}
+
+/// The MPC tracker in [`super::TRACKERS`].
+pub const TRACKER: TrackerKind = TrackerKind {
+    name: "mpc",
+    summary: "model predictive control by an interior point with Riccati steps, linear or nonlinear (RTI)",
+    fields: MpcSettings::FIELDS,
+    build: |reference, values, robot| {
+        Ok(Box::new(MpcTracker::new(reference, MpcSettings::from_values(values), robot)?))
+    },
+};
 
 /// The MPC tracker.
 pub struct MpcTracker {
@@ -92,16 +140,7 @@ impl MpcTracker {
     /// An MPC tracker of `reference` for `robot`, whose bounds on V, ω and their rates it plans
     /// within.
     pub fn new(reference: Reference, settings: MpcSettings, robot: Robot) -> Result<Self> {
-        count_in("horizon", settings.horizon, 1..=MAX_HORIZON, "[control periods]")?;
-        positive("period", settings.period, "s")?;
-        count_in("max_iterations", settings.max_iterations, 1.., "[iterations]")?;
-        positive_or_inf("time_limit", settings.time_limit, "s")?;
-        for (i, &q) in settings.q.iter().enumerate() {
-            gain(&format!("q[{i}]"), q)?;
-        }
-        for (i, &r) in settings.r.iter().enumerate() {
-            gain(&format!("r[{i}]"), r)?;
-        }
+        settings.values()?;
         robot.validate()?;
         let n = settings.horizon;
         Ok(MpcTracker {

@@ -7,12 +7,13 @@
 //! V = k1 ρ cos α, ω = k2 α + k1 (sin α cos α / α)(α + k3 δ). Along the closed loop the
 //! Lyapunov function L = ½ρ² + ½(α² + k3 δ²) decreases: L̇ = −k1 ρ² cos²α − k2 α² ≤ 0.
 
-use super::{gain, pose_of_state, Controller, Mode};
+use super::{pose_of_state, Controller, Mode};
 use crate::elementary::sinc;
 use crate::error::Result;
 use crate::geometry::{norm, wrap_angle, Frame, Pose};
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Search, Settings, Value, Values};
 
 /// Gains of the Aicardi law, each > 0: k1 [1/s] (speed), k2 [1/s] (turn on α), k3 [—]
 /// (weight of δ, the approach direction).
@@ -26,9 +27,27 @@ pub struct AicardiGains {
     pub k3: f64,
 }
 
+impl Settings for AicardiGains {
+    const FIELDS: &'static [Field] = &[
+        Field::gain("k1", "1/s", 0.8, "Aicardi et al.'s speed gain on rho").searched(&[Search::log(0.1, 3.0)]),
+        Field::gain("k2", "1/s", 1.5, "Aicardi et al.'s turn gain on alpha").searched(&[Search::log(0.3, 8.0)]),
+        Field::gain("k3", "", 1.0, "Aicardi et al.'s weight of delta, the approach direction")
+            .searched(&[Search::log(0.1, 5.0)]),
+    ];
+
+    fn from_values(values: &Values) -> Self {
+        let [k1, k2, k3] = ["k1", "k2", "k3"].map(|name| values.real(name));
+        AicardiGains { k1, k2, k3 }
+    }
+
+    fn to_list(&self) -> Vec<Value> {
+        [self.k1, self.k2, self.k3].map(Value::Real).to_vec()
+    }
+}
+
 impl Default for AicardiGains {
     fn default() -> Self {
-        AicardiGains { k1: 0.8, k2: 1.5, k3: 1.0 }
+        Self::defaults()
     }
 }
 
@@ -54,9 +73,7 @@ impl PostureRegulator {
         crate::error::coordinate("goal.x", goal.x)?;
         crate::error::coordinate("goal.y", goal.y)?;
         crate::error::finite("goal.theta", goal.theta)?;
-        gain("k1", gains.k1)?;
-        gain("k2", gains.k2)?;
-        gain("k3", gains.k3)?;
+        gains.values()?;
         robot.validate()?;
         Ok(PostureRegulator { goal: Frame::new(goal), gains, robot })
     }

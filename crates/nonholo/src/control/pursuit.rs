@@ -3,10 +3,11 @@
 //! robot, κ = 2 sin α / ℓ, ω = κV; the speed follows the reference with a longitudinal
 //! correction, V = V_d + k_v e_x.
 
-use super::{gain, reference_position_and_speed_at, Controller, Reference};
-use crate::error::{non_negative, Result};
+use super::{reference_position_and_speed_at, Controller, Reference, TrackerKind};
+use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
+use crate::settings::{Field, Kind, Search, Settings, Value, Values};
 
 /// Settings of pure pursuit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,16 +20,47 @@ pub struct PursuitSettings {
     pub kv: f64,
 }
 
-impl Default for PursuitSettings {
-    /// 0.1 m, 0.3 s, 2 /s. Ahead by 0.3 s, not less: the arc's curvature 2y/ℓ² turns on the
-    /// lateral error y, and at the navigator's speeds (1.2 m/s) under its noisy test (1 cm of
-    /// measurement noise) a target 0.1 s ahead, ℓ ≈ 0.12 m, saturated ω at 1 cm of y, overshot
-    /// and drove into the walls in 4 of 10 seeds (docs/robustness.md); farther ahead, it cuts
-    /// the suite's corners by more than a centimetre.
-    fn default() -> Self {
-        PursuitSettings { lookahead: 0.1, lookahead_time: 0.3, kv: 2.0 }
+impl Settings for PursuitSettings {
+    /// Ahead by 0.3 s, not less: the arc's curvature 2y/ℓ² turns on the lateral error y, and
+    /// at the navigator's speeds (1.2 m/s) under its noisy test (1 cm of measurement noise) a
+    /// target 0.1 s ahead, ℓ ≈ 0.12 m, saturated ω at 1 cm of y, overshot and drove into the
+    /// walls in 4 of 10 seeds (docs/robustness.md); farther ahead, it cuts the suite's corners
+    /// by more than a centimetre.
+    const FIELDS: &'static [Field] = &[
+        Field::gain("lookahead", "m", 0.1, "smallest distance from the robot to the target point")
+            .searched(&[Search::log(0.05, 1.0)]),
+        Field::gain("lookahead_time", "s", 0.3, "the target is at least this far ahead in time of the reference point")
+            .of_kind(Kind::NonNegative)
+            .searched(&[Search::linear(0.0, 1.0)]),
+        Field::gain("kv", "1/s", 2.0, "gain on the longitudinal error").searched(&[Search::log(0.1, 10.0)]),
+    ];
+
+    fn from_values(values: &Values) -> Self {
+        let [lookahead, lookahead_time, kv] = ["lookahead", "lookahead_time", "kv"].map(|name| values.real(name));
+        PursuitSettings { lookahead, lookahead_time, kv }
+    }
+
+    fn to_list(&self) -> Vec<Value> {
+        [self.lookahead, self.lookahead_time, self.kv].map(Value::Real).to_vec()
     }
 }
+
+impl Default for PursuitSettings {
+    /// 0.1 m, 0.3 s, 2 /s.
+    fn default() -> Self {
+        Self::defaults()
+    }
+}
+
+/// Pure pursuit in [`super::TRACKERS`].
+pub const TRACKER: TrackerKind = TrackerKind {
+    name: "pure_pursuit",
+    summary: "pure pursuit (Coulter 1992) with a longitudinal speed correction",
+    fields: PursuitSettings::FIELDS,
+    build: |reference, values, robot| {
+        Ok(Box::new(PurePursuit::new(reference, PursuitSettings::from_values(values), robot)?))
+    },
+};
 
 /// The pure-pursuit tracker.
 pub struct PurePursuit {
@@ -44,9 +76,7 @@ impl PurePursuit {
     /// A tracker of `reference` for `robot`; lookahead > 0 \[m\], lookahead_time ≥ 0 \[s\],
     /// kv > 0 [1/s].
     pub fn new(reference: Reference, settings: PursuitSettings, robot: Robot) -> Result<Self> {
-        gain("lookahead", settings.lookahead)?;
-        non_negative("lookahead_time", settings.lookahead_time, "s")?;
-        gain("kv", settings.kv)?;
+        settings.values()?;
         robot.validate()?;
         Ok(PurePursuit { reference, settings, robot })
     }

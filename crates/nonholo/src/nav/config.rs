@@ -3,53 +3,30 @@
 
 use std::sync::Arc;
 
-use crate::control::{
-    AicardiGains, Controller, FlatnessGains, FlatnessTracker, KanayamaGains, KanayamaTracker, LqrTracker, LqrWeights,
-    MpcSettings, MpcTracker, PostureRegulator, PurePursuit, PursuitSettings,
-};
+use crate::control::{AicardiGains, Controller, PostureRegulator, TrackerKind};
 use crate::error::{finite, non_negative, positive, steps, Error, Result};
 use crate::geometry::Pose;
 use crate::path::{Path, Segment};
 use crate::robot::Robot;
+use crate::settings::{Value, Values};
 use crate::sim::Noise;
 use crate::timing::PhaseProfile;
 use crate::trajectory::{PathTrajectory, Trajectory};
 
-/// Damping ratio ζ and natural frequency ω_n [rad/s] of the flatness tracker's default gains
-/// in a scenario, stiffer than the library's default (ζ = 1, ω_n = 1).
-pub const FLATNESS_DAMPING: (f64, f64) = (1.0, 1.5);
-
 /// Which tracker follows the plan, with its settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum TrackerSpec {
-    /// Flatness-based feedback linearization.
-    Flatness(FlatnessGains),
-    /// Pure pursuit.
-    PurePursuit(PursuitSettings),
-    /// Time-varying LQR; the navigator schedules its gains at the control period.
-    Lqr(LqrWeights),
-    /// Kanayama's law.
-    Kanayama(KanayamaGains),
-    /// Linear time-varying MPC; its prediction step is its own.
-    Mpc(MpcSettings),
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerSpec {
+    /// The tracker.
+    pub kind: &'static TrackerKind,
+    /// Its settings; a field set at the run's period ([`crate::settings::Field::run_period`],
+    /// the LQR's schedule) takes the navigator's control period.
+    pub settings: Values,
 }
 
 impl TrackerSpec {
-    /// The navigator's flatness gains: ζ and ω_n of [`FLATNESS_DAMPING`].
-    pub fn flatness_gains() -> FlatnessGains {
-        let (zeta, omega_n) = FLATNESS_DAMPING;
-        FlatnessGains::from_damping(zeta, omega_n).expect("the damping constants are valid")
-    }
-
-    /// The name a scenario uses for the tracker.
-    pub fn name(&self) -> &'static str {
-        match self {
-            TrackerSpec::Flatness(_) => "flatness",
-            TrackerSpec::PurePursuit(_) => "pure_pursuit",
-            TrackerSpec::Lqr(_) => "lqr",
-            TrackerSpec::Kanayama(_) => "kanayama",
-            TrackerSpec::Mpc(_) => "mpc",
-        }
+    /// The tracker `kind` at its defaults.
+    pub fn of(kind: &'static TrackerKind) -> Self {
+        TrackerSpec { kind, settings: kind.defaults() }
     }
 
     /// Refuses bad settings before the run rather than at its first plan: builds the tracker
@@ -62,14 +39,15 @@ impl TrackerSpec {
 
     /// The tracker of `reference` for `robot`.
     pub fn build(&self, reference: Arc<dyn Trajectory>, robot: &Robot) -> Result<Box<dyn Controller>> {
-        let robot = *robot;
-        Ok(match *self {
-            TrackerSpec::Flatness(gains) => Box::new(FlatnessTracker::new(reference, gains, robot)?),
-            TrackerSpec::PurePursuit(settings) => Box::new(PurePursuit::new(reference, settings, robot)?),
-            TrackerSpec::Lqr(weights) => Box::new(LqrTracker::new(reference, weights, robot)?),
-            TrackerSpec::Kanayama(gains) => Box::new(KanayamaTracker::new(reference, gains, robot)?),
-            TrackerSpec::Mpc(settings) => Box::new(MpcTracker::new(reference, settings, robot)?),
-        })
+        self.kind.build(reference, &self.settings, *robot)
+    }
+
+    /// The same tracker, its fields set at the run's period given `period` \[s\].
+    pub fn at_period(mut self, period: f64) -> Result<Self> {
+        for field in self.kind.fields.iter().filter(|field| field.run_period) {
+            self.settings.set(field.name, Value::Real(period))?;
+        }
+        Ok(self)
     }
 }
 
@@ -186,22 +164,24 @@ impl NavConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::{tracker_kind, TRACKERS};
 
     /// A bad gain is refused when the navigator is made, with the law's own message.
     #[test]
     fn tracker_settings_are_checked_before_the_run() {
         let robot = Robot::default();
-        let bad = TrackerSpec::Kanayama(KanayamaGains { kx: -1.0, ..KanayamaGains::default() });
-        assert_eq!(bad.check(&robot).unwrap_err().to_string(), "kx=-1.0 must be finite and > 0");
+        let kanayama = tracker_kind("kanayama").unwrap();
+        let bad = Values::new(kanayama.fields, [("kx".to_string(), Value::Real(-1.0))]);
+        assert_eq!(bad.unwrap_err().to_string(), "kx=-1.0 must be finite and > 0");
         let unbounded = Robot { omega_max: f64::INFINITY, ..robot };
-        let flatness = TrackerSpec::Flatness(FlatnessGains::default());
+        let flatness = TrackerSpec::of(tracker_kind("flatness").unwrap());
         assert!(flatness
             .check(&unbounded)
             .unwrap_err()
             .to_string()
             .starts_with("omega_max=inf must be finite [rad/s]"));
-        for good in [flatness, TrackerSpec::Mpc(MpcSettings::default()), TrackerSpec::Lqr(LqrWeights::default())] {
-            good.check(&robot).unwrap();
+        for kind in &TRACKERS {
+            TrackerSpec::of(kind).check(&robot).unwrap();
         }
     }
 
@@ -219,7 +199,7 @@ mod tests {
             omega_dot_max: f64::INFINITY,
             ..Robot::default()
         };
-        let mut tracker = TrackerSpec::Mpc(MpcSettings::default()).build(reference, &robot).unwrap();
+        let mut tracker = TrackerSpec::of(tracker_kind("mpc").unwrap()).build(reference, &robot).unwrap();
         let [v, omega] = tracker.command(1.0, &[-1.0, 0.2, 0.0, 0.3]);
         assert!((v - 0.3).abs() < 1e-6, "V = {v}");
         assert!(omega.abs() <= 0.5 + 1e-6, "ω = {omega}");

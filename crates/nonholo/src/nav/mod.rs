@@ -24,7 +24,7 @@ mod supervisor;
 
 use std::sync::Arc;
 
-pub use config::{NavConfig, Obstacle, Timing, TrackerSpec, FLATNESS_DAMPING};
+pub use config::{NavConfig, Obstacle, Timing, TrackerSpec};
 pub use planner::{AstarPlanner, Layer, Planner};
 pub use supervisor::{supervise, Failure, NavMode, Phase, Replan};
 
@@ -203,9 +203,7 @@ impl Navigator {
     pub fn with_planner(map: OccupancyGrid, mut config: NavConfig, planner: Box<dyn Planner>) -> Result<Self> {
         config.validate()?;
         let plant = Plant::new(config.robot, config.period, config.noise, 0, config.seed, 0.0)?;
-        if let TrackerSpec::Lqr(weights) = &mut config.tracker {
-            weights.period = config.period;
-        }
+        config.tracker = config.tracker.at_period(config.period)?;
         config.obstacles.sort_by(|a, b| a.t.total_cmp(&b.t));
         let [inflated, footprint] = map.inflations([config.robot.radius + config.margin, config.robot.radius])?;
         for (name, p) in [("start", config.start), ("goal", config.goal)] {
@@ -618,7 +616,7 @@ mod tests {
             robot: Robot::default(),
             margin: 0.05,
             timing: Timing::TimeOptimal,
-            tracker: TrackerSpec::Flatness(TrackerSpec::flatness_gains()),
+            tracker: TrackerSpec::of(crate::control::tracker_kind("flatness").unwrap()),
             park: AicardiGains::default(),
             period: 0.02,
             noise: Noise::default(),
