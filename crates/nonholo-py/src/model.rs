@@ -84,7 +84,7 @@ impl DiffDrive {
     /// (V, ω) scaled together so that both wheels respect the limit (curvature kept).
     fn saturate(&self, v: f64, omega: f64) -> PyResult<[f64; 2]> {
         finite([("v", v), ("omega", omega)])?;
-        Ok(self.inner.saturate(v, omega))
+        Ok(nonholo::Robot::wheels_only(self.inner).saturate([v, omega]))
     }
 
     pub fn __repr__(&self) -> String {

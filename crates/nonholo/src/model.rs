@@ -3,7 +3,6 @@
 
 use crate::elementary::{sinc, sincos};
 use crate::error::{magnitude, positive_or_inf, Result};
-use crate::robot::Robot;
 
 /// Unicycle state `[x, y, θ]` [m, m, rad].
 pub type UnicycleState = [f64; 3];
@@ -172,15 +171,6 @@ impl DiffDrive {
     pub fn body_velocity(&self, wheel_left: f64, wheel_right: f64) -> [f64; 2] {
         let r = self.wheel_radius;
         [0.5 * r * (wheel_right + wheel_left), r * (wheel_right - wheel_left) / self.track_width]
-    }
-
-    /// (V, ω) scaled down together until both wheels are within the limit: the curvature
-    /// ω/V, hence the path, is kept. The saturation of a robot bounded by its wheels alone
-    /// ([`Robot::saturate`]).
-    pub fn saturate(&self, v: f64, omega: f64) -> [f64; 2] {
-        let wheels_only =
-            Robot { v_max: f64::INFINITY, omega_max: f64::INFINITY, drive: Some(*self), ..Robot::default() };
-        wheels_only.saturate([v, omega])
     }
 
     /// The largest f with both wheels of f·`command` within the limit (0 where the wheel

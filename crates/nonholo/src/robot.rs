@@ -34,6 +34,12 @@ impl Default for Robot {
 }
 
 impl Robot {
+    /// The robot bounded by the wheels of `drive` alone: its saturation scales (V, ω) down
+    /// together until both wheels are within their limit, keeping the curvature ω/V.
+    pub fn wheels_only(drive: DiffDrive) -> Robot {
+        Robot { v_max: f64::INFINITY, omega_max: f64::INFINITY, drive: Some(drive), ..Robot::default() }
+    }
+
     /// Every bound in [1e-100, 1e100] or inf; the radius in [1e-100, 1e100] \[m\]. The errors
     /// name the field.
     pub fn validate(&self) -> Result<()> {

@@ -89,7 +89,7 @@ fn wheel_speed_mapping_round_trips_and_saturation_keeps_curvature() {
         assert!((right - left - omega * 0.16 / 0.033).abs() < 1e-9, "ω = r(ω_R − ω_L)/b");
         let [v2, omega2] = drive.body_velocity(left, right);
         assert!((v2 - v).abs() < 1e-12 && (omega2 - omega).abs() < 1e-12);
-        let [vs, omegas] = drive.saturate(v, omega);
+        let [vs, omegas] = nonholo::Robot::wheels_only(drive).saturate([v, omega]);
         let [ls, rs] = drive.wheel_speeds(vs, omegas);
         assert!(ls.abs().max(rs.abs()) <= 6.0 + 1e-9);
         assert!((vs * omega - omegas * v).abs() < 1e-12, "same curvature");

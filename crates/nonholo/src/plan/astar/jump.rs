@@ -6,7 +6,8 @@ use std::cmp::Reverse;
 
 use radix_heap::RadixHeapMap;
 
-use super::heuristic::{octile, value, wide, Heuristic};
+use super::cost::{octile, value, wide};
+use super::heuristic::Heuristic;
 use super::labels::LABEL;
 use super::{GridPath, SearchGrid};
 use crate::error::Result;

@@ -1,7 +1,7 @@
 //! Move counts to the goal, labelled breadth-first from it over the grid or over the octile
 //! ellipse that bounds a path's cost, and the heuristic bound they give.
 
-use super::heuristic::{least_cost, octile, value, wide};
+use super::cost::{least_cost, octile, value, wide};
 use super::SearchGrid;
 use crate::plan::Cell;
 

@@ -36,6 +36,7 @@
 //! cells and on world points.
 
 mod bits;
+mod cost;
 mod heuristic;
 mod jump;
 mod labels;

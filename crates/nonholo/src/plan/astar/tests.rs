@@ -1,6 +1,6 @@
 //! Unit tests of the search's parts against formulas written out again.
 
-use super::heuristic::{least_cost, octile, value, wide, SQRT2};
+use super::cost::{least_cost, octile, value, wide, SQRT2};
 use super::jump::{FROM_START, MOVES, SUCCESSORS};
 use super::labels::UNLABELLED;
 use super::SearchGrid;
