@@ -126,19 +126,19 @@ pub struct Field {
 }
 
 impl Field {
+    /// A field holding `kind`, at `default`.
+    pub const fn new(name: &'static str, unit: &'static str, kind: Kind, default: Preset, doc: &'static str) -> Field {
+        Field { name, unit, doc, kind, default, search: &[], run_period: false }
+    }
+
     /// A gain > 0 with its default.
     pub const fn gain(name: &'static str, unit: &'static str, default: f64, doc: &'static str) -> Field {
-        Field { name, unit, doc, kind: Kind::Gain, default: Preset::Real(default), search: &[], run_period: false }
+        Field::new(name, unit, Kind::Gain, Preset::Real(default), doc)
     }
 
-    /// The same field with `kind` (its default as given).
+    /// The same number field with another kind (a period, a limit that may be infinite).
     pub const fn of_kind(self, kind: Kind) -> Field {
         Field { kind, ..self }
-    }
-
-    /// The same field with another default.
-    pub const fn with_default(self, default: Preset) -> Field {
-        Field { default, ..self }
     }
 
     /// The same field, searched by a tuner over `search` (one range per component).
@@ -302,10 +302,8 @@ mod tests {
 
     const FIELDS: &[Field] = &[
         Field::gain("k", "1/s", 2.0, "a gain"),
-        Field::gain("q", "", 0.0, "weights").of_kind(Kind::Gains { len: 2 }).with_default(Preset::Reals(&[1.0, 3.0])),
-        Field::gain("n", "steps", 0.0, "a count")
-            .of_kind(Kind::Count { min: 1, max: 9 })
-            .with_default(Preset::Count(4)),
+        Field::new("q", "", Kind::Gains { len: 2 }, Preset::Reals(&[1.0, 3.0]), "weights"),
+        Field::new("n", "steps", Kind::Count { min: 1, max: 9 }, Preset::Count(4), "a count"),
     ];
 
     #[test]

@@ -66,17 +66,24 @@ pub struct LqrWeights {
 pub(crate) const Q: &[f64] = &[10.0, 10.0, 1.0];
 pub(crate) const SEARCH_Q: &[Search] = &[Search::log(0.1, 1000.0), Search::log(0.1, 1000.0), Search::log(0.01, 100.0)];
 /// Q, the diagonal on (e_x, e_y, e_θ), with its default and searched ranges.
-pub(crate) const Q_FIELD: Field =
-    Field::gain("q", "", 0.0, "diagonal of Q on the errors (e_x [m], e_y [m], e_theta [rad])")
-        .of_kind(Kind::Gains { len: 3 })
-        .with_default(Preset::Reals(Q))
-        .searched(SEARCH_Q);
+pub(crate) const Q_FIELD: Field = Field::new(
+    "q",
+    "",
+    Kind::Gains { len: 3 },
+    Preset::Reals(Q),
+    "diagonal of Q on the errors (e_x [m], e_y [m], e_theta [rad])",
+)
+.searched(SEARCH_Q);
 /// R, the diagonal on (δV, δω), its default given.
 pub(crate) const fn r_field(default: &'static [f64], search: &'static [Search]) -> Field {
-    Field::gain("r", "", 0.0, "diagonal of R on the input corrections (dV [m/s], domega [rad/s])")
-        .of_kind(Kind::Gains { len: 2 })
-        .with_default(Preset::Reals(default))
-        .searched(search)
+    Field::new(
+        "r",
+        "",
+        Kind::Gains { len: 2 },
+        Preset::Reals(default),
+        "diagonal of R on the input corrections (dV [m/s], domega [rad/s])",
+    )
+    .searched(search)
 }
 
 impl Settings for LqrWeights {

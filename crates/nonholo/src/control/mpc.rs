@@ -61,19 +61,31 @@ pub struct MpcSettings {
 
 impl Settings for MpcSettings {
     const FIELDS: &'static [Field] = &[
-        Field::gain("horizon", "control periods", 0.0, "horizon N of the prediction")
-            .of_kind(Kind::Count { min: 1, max: MAX_HORIZON })
-            .with_default(Preset::Count(10))
-            .searched(&[Search::linear(5.0, 30.0)]),
+        Field::new(
+            "horizon",
+            "control periods",
+            Kind::Count { min: 1, max: MAX_HORIZON },
+            Preset::Count(10),
+            "horizon N of the prediction",
+        )
+        .searched(&[Search::linear(5.0, 30.0)]),
         Field::gain("period", "s", 0.05, "prediction step; the rate bounds hold per step").of_kind(Kind::Positive),
         Q_FIELD,
         r_field(&[0.1, 0.1], &[Search::log(0.01, 10.0), Search::log(0.01, 10.0)]),
-        Field::gain("nonlinear", "", 0.0, "predict with the nonlinear error dynamics (real-time iteration)")
-            .of_kind(Kind::Flag)
-            .with_default(Preset::Flag(false)),
-        Field::gain("max_iterations", "iterations", 0.0, "interior-point iterations a tick may take")
-            .of_kind(Kind::Count { min: 1, max: usize::MAX })
-            .with_default(Preset::Count(100)),
+        Field::new(
+            "nonlinear",
+            "",
+            Kind::Flag,
+            Preset::Flag(false),
+            "predict with the nonlinear error dynamics (real-time iteration)",
+        ),
+        Field::new(
+            "max_iterations",
+            "iterations",
+            Kind::Count { min: 1, max: usize::MAX },
+            Preset::Count(100),
+            "interior-point iterations a tick may take",
+        ),
         Field::gain("time_limit", "s", f64::INFINITY, "time a tick's QP may take (inf: no limit)")
             .of_kind(Kind::PositiveOrInfinite),
     ];
