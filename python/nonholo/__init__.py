@@ -44,8 +44,26 @@ from nonholo.trajectory import (
     line,
     plan_flat,
 )
+from nonholo.value import (
+    SafetyFilter,
+    SolveReport,
+    StateGrid,
+    ValueController,
+    ValueFunction,
+    avoid,
+    minimum_time,
+    reach_avoid,
+)
 
 __all__ = [
+    "SafetyFilter",
+    "SolveReport",
+    "StateGrid",
+    "ValueController",
+    "ValueFunction",
+    "avoid",
+    "minimum_time",
+    "reach_avoid",
     "AT_REST",
     "FIELDS",
     "LECTURE_GOAL",

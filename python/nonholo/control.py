@@ -75,7 +75,8 @@ class Controller:
 
     @property
     def mode(self) -> str:
-        """The phase: 'track', 'park' or 'align' (turning in place at the goal)."""
+        """The phase: 'track', 'park', 'align' (turning in place at the goal) or 'safe' (a
+        safety filter replaced the nominal command)."""
         return self._native.mode
 
     @property

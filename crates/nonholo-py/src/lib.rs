@@ -10,6 +10,7 @@ mod path;
 mod settings;
 mod sim;
 mod trajectory;
+mod value;
 
 use pyo3::prelude::*;
 
@@ -39,6 +40,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<maps::OccupancyGrid>()?;
     m.add_class::<nav::Navigator>()?;
     m.add_class::<nav::TrackerSpec>()?;
+    m.add_class::<value::StateGrid>()?;
+    m.add_class::<value::ValueFunction>()?;
     for f in [
         wrap_pyfunction!(trajectory::plan_flat, m)?,
         wrap_pyfunction!(trajectory::line, m)?,
@@ -58,6 +61,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(control::posture_regulator, m)?,
         wrap_pyfunction!(control::posture_lyapunov, m)?,
         wrap_pyfunction!(control::track_then_park, m)?,
+        wrap_pyfunction!(value::reach_avoid, m)?,
+        wrap_pyfunction!(value::avoid, m)?,
+        wrap_pyfunction!(value::minimum_time, m)?,
+        wrap_pyfunction!(value::value_controller, m)?,
+        wrap_pyfunction!(value::safety_filter, m)?,
         wrap_pyfunction!(sim::simulate, m)?,
         wrap_pyfunction!(sim::simulate_many, m)?,
         wrap_pyfunction!(maps::load_map, m)?,

@@ -36,6 +36,7 @@ pub mod settings;
 pub mod sim;
 pub mod timing;
 pub mod trajectory;
+pub mod value;
 
 pub use error::{Error, Result};
 pub use flat::{Basis, FlatOptions, FlatState, FlatTrajectory};

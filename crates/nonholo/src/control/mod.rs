@@ -44,6 +44,11 @@ pub trait Controller: Send {
     fn reset(&mut self);
     /// The robot it drives: its commands are within this robot's bounds.
     fn robot(&self) -> &Robot;
+    /// Whether it can start from `state`: an error saying why not (a value's controller outside
+    /// the value's set); every other controller can.
+    fn check_start(&self, _state: &ExtendedState) -> Result<()> {
+        Ok(())
+    }
     /// Its phase: [`Mode::Track`] for a tracker.
     fn mode(&self) -> Mode {
         Mode::Track

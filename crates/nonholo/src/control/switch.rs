@@ -27,6 +27,8 @@ pub enum Mode {
     Park,
     /// At the goal position: turning in place to the goal heading.
     Align,
+    /// A safety filter replaced the nominal command.
+    Safe,
 }
 
 impl Mode {
@@ -36,6 +38,7 @@ impl Mode {
             Mode::Track => "track",
             Mode::Park => "park",
             Mode::Align => "align",
+            Mode::Safe => "safe",
         }
     }
 }
@@ -115,7 +118,7 @@ impl Controller for TrackThenPark {
             self.mode = if distance <= tolerance { Mode::Align } else { Mode::Park };
         }
         match self.mode {
-            Mode::Track => self.tracker.command(t, state),
+            Mode::Track | Mode::Safe => self.tracker.command(t, state),
             Mode::Park => self.park.command(t, state),
             Mode::Align => self.robot().saturate(turn_in_place(self.park.gains().k2, goal.theta, state[2])),
         }

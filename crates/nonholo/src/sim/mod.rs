@@ -271,6 +271,7 @@ impl<'c> Lane<'c> {
         options: &ClosedLoopOptions,
     ) -> Result<Self> {
         let steps = check_run(controller.robot(), &initial, options)?;
+        controller.check_start(&initial)?;
         let plant =
             Plant::new(*controller.robot(), options.period, options.noise, options.delay, options.seed, initial[3])?;
         let shares_sample = shares_sample(controller, reference);

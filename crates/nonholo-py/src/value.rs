@@ -1,0 +1,279 @@
+//! Value functions: the state grid, the HJ tubes, the minimum time, and the controllers that
+//! follow a value.
+
+use std::sync::Arc;
+
+use nonholo::value;
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyReadonlyArray2, PyReadonlyArrayDyn};
+use pyo3::prelude::*;
+
+use crate::control::Controller;
+use crate::convert::{invalid, to_py};
+use crate::model::Robot;
+
+/// A uniform grid over the state (x, y, θ[, V]), some axes periodic.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct StateGrid {
+    pub inner: value::StateGrid,
+}
+
+#[pymethods]
+impl StateGrid {
+    #[new]
+    #[pyo3(signature = (lo, hi, shape, periodic = vec![2]))]
+    fn new(lo: Vec<f64>, hi: Vec<f64>, shape: Vec<usize>, periodic: Vec<usize>) -> PyResult<Self> {
+        Ok(StateGrid { inner: value::StateGrid::new(&lo, &hi, &shape, &periodic).map_err(to_py)? })
+    }
+
+    #[getter]
+    fn lo(&self) -> Vec<f64> {
+        self.inner.lo().to_vec()
+    }
+
+    #[getter]
+    fn hi(&self) -> Vec<f64> {
+        self.inner.hi().to_vec()
+    }
+
+    #[getter]
+    fn shape(&self) -> Vec<usize> {
+        self.inner.shape().to_vec()
+    }
+
+    #[getter]
+    fn periodic(&self) -> Vec<usize> {
+        (0..self.inner.ndim()).filter(|&i| self.inner.periodic()[i]).collect()
+    }
+
+    #[getter]
+    fn spacings(&self) -> Vec<f64> {
+        (0..self.inner.ndim()).map(|i| self.inner.spacing(i)).collect()
+    }
+
+    /// The coordinates of the points along `axis`.
+    fn coordinates<'py>(&self, py: Python<'py>, axis: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if axis >= self.inner.ndim() {
+            return Err(invalid(format!("axis={axis} must be in 0..{}", self.inner.ndim())));
+        }
+        Ok(self.inner.coordinates(axis).into_pyarray(py))
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "StateGrid(lo={:?}, hi={:?}, shape={:?}, periodic={:?})",
+            self.lo(),
+            self.hi(),
+            self.shape(),
+            self.periodic()
+        )
+    }
+}
+
+/// A value on a grid: what it means, the dynamics it was solved for, and how.
+#[pyclass(module = "nonholo._core", frozen)]
+pub struct ValueFunction {
+    pub inner: Arc<value::ValueFunction>,
+}
+
+#[pymethods]
+impl ValueFunction {
+    /// A value from its parts (as a file holds them); `report` is (steps, time_step, horizon,
+    /// residual, converged).
+    #[new]
+    #[pyo3(signature = (grid, values, meaning, speed, omega_max, disturbance, report))]
+    fn new(
+        grid: &StateGrid,
+        values: PyReadonlyArrayDyn<'_, f64>,
+        meaning: &str,
+        speed: [f64; 2],
+        omega_max: f64,
+        disturbance: [f64; 2],
+        report: (usize, f64, f64, f64, bool),
+    ) -> PyResult<Self> {
+        let values = values.as_array();
+        if values.shape() != grid.inner.shape() {
+            return Err(invalid(format!(
+                "values has shape {:?}, expected the grid's {:?}",
+                values.shape(),
+                grid.inner.shape()
+            )));
+        }
+        let (steps, time_step, horizon, residual, converged) = report;
+        let inner = value::ValueFunction::new(
+            grid.inner.clone(),
+            values.iter().copied().collect(),
+            value::Meaning::of(meaning).map_err(to_py)?,
+            value::Unicycle { speed, omega_max, disturbance },
+            value::Report { steps, time_step, horizon, residual, converged },
+        )
+        .map_err(to_py)?;
+        Ok(ValueFunction { inner: Arc::new(inner) })
+    }
+
+    #[getter]
+    fn grid(&self) -> StateGrid {
+        StateGrid { inner: self.inner.grid().clone() }
+    }
+
+    /// The values at the grid's points, an array of the grid's shape.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let shape = numpy::ndarray::IxDyn(self.inner.grid().shape());
+        let array = numpy::ndarray::ArrayD::from_shape_vec(shape, self.inner.values().to_vec())
+            .map_err(|e| invalid(e.to_string()))?;
+        Ok(array.into_pyarray(py))
+    }
+
+    #[getter]
+    fn meaning(&self) -> &'static str {
+        self.inner.meaning().name()
+    }
+
+    #[getter]
+    fn speed(&self) -> [f64; 2] {
+        self.inner.dynamics().speed
+    }
+
+    #[getter]
+    fn omega_max(&self) -> f64 {
+        self.inner.dynamics().omega_max
+    }
+
+    #[getter]
+    fn disturbance(&self) -> [f64; 2] {
+        self.inner.dynamics().disturbance
+    }
+
+    /// (steps, time_step, horizon, residual, converged).
+    #[getter]
+    fn report(&self) -> (usize, f64, f64, f64, bool) {
+        let r = self.inner.report();
+        (r.steps, r.time_step, r.horizon, r.residual, r.converged)
+    }
+
+    /// The values at `states` (n, axes), interpolated: (n,).
+    fn at<'py>(&self, py: Python<'py>, states: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let states = states.as_array().iter().copied().collect::<Vec<f64>>();
+        Ok(py.detach(|| self.inner.at_each(&states)).map_err(to_py)?.into_pyarray(py))
+    }
+
+    /// The gradients at `states` (n, axes): (n·axes,), the caller reshapes.
+    fn gradient<'py>(
+        &self,
+        py: Python<'py>,
+        states: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let states = states.as_array().iter().copied().collect::<Vec<f64>>();
+        Ok(py.detach(|| self.inner.gradient_each(&states)).map_err(to_py)?.into_pyarray(py))
+    }
+}
+
+/// The dynamics of `robot` with `speed` and `disturbance`.
+fn dynamics(robot: &Robot, speed: Option<[f64; 2]>, disturbance: [f64; 2]) -> PyResult<value::Unicycle> {
+    value::Unicycle::of_robot(&robot.inner, speed, disturbance).map_err(to_py)
+}
+
+fn discs(discs: Vec<(f64, f64, f64)>) -> Vec<value::Disc> {
+    discs.into_iter().map(|(x, y, radius)| value::Disc { x, y, radius }).collect()
+}
+
+/// Runs `solve` without the GIL, calling `progress(step, steps)` (a Python callable, if any)
+/// with it; the first exception it raises is raised after the solve.
+fn solving(
+    py: Python<'_>,
+    progress: Option<Py<PyAny>>,
+    solve: impl FnOnce(&mut dyn FnMut(usize, usize)) -> nonholo::Result<value::ValueFunction> + Send,
+) -> PyResult<ValueFunction> {
+    let mut failure: Option<PyErr> = None;
+    let solved = py.detach(|| {
+        solve(&mut |step, steps| {
+            if let (Some(callback), None) = (&progress, &failure) {
+                failure = Python::attach(|py| callback.call1(py, (step, steps)).err());
+            }
+        })
+    });
+    if let Some(error) = failure {
+        return Err(error);
+    }
+    Ok(ValueFunction { inner: Arc::new(solved.map_err(to_py)?) })
+}
+
+/// The reach-avoid tube (a reach tube without obstacles); discs are (x, y, radius).
+#[pyfunction]
+#[pyo3(signature = (grid, robot, *, target, obstacles, horizon, speed, disturbance, cfl, progress))]
+#[allow(clippy::too_many_arguments)]
+pub fn reach_avoid(
+    py: Python<'_>,
+    grid: &StateGrid,
+    robot: &Robot,
+    target: Vec<(f64, f64, f64)>,
+    obstacles: Vec<(f64, f64, f64)>,
+    horizon: f64,
+    speed: Option<[f64; 2]>,
+    disturbance: [f64; 2],
+    cfl: f64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<ValueFunction> {
+    let dynamics = dynamics(robot, speed, disturbance)?;
+    let (target, obstacles) = (discs(target), discs(obstacles));
+    solving(py, progress, |p| value::reach_avoid(&grid.inner, dynamics, &target, &obstacles, horizon, cfl, p))
+}
+
+/// The avoid tube, positive where safe.
+#[pyfunction]
+#[pyo3(signature = (grid, robot, *, obstacles, horizon, speed, disturbance, cfl, progress))]
+#[allow(clippy::too_many_arguments)]
+pub fn avoid(
+    py: Python<'_>,
+    grid: &StateGrid,
+    robot: &Robot,
+    obstacles: Vec<(f64, f64, f64)>,
+    horizon: f64,
+    speed: Option<[f64; 2]>,
+    disturbance: [f64; 2],
+    cfl: f64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<ValueFunction> {
+    let dynamics = dynamics(robot, speed, disturbance)?;
+    let obstacles = discs(obstacles);
+    solving(py, progress, |p| value::avoid(&grid.inner, dynamics, &obstacles, horizon, cfl, p))
+}
+
+/// The minimum time to `goal` by value iteration.
+#[pyfunction]
+#[pyo3(signature = (grid, robot, *, goal, obstacles, speed, step, tolerance, max_sweeps, progress))]
+#[allow(clippy::too_many_arguments)]
+pub fn minimum_time(
+    py: Python<'_>,
+    grid: &StateGrid,
+    robot: &Robot,
+    goal: Vec<(f64, f64, f64)>,
+    obstacles: Vec<(f64, f64, f64)>,
+    speed: Option<[f64; 2]>,
+    step: Option<f64>,
+    tolerance: f64,
+    max_sweeps: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<ValueFunction> {
+    let dynamics = dynamics(robot, speed, [0.0, 0.0])?;
+    let (goal, obstacles) = (discs(goal), discs(obstacles));
+    let iteration = value::min_time::Iteration { step, tolerance, max_sweeps };
+    solving(py, progress, |p| value::minimum_time(&grid.inner, dynamics, &goal, &obstacles, &iteration, p))
+}
+
+/// The controller that follows `value` on `robot`.
+#[pyfunction]
+pub fn value_controller(value: &ValueFunction, robot: &Robot) -> PyResult<Controller> {
+    Ok(Controller::wrap(value::ValueController::new(value.inner.clone(), robot.inner).map_err(to_py)?))
+}
+
+/// The safety filter of `nominal` (moved in) by the avoid value `value`.
+#[pyfunction]
+pub fn safety_filter(py: Python<'_>, nominal: &Controller, value: &ValueFunction, margin: f64) -> PyResult<Controller> {
+    let nominal = nominal.take(py)?;
+    Ok(Controller::wrap(value::SafetyFilter::new(nominal, value.inner.clone(), margin).map_err(to_py)?))
+}

@@ -1,0 +1,279 @@
+"""Value functions on grids over the state: Hamilton–Jacobi reachability, minimum time by
+dynamic programming, and the feedback they give.
+
+A problem is posed on a :class:`StateGrid` over (x, y, θ) for a robot's unicycle: V in
+``speed`` = (v_lo, v_hi) [m/s] (a Dubins car is (1, 1), a car with reverse (−1, 1); default
+(−v_max, v_max)), |ω| ≤ the robot's omega_max. Targets, goals and obstacles are discs
+(x, y, radius) [m], one or a list. Each solve returns a :class:`ValueFunction`:
+
+- :func:`reach_avoid`: ≤ 0 where the target can be reached within ``horizon`` without
+  entering an obstacle (Mitchell, Bayen and Tomlin, IEEE TAC 2005; Fisac et al., HSCC 2015);
+- :func:`avoid`: > 0 where the obstacles can be avoided over ``horizon``, whatever a
+  disturbance bounded by ``disturbance`` (δV, δω) does to the inputs;
+- :func:`minimum_time`: the time to the goal [s] (+inf where it cannot be reached).
+
+:class:`ValueController` drives along −∇V (no reference, no planner), and
+:class:`SafetyFilter` lets any controller's command through until the avoid value falls to
+``margin``. The tubes use hj_reachability's scheme (WENO5, Lax–Friedrichs, TVD-RK3 at CFL
+0.75) in the core, on all cores.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nonholo import _core
+from nonholo.control import Controller
+from nonholo.errors import InvalidInputError
+from nonholo.files import output_file
+from nonholo.model import Robot
+
+StateGrid = _core.StateGrid
+"""``StateGrid(lo, hi, shape, periodic=(2,))``: a uniform grid over the box [lo, hi] with
+``shape[i]`` points along axis i (at least 5); along a periodic axis (the heading) the points
+are ``(hi − lo) / n`` apart and ``hi`` is left out, as in hj_reachability."""
+
+Discs = Sequence[float] | Sequence[Sequence[float]]
+
+
+def _discs(name: str, shapes: Discs) -> list[tuple[float, float, float]]:
+    """One disc (x, y, radius) or a list of them, as a list."""
+    items = list(shapes)  # type: ignore[arg-type]
+    if items and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+        items = [items]
+    out = []
+    for i, disc in enumerate(items):
+        try:
+            x, y, r = (float(v) for v in disc)  # type: ignore[attr-defined]
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"{name}[{i}]={disc!r} must be a disc (x, y, radius) [m]") from None
+        out.append((x, y, r))
+    return out
+
+
+def _robot(robot: Robot | None) -> Robot:
+    if robot is None:
+        return Robot()
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(f"robot must be a nonholo.Robot, got {type(robot).__name__}")
+    return robot
+
+
+def _grid(grid: object) -> _core.StateGrid:
+    if not isinstance(grid, _core.StateGrid):
+        raise InvalidInputError(f"grid must be a nonholo.StateGrid, got {type(grid).__name__}")
+    return grid
+
+
+def _progress(show: bool, what: str) -> tuple[Callable[[int, int], None] | None, Callable[[], None]]:
+    """A tqdm bar fed by the solve's (step, steps), and how to close it."""
+    if not show:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(desc=what, unit="step")
+
+    def update(step: int, steps: int) -> None:
+        bar.total = steps
+        bar.update(step - bar.n)
+
+    return update, bar.close
+
+
+def _solve(what: str, progress: bool, solve: Callable[[Callable[[int, int], None] | None], _core.ValueFunction]) -> ValueFunction:
+    update, close = _progress(progress, what)
+    try:
+        return ValueFunction(solve(update))
+    finally:
+        close()
+
+
+@dataclass(frozen=True)
+class SolveReport:
+    """How a value was solved."""
+
+    steps: int
+    """Runge–Kutta steps of a tube, or sweeps of the value iteration."""
+    time_step: float
+    """The CFL step of a tube [s] (its last may be shorter), or τ of the value iteration."""
+    horizon: float
+    """The horizon of a tube [s]; 0 for a minimum-time value."""
+    residual: float
+    """The largest change in the value iteration's last sweep [s]; 0 for a tube."""
+    converged: bool
+    """Whether it ran to the end: the whole horizon, or a sweep within the tolerance."""
+
+
+class ValueFunction:
+    """A value on a grid: ``values`` (an array of the grid's shape), ``meaning`` ('reach',
+    'avoid' or 'minimum_time'), the dynamics it was solved for (``speed``, ``omega_max``,
+    ``disturbance``) and ``report``. Between the points it is interpolated multilinearly
+    (:meth:`at`), and so is its gradient (central differences at the points)."""
+
+    def __init__(self, native: _core.ValueFunction) -> None:
+        self._native = native
+
+    grid = property(lambda self: self._native.grid, doc="The :class:`StateGrid`.")
+    values = property(lambda self: self._native.values, doc="The values at the grid's points.")
+    meaning = property(lambda self: self._native.meaning, doc="'reach', 'avoid' or 'minimum_time'.")
+    speed = property(lambda self: tuple(self._native.speed), doc="(v_lo, v_hi) [m/s].")
+    omega_max = property(lambda self: self._native.omega_max, doc="The bound on |ω| [rad/s].")
+    disturbance = property(lambda self: tuple(self._native.disturbance), doc="(δV [m/s], δω [rad/s]).")
+
+    @property
+    def report(self) -> SolveReport:
+        return SolveReport(*self._native.report)
+
+    def _states(self, states: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+        array = np.asarray(states, dtype=float)
+        one = array.ndim == 1
+        return np.ascontiguousarray(np.atleast_2d(array)[:, : len(self.grid.shape)]), one
+
+    def at(self, states: ArrayLike) -> NDArray[np.float64] | float:
+        """The value at one state or at states (n, ≥ axes) (a state's further entries, such as
+        V, are ignored)."""
+        array, one = self._states(states)
+        values = self._native.at(array)
+        return float(values[0]) if one else values
+
+    def gradient(self, states: ArrayLike) -> NDArray[np.float64]:
+        """∇V at one state (axes,) or at states (n, axes)."""
+        array, one = self._states(states)
+        gradients = self._native.gradient(array).reshape(len(array), -1)
+        return gradients[0] if one else gradients
+
+    def contains(self, states: ArrayLike) -> NDArray[np.bool_] | bool:
+        """Whether each state is in the value's set: V ≤ 0 (reach), V > 0 (avoid), a finite
+        time (minimum time)."""
+        v = np.asarray(self.at(states))
+        inside = np.isfinite(v) if self.meaning == "minimum_time" else (v > 0) if self.meaning == "avoid" else (v <= 0)
+        return bool(inside) if inside.ndim == 0 else inside
+
+    def fraction(self) -> float:
+        """The fraction of the grid's points in the set."""
+        return float(np.mean(self.contains(self._points())))
+
+    def _points(self) -> NDArray[np.float64]:
+        axes = [self.grid.coordinates(i) for i in range(len(self.grid.shape))]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
+
+    def save(self, path: str | Path) -> Path:
+        """Writes the value, its grid and its problem to ``path`` (``.npz``)."""
+        out = output_file(path)
+        g = self.grid
+        np.savez_compressed(out, values=self.values, lo=g.lo, hi=g.hi, shape=g.shape, periodic=np.asarray(g.periodic, dtype=int),
+                            meaning=self.meaning, speed=self.speed, omega_max=self.omega_max,
+                            disturbance=self.disturbance, report=np.asarray(self._native.report, dtype=float))
+        return out if out.suffix == ".npz" else out.with_name(out.name + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> ValueFunction:
+        """The value saved at ``path``; a file that is not one is named with what is missing."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                parts: dict[str, Any] = {k: f[k] for k in f.files}
+        except (OSError, ValueError) as e:
+            raise InvalidInputError(f"{path}: not a saved value ({e})") from None
+        needed = {"values", "lo", "hi", "shape", "periodic", "meaning", "speed", "omega_max", "disturbance", "report"}
+        missing = needed - parts.keys()
+        if missing:
+            raise InvalidInputError(f"{path}: not a saved value, it lacks {', '.join(sorted(missing))}")
+        steps, time_step, horizon, residual, converged = (float(v) for v in parts["report"])
+        grid = StateGrid([float(v) for v in parts["lo"]], [float(v) for v in parts["hi"]], [int(v) for v in parts["shape"]],
+                         [int(v) for v in parts["periodic"]])
+        native = _core.ValueFunction(grid, np.asarray(parts["values"], dtype=float), str(parts["meaning"]),
+                                     [float(v) for v in parts["speed"]], float(parts["omega_max"]),
+                                     [float(v) for v in parts["disturbance"]],
+                                     (int(steps), time_step, horizon, residual, bool(converged)))
+        return cls(native)
+
+    def __repr__(self) -> str:
+        return f"ValueFunction({self.meaning}, {self.grid!r}, speed={self.speed}, omega_max={self.omega_max})"
+
+
+def reach_avoid(grid: StateGrid, robot: Robot | None = None, *, target: Discs, obstacles: Discs = (), horizon: float,
+                speed: Sequence[float] | None = None, disturbance: Sequence[float] = (0.0, 0.0), cfl: float = 0.75,
+                progress: bool = False) -> ValueFunction:
+    """The reach-avoid tube over ``horizon`` [s] (a reach tube without ``obstacles``): ≤ 0 where
+    ``robot`` can reach ``target`` within the horizon, never entering an obstacle, against the
+    input ``disturbance``. ``progress`` shows a bar."""
+    g, r = _grid(grid), _robot(robot)
+    t, o = _discs("target", target), _discs("obstacles", obstacles)
+    return _solve("reach-avoid", progress, lambda p: _core.reach_avoid(
+        g, r, target=t, obstacles=o, horizon=horizon, speed=_pair("speed", speed), disturbance=_pair("disturbance", disturbance),
+        cfl=cfl, progress=p))
+
+
+def avoid(grid: StateGrid, robot: Robot | None = None, *, obstacles: Discs, horizon: float,
+          speed: Sequence[float] | None = None, disturbance: Sequence[float] = (0.0, 0.0), cfl: float = 0.75,
+          progress: bool = False) -> ValueFunction:
+    """The avoid tube over ``horizon`` [s]: > 0 where ``robot`` can stay out of ``obstacles``
+    over the horizon, whatever the input ``disturbance`` (δV, δω) does."""
+    g, r, o = _grid(grid), _robot(robot), _discs("obstacles", obstacles)
+    return _solve("avoid", progress, lambda p: _core.avoid(
+        g, r, obstacles=o, horizon=horizon, speed=_pair("speed", speed), disturbance=_pair("disturbance", disturbance),
+        cfl=cfl, progress=p))
+
+
+def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Discs, obstacles: Discs = (),
+                 speed: Sequence[float] | None = None, step: float | None = None, tolerance: float = 1e-6,
+                 max_sweeps: int = 10_000, progress: bool = False) -> ValueFunction:
+    """The minimum time [s] to ``goal`` around ``obstacles`` by semi-Lagrangian value iteration
+    (``step`` τ [s], default the time to cross the larger x, y spacing at top speed), +inf where
+    the goal cannot be reached; ``report.converged`` says whether a sweep changed no time by
+    more than ``tolerance`` [s] within ``max_sweeps``."""
+    g, r = _grid(grid), _robot(robot)
+    goals, o = _discs("goal", goal), _discs("obstacles", obstacles)
+    return _solve("minimum time", progress, lambda p: _core.minimum_time(
+        g, r, goal=goals, obstacles=o, speed=_pair("speed", speed), step=step, tolerance=tolerance, max_sweeps=max_sweeps,
+        progress=p))
+
+
+def _pair(name: str, values: Sequence[float] | None) -> list[float] | None:
+    if values is None:
+        return None
+    items = list(values)
+    if len(items) != 2:
+        raise InvalidInputError(f"{name}={tuple(items)!r} must be 2 numbers")
+    return [float(v) for v in items]
+
+
+class ValueController(Controller):
+    """The optimal control of ``value`` on ``robot``: u* = argmin_u ∇V·f(x, u) (argmax for an
+    avoid value), bang-bang over the value's speed interval and ±omega_max. It drives to the
+    target around the obstacles from any start inside the value's set; a run from a start
+    outside it raises InfeasibleError instead of driving."""
+
+    def __init__(self, value: ValueFunction, *, robot: Robot | None = None) -> None:
+        if not isinstance(value, ValueFunction):
+            raise InvalidInputError(f"value must be a nonholo.ValueFunction, got {type(value).__name__}")
+        self.value = value
+        super().__init__(robot)
+
+    def _build(self) -> _core.Controller:
+        return _core.value_controller(self.value._native, self.robot)
+
+
+class SafetyFilter(Controller):
+    """The least-restrictive safety filter of ``nominal`` by the avoid value ``value``: the
+    nominal command passes unchanged while V(x) > ``margin``; at or below it, the command is the
+    one nearest the nominal (in V/v_max, ω/omega_max) that does not let V fall, or where there is
+    none the one that raises it fastest, and the mode is 'safe' (Fisac et al., IEEE TAC 2019).
+    A run's ``modes`` count the periods in which it stepped in."""
+
+    def __init__(self, nominal: Controller, value: ValueFunction, *, margin: float = 0.1) -> None:
+        if not isinstance(nominal, Controller):
+            raise InvalidInputError(f"nominal must be a nonholo controller, got {type(nominal).__name__}")
+        if not isinstance(value, ValueFunction):
+            raise InvalidInputError(f"value must be a nonholo.ValueFunction, got {type(value).__name__}")
+        self.nominal, self.value, self.margin = nominal, value, margin
+        super().__init__(nominal.robot)
+
+    def _build(self) -> _core.Controller:
+        return _core.safety_filter(self.nominal._build(), self.value._native, self.margin)
