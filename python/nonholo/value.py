@@ -21,7 +21,6 @@ A problem is posed on a :class:`StateGrid` over (x, y, θ) for a robot's unicycl
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -94,20 +93,10 @@ def _solve(what: str, progress: bool, solve: Callable[[Callable[[int, int], None
         close()
 
 
-@dataclass(frozen=True)
-class SolveReport:
-    """How a value was solved."""
-
-    steps: int
-    """Runge–Kutta steps of a tube, or sweeps of the value iteration."""
-    time_step: float
-    """The CFL step of a tube [s] (its last may be shorter), or τ of the value iteration."""
-    horizon: float
-    """The horizon of a tube [s]; 0 for a minimum-time value."""
-    residual: float
-    """The largest change in the value iteration's last sweep [s]; 0 for a tube."""
-    converged: bool
-    """Whether it ran to the end: the whole horizon, or a sweep within the tolerance."""
+SolveReport = _core.SolveReport
+"""How a value was solved: ``steps`` (Runge–Kutta steps of a tube, or sweeps of the value
+iteration), ``time_step`` [s], ``horizon`` [s] (0 for a minimum time), ``residual`` [s] (the
+value iteration's last change; 0 for a tube), ``converged``."""
 
 
 class ValueFunction:
@@ -126,9 +115,7 @@ class ValueFunction:
     omega_max = property(lambda self: self._native.omega_max, doc="The bound on |ω| [rad/s].")
     disturbance = property(lambda self: tuple(self._native.disturbance), doc="(δV [m/s], δω [rad/s]).")
 
-    @property
-    def report(self) -> SolveReport:
-        return SolveReport(*self._native.report)
+    report = property(lambda self: self._native.report, doc="How it was solved, a :class:`SolveReport`.")
 
     def _states(self, states: ArrayLike) -> tuple[NDArray[np.float64], bool]:
         array = np.asarray(states, dtype=float)
@@ -151,17 +138,13 @@ class ValueFunction:
     def contains(self, states: ArrayLike) -> NDArray[np.bool_] | bool:
         """Whether each state is in the value's set: V ≤ 0 (reach), V > 0 (avoid), a finite
         time (minimum time)."""
-        v = np.asarray(self.at(states))
-        inside = np.isfinite(v) if self.meaning == "minimum_time" else (v > 0) if self.meaning == "avoid" else (v <= 0)
-        return bool(inside) if inside.ndim == 0 else inside
+        array, one = self._states(states)
+        inside = self._native.contains(array)
+        return bool(inside[0]) if one else inside
 
     def fraction(self) -> float:
         """The fraction of the grid's points in the set."""
-        return float(np.mean(self.contains(self._points())))
-
-    def _points(self) -> NDArray[np.float64]:
-        axes = [self.grid.coordinates(i) for i in range(len(self.grid.shape))]
-        return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
+        return self._native.fraction()
 
     def save(self, path: str | Path) -> Path:
         """Writes the value, its grid and its problem to ``path`` (``.npz``)."""
@@ -169,8 +152,12 @@ class ValueFunction:
         g = self.grid
         np.savez_compressed(out, values=self.values, lo=g.lo, hi=g.hi, shape=g.shape, periodic=np.asarray(g.periodic, dtype=int),
                             meaning=self.meaning, speed=self.speed, omega_max=self.omega_max,
-                            disturbance=self.disturbance, report=np.asarray(self._native.report, dtype=float))
+                            disturbance=self.disturbance, report=self._report_row())
         return out if out.suffix == ".npz" else out.with_name(out.name + ".npz")
+
+    def _report_row(self) -> NDArray[np.float64]:
+        r = self.report
+        return np.array([r.steps, r.time_step, r.horizon, r.residual, r.converged], dtype=float)
 
     @classmethod
     def load(cls, path: str | Path) -> ValueFunction:
@@ -190,7 +177,7 @@ class ValueFunction:
         native = _core.ValueFunction(grid, np.asarray(parts["values"], dtype=float), str(parts["meaning"]),
                                      [float(v) for v in parts["speed"]], float(parts["omega_max"]),
                                      [float(v) for v in parts["disturbance"]],
-                                     (int(steps), time_step, horizon, residual, bool(converged)))
+                                     SolveReport(int(steps), time_step, horizon, residual, bool(converged)))
         return cls(native)
 
     def __repr__(self) -> str:
@@ -263,7 +250,7 @@ class ValueController(Controller):
 class SafetyFilter(Controller):
     """The least-restrictive safety filter of ``nominal`` by the avoid value ``value``: the
     nominal command passes unchanged while V(x) > ``margin``; at or below it, the command is the
-    one nearest the nominal (in V/v_max, ω/omega_max) that does not let V fall, or where there is
+    one nearest the nominal (in V and ω, each over the value's bound on it) that does not let V fall, or where there is
     none the one that raises it fastest, and the mode is 'safe' (Fisac et al., IEEE TAC 2019).
     A run's ``modes`` count the periods in which it stepped in."""
 

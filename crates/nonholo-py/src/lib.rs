@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<nav::TrackerSpec>()?;
     m.add_class::<value::StateGrid>()?;
     m.add_class::<value::ValueFunction>()?;
+    m.add_class::<value::SolveReport>()?;
     for f in [
         wrap_pyfunction!(trajectory::plan_flat, m)?,
         wrap_pyfunction!(trajectory::line, m)?,

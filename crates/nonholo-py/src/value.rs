@@ -73,6 +73,63 @@ impl StateGrid {
     }
 }
 
+/// How a value was solved.
+#[pyclass(module = "nonholo._core", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct SolveReport {
+    pub inner: value::Report,
+}
+
+#[pymethods]
+impl SolveReport {
+    #[new]
+    fn new(steps: usize, time_step: f64, horizon: f64, residual: f64, converged: bool) -> Self {
+        SolveReport { inner: value::Report { steps, time_step, horizon, residual, converged } }
+    }
+
+    /// Runge–Kutta steps of a tube, or sweeps of the value iteration.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps
+    }
+
+    /// The CFL step of a tube \[s\] (its last may be shorter), or τ of the value iteration.
+    #[getter]
+    fn time_step(&self) -> f64 {
+        self.inner.time_step
+    }
+
+    /// The horizon of a tube \[s\]; 0 for a minimum-time value.
+    #[getter]
+    fn horizon(&self) -> f64 {
+        self.inner.horizon
+    }
+
+    /// The largest change in the value iteration's last sweep \[s\]; 0 for a tube.
+    #[getter]
+    fn residual(&self) -> f64 {
+        self.inner.residual
+    }
+
+    /// Whether it ran to the end: the whole horizon, or a sweep within the tolerance.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.converged
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.inner;
+        format!(
+            "SolveReport(steps={}, time_step={:?}, horizon={:?}, residual={:?}, converged={})",
+            r.steps,
+            r.time_step,
+            r.horizon,
+            r.residual,
+            if r.converged { "True" } else { "False" }
+        )
+    }
+}
+
 /// A value on a grid: what it means, the dynamics it was solved for, and how.
 #[pyclass(module = "nonholo._core", frozen)]
 pub struct ValueFunction {
@@ -81,8 +138,7 @@ pub struct ValueFunction {
 
 #[pymethods]
 impl ValueFunction {
-    /// A value from its parts (as a file holds them); `report` is (steps, time_step, horizon,
-    /// residual, converged).
+    /// A value from its parts (as a file holds them).
     #[new]
     #[pyo3(signature = (grid, values, meaning, speed, omega_max, disturbance, report))]
     fn new(
@@ -92,7 +148,7 @@ impl ValueFunction {
         speed: [f64; 2],
         omega_max: f64,
         disturbance: [f64; 2],
-        report: (usize, f64, f64, f64, bool),
+        report: &SolveReport,
     ) -> PyResult<Self> {
         let values = values.as_array();
         if values.shape() != grid.inner.shape() {
@@ -102,13 +158,12 @@ impl ValueFunction {
                 grid.inner.shape()
             )));
         }
-        let (steps, time_step, horizon, residual, converged) = report;
         let inner = value::ValueFunction::new(
             grid.inner.clone(),
             values.iter().copied().collect(),
             value::Meaning::of(meaning).map_err(to_py)?,
             value::Unicycle { speed, omega_max, disturbance },
-            value::Report { steps, time_step, horizon, residual, converged },
+            report.inner,
         )
         .map_err(to_py)?;
         Ok(ValueFunction { inner: Arc::new(inner) })
@@ -148,17 +203,32 @@ impl ValueFunction {
         self.inner.dynamics().disturbance
     }
 
-    /// (steps, time_step, horizon, residual, converged).
     #[getter]
-    fn report(&self) -> (usize, f64, f64, f64, bool) {
-        let r = self.inner.report();
-        (r.steps, r.time_step, r.horizon, r.residual, r.converged)
+    fn report(&self) -> SolveReport {
+        SolveReport { inner: *self.inner.report() }
+    }
+
+    /// The fraction of the grid's points in the value's set.
+    fn fraction(&self) -> f64 {
+        self.inner.fraction()
     }
 
     /// The values at `states` (n, axes), interpolated: (n,).
     fn at<'py>(&self, py: Python<'py>, states: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let states = states.as_array().iter().copied().collect::<Vec<f64>>();
         Ok(py.detach(|| self.inner.at_each(&states)).map_err(to_py)?.into_pyarray(py))
+    }
+
+    /// Whether each of `states` (n, axes) is in the value's set: (n,) booleans.
+    fn contains<'py>(
+        &self,
+        py: Python<'py>,
+        states: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let states = states.as_array().iter().copied().collect::<Vec<f64>>();
+        let values = py.detach(|| self.inner.at_each(&states)).map_err(to_py)?;
+        let meaning = self.inner.meaning();
+        Ok(values.into_iter().map(|v| meaning.inside(v)).collect::<Vec<bool>>().into_pyarray(py))
     }
 
     /// The gradients at `states` (n, axes): (n·axes,), the caller reshapes.

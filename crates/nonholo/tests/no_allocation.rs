@@ -10,6 +10,7 @@ use std::sync::Arc;
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions};
 use nonholo::sim::{advance, Noise, Plant};
+use nonholo::value::{self, Disc, SafetyFilter, StateGrid, Unicycle, ValueController};
 use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 struct Counting;
@@ -42,6 +43,11 @@ fn controllers_allocate_nothing_per_tick() {
     let robot = Robot { v_max: 1.0, omega_max: 2.0, ..Robot::default() };
     let park = || PostureRegulator::new(goal, AicardiGains::default(), robot).unwrap();
     let flatness = || FlatnessTracker::new(reference.clone(), FlatnessGains::default(), robot).unwrap();
+    // An avoid value around the reference's start, and a margin at which the filter always acts.
+    let grid = StateGrid::new(&[-2.0, -2.0, -PI], &[8.0, 8.0, PI], &[21, 21, 8], &[2]).unwrap();
+    let dynamics = Unicycle::of_robot(&robot, None, [0.0, 0.0]).unwrap();
+    let obstacle = [Disc { x: 3.0, y: 3.0, radius: 0.5 }];
+    let safe = Arc::new(value::avoid(&grid, dynamics, &obstacle, 0.5, 0.75, &mut |_, _| {}).unwrap());
     let switch = || TrackThenPark::new(Box::new(flatness()), park(), 15.0, 0.5, 0.0, [0.05, 0.05]).unwrap();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
         ("flatness", Box::new(flatness())),
@@ -51,6 +57,8 @@ fn controllers_allocate_nothing_per_tick() {
         ("posture", Box::new(park())),
         ("track then park", Box::new(switch())),
         ("mpc", Box::new(MpcTracker::new(reference.clone(), MpcSettings::default(), robot).unwrap())),
+        ("value", Box::new(ValueController::new(safe.clone(), robot).unwrap())),
+        ("safety filter", Box::new(SafetyFilter::new(Box::new(flatness()), safe.clone(), 10.0).unwrap())),
     ];
     for (name, controller) in controllers.iter_mut() {
         controller.command(0.0, &[0.0, 0.0, -PI / 2.0, 0.5]); // first call: buffers take their size

@@ -62,7 +62,8 @@ impl Controller for ValueController {
     fn command(&mut self, _t: f64, state: &ExtendedState) -> [f64; 2] {
         match gradient_at(&self.value, state) {
             Some(p) => {
-                let u = self.value.dynamics().optimal_control(self.value.meaning().sign(), libm::sincos(state[2]), p);
+                let sign = self.value.meaning().objective().sign();
+                let u = self.value.dynamics().optimal_control(sign, libm::sincos(state[2]), p);
                 self.robot.saturate(u)
             }
             None => [0.0, 0.0],
@@ -78,38 +79,28 @@ impl Controller for ValueController {
     /// A start must be on the grid and inside the value's set: V ≤ 0 for a reach value, V > 0
     /// for an avoid value, a finite time for a minimum-time value.
     fn check_start(&self, state: &ExtendedState) -> Result<()> {
-        let v = self.value.at(&state[..3]).map_err(|_| {
-            self.value
-                .grid()
-                .check_inside("initial", &state[..3])
-                .err()
-                .unwrap_or_else(|| Error::invalid("initial", f64::NAN, "on the grid"))
-        })?;
-        let inside = match self.value.meaning() {
-            Meaning::Reach => v <= 0.0,
-            Meaning::Avoid => v > 0.0,
-            Meaning::MinimumTime => v.is_finite(),
-        };
-        if inside {
-            Ok(())
-        } else {
-            Err(Error::Infeasible(format!(
-                "the start ({:.3}, {:.3}, {:.3}) is outside the {} value's set: V = {v:.4}",
-                state[0],
-                state[1],
-                state[2],
-                self.value.meaning().name()
-            )))
+        self.value.grid().check_inside("initial", &state[..3])?;
+        let v = self.value.at(&state[..3])?;
+        if self.value.meaning().inside(v) {
+            return Ok(());
         }
+        Err(Error::Infeasible(format!(
+            "the start ({:.3}, {:.3}, {:.3}) is outside the {} value's set: V = {v:.4}",
+            state[0],
+            state[1],
+            state[2],
+            self.value.meaning().name()
+        )))
     }
 }
 
 /// A least-restrictive safety filter (Fisac et al., "A general safety framework for
 /// learning-based control in uncertain robotic systems", IEEE TAC 64(7), 2019): the nominal
 /// controller's command passes unchanged while the avoid value V(x) > `margin`; at or below
-/// it, the command is the one nearest the nominal (in V/v_max, ω/omega_max) among those with
-/// ∇V·f(x, u) ≥ 0, which do not let the value fall, or where there is none, the one that
-/// raises it fastest. Its mode is then [`Mode::Safe`].
+/// it, the command is the one nearest the nominal (in V and ω, each over the value's bound on
+/// it) among those with ∇V·f(x, u) ≥ 0, which do not let the value fall, or where there is
+/// none, the one that raises it fastest. Its mode is then [`Mode::Safe`]. Off the value's grid
+/// it cannot judge, and passes the nominal command.
 pub struct SafetyFilter {
     nominal: Box<dyn Controller>,
     value: Arc<ValueFunction>,

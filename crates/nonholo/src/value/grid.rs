@@ -134,9 +134,11 @@ impl StateGrid {
                 let below = (wrapped.floor() as usize).min(n - 1);
                 (below, (below + 1) % n, wrapped - below as f64)
             } else {
-                if !(0.0..=(n - 1) as f64).contains(&position) {
+                if !(self.lo[axis]..=self.hi[axis]).contains(&state[axis]) {
                     return None;
                 }
+                // Clamped: at hi, the quotient may exceed n − 1 by a rounding.
+                let position = position.clamp(0.0, (n - 1) as f64);
                 let below = (position.floor() as usize).min(n - 2);
                 (below, below + 1, position - below as f64)
             };
@@ -146,7 +148,6 @@ impl StateGrid {
 
     /// `state` must lie in the box of every non-periodic axis; the error names it.
     pub fn check_inside(&self, name: &str, state: &[f64]) -> Result<()> {
-        let mut cells = vec![(0, 0, 0.0); self.ndim()];
         if state.len() != self.ndim() {
             return Err(Error::InvalidInput {
                 name: name.into(),
@@ -154,7 +155,14 @@ impl StateGrid {
                 allowed: format!("{} numbers (one per axis of the grid)", self.ndim()),
             });
         }
-        self.locate(state, &mut cells).ok_or_else(|| Error::InvalidInput {
+        let inside = |axis: usize| {
+            let x = state[axis];
+            x.is_finite() && (self.periodic[axis] || (self.lo[axis]..=self.hi[axis]).contains(&x))
+        };
+        if (0..self.ndim()).all(inside) {
+            return Ok(());
+        }
+        Err(Error::InvalidInput {
             name: name.into(),
             value: format!("{state:?}"),
             allowed: format!("inside the grid, from {:?} to {:?}", self.lo, self.hi),

@@ -33,6 +33,16 @@ pub enum Objective {
     Avoid,
 }
 
+impl Objective {
+    /// −1 where the control minimizes ∇V·f, +1 where it maximizes it.
+    pub fn sign(self) -> f64 {
+        match self {
+            Objective::Reach => -1.0,
+            Objective::Avoid => 1.0,
+        }
+    }
+}
+
 /// The unicycle ẋ = V cos θ, ẏ = V sin θ, θ̇ = ω with V ∈ `speed` = [v_lo, v_hi] \[m/s\],
 /// |ω| ≤ `omega_max` \[rad/s\], and a disturbance on each input bounded by `disturbance`
 /// (δV \[m/s\], δω \[rad/s\]) that plays against the control.
@@ -398,7 +408,7 @@ pub fn solve(grid: &StateGrid, tube: &Tube, progress: &mut dyn FnMut(usize, usiz
     };
     let d = &tube.dynamics;
     let coefficients = Coefficients {
-        sign: if tube.objective == Objective::Reach { -1.0 } else { 1.0 },
+        sign: tube.objective.sign() as Real,
         lo: d.speed[0] as Real,
         hi: d.speed[1] as Real,
         turn: (d.omega_max - d.disturbance[1]) as Real,

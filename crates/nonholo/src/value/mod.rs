@@ -58,12 +58,21 @@ impl Meaning {
         })
     }
 
-    /// The Hamiltonian's sign: −1 where the control minimizes, +1 where it maximizes.
-    pub fn sign(self) -> f64 {
+    /// Which way the control drives the value: up for an avoid value, down otherwise.
+    pub fn objective(self) -> Objective {
         if self == Meaning::Avoid {
-            1.0
+            Objective::Avoid
         } else {
-            -1.0
+            Objective::Reach
+        }
+    }
+
+    /// Whether the value `v` is in the set: ≤ 0 (reach), > 0 (avoid), finite (minimum time).
+    pub fn inside(self, v: f64) -> bool {
+        match self {
+            Meaning::Reach => v <= 0.0,
+            Meaning::Avoid => v > 0.0,
+            Meaning::MinimumTime => v.is_finite(),
         }
     }
 }
@@ -156,34 +165,44 @@ impl ValueFunction {
         &self.report
     }
 
-    /// The corners of the cell around `state` with their multilinear weights; the error names
-    /// `name` where the state is off the grid.
-    fn corners(&self, name: &str, state: &[f64]) -> Result<Vec<(usize, f64)>> {
+    /// The corners of the cell around `state` with their multilinear weights (the first
+    /// 2^axes of the array); the error names `name` where the state is off the grid.
+    fn corners(&self, name: &str, state: &[f64]) -> Result<[(usize, f64); 1 << MAX_AXES]> {
         self.grid.check_inside(name, state)?;
         let n = self.grid.ndim();
         let mut cells = [(0, 0, 0.0); MAX_AXES];
-        self.grid.locate(state, &mut cells[..n]);
-        Ok((0..1usize << n)
-            .map(|corner| {
-                (0..n).fold((0, 1.0), |(index, weight), axis| {
-                    let (below, above, f) = cells[axis];
-                    let upper = corner >> axis & 1 == 1;
-                    let i = if upper { above } else { below };
-                    (index * self.grid.shape()[axis] + i, weight * if upper { f } else { 1.0 - f })
-                })
-            })
-            .collect())
+        let located = self.grid.locate(state, &mut cells[..n]);
+        debug_assert!(located.is_some(), "a state inside the grid has a cell");
+        let mut corners = [(0, 0.0); 1 << MAX_AXES];
+        for (corner, out) in corners.iter_mut().enumerate().take(1 << n) {
+            *out = (0..n).fold((0, 1.0), |(index, weight), axis| {
+                let (below, above, f) = cells[axis];
+                let upper = corner >> axis & 1 == 1;
+                let i = if upper { above } else { below };
+                (index * self.grid.shape()[axis] + i, weight * if upper { f } else { 1.0 - f })
+            });
+        }
+        Ok(corners)
     }
 
     /// The value at `state` (one number per axis), multilinear between the points.
     pub fn at(&self, state: &[f64]) -> Result<f64> {
-        Ok(self.corners("state", state)?.iter().filter(|(_, w)| *w != 0.0).map(|&(i, w)| w * self.values[i]).sum())
+        self.named_at("state", state)
+    }
+
+    fn named_at(&self, name: &str, state: &[f64]) -> Result<f64> {
+        let corners = self.corners(name, state)?;
+        Ok(corners.iter().filter(|(_, w)| *w != 0.0).map(|&(i, w)| w * self.values[i]).sum())
     }
 
     /// The gradient at `state`: central differences at the points (one-sided at the edges of a
     /// non-periodic axis), interpolated multilinearly; `out` gets one number per axis.
     pub fn gradient(&self, state: &[f64], out: &mut [f64]) -> Result<()> {
-        let corners = self.corners("state", state)?;
+        self.named_gradient("state", state, out)
+    }
+
+    fn named_gradient(&self, name: &str, state: &[f64], out: &mut [f64]) -> Result<()> {
+        let corners = self.corners(name, state)?;
         out.iter_mut().for_each(|g| *g = 0.0);
         for (index, weight) in corners.into_iter().filter(|(_, w)| *w != 0.0) {
             for (axis, g) in out.iter_mut().enumerate().take(self.grid.ndim()) {
@@ -193,26 +212,37 @@ impl ValueFunction {
         Ok(())
     }
 
+    /// Whether `state` is in the value's set ([`Meaning::inside`]).
+    pub fn contains(&self, state: &[f64]) -> Result<bool> {
+        Ok(self.meaning.inside(self.at(state)?))
+    }
+
+    /// The fraction of the grid's points in the set.
+    pub fn fraction(&self) -> f64 {
+        self.values.iter().filter(|&&v| self.meaning.inside(v)).count() as f64 / self.values.len() as f64
+    }
+
     /// The values at `states`, one state after another (a multiple of the grid's axes); an
     /// error names `states[i]`.
     pub fn at_each(&self, states: &[f64]) -> Result<Vec<f64>> {
-        self.each(
-            states,
-            |state, out| {
-                out[0] = self.at(state)?;
-                Ok(())
-            },
-            1,
-        )
+        self.each(states, 1, |name, state, out| {
+            out[0] = self.named_at(name, state)?;
+            Ok(())
+        })
     }
 
     /// The gradients at `states`, one after another as in [`ValueFunction::at_each`].
     pub fn gradient_each(&self, states: &[f64]) -> Result<Vec<f64>> {
-        self.each(states, |state, out| self.gradient(state, out), self.grid.ndim())
+        self.each(states, self.grid.ndim(), |name, state, out| self.named_gradient(name, state, out))
     }
 
-    /// `f(state, out)` for each of `states`, `width` outputs each.
-    fn each(&self, states: &[f64], f: impl Fn(&[f64], &mut [f64]) -> Result<()>, width: usize) -> Result<Vec<f64>> {
+    /// `f(name, state, out)` for each of `states`, `width` outputs each, `name` = `states[i]`.
+    fn each(
+        &self,
+        states: &[f64],
+        width: usize,
+        f: impl Fn(&str, &[f64], &mut [f64]) -> Result<()>,
+    ) -> Result<Vec<f64>> {
         let n = self.grid.ndim();
         if states.len() % n != 0 {
             return Err(Error::InvalidInput {
@@ -223,8 +253,7 @@ impl ValueFunction {
         }
         let mut out = vec![0.0; states.len() / n * width];
         for (i, (state, out)) in states.chunks(n).zip(out.chunks_mut(width)).enumerate() {
-            self.grid.check_inside(&format!("states[{i}]"), state)?;
-            f(state, out)?;
+            f(&format!("states[{i}]"), state, out)?;
         }
         Ok(out)
     }
