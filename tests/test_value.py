@@ -218,15 +218,12 @@ def test_a_value_controller_refuses_a_start_outside_its_set(dubins_time):
         nh.simulate(controller, initial=(9.0, 0.0, 0.0, 0.0), duration=1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="the filtered robots come to 0.30-0.40 m of the obstacle's centre (radius 0.4): "
-                                        "the projection onto dV/dt >= 0 is applied through the plant's rate limits")
 @pytest.mark.parametrize("kind", sorted(nh.TRACKERS))
 def test_the_safety_filter_keeps_each_tracker_off_an_obstacle_on_its_reference(kind):
     robot = nh.Robot(v_max=1, omega_max=2)
     grid = nh.StateGrid([-2.0, -2.0, -np.pi], [6.0, 2.0, np.pi], [81, 41, 36])
-    # The value knows no acceleration bound: the margin holds the braking distance from the
-    # reference's 0.5 m/s at a_max = 0.5 (0.25 m) and a cell (0.1 m).
-    obstacle, margin = (2.0, 0.0, 0.4), 0.35
+    # A margin of a cell; the filter adds the braking distance at the measured speed.
+    obstacle, margin = (2.0, 0.0, 0.4), 0.1
     safe = nh.avoid(grid, robot, obstacles=[obstacle], horizon=1.0, disturbance=(0.05, 0.0))
     reference = nh.line((0.0, 0.0, 0.0), length=4.0, speed=0.5)
     rng = np.random.default_rng(sorted(nh.TRACKERS).index(kind))
@@ -238,7 +235,9 @@ def test_the_safety_filter_keeps_each_tracker_off_an_obstacle_on_its_reference(k
                           input_noise=(0.05, 0.0), seed=seed)
         assert np.hypot(run.states[:, 0] - 2.0, run.states[:, 1]).min() > obstacle[2], (kind, seed)
         stepped_in = np.array([m == "safe" for m in run.modes])
-        assert np.all(safe.at(run.measured[stepped_in]) <= margin + 1e-9)
+        measured = run.measured[stepped_in]
+        braking = measured[:, 3] ** 2 / (2 * robot.a_max)
+        assert np.all(safe.at(measured) <= margin + braking + 1e-9)
         interventions += stepped_in.sum()
     assert interventions > 0
 

@@ -248,11 +248,14 @@ class ValueController(Controller):
 
 
 class SafetyFilter(Controller):
-    """The least-restrictive safety filter of ``nominal`` by the avoid value ``value``: the
-    nominal command passes unchanged while V(x) > ``margin``; at or below it, the command is the
-    one nearest the nominal (in V and ω, each over the value's bound on it) that does not let V fall, or where there is
-    none the one that raises it fastest, and the mode is 'safe' (Fisac et al., IEEE TAC 2019).
-    A run's ``modes`` count the periods in which it stepped in."""
+    """The least-restrictive safety filter of ``nominal`` by the avoid value ``value`` (Fisac et
+    al., IEEE TAC 2019): the nominal command passes unchanged while V(x) > ``margin`` + the
+    braking distance at the measured speed, v²/(2 a_max) (the value, in metres of clearance for
+    disc obstacles, knows no acceleration bound). At or below it, the command is the one
+    nearest the nominal (in V and ω, each over the value's bound on it), among those the
+    actuators can reach within a period (the robot's a_max and omega_dot_max), that does not let
+    V fall, or where there is none the reachable one that raises it fastest; the mode is then
+    'safe', and a run's ``modes`` count the periods in which it stepped in."""
 
     def __init__(self, nominal: Controller, value: ValueFunction, *, margin: float = 0.1) -> None:
         if not isinstance(nominal, Controller):

@@ -96,10 +96,12 @@ impl Controller for ValueController {
 
 /// A least-restrictive safety filter (Fisac et al., "A general safety framework for
 /// learning-based control in uncertain robotic systems", IEEE TAC 64(7), 2019): the nominal
-/// controller's command passes unchanged while the avoid value V(x) > `margin`; at or below
+/// controller's command passes unchanged while the avoid value V(x) > `margin` + the braking
+/// distance at the measured speed, V²/(2 a_max) (the value's unit is the obstacles' distance,
+/// metres; the value itself knows no acceleration bound); at or below
 /// it, the command is the one nearest the nominal (in V and ω, each over the value's bound on
-/// it) among those with ∇V·f(x, u) ≥ 0, which do not let the value fall, or where there is
-/// none, the one that raises it fastest. Its mode is then [`Mode::Safe`]. Off the value's grid
+/// it), among those the actuators can reach within a period, with ∇V·f(x, u) ≥ 0, which do
+/// not let the value fall, or where there is none, the reachable one that raises it fastest. Its mode is then [`Mode::Safe`]. Off the value's grid
 /// it cannot judge, and passes the nominal command.
 pub struct SafetyFilter {
     nominal: Box<dyn Controller>,
@@ -107,6 +109,8 @@ pub struct SafetyFilter {
     margin: f64,
     stepped_in: bool,
     interventions: usize,
+    /// When the last command was issued, and what the actuators made of it.
+    taken: Option<(f64, [f64; 2])>,
 }
 
 impl SafetyFilter {
@@ -121,7 +125,7 @@ impl SafetyFilter {
         }
         finite("margin", margin)?;
         check_within(&value, nominal.robot())?;
-        Ok(SafetyFilter { nominal, value, margin, stepped_in: false, interventions: 0 })
+        Ok(SafetyFilter { nominal, value, margin, stepped_in: false, interventions: 0, taken: None })
     }
 
     /// The periods in which it replaced the nominal command since the last reset.
@@ -129,24 +133,65 @@ impl SafetyFilter {
         self.interventions
     }
 
-    /// The command nearest `nominal` with ∇V·f ≥ 0 at heading θ for the gradient p.
-    fn safe_command(&self, nominal: [f64; 2], theta: f64, p: [f64; 3]) -> [f64; 2] {
+    /// `nominal` where the value at `state` is above the margin and the braking distance at the
+    /// measured speed, V²/(2 a_max) (the value is kinematic: it knows no bound on the
+    /// acceleration), or off the grid; else [`SafetyFilter::safe_command`].
+    fn filtered(&self, t: f64, state: &ExtendedState, nominal: [f64; 2]) -> [f64; 2] {
+        let value = self.value.at(&state[..3]).unwrap_or(f64::NEG_INFINITY);
+        let braking = state[3] * state[3] / (2.0 * self.robot().a_max);
+        match gradient_at(&self.value, state) {
+            Some(p) if value <= self.margin + braking => {
+                self.robot().saturate(self.safe_command(t, nominal, state[2], p))
+            }
+            _ => nominal,
+        }
+    }
+
+    /// The commands the actuators can reach at `t` \[s\]: within the value's and the robot's
+    /// bounds, and within a_max and omega_dot_max of the last command the actuators took
+    /// ([`Robot::limit`], as the plant applies it) over the time since; (V range, ω range).
+    fn reachable(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        let d = self.value.dynamics();
+        let robot = self.nominal.robot();
+        let speed = [d.speed[0].max(-robot.v_max), d.speed[1].min(robot.v_max)];
+        let turn = [-d.omega_max, d.omega_max];
+        let Some((since, last)) = self.taken.filter(|(since, _)| t > *since) else { return (speed, turn) };
+        let dt = t - since;
+        let within = |bounds: [f64; 2], centre: f64, rate: f64| {
+            let range = [bounds[0].max(centre - rate * dt), bounds[1].min(centre + rate * dt)];
+            if range[0] <= range[1] {
+                range
+            } else {
+                bounds
+            }
+        };
+        (within(speed, last[0], robot.a_max), within(turn, last[1], robot.omega_dot_max))
+    }
+
+    /// The command nearest `nominal` with ∇V·f ≥ 0 at heading θ for the gradient p, among those
+    /// the actuators can reach ([`SafetyFilter::reachable`]); where none has it, the reachable
+    /// one with the largest ∇V·f.
+    fn safe_command(&self, t: f64, nominal: [f64; 2], theta: f64, p: [f64; 3]) -> [f64; 2] {
         let d = self.value.dynamics();
         let (sin, cos) = libm::sincos(theta);
-        let robot = self.nominal.robot();
-        // Normalized inputs x = V / v_s, y = ω / ω_max in the box [x_lo, x_hi] × [−1, 1].
+        // Normalized inputs x = V / v_s, y = ω / ω_max in the box of the reachable commands.
         let v_s = d.speed[0].abs().max(d.speed[1].abs()).max(f64::MIN_POSITIVE);
-        let (x_lo, x_hi) = (d.speed[0].max(-robot.v_max) / v_s, d.speed[1].min(robot.v_max) / v_s);
+        let (speed, turn) = self.reachable(t);
+        let bounds = [[speed[0] / v_s, speed[1] / v_s], [turn[0] / d.omega_max, turn[1] / d.omega_max]];
         let (a, b) = ((p[0] * cos + p[1] * sin) * v_s, p[2] * d.omega_max);
-        let u = [(nominal[0] / v_s).clamp(x_lo, x_hi), (nominal[1] / d.omega_max).clamp(-1.0, 1.0)];
+        let u = [
+            (nominal[0] / v_s).clamp(bounds[0][0], bounds[0][1]),
+            (nominal[1] / d.omega_max).clamp(bounds[1][0], bounds[1][1]),
+        ];
+        let command = |x: f64, y: f64| [x * v_s, y * d.omega_max];
         if a * u[0] + b * u[1] >= 0.0 || (a == 0.0 && b == 0.0) {
-            return [u[0] * v_s, u[1] * d.omega_max];
+            return command(u[0], u[1]);
         }
         // On the line a·x + b·y = 0, the points s·(−b, a)/|(a, b)| inside the box.
         let norm = a.hypot(b);
         let dir = [-b / norm, a / norm];
         let (mut s_lo, mut s_hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        for (k, (lo, hi)) in [(x_lo, x_hi), (-1.0, 1.0)].into_iter().enumerate() {
+        for (k, [lo, hi]) in bounds.into_iter().enumerate() {
             if dir[k].abs() < 1e-15 {
                 if !(lo..=hi).contains(&0.0) {
                     s_lo = f64::INFINITY;
@@ -159,9 +204,10 @@ impl SafetyFilter {
         }
         if s_lo <= s_hi {
             let s = (u[0] * dir[0] + u[1] * dir[1]).clamp(s_lo, s_hi);
-            [s * dir[0] * v_s, s * dir[1] * d.omega_max]
+            command(s * dir[0], s * dir[1])
         } else {
-            d.optimal_control(1.0, (sin, cos), p)
+            let corner = |k: usize, slope: f64| if slope > 0.0 { bounds[k][1] } else { bounds[k][0] };
+            command(corner(0, a), corner(1, b))
         }
     }
 }
@@ -169,22 +215,21 @@ impl SafetyFilter {
 impl Controller for SafetyFilter {
     fn command(&mut self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let nominal = self.nominal.command(t, state);
-        let value = self.value.at(&state[..3]).unwrap_or(f64::NEG_INFINITY);
-        self.stepped_in = false;
-        if value > self.margin {
-            return nominal;
-        }
-        let Some(p) = gradient_at(&self.value, state) else { return nominal };
-        let safe = self.robot().saturate(self.safe_command(nominal, state[2], p));
-        self.stepped_in = safe != nominal;
+        let command = self.filtered(t, state, nominal);
+        self.stepped_in = command != nominal;
         self.interventions += usize::from(self.stepped_in);
-        safe
+        // What the actuators take of it: the plant's limit, from the last one (at first, the
+        // measured speed, not turning).
+        let (since, last) = self.taken.unwrap_or((t, [state[3], 0.0]));
+        self.taken = Some((t, self.robot().limit(command, last, t - since)));
+        command
     }
 
     fn reset(&mut self) {
         self.nominal.reset();
         self.stepped_in = false;
         self.interventions = 0;
+        self.taken = None;
     }
 
     fn robot(&self) -> &Robot {
