@@ -40,7 +40,9 @@ def test_the_reach_avoid_tube_equals_hj_reachability_on_the_dubins_problem():
                           obstacles=[(2, 0, 0.75)], horizon=2.0, speed=(1, 1))
     assert np.abs(ours.values - theirs).max() <= 1e-3
     assert abs(ours.fraction() - np.mean(theirs <= 0)) <= 1e-3
-    assert ours.report.converged and ours.report.horizon == 2.0
+    # The steps it reports cover the horizon, the last one shorter than the CFL step.
+    r = ours.report
+    assert r.converged and r.horizon == 2.0 and (r.steps - 1) * r.time_step < 2.0 <= r.steps * r.time_step + 1e-12
 
 
 def straight_line_tube(n: int, t: float = 1.0, r: float = 0.5) -> tuple[nh.ValueFunction, np.ndarray]:
