@@ -110,7 +110,8 @@ class SimResult(Tabular):
     solver_iterations: NDArray[np.int64]
     """Its iterations, (n,); 0 where it ran none."""
     modes: tuple[str, ...]
-    """The controller's phase per period: 'track', 'park' or 'align'."""
+    """The controller's phase per period: 'track', 'park', 'align' or 'safe' (a safety filter
+    replaced the nominal command)."""
     reference: TrajectorySample | None
     """The reference at the same times (its final pose at rest after its end)."""
     errors: NDArray[np.float64] | None
