@@ -173,16 +173,29 @@ def test_the_minimum_time_of_a_dubins_car_is_never_below_the_dubins_length_and_a
 
 @pytest.mark.xfail(strict=True, reason="the value iteration is biased high (up to 1 s at 81x81x72) on starts whose goal "
                                         "lies inside their turning circle; 14 of 38 starts lie above the cell's range")
-def test_the_minimum_time_of_a_dubins_car_is_the_dubins_length_within_a_cell(dubins_time):
+def test_the_value_iteration_time_of_a_dubins_car_is_the_dubins_length_within_a_cell(dubins_time):
     _, times, ranges = dubins_cell_ranges(dubins_time)
     assert np.all(times <= ranges[:, 1] + 0.1)
 
 
-@pytest.mark.xfail(strict=True, reason="of 200 noisy runs, 1 passes 0.55 m from the goal and 2 touch the obstacle: the "
-                                        "bang-bang law on the value iteration's biased times cuts corners")
+def test_the_level_set_time_of_a_dubins_car_is_the_dubins_length_within_a_cell():
+    grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
+    value = nh.minimum_time(grid, nh.Robot(v_max=1, omega_max=1), goal=(0, 0, 0.3), speed=(1, 1),
+                            method="level_set", horizon=10.0)
+    assert value.report.horizon == 10.0 and value.report.steps * value.report.time_step >= 10.0 - 1e-9
+    starts, times, ranges = dubins_cell_ranges(value)
+    # Within the exact lengths over the cell, to a tenth of a second (a step of 0.1 m).
+    assert np.all(times >= ranges[:, 0] - 0.1) and np.all(times <= ranges[:, 1] + 0.1)
+    # 0 in the goal, nothing finite beyond the horizon.
+    assert value.at([[0.0, 0.0, 1.0]])[0] == 0.0
+    assert value.values[np.isfinite(value.values)].max() <= 10.0
+
+
 def test_the_value_controller_reaches_the_goal_around_the_obstacle_from_starts_inside_its_set():
     grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
-    robot = nh.Robot(v_max=1, omega_max=1)
+    # The value's car turns at once: a robot whose omega_dot_max lags it leaves the set (at
+    # the default 2 rad/s², 3 of 200 runs pass through the obstacle or miss the goal).
+    robot = nh.Robot(v_max=1, omega_max=1, omega_dot_max=50)
     # The obstacle of radius 0.6 m, inflated by 0.15 m: a cell and a half, for the paths
     # between the points and the noise.
     value = nh.minimum_time(grid, robot, goal=(0, 0, 0.5), obstacles=[(1.5, 0, 0.75)], speed=(1, 1))
@@ -271,6 +284,11 @@ def test_bad_value_problems_are_named():
     value = nh.avoid(grid, obstacles=(0, 0, 1), horizon=0.5)
     with pytest.raises(nh.InvalidInputError, match=r"states\[1\]=\[0.0, 7.0, 0.0\] must be inside the grid"):
         value.at([[0, 0, 0], [0, 7, 0]])
+    with pytest.raises(nh.InvalidInputError, match=r"horizon=None must be the longest time to solve for \[s\], "
+                                                   r"needed by method='level_set'"):
+        nh.minimum_time(grid, goal=(0, 0, 1), method="level_set")
+    with pytest.raises(nh.InvalidInputError, match=r"method=\"dp\" must be one of value_iteration, level_set"):
+        nh.minimum_time(grid, goal=(0, 0, 1), method="dp")
     with pytest.raises(nh.InvalidInputError, match="an avoid value"):
         nh.SafetyFilter(nh.KanayamaTracker(nh.line((0, 0, 0), length=1, speed=0.5)),
                         nh.reach_avoid(grid, target=(0, 0, 1), horizon=0.5))

@@ -209,17 +209,24 @@ def avoid(grid: StateGrid, robot: Robot | None = None, *, obstacles: Discs, hori
 
 
 def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Discs, obstacles: Discs = (),
-                 speed: Sequence[float] | None = None, step: float | None = None, tolerance: float = 1e-6,
-                 max_sweeps: int = 10_000, progress: bool = False) -> ValueFunction:
-    """The minimum time [s] to ``goal`` around ``obstacles`` by semi-Lagrangian value iteration
-    (``step`` τ [s], default the time to cross the larger x, y spacing at top speed), +inf where
-    the goal cannot be reached; ``report.converged`` says whether a sweep changed no time by
-    more than ``tolerance`` [s] within ``max_sweeps``."""
+                 speed: Sequence[float] | None = None, method: str = "value_iteration", step: float | None = None,
+                 tolerance: float = 1e-6, max_sweeps: int = 10_000, horizon: float | None = None, cfl: float = 0.75,
+                 progress: bool = False) -> ValueFunction:
+    """The minimum time [s] to ``goal`` around ``obstacles``, +inf where the goal cannot be
+    reached, by ``method``:
+
+    - ``"value_iteration"``: semi-Lagrangian dynamic programming (``step`` τ [s], default the
+      time to cross the larger x, y spacing at top speed); ``report.converged`` says whether a
+      sweep changed no time by more than ``tolerance`` [s] within ``max_sweeps``. Its
+      interpolation smears the time where it jumps (a goal inside the turning circle), biasing
+      it up by up to a second there.
+    - ``"level_set"``: the first time the reach-avoid tube's zero level set (WENO5, TVD-RK3 at
+      ``cfl``) reaches each point, up to ``horizon`` [s] (+inf beyond it)."""
     g, r = _grid(grid), _robot(robot)
     goals, o = _discs("goal", goal), _discs("obstacles", obstacles)
     return _solve("minimum time", progress, lambda p: _core.minimum_time(
-        g, r, goal=goals, obstacles=o, speed=_pair("speed", speed), step=step, tolerance=tolerance, max_sweeps=max_sweeps,
-        progress=p))
+        g, r, goal=goals, obstacles=o, speed=_pair("speed", speed), method=method, step=step, tolerance=tolerance,
+        max_sweeps=max_sweeps, horizon=horizon, cfl=cfl, progress=p))
 
 
 def _pair(name: str, values: Sequence[float] | None) -> list[float] | None:

@@ -313,9 +313,10 @@ pub fn avoid(
     solving(py, progress, |p| value::avoid(&grid.inner, dynamics, &obstacles, horizon, cfl, p))
 }
 
-/// The minimum time to `goal` by value iteration.
+/// The minimum time to `goal` by `method`: "value_iteration" (step, tolerance, max_sweeps) or
+/// "level_set" (horizon, cfl).
 #[pyfunction]
-#[pyo3(signature = (grid, robot, *, goal, obstacles, speed, step, tolerance, max_sweeps, progress))]
+#[pyo3(signature = (grid, robot, *, goal, obstacles, speed, method, step, tolerance, max_sweeps, horizon, cfl, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn minimum_time(
     py: Python<'_>,
@@ -324,15 +325,19 @@ pub fn minimum_time(
     goal: Vec<(f64, f64, f64)>,
     obstacles: Vec<(f64, f64, f64)>,
     speed: Option<[f64; 2]>,
+    method: &str,
     step: Option<f64>,
     tolerance: f64,
     max_sweeps: usize,
+    horizon: Option<f64>,
+    cfl: f64,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<ValueFunction> {
     let dynamics = dynamics(robot, speed, [0.0, 0.0])?;
     let (goal, obstacles) = (discs(goal), discs(obstacles));
-    let iteration = value::min_time::Iteration { step, tolerance, max_sweeps };
-    solving(py, progress, |p| value::minimum_time(&grid.inner, dynamics, &goal, &obstacles, &iteration, p))
+    let method = value::Method::of(method, value::min_time::Iteration { step, tolerance, max_sweeps }, horizon, cfl)
+        .map_err(to_py)?;
+    solving(py, progress, |p| value::minimum_time(&grid.inner, dynamics, &goal, &obstacles, &method, p))
 }
 
 /// The controller that follows `value` on `robot`.

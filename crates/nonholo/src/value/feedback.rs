@@ -38,7 +38,9 @@ fn check_within(value: &ValueFunction, robot: &Robot) -> Result<()> {
 /// The optimal control of a value, u* = argmin_u ∇V·f(x, u) (argmax for an avoid value), from
 /// the interpolated gradient: bang-bang in V over the value's speed interval and in ω at
 /// ±omega_max. It drives to the target around the obstacles with no reference and no planner
-/// from any start inside the value's set, and refuses to start outside it.
+/// from any start inside the value's set, and refuses to start outside it. The value's car
+/// turns and changes speed at once: on a robot whose `omega_dot_max` or `a_max` makes it lag
+/// the bang-bang commands, a path that grazes an obstacle or the set's edge may leave the set.
 pub struct ValueController {
     value: Arc<ValueFunction>,
     robot: Robot,

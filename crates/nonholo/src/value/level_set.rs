@@ -145,6 +145,10 @@ pub struct TubeSolution {
     pub steps: usize,
     /// The CFL step \[s\] (the last step may be shorter).
     pub time_step: f64,
+    /// The first horizon \[s\] at which V(x) ≤ 0, linear in time within a step; +∞ where V
+    /// stays positive over the whole horizon. For a reach(-avoid) tube this is the minimum time
+    /// to the target (Mitchell's time-to-reach).
+    pub arrival: Vec<f64>,
 }
 
 /// The index layout of the padded values: GHOST cells on each side of each axis.
@@ -182,13 +186,13 @@ impl Padded {
         }
     }
 
-    fn unpad(&self, padded: &[Real]) -> Vec<f64> {
+    fn unpad<T: Copy + Into<f64>>(&self, padded: &[T]) -> Vec<f64> {
         let [nx, ny, nt] = self.n;
         let mut out = Vec::with_capacity(nx * ny * nt);
         for i in 0..nx {
             for j in 0..ny {
                 let at = self.at(i, j, 0);
-                out.extend(padded[at..at + nt].iter().map(|&v| f64::from(v)));
+                out.extend(padded[at..at + nt].iter().map(|&v| v.into()));
             }
         }
         out
@@ -424,6 +428,9 @@ pub fn solve(grid: &StateGrid, tube: &Tube, progress: &mut dyn FnMut(usize, usiz
         layout.pad(g, &mut padded);
         padded
     });
+    let mut arrival: Vec<f64> = v.iter().map(|&v| if v <= 0.0 { 0.0 } else { f64::INFINITY }).collect();
+    let mut before = v.clone();
+    let mut elapsed = 0.0;
     for step in 0..steps {
         let dt = (if step < full { time_step } else { last }) as Real;
         layout.fill_ghosts(&mut v);
@@ -436,7 +443,15 @@ pub fn solve(grid: &StateGrid, tube: &Tube, progress: &mut dyn FnMut(usize, usiz
         if let Some(g) = &obstacle {
             v.par_iter_mut().zip(g.par_iter()).for_each(|(v, g)| *v = v.max(*g));
         }
+        arrival.par_iter_mut().zip(before.par_iter_mut().zip(v.par_iter())).for_each(|(t, (was, now))| {
+            if *t == f64::INFINITY && *now <= 0.0 {
+                *t = elapsed + f64::from(dt) * f64::from(*was / (*was - *now));
+            }
+            *was = *now;
+        });
+        elapsed += f64::from(dt);
         progress(step + 1, steps);
     }
-    Ok(TubeSolution { values: layout.unpad(&v), steps, time_step })
+    let arrival = layout.unpad(&arrival);
+    Ok(TubeSolution { values: layout.unpad(&v), steps, time_step, arrival })
 }

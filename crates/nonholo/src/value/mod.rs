@@ -348,26 +348,83 @@ pub fn avoid(
     solved_tube(grid, &tube, Meaning::Avoid, progress)
 }
 
-/// The minimum time \[s\] to `goal` (a union of discs) around `obstacles`, by value iteration
-/// ([`min_time`]); +∞ where the goal cannot be reached.
+/// How a minimum-time value is solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Semi-Lagrangian value iteration ([`min_time`]): dynamic programming on the grid. Its
+    /// multilinear interpolation smears the value where it jumps (a goal behind the turning
+    /// circle), and so biases the time up there.
+    ValueIteration(min_time::Iteration),
+    /// The first time at which the reach-avoid tube's zero level set reaches each point
+    /// ([`TubeSolution::arrival`]): WENO5 and TVD-RK3 up to `horizon` \[s\], +∞ beyond it.
+    LevelSet {
+        /// The longest time solved for \[s\].
+        horizon: f64,
+        /// The Courant number of the step.
+        cfl: f64,
+    },
+}
+
+impl Method {
+    /// The method named `name` (`value_iteration` or `level_set`, which needs `horizon`).
+    pub fn of(name: &str, iteration: min_time::Iteration, horizon: Option<f64>, cfl: f64) -> Result<Self> {
+        match (name, horizon) {
+            ("value_iteration", _) => Ok(Method::ValueIteration(iteration)),
+            ("level_set", Some(horizon)) => Ok(Method::LevelSet { horizon, cfl }),
+            ("level_set", None) => Err(Error::InvalidInput {
+                name: "horizon".into(),
+                value: "None".into(),
+                allowed: "the longest time to solve for [s], needed by method='level_set'".into(),
+            }),
+            _ => Err(Error::InvalidInput {
+                name: "method".into(),
+                value: format!("{name:?}"),
+                allowed: "one of value_iteration, level_set".into(),
+            }),
+        }
+    }
+}
+
+/// The minimum time \[s\] to `goal` (a union of discs) around `obstacles` by `method`; +∞
+/// where the goal cannot be reached.
 pub fn minimum_time(
     grid: &StateGrid,
     dynamics: Unicycle,
     goal: &[Disc],
     obstacles: &[Disc],
-    iteration: &min_time::Iteration,
+    method: &Method,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ValueFunction> {
     let goal = on_grid(grid, shapes::union_distance("goal", goal)?);
     let obstacle =
         if obstacles.is_empty() { None } else { Some(on_grid(grid, shapes::union_distance("obstacles", obstacles)?)) };
-    let solved = min_time::solve(grid, &dynamics, &goal, obstacle.as_deref(), iteration, progress)?;
-    let report = Report {
-        steps: solved.sweeps,
-        time_step: solved.step,
-        horizon: 0.0,
-        residual: solved.residual,
-        converged: solved.residual <= iteration.tolerance,
+    let (times, report) = match *method {
+        Method::ValueIteration(iteration) => {
+            let solved = min_time::solve(grid, &dynamics, &goal, obstacle.as_deref(), &iteration, progress)?;
+            let report = Report {
+                steps: solved.sweeps,
+                time_step: solved.step,
+                horizon: 0.0,
+                residual: solved.residual,
+                converged: solved.residual <= iteration.tolerance,
+            };
+            (solved.times, report)
+        }
+        Method::LevelSet { horizon, cfl } => {
+            let inside = obstacle.map(|d| d.into_iter().map(|d| -d).collect::<Vec<_>>());
+            let tube = Tube {
+                dynamics,
+                objective: Objective::Reach,
+                initial: &goal,
+                obstacle: inside.as_deref(),
+                horizon,
+                cfl,
+            };
+            let solved = level_set::solve(grid, &tube, progress)?;
+            let report =
+                Report { steps: solved.steps, time_step: solved.time_step, horizon, residual: 0.0, converged: true };
+            (solved.arrival, report)
+        }
     };
-    ValueFunction::new(grid.clone(), solved.times, Meaning::MinimumTime, dynamics, report)
+    ValueFunction::new(grid.clone(), times, Meaning::MinimumTime, dynamics, report)
 }
