@@ -191,6 +191,28 @@ def test_the_level_set_time_of_a_dubins_car_is_the_dubins_length_within_a_cell()
     assert value.values[np.isfinite(value.values)].max() <= 10.0
 
 
+@pytest.mark.parametrize("method", ["value_iteration", "level_set"])
+def test_the_minimum_time_of_a_car_with_reverse_is_the_reeds_shepp_length(method):
+    """Against rsplan's Reeds–Shepp lengths (Reeds and Shepp, 1990), an implementation apart
+    from ours: with reverse the time is continuous, so the point's own length is the oracle."""
+    from rsplan import planner
+
+    grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
+    value = nh.minimum_time(grid, nh.Robot(v_max=1, omega_max=1), goal=(0, 0, 0.3), speed=(-1, 1), method=method,
+                            horizon=6.0 if method == "level_set" else None)
+    rng = np.random.default_rng(11)
+    starts = np.column_stack([rng.uniform(-2, 2, (30, 2)), rng.uniform(-np.pi, np.pi, 30)])
+    starts = starts[np.hypot(starts[:, 0], starts[:, 1]) > 0.6][:20]
+    a, h = np.meshgrid(np.linspace(0, 2 * np.pi, 24, endpoint=False), np.linspace(-np.pi, np.pi, 24, endpoint=False))
+    goals = np.column_stack([0.3 * np.cos(a.ravel()), 0.3 * np.sin(a.ravel()), h.ravel()])
+    # All 48 words of each pose pair, the shortest kept (rsplan's own choice prefers fewer segments).
+    lengths = np.array([min(min(p.total_length for p in planner._solve_path(tuple(s), tuple(g), 1.0, 10.0))
+                            for g in goals) for s in starts])
+    # Within a cell's time (h = 0.1 m at 1 m/s); the goal's 24 × 24 poses leave the oracle a
+    # little long.
+    assert np.all(np.abs(value.at(starts) - lengths) <= 0.1)
+
+
 def test_the_value_controller_reaches_the_goal_around_the_obstacle_from_starts_inside_its_set():
     grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
     # The value's car turns at once: a robot whose omega_dot_max lags it leaves the set (at
