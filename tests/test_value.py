@@ -6,6 +6,8 @@ from __future__ import annotations
 import nonholo as nh
 import numpy as np
 import pytest
+from nonholo import _core
+from nonholo.maps import Map
 
 BOX = ([-5.0, -5.0, -np.pi], [5.0, 5.0, np.pi])
 
@@ -76,6 +78,62 @@ def test_the_avoid_value_of_a_robot_that_can_stop_is_the_distance_to_the_obstacl
     # H ≥ 0 everywhere (V = 0 is allowed), so the tube keeps l: to single precision's rounding.
     assert np.abs(value.values - distance[:, :, None]).max() < 1e-4
     assert value.meaning == "avoid"
+
+
+def square_map() -> tuple[Map, np.ndarray]:
+    """A 4 m × 3 m map at 0.1 m, its origin at (−2, −1.5), with a wall and a block; and the
+    blocked squares (x0, y0) of its cells."""
+    cells = np.zeros((30, 40), dtype=np.uint8)
+    cells[5:25, 18:20] = 1   # the wall: x from −0.2 to 0, y from −1 to 1
+    cells[2:6, 30:34] = 2    # an unknown block
+    rows, cols = np.nonzero(cells)
+    return Map(grid=_core.OccupancyGrid(cells, resolution=0.1, origin=[-2.0, -1.5, 0.0]), source="test"), \
+        np.column_stack([-2.0 + 0.1 * cols, -1.5 + 0.1 * rows])
+
+
+def test_a_map_is_an_obstacle_by_its_signed_distance_to_within_a_cell():
+    grid = nh.StateGrid([-2.5, -2.0, -np.pi], [2.5, 2.0, np.pi], [51, 41, 8])
+    area, squares = square_map()
+    value = nh.avoid(grid, nh.Robot(v_max=1, omega_max=1), obstacles=area, inflation=0.25, horizon=0.1)
+    x, y = (a.ravel() for a in np.meshgrid(grid.coordinates(0), grid.coordinates(1), indexing="ij"))
+    # Brute force, apart from the core's transform: the distance to the nearest blocked
+    # square, or past the map's edge; inside the blocked region, minus the distance to free
+    # space (the free squares).
+    def to_squares(corners):
+        dx = np.maximum(np.maximum(corners[None, :, 0] - x[:, None], x[:, None] - corners[None, :, 0] - 0.1), 0)
+        dy = np.maximum(np.maximum(corners[None, :, 1] - y[:, None], y[:, None] - corners[None, :, 1] - 0.1), 0)
+        return np.hypot(dx, dy).min(axis=1)
+    inside_map = (x > -2) & (x < 2) & (y > -1.5) & (y < 1.5)
+    edge = np.minimum.reduce([x + 2, 2 - x, y + 1.5, 1.5 - y])
+    blocked = ~inside_map | (to_squares(squares) == 0)
+    free_cells = np.argwhere(area.cells() == 0)
+    free = np.column_stack([-2.0 + 0.1 * free_cells[:, 1], -1.5 + 0.1 * free_cells[:, 0]])
+    exact = np.where(blocked, -to_squares(free), np.minimum(to_squares(squares), edge))
+    found = value.values[:, :, 0].ravel() + 0.25
+    # The transform between the cells' centres less half a cell, bilinear between them: within
+    # 0.6 of a cell (0.055 m here), and of the right sign beyond it.
+    assert np.abs(found - exact).max() <= 0.06, np.abs(found - exact).max()
+    assert np.all(np.sign(found[np.abs(exact) > 0.06]) == np.sign(exact[np.abs(exact) > 0.06]))
+
+
+def test_the_minimum_time_goes_around_a_wall_of_the_map_and_is_inf_where_the_goal_is_walled_in():
+    grid = nh.StateGrid([-2.0, -1.5, -np.pi], [2.0, 1.5, np.pi], [41, 31, 36])
+    area, _ = square_map()
+    car = nh.Robot(v_max=1, omega_max=2)
+    value = nh.minimum_time(grid, car, goal=(1.0, 0.0, 0.3), obstacles=area, inflation=0.1, speed=(-1, 1),
+                            method="level_set", horizon=8.0)
+    # Behind the wall: no shorter than around its grown end, (−1, 0) → (−0.1, ±1.1) → the
+    # goal's edge; and reached.
+    around = np.hypot(0.9, 1.1) + np.hypot(1.1, 1.1) - 0.3
+    behind = value.at([[-1.0, 0.0, a] for a in np.linspace(-3, 3, 12)])
+    assert np.all(np.isfinite(behind)) and np.all(behind >= around - 0.1), (behind, around)
+    # Walled in by unknown cells: never.
+    cells = area.cells().copy()
+    cells[10:20, 28:38] = 2
+    cells[12:18, 30:36] = 0
+    boxed = Map(grid=_core.OccupancyGrid(cells, resolution=0.1, origin=[-2.0, -1.5, 0.0]), source="boxed")
+    value = nh.minimum_time(grid, car, goal=(-1.0, 0.0, 0.3), obstacles=boxed, speed=(-1, 1))
+    assert value.at([1.3, 0.0, 0.0]) == np.inf and np.isfinite(value.at([-1.5, 0.0, 0.0]))
 
 
 def dubins_length(start: np.ndarray, goals: np.ndarray, radius: float) -> np.ndarray:

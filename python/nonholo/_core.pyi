@@ -347,18 +347,19 @@ class ValueFunction:
     def gradient(self, states: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
 Disc = tuple[float, float, float]
+Region = list[Disc] | OccupancyGrid
 Progress = Callable[[int, int], None] | None
 
 def reach_avoid(
-    grid: StateGrid, robot: Robot, *, target: list[Disc], obstacles: list[Disc], horizon: float,
+    grid: StateGrid, robot: Robot, *, target: Region, obstacles: Region, inflation: float, horizon: float,
     speed: list[float] | None, disturbance: list[float] | None, cfl: float, progress: Progress,
 ) -> ValueFunction: ...
 def avoid(
-    grid: StateGrid, robot: Robot, *, obstacles: list[Disc], horizon: float, speed: list[float] | None,
+    grid: StateGrid, robot: Robot, *, obstacles: Region, inflation: float, horizon: float, speed: list[float] | None,
     disturbance: list[float] | None, cfl: float, progress: Progress,
 ) -> ValueFunction: ...
 def minimum_time(
-    grid: StateGrid, robot: Robot, *, goal: list[Disc], obstacles: list[Disc], speed: list[float] | None,
+    grid: StateGrid, robot: Robot, *, goal: Region, obstacles: Region, inflation: float, speed: list[float] | None,
     method: str, step: float | None, tolerance: float, max_sweeps: int, horizon: float | None, cfl: float,
     progress: Progress,
 ) -> ValueFunction: ...

@@ -4,7 +4,8 @@ dynamic programming, and the feedback they give.
 A problem is posed on a :class:`StateGrid` over (x, y, θ) for a robot's unicycle: V in
 ``speed`` = (v_lo, v_hi) [m/s] (a Dubins car is (1, 1), a car with reverse (−1, 1); default
 (−v_max, v_max)), |ω| ≤ the robot's omega_max. Targets, goals and obstacles are discs
-(x, y, radius) [m], one or a list. Each solve returns a :class:`ValueFunction`:
+(x, y, radius) [m], one or a list, or a :class:`Map` (by its signed distance, within 0.6 of a cell); the
+obstacles are grown by ``inflation`` [m]. Each solve returns a :class:`ValueFunction`:
 
 - :func:`reach_avoid`: ≤ 0 where the target can be reached within ``horizon`` without
   entering an obstacle (Mitchell, Bayen and Tomlin, IEEE TAC 2005; Fisac et al., HSCC 2015);
@@ -31,6 +32,7 @@ from nonholo import _core
 from nonholo.control import Controller
 from nonholo.errors import InvalidInputError
 from nonholo.files import output_file
+from nonholo.maps import Map
 from nonholo.model import Robot
 
 StateGrid = _core.StateGrid
@@ -39,10 +41,15 @@ StateGrid = _core.StateGrid
 are ``(hi − lo) / n`` apart and ``hi`` is left out, as in hj_reachability."""
 
 Discs = Sequence[float] | Sequence[Sequence[float]]
+Region = Discs | Map
+"""A target or the obstacles: one disc (x, y, radius) [m], a list of them, or a :class:`Map`
+(its occupied and unknown cells, and beyond its edge)."""
 
 
-def _discs(name: str, shapes: Discs) -> list[tuple[float, float, float]]:
-    """One disc (x, y, radius) or a list of them, as a list."""
+def _region(name: str, shapes: Region) -> list[tuple[float, float, float]] | _core.OccupancyGrid:
+    """The map's grid, or one disc (x, y, radius) or a list of them as a list."""
+    if isinstance(shapes, Map):
+        return shapes.grid
     items = list(shapes)  # type: ignore[arg-type]
     if items and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
         items = [items]
@@ -51,7 +58,7 @@ def _discs(name: str, shapes: Discs) -> list[tuple[float, float, float]]:
         try:
             x, y, r = (float(v) for v in disc)  # type: ignore[attr-defined]
         except (TypeError, ValueError):
-            raise InvalidInputError(f"{name}[{i}]={disc!r} must be a disc (x, y, radius) [m]") from None
+            raise InvalidInputError(f"{name}[{i}]={disc!r} must be a disc (x, y, radius) [m] (or {name} a Map)") from None
         out.append((x, y, r))
     return out
 
@@ -184,36 +191,37 @@ class ValueFunction:
         return f"ValueFunction({self.meaning}, {self.grid!r}, speed={self.speed}, omega_max={self.omega_max})"
 
 
-def reach_avoid(grid: StateGrid, robot: Robot | None = None, *, target: Discs, obstacles: Discs = (), horizon: float,
-                speed: Sequence[float] | None = None, disturbance: Sequence[float] = (0.0, 0.0), cfl: float = 0.75,
-                progress: bool = False) -> ValueFunction:
+def reach_avoid(grid: StateGrid, robot: Robot | None = None, *, target: Region, obstacles: Region = (),
+                inflation: float = 0.0, horizon: float, speed: Sequence[float] | None = None,
+                disturbance: Sequence[float] = (0.0, 0.0), cfl: float = 0.75, progress: bool = False) -> ValueFunction:
     """The reach-avoid tube over ``horizon`` [s] (a reach tube without ``obstacles``): ≤ 0 where
-    ``robot`` can reach ``target`` within the horizon, never entering an obstacle, against the
-    input ``disturbance``. ``progress`` shows a bar."""
+    ``robot`` can reach ``target`` within the horizon, never entering an obstacle grown by
+    ``inflation`` [m], against the input ``disturbance``. ``progress`` shows a bar."""
     g, r = _grid(grid), _robot(robot)
-    t, o = _discs("target", target), _discs("obstacles", obstacles)
+    t, o = _region("target", target), _region("obstacles", obstacles)
     return _solve("reach-avoid", progress, lambda p: _core.reach_avoid(
-        g, r, target=t, obstacles=o, horizon=horizon, speed=_pair("speed", speed), disturbance=_pair("disturbance", disturbance),
-        cfl=cfl, progress=p))
+        g, r, target=t, obstacles=o, inflation=inflation, horizon=horizon, speed=_pair("speed", speed),
+        disturbance=_pair("disturbance", disturbance), cfl=cfl, progress=p))
 
 
-def avoid(grid: StateGrid, robot: Robot | None = None, *, obstacles: Discs, horizon: float,
+def avoid(grid: StateGrid, robot: Robot | None = None, *, obstacles: Region, inflation: float = 0.0, horizon: float,
           speed: Sequence[float] | None = None, disturbance: Sequence[float] = (0.0, 0.0), cfl: float = 0.75,
           progress: bool = False) -> ValueFunction:
     """The avoid tube over ``horizon`` [s]: > 0 where ``robot`` can stay out of ``obstacles``
-    over the horizon, whatever the input ``disturbance`` (δV, δω) does."""
-    g, r, o = _grid(grid), _robot(robot), _discs("obstacles", obstacles)
+    grown by ``inflation`` [m] over the horizon, whatever the input ``disturbance`` (δV, δω)
+    does; at horizon 0 it is the signed distance to them."""
+    g, r, o = _grid(grid), _robot(robot), _region("obstacles", obstacles)
     return _solve("avoid", progress, lambda p: _core.avoid(
-        g, r, obstacles=o, horizon=horizon, speed=_pair("speed", speed), disturbance=_pair("disturbance", disturbance),
-        cfl=cfl, progress=p))
+        g, r, obstacles=o, inflation=inflation, horizon=horizon, speed=_pair("speed", speed),
+        disturbance=_pair("disturbance", disturbance), cfl=cfl, progress=p))
 
 
-def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Discs, obstacles: Discs = (),
-                 speed: Sequence[float] | None = None, method: str = "value_iteration", step: float | None = None,
-                 tolerance: float = 1e-6, max_sweeps: int = 10_000, horizon: float | None = None, cfl: float = 0.75,
-                 progress: bool = False) -> ValueFunction:
-    """The minimum time [s] to ``goal`` around ``obstacles``, +inf where the goal cannot be
-    reached, by ``method``:
+def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Region, obstacles: Region = (),
+                 inflation: float = 0.0, speed: Sequence[float] | None = None, method: str = "value_iteration",
+                 step: float | None = None, tolerance: float = 1e-6, max_sweeps: int = 10_000,
+                 horizon: float | None = None, cfl: float = 0.75, progress: bool = False) -> ValueFunction:
+    """The minimum time [s] to ``goal`` around ``obstacles`` (grown by ``inflation`` [m]), +inf
+    where the goal cannot be reached, by ``method``:
 
     - ``"value_iteration"``: semi-Lagrangian dynamic programming (``step`` τ [s], default the
       time to cross the larger x, y spacing at top speed); ``report.converged`` says whether a
@@ -223,10 +231,10 @@ def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Discs, ob
     - ``"level_set"``: the first time the reach-avoid tube's zero level set (WENO5, TVD-RK3 at
       ``cfl``) reaches each point, up to ``horizon`` [s] (+inf beyond it)."""
     g, r = _grid(grid), _robot(robot)
-    goals, o = _discs("goal", goal), _discs("obstacles", obstacles)
+    goals, o = _region("goal", goal), _region("obstacles", obstacles)
     return _solve("minimum time", progress, lambda p: _core.minimum_time(
-        g, r, goal=goals, obstacles=o, speed=_pair("speed", speed), method=method, step=step, tolerance=tolerance,
-        max_sweeps=max_sweeps, horizon=horizon, cfl=cfl, progress=p))
+        g, r, goal=goals, obstacles=o, inflation=inflation, speed=_pair("speed", speed), method=method, step=step,
+        tolerance=tolerance, max_sweeps=max_sweeps, horizon=horizon, cfl=cfl, progress=p))
 
 
 def _pair(name: str, values: Sequence[float] | None) -> list[float] | None:

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 use crate::control::Controller;
 use crate::convert::{invalid, to_py};
+use crate::maps::OccupancyGrid;
 use crate::model::Robot;
 
 /// A uniform grid over the state (x, y, θ[, V]), some axes periodic.
@@ -247,8 +248,26 @@ fn dynamics(robot: &Robot, speed: Option<[f64; 2]>, disturbance: [f64; 2]) -> Py
     value::Unicycle::of_robot(&robot.inner, speed, disturbance).map_err(to_py)
 }
 
-fn discs(discs: Vec<(f64, f64, f64)>) -> Vec<value::Disc> {
-    discs.into_iter().map(|(x, y, radius)| value::Disc { x, y, radius }).collect()
+/// A target or the obstacles as Python gives them: discs (x, y, radius), or a map.
+#[derive(FromPyObject)]
+pub enum RegionArg<'py> {
+    Map(PyRef<'py, OccupancyGrid>),
+    Discs(Vec<(f64, f64, f64)>),
+}
+
+impl RegionArg<'_> {
+    fn region(&self) -> value::Region {
+        match self {
+            RegionArg::Map(map) => value::Region::Map(map.inner.clone()),
+            RegionArg::Discs(discs) => {
+                value::Region::Discs(discs.iter().map(|&(x, y, radius)| value::Disc { x, y, radius }).collect())
+            }
+        }
+    }
+
+    fn obstacles(&self, inflation: f64) -> value::Obstacles {
+        value::Obstacles { region: self.region(), inflation }
+    }
 }
 
 /// Runs `solve` without the GIL, calling `progress(step, steps)` (a Python callable, if any)
@@ -274,14 +293,15 @@ fn solving(
 
 /// The reach-avoid tube (a reach tube without obstacles); discs are (x, y, radius).
 #[pyfunction]
-#[pyo3(signature = (grid, robot, *, target, obstacles, horizon, speed, disturbance, cfl, progress))]
+#[pyo3(signature = (grid, robot, *, target, obstacles, inflation, horizon, speed, disturbance, cfl, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn reach_avoid(
     py: Python<'_>,
     grid: &StateGrid,
     robot: &Robot,
-    target: Vec<(f64, f64, f64)>,
-    obstacles: Vec<(f64, f64, f64)>,
+    target: RegionArg<'_>,
+    obstacles: RegionArg<'_>,
+    inflation: f64,
     horizon: f64,
     speed: Option<[f64; 2]>,
     disturbance: [f64; 2],
@@ -289,19 +309,20 @@ pub fn reach_avoid(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<ValueFunction> {
     let dynamics = dynamics(robot, speed, disturbance)?;
-    let (target, obstacles) = (discs(target), discs(obstacles));
+    let (target, obstacles) = (target.region(), obstacles.obstacles(inflation));
     solving(py, progress, |p| value::reach_avoid(&grid.inner, dynamics, &target, &obstacles, horizon, cfl, p))
 }
 
 /// The avoid tube, positive where safe.
 #[pyfunction]
-#[pyo3(signature = (grid, robot, *, obstacles, horizon, speed, disturbance, cfl, progress))]
+#[pyo3(signature = (grid, robot, *, obstacles, inflation, horizon, speed, disturbance, cfl, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn avoid(
     py: Python<'_>,
     grid: &StateGrid,
     robot: &Robot,
-    obstacles: Vec<(f64, f64, f64)>,
+    obstacles: RegionArg<'_>,
+    inflation: f64,
     horizon: f64,
     speed: Option<[f64; 2]>,
     disturbance: [f64; 2],
@@ -309,21 +330,22 @@ pub fn avoid(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<ValueFunction> {
     let dynamics = dynamics(robot, speed, disturbance)?;
-    let obstacles = discs(obstacles);
+    let obstacles = obstacles.obstacles(inflation);
     solving(py, progress, |p| value::avoid(&grid.inner, dynamics, &obstacles, horizon, cfl, p))
 }
 
 /// The minimum time to `goal` by `method`: "value_iteration" (step, tolerance, max_sweeps) or
 /// "level_set" (horizon, cfl).
 #[pyfunction]
-#[pyo3(signature = (grid, robot, *, goal, obstacles, speed, method, step, tolerance, max_sweeps, horizon, cfl, progress))]
+#[pyo3(signature = (grid, robot, *, goal, obstacles, inflation, speed, method, step, tolerance, max_sweeps, horizon, cfl, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn minimum_time(
     py: Python<'_>,
     grid: &StateGrid,
     robot: &Robot,
-    goal: Vec<(f64, f64, f64)>,
-    obstacles: Vec<(f64, f64, f64)>,
+    goal: RegionArg<'_>,
+    obstacles: RegionArg<'_>,
+    inflation: f64,
     speed: Option<[f64; 2]>,
     method: &str,
     step: Option<f64>,
@@ -334,7 +356,7 @@ pub fn minimum_time(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<ValueFunction> {
     let dynamics = dynamics(robot, speed, [0.0, 0.0])?;
-    let (goal, obstacles) = (discs(goal), discs(obstacles));
+    let (goal, obstacles) = (goal.region(), obstacles.obstacles(inflation));
     let method = value::Method::of(method, value::min_time::Iteration { step, tolerance, max_sweeps }, horizon, cfl)
         .map_err(to_py)?;
     solving(py, progress, |p| value::minimum_time(&grid.inner, dynamics, &goal, &obstacles, &method, p))

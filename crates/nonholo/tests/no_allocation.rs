@@ -10,7 +10,7 @@ use std::sync::Arc;
 use nonholo::control::*;
 use nonholo::flat::{self, FlatOptions};
 use nonholo::sim::{advance, Noise, Plant};
-use nonholo::value::{self, Disc, SafetyFilter, StateGrid, Unicycle, ValueController};
+use nonholo::value::{self, Disc, Obstacles, Region, SafetyFilter, StateGrid, Unicycle, ValueController};
 use nonholo::{PathTrajectory, Pose, Robot, Trajectory};
 
 struct Counting;
@@ -46,7 +46,7 @@ fn controllers_allocate_nothing_per_tick() {
     // An avoid value around the reference's start, and a margin at which the filter always acts.
     let grid = StateGrid::new(&[-2.0, -2.0, -PI], &[8.0, 8.0, PI], &[21, 21, 8], &[2]).unwrap();
     let dynamics = Unicycle::of_robot(&robot, None, [0.0, 0.0]).unwrap();
-    let obstacle = [Disc { x: 3.0, y: 3.0, radius: 0.5 }];
+    let obstacle = Obstacles { region: Region::Discs(vec![Disc { x: 3.0, y: 3.0, radius: 0.5 }]), inflation: 0.0 };
     let safe = Arc::new(value::avoid(&grid, dynamics, &obstacle, 0.5, 0.75, &mut |_, _| {}).unwrap());
     let switch = || TrackThenPark::new(Box::new(flatness()), park(), 15.0, 0.5, 0.0, [0.05, 0.05]).unwrap();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![

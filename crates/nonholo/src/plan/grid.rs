@@ -47,6 +47,35 @@ pub struct OccupancyGrid {
     cells: Vec<Occupancy>,
 }
 
+/// A map's signed distance \[m\] at its cells' centres ([`OccupancyGrid::signed_distance`]),
+/// read anywhere in the plane by bilinear interpolation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignedDistance {
+    /// The map's size, resolution and origin (its cells left out).
+    map: OccupancyGrid,
+    values: Vec<f64>,
+}
+
+impl SignedDistance {
+    /// The signed distance at the world point (x, y) \[m\]: bilinear between the cells'
+    /// centres; beyond the outer centres, their value less the distance to them (the map's
+    /// edge is blocked).
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let (w, h) = (self.map.width, self.map.height);
+        let (u, v) = self.map.in_cells(x, y);
+        let past = |c: f64, n: usize| (0.5 - c).max(c - (n as f64 - 0.5)).max(0.0);
+        let beyond = past(u, w).hypot(past(v, h)) * self.map.resolution;
+        let (a, b) = ((u - 0.5).clamp(0.0, (w - 1) as f64), (v - 0.5).clamp(0.0, (h - 1) as f64));
+        let (c0, r0) = ((a.floor() as usize).min(w.saturating_sub(2)), (b.floor() as usize).min(h.saturating_sub(2)));
+        let (c1, r1) = ((c0 + 1).min(w - 1), (r0 + 1).min(h - 1));
+        let (fa, fb) = (a - c0 as f64, b - r0 as f64);
+        let at = |c: usize, r: usize| self.values[r * w + c];
+        let inside =
+            (1.0 - fb) * ((1.0 - fa) * at(c0, r0) + fa * at(c1, r0)) + fb * ((1.0 - fa) * at(c0, r1) + fa * at(c1, r1));
+        inside - beyond
+    }
+}
+
 /// An empty buffer for `n` values of a `width` × `height` grid, or an error naming the
 /// grid's size when the memory cannot be had (rather than an abort).
 fn buffer<T>(n: usize, width: usize, height: usize) -> Result<Vec<T>> {
@@ -293,33 +322,42 @@ impl OccupancyGrid {
     }
 
     /// Each cell's squared distance \[cells²\] from its centre to the nearest blocked cell's
-    /// centre, the ring of cells around the map counting as blocked: the exact Euclidean
-    /// distance transform, a pass along the columns and one along the rows over the lower
-    /// envelope of parabolas (Felzenszwalb & Huttenlocher 2012), in time linear in the cells
-    /// whatever the distances.
+    /// centre, the ring of cells around the map counting as blocked.
     fn squared_clearance(&self) -> Result<Vec<u64>> {
+        self.squared_distance_to(|cell| cell != Occupancy::Free, true)
+    }
+
+    /// Each cell's squared distance \[cells²\] from its centre to the nearest centre of a cell
+    /// where `is_source` holds (and of the ring of cells around the map, if `ring`): the exact
+    /// Euclidean distance transform, a pass along the columns and one along the rows over the
+    /// lower envelope of parabolas (Felzenszwalb & Huttenlocher 2012), in time linear in the
+    /// cells whatever the distances. With no source at all each distance is (w + h + 2)².
+    fn squared_distance_to(&self, is_source: impl Fn(Occupancy) -> bool, ring: bool) -> Result<Vec<u64>> {
         let (w, h) = (self.width, self.height);
-        let blocked = |col: usize, row: usize| self.cells[row * w + col] != Occupancy::Free;
+        let source = |col: usize, row: usize| is_source(self.cells[row * w + col]);
+        // Farther than any two cells of the map.
+        let far = (w + h + 2) as u64;
+        let edge = if ring { 0 } else { far };
         let mut distance = buffer(w * h, w, h)?;
         distance.resize(w * h, 0u64);
         for col in 0..w {
-            // Up the column from the ring below it, then down from the ring above.
-            let mut d = 0;
+            // Up the column from below it, then down from above.
+            let mut d = edge;
             for row in 0..h {
-                d = if blocked(col, row) { 0 } else { d + 1 };
+                d = if source(col, row) { 0 } else { (d + 1).min(far) };
                 distance[row * w + col] = d;
             }
-            d = 0;
+            d = edge;
             for row in (0..h).rev() {
-                d = if blocked(col, row) { 0 } else { d + 1 };
+                d = if source(col, row) { 0 } else { (d + 1).min(far) };
                 let k = row * w + col;
                 distance[k] = distance[k].min(d).pow(2);
             }
         }
         // Along each row: f(q) is the column distance² at position q (the ring, at 0 and
-        // w + 1, is blocked); the row's distance² at q is min over p of (q − p)² + f(p).
+        // w + 1); the row's distance² at q is min over p of (q − p)² + f(p).
         let n = w + 2;
-        let (mut f, mut apex, mut from) = (vec![0u64; n], vec![0usize; n], vec![0f64; n + 1]);
+        let (mut f, mut apex, mut from) = (vec![edge * edge; n], vec![0usize; n], vec![0f64; n + 1]);
         let key = |f: &[u64], p: usize| (f[p] + (p * p) as u64) as f64;
         for row in 0..h {
             f[1..=w].copy_from_slice(&distance[row * w..(row + 1) * w]);
@@ -341,10 +379,40 @@ impl OccupancyGrid {
                     k += 1;
                 }
                 let p = apex[k];
-                distance[row * w + q - 1] = (q.abs_diff(p) as u64).pow(2) + f[p];
+                distance[row * w + q - 1] = ((q.abs_diff(p) as u64).pow(2) + f[p]).min(far * far);
             }
         }
         Ok(distance)
+    }
+
+    /// The signed distance \[m\] to the blocked cells (occupied, unknown, and beyond the map's
+    /// edge), negative inside them: at each cell's centre, the exact distance to the nearest
+    /// centre of the other kind less half a cell, so that the zero level lies on the cells'
+    /// edges (exact along the axes, a fifth of a cell long on the diagonals).
+    pub fn signed_distance(&self) -> Result<SignedDistance> {
+        let outside = self.squared_distance_to(|cell| cell != Occupancy::Free, true)?;
+        let inside = self.squared_distance_to(|cell| cell == Occupancy::Free, false)?;
+        let values = self
+            .cells
+            .iter()
+            .zip(outside.iter().zip(&inside))
+            .map(|(&cell, (&out, &inn))| {
+                let (d2, sign) = if cell == Occupancy::Free { (out, 1.0) } else { (inn, -1.0) };
+                sign * ((d2 as f64).sqrt() - 0.5) * self.resolution
+            })
+            .collect();
+        Ok(SignedDistance { map: self.clone_shape(), values })
+    }
+
+    /// The grid's size, resolution and origin, without its cells.
+    fn clone_shape(&self) -> OccupancyGrid {
+        OccupancyGrid {
+            width: self.width,
+            height: self.height,
+            resolution: self.resolution,
+            origin: self.origin,
+            cells: Vec::new(),
+        }
     }
 
     /// The cells whose centres lie within `radius` \[m\] of the world point (x, y), found in

@@ -7,6 +7,6 @@ pub mod map_file;
 pub mod smooth;
 
 pub use astar::{astar, astar_on, GridPath, SearchGrid};
-pub use grid::{Cell, Occupancy, OccupancyGrid, Thresholds};
+pub use grid::{Cell, Occupancy, OccupancyGrid, SignedDistance, Thresholds};
 pub use map_file::load_map;
 pub use smooth::{plan_path, smooth_path};

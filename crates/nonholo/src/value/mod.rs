@@ -16,7 +16,7 @@ pub mod weno;
 pub use feedback::{SafetyFilter, ValueController};
 pub use grid::StateGrid;
 pub use level_set::{Objective, Tube, TubeSolution, Unicycle};
-pub use shapes::Disc;
+pub use shapes::{Disc, Obstacles, Region};
 
 use crate::error::{Error, Result};
 
@@ -281,38 +281,28 @@ impl ValueFunction {
     }
 }
 
-/// `distance` at each point of a grid over (x, y, …), C order.
-fn on_grid(grid: &StateGrid, distance: impl Fn(f64, f64) -> f64) -> Vec<f64> {
-    let mut state = vec![0.0; grid.ndim()];
-    (0..grid.len())
-        .map(|i| {
-            grid.state_at(i, &mut state);
-            distance(state[0], state[1])
-        })
-        .collect()
-}
-
-/// The reach-avoid tube over `horizon` \[s\]: ≤ 0 where the robot can reach `target` (a union
-/// of discs) within the horizon without entering `obstacles` (none: a reach tube).
+/// The reach-avoid tube over `horizon` \[s\]: ≤ 0 where the robot can reach `target` within
+/// the horizon without entering `obstacles` (none: a reach tube).
 pub fn reach_avoid(
     grid: &StateGrid,
     dynamics: Unicycle,
-    target: &[Disc],
-    obstacles: &[Disc],
+    target: &Region,
+    obstacles: &Obstacles,
     horizon: f64,
     cfl: f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ValueFunction> {
-    let initial = on_grid(grid, shapes::union_distance("target", target)?);
-    let obstacle = if obstacles.is_empty() {
-        None
-    } else {
-        let d = shapes::union_distance("obstacles", obstacles)?;
-        Some(on_grid(grid, |x, y| -d(x, y)))
-    };
+    let initial = target.on_grid("target", grid)?;
+    let inside = obstacles.on_grid(grid)?.map(negated);
     let tube =
-        Tube { dynamics, objective: Objective::Reach, initial: &initial, obstacle: obstacle.as_deref(), horizon, cfl };
+        Tube { dynamics, objective: Objective::Reach, initial: &initial, obstacle: inside.as_deref(), horizon, cfl };
     solved_tube(grid, &tube, Meaning::Reach, progress)
+}
+
+/// Positive inside, as a reach-avoid tube takes its obstacles.
+fn negated(mut distance: Vec<f64>) -> Vec<f64> {
+    distance.iter_mut().for_each(|d| *d = -*d);
+    distance
 }
 
 /// The value of a solved tube.
@@ -333,17 +323,21 @@ fn solved_tube(
     ValueFunction::new(grid.clone(), solved.values, meaning, tube.dynamics, report)
 }
 
-/// The avoid tube over `horizon` \[s\]: > 0 where the robot can stay out of `obstacles` (a
-/// union of discs) over the horizon, whatever the disturbance does.
+/// The avoid tube over `horizon` \[s\]: > 0 where the robot can stay out of `obstacles` over
+/// the horizon, whatever the disturbance does.
 pub fn avoid(
     grid: &StateGrid,
     dynamics: Unicycle,
-    obstacles: &[Disc],
+    obstacles: &Obstacles,
     horizon: f64,
     cfl: f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ValueFunction> {
-    let initial = on_grid(grid, shapes::union_distance("obstacles", obstacles)?);
+    let initial = obstacles.on_grid(grid)?.ok_or_else(|| Error::InvalidInput {
+        name: "obstacles".into(),
+        value: "[]".into(),
+        allowed: "at least one disc, or a map".into(),
+    })?;
     let tube = Tube { dynamics, objective: Objective::Avoid, initial: &initial, obstacle: None, horizon, cfl };
     solved_tube(grid, &tube, Meaning::Avoid, progress)
 }
@@ -385,19 +379,18 @@ impl Method {
     }
 }
 
-/// The minimum time \[s\] to `goal` (a union of discs) around `obstacles` by `method`; +∞
-/// where the goal cannot be reached.
+/// The minimum time \[s\] to `goal` around `obstacles` by `method`; +∞ where the goal cannot
+/// be reached.
 pub fn minimum_time(
     grid: &StateGrid,
     dynamics: Unicycle,
-    goal: &[Disc],
-    obstacles: &[Disc],
+    goal: &Region,
+    obstacles: &Obstacles,
     method: &Method,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ValueFunction> {
-    let goal = on_grid(grid, shapes::union_distance("goal", goal)?);
-    let obstacle =
-        if obstacles.is_empty() { None } else { Some(on_grid(grid, shapes::union_distance("obstacles", obstacles)?)) };
+    let goal = goal.on_grid("goal", grid)?;
+    let obstacle = obstacles.on_grid(grid)?;
     let (times, report) = match *method {
         Method::ValueIteration(iteration) => {
             let solved = min_time::solve(grid, &dynamics, &goal, obstacle.as_deref(), &iteration, progress)?;
@@ -411,7 +404,7 @@ pub fn minimum_time(
             (solved.times, report)
         }
         Method::LevelSet { horizon, cfl } => {
-            let inside = obstacle.map(|d| d.into_iter().map(|d| -d).collect::<Vec<_>>());
+            let inside = obstacle.map(negated);
             let tube = Tube {
                 dynamics,
                 objective: Objective::Reach,
