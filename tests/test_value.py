@@ -222,15 +222,31 @@ def dubins_cell_ranges(value: nh.ValueFunction) -> tuple[np.ndarray, np.ndarray,
     return starts, value.at(starts), ranges
 
 
-def test_the_minimum_time_of_a_dubins_car_is_never_below_the_dubins_length_and_at_most_a_second_above(dubins_time):
+def test_the_minimum_time_of_a_dubins_car_is_never_below_the_dubins_length_and_at_most_a_quarter_second_above(
+        dubins_time):
     _, times, ranges = dubins_cell_ranges(dubins_time)
     assert dubins_time.report.converged
     assert np.all(times >= ranges[:, 0] - 0.1)
-    assert np.all(times <= ranges[:, 1] + 1.0)
+    assert np.all(times <= ranges[:, 1] + 0.25)
 
 
-@pytest.mark.xfail(strict=True, reason="the value iteration is biased high (up to 1 s at 81x81x72) on starts whose goal "
-                                        "lies inside their turning circle; 14 of 38 starts lie above the cell's range")
+def test_the_value_iteration_turns_a_car_heading_away_from_the_goal_around(dubins_time):
+    """Where the path first leads away, the interpolation mixes in neighbours that cannot
+    reach the goal; on Kružkov's transform they cost little (a stand-in of 1e9 s for +∞ made
+    these starts hundreds of seconds or unreachable)."""
+    rng = np.random.default_rng(2)
+    r, phi = rng.uniform(2.0, 2.8, 12), rng.uniform(-np.pi, np.pi, 12)
+    a, h = np.meshgrid(np.linspace(0, 2 * np.pi, 90, endpoint=False), np.linspace(-np.pi, np.pi, 90, endpoint=False))
+    goals = np.column_stack([0.3 * np.cos(a.ravel()), 0.3 * np.sin(a.ravel()), h.ravel()])
+    starts = np.column_stack([r * np.cos(phi), r * np.sin(phi), phi])
+    # The turn away from the goal stays within the grid (|x|, |y| ≤ 2.8 + 1 < 4).
+    lengths = np.array([dubins_length(s, goals, 1.0).min() for s in starts])
+    assert np.all(lengths > r + 2.0)
+    assert np.all(np.abs(dubins_time.at(starts) - lengths) <= 0.25)
+
+
+@pytest.mark.xfail(strict=True, reason="the value iteration is biased high (up to 0.18 s over the cell's range at "
+                                        "81x81x72) on 8 of 38 starts whose goal lies inside their turning circle")
 def test_the_value_iteration_time_of_a_dubins_car_is_the_dubins_length_within_a_cell(dubins_time):
     _, times, ranges = dubins_cell_ranges(dubins_time)
     assert np.all(times <= ranges[:, 1] + 0.1)
@@ -273,8 +289,8 @@ def test_the_minimum_time_of_a_car_with_reverse_is_the_reeds_shepp_length(method
 
 def test_the_value_controller_reaches_the_goal_around_the_obstacle_from_starts_inside_its_set():
     grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
-    # The value's car turns at once: a robot whose omega_dot_max lags it leaves the set (at
-    # the default 2 rad/s², 3 of 200 runs pass through the obstacle or miss the goal).
+    # The value's car turns at once: a robot whose omega_dot_max lags it may leave the set (at
+    # the default 2 rad/s², 2 of these 200 runs touch the obstacle).
     robot = nh.Robot(v_max=1, omega_max=1, omega_dot_max=50)
     # The obstacle of radius 0.6 m, inflated by 0.15 m: a cell and a half, for the paths
     # between the points and the noise.

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use super::{Meaning, ValueFunction};
 use crate::control::{Controller, Mode};
 use crate::error::{finite, Error, Result};
-use crate::model::ExtendedState;
+use crate::model::{unicycle_step_exact, ExtendedState};
 use crate::robot::Robot;
 
 /// The gradient of `value` at the pose of `state` (x, y, θ); None off the grid or where it is
@@ -35,22 +35,35 @@ fn check_within(value: &ValueFunction, robot: &Robot) -> Result<()> {
     Ok(())
 }
 
-/// The optimal control of a value, u* = argmin_u ∇V·f(x, u) (argmax for an avoid value), from
-/// the interpolated gradient: bang-bang in V over the value's speed interval and in ω at
-/// ±omega_max. It drives to the target around the obstacles with no reference and no planner
-/// from any start inside the value's set, and refuses to start outside it. The value's car
+/// The optimal control of a value, u* = argmin_u ∇V·f(x, u) (argmax for an avoid value),
+/// taken as dynamic programming takes it: among the controls at the corners of the input box
+/// ([`Unicycle::extreme_controls`](super::Unicycle::extreme_controls)), the one whose exact
+/// motion over the time to cross a cell at top speed ends at the least (greatest) interpolated
+/// value. To first order that is the argmin of ∇V·f; unlike the gradient, it does not fail
+/// where the value jumps or borders +∞ (an obstacle). Where no candidate ends on the grid with
+/// a finite value it falls back to the gradient's control. It drives to the target around the
+/// obstacles with no reference and no planner from any start inside the value's set, and
+/// refuses to start outside it. The value's car
 /// turns and changes speed at once: on a robot whose `omega_dot_max` or `a_max` makes it lag
 /// the bang-bang commands, a path that grazes an obstacle or the set's edge may leave the set.
 pub struct ValueController {
     value: Arc<ValueFunction>,
     robot: Robot,
+    controls: Vec<[f64; 2]>,
+    /// How far ahead a control is judged \[s\].
+    lookahead: f64,
 }
 
 impl ValueController {
     /// The controller of `value` on `robot`, whose bounds must contain the value's dynamics.
     pub fn new(value: Arc<ValueFunction>, robot: Robot) -> Result<Self> {
         check_within(&value, &robot)?;
-        Ok(ValueController { value, robot })
+        let d = value.dynamics();
+        let top = d.speed[0].abs().max(d.speed[1].abs());
+        let cell = value.grid().spacing(0).max(value.grid().spacing(1));
+        // A robot that can only turn in place judges over the time to turn by a cell.
+        let lookahead = if top > 0.0 { cell / top } else { value.grid().spacing(2) / d.omega_max };
+        Ok(ValueController { controls: d.extreme_controls(), lookahead, value, robot })
     }
 
     /// The value it follows.
@@ -62,6 +75,23 @@ impl ValueController {
 impl Controller for ValueController {
     /// u* at the measured pose; at rest (0, 0) off the grid.
     fn command(&mut self, _t: f64, state: &ExtendedState) -> [f64; 2] {
+        // Down the value for a reach or minimum-time value, up for an avoid value.
+        let sign = self.value.meaning().objective().sign();
+        let pose = [state[0], state[1], state[2]];
+        let mut best: Option<([f64; 2], f64)> = None;
+        for &u in &self.controls {
+            let end = unicycle_step_exact(&pose, u, self.lookahead);
+            if !self.value.grid().holds(&end) {
+                continue;
+            }
+            let score = -sign * self.value.at(&end).unwrap_or(f64::INFINITY);
+            if score.is_finite() && best.is_none_or(|(_, s)| score < s) {
+                best = Some((u, score));
+            }
+        }
+        if let Some((u, _)) = best {
+            return self.robot.saturate(u);
+        }
         match gradient_at(&self.value, state) {
             Some(p) => {
                 let sign = self.value.meaning().objective().sign();

@@ -146,6 +146,14 @@ impl StateGrid {
         Some(())
     }
 
+    /// Whether `state` (one number per axis) is finite and in the box of every non-periodic axis.
+    pub fn holds(&self, state: &[f64]) -> bool {
+        state
+            .iter()
+            .enumerate()
+            .all(|(axis, &x)| x.is_finite() && (self.periodic[axis] || (self.lo[axis]..=self.hi[axis]).contains(&x)))
+    }
+
     /// `state` must lie in the box of every non-periodic axis; the error names it.
     pub fn check_inside(&self, name: &str, state: &[f64]) -> Result<()> {
         if state.len() != self.ndim() {
@@ -155,11 +163,7 @@ impl StateGrid {
                 allowed: format!("{} numbers (one per axis of the grid)", self.ndim()),
             });
         }
-        let inside = |axis: usize| {
-            let x = state[axis];
-            x.is_finite() && (self.periodic[axis] || (self.lo[axis]..=self.hi[axis]).contains(&x))
-        };
-        if (0..self.ndim()).all(inside) {
+        if self.holds(state) {
             return Ok(());
         }
         Err(Error::InvalidInput {

@@ -86,6 +86,24 @@ impl Unicycle {
         Ok(())
     }
 
+    /// The controls at the corners of the input box: V at the ends of `speed` (and 0 where the
+    /// interval holds it), ω at −omega_max, 0 and omega_max, without (0, 0). The Hamiltonian is
+    /// linear in the control, so these attain its extremes.
+    pub fn extreme_controls(&self) -> Vec<[f64; 2]> {
+        let mut speeds = vec![self.speed[0]];
+        if self.speed[1] != self.speed[0] {
+            speeds.push(self.speed[1]);
+        }
+        if self.speed[0] < 0.0 && self.speed[1] > 0.0 {
+            speeds.push(0.0);
+        }
+        speeds
+            .iter()
+            .flat_map(|&v| [-self.omega_max, 0.0, self.omega_max].map(|w| [v, w]))
+            .filter(|u| *u != [0.0, 0.0])
+            .collect()
+    }
+
     /// The largest |∂H/∂p| along each axis at heading sincos: the Lax–Friedrichs dissipation.
     pub fn dissipation(&self, (sin, cos): (f64, f64)) -> [f64; 3] {
         let v = self.speed[0].abs().max(self.speed[1].abs()) + self.disturbance[0];

@@ -4,15 +4,18 @@
 //!
 //! T(x) = min over the controls u of [τ + T(x ⊕ τu)], where x ⊕ τu is the unicycle's exact
 //! motion under u held for τ, T interpolated multilinearly there; T = 0 in the goal, +∞ in an
-//! obstacle and off the grid. The controls are V at the ends of the speed interval (and 0 where
-//! it holds 0) with ω ∈ {−omega_max, 0, omega_max}: the Hamiltonian is linear in u, so these
-//! attain its minimum. A step that ends in the goal is charged the fraction of τ at which the
+//! obstacle and off the grid. The controls are [`Unicycle::extreme_controls`]. A step that ends
+//! in the goal is charged the fraction of τ at which the
 //! straight chord crosses the goal's boundary.
 //!
-//! The iteration starts from [`UNSOLVED`] (not +∞) away from the goal, so that a foot between a
-//! solved point and an unsolved one gives a large finite time that later sweeps lower. A time
-//! still beyond ten times that of driving around the grid's box and turning once is +∞ at the
-//! end: the goal cannot be reached from there (on the grid's resolution).
+//! The iteration runs on Kružkov's transform of the time, v = 1 − exp(−T/s) (Falcone and
+//! Ferretti, §8.1), which maps +∞ to 1: v(x) = min over u of [1 − β + β v(x ⊕ τu)], β =
+//! exp(−τ/s), v = 1 in obstacles and off the grid (a path may not leave the box). Interpolation
+//! mixes a point's v with its neighbours', and the transform keeps what a neighbour that
+//! cannot reach the goal adds bounded: a share p of such a neighbour adds about s·p to T, where
+//! a large finite stand-in for +∞ in T would add p times that stand-in. The scale s is a tenth
+//! of the time to drive half the box's perimeter and turn once; a time beyond thirty of it
+//! (where 1 − v nears the rounding of f64) is +∞.
 
 use std::f64::consts::TAU;
 
@@ -22,9 +25,6 @@ use super::grid::StateGrid;
 use super::level_set::Unicycle;
 use crate::error::{count_in, positive, Error, Result};
 use crate::model::unicycle_step_exact;
-
-/// The time of a point not yet solved \[s\].
-pub const UNSOLVED: f64 = 1e9;
 
 /// How the iteration runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,18 +95,7 @@ pub fn solve(
         None => h[0].max(h[1]) / top,
     };
     let n = [grid.shape()[0], grid.shape()[1], grid.shape()[2]];
-    let mut speeds = vec![dynamics.speed[0]];
-    if dynamics.speed[1] != dynamics.speed[0] {
-        speeds.push(dynamics.speed[1]);
-    }
-    if dynamics.speed[0] < 0.0 && dynamics.speed[1] > 0.0 {
-        speeds.push(0.0);
-    }
-    let controls: Vec<[f64; 2]> = speeds
-        .iter()
-        .flat_map(|&v| [-dynamics.omega_max, 0.0, dynamics.omega_max].map(|w| [v, w]))
-        .filter(|u| *u != [0.0, 0.0])
-        .collect();
+    let controls = dynamics.extreme_controls();
     // The feet of each control from each heading: the same at every (x, y).
     let feet: Vec<Vec<Foot>> = (0..n[2])
         .map(|k| {
@@ -136,17 +125,11 @@ pub fn solve(
         }
     }
     let blocked = |i: usize| obstacle.is_some_and(|o| o[i] <= 0.0);
-    let mut times: Vec<f64> = (0..len)
-        .map(|i| {
-            if goal[i] <= 0.0 && !blocked(i) {
-                0.0
-            } else if blocked(i) {
-                f64::INFINITY
-            } else {
-                UNSOLVED
-            }
-        })
-        .collect();
+    let scale = ((grid.hi()[0] - grid.lo()[0] + grid.hi()[1] - grid.lo()[1]) / top + TAU / dynamics.omega_max) / 10.0;
+    let beta = (-tau / scale).exp();
+    // v at T = 30 s (thirty scales): a time beyond it is +∞.
+    let limit = 1.0 - (-30.0f64).exp();
+    let mut times: Vec<f64> = (0..len).map(|i| if goal[i] <= 0.0 && !blocked(i) { 0.0 } else { 1.0 }).collect();
     let mut next = times.clone();
     let (sx, sy) = (n[1] * n[2], n[2]);
     let interpolate = |field: &[f64], i: usize, j: usize, foot: &Foot| -> f64 {
@@ -154,7 +137,7 @@ pub fn solve(
         let f = foot.fraction;
         let inside = |a: isize, m: usize, frac: f64| a >= 0 && (a as usize + usize::from(frac > 0.0)) < m;
         if !inside(x, n[0], f[0]) || !inside(y, n[1], f[1]) {
-            return f64::INFINITY;
+            return 1.0;
         }
         let k0 = foot.offset[2].rem_euclid(n[2] as isize) as usize;
         let k1 = (k0 + 1) % n[2];
@@ -183,24 +166,33 @@ pub fn solve(
                 let mut change: f64 = 0.0;
                 for (local, t) in slab.iter_mut().enumerate() {
                     let index = i * sx + local;
-                    if current[index] == 0.0 || current[index] == f64::INFINITY {
+                    if current[index] == 0.0 || blocked(index) {
                         continue;
                     }
                     let (j, k) = (local / sy, local % sy);
                     let near_goal = goal[index] < reach;
                     let mut best = current[index];
                     for foot in &feet[k] {
-                        let mut candidate = tau + interpolate(current, i, j, foot);
+                        let mut candidate = 1.0 - beta + beta * interpolate(current, i, j, foot);
                         if near_goal {
                             let there = interpolate(goal, i, j, foot);
                             if there < 0.0 {
-                                candidate = candidate.min(tau * goal[index] / (goal[index] - there));
+                                let crossed = tau * goal[index] / (goal[index] - there);
+                                candidate = candidate.min(-(-crossed / scale).exp_m1());
                             }
                         }
                         best = best.min(candidate);
                     }
                     if best < *t {
-                        change = change.max(*t - best);
+                        // The change of T = −s ln(1 − v), where it is finite (from +∞: +∞).
+                        if best < limit {
+                            let was_finite = *t < limit;
+                            change = change.max(if was_finite {
+                                scale * ((1.0 - *t) / (1.0 - best)).ln()
+                            } else {
+                                f64::INFINITY
+                            });
+                        }
                         *t = best;
                     }
                 }
@@ -211,9 +203,6 @@ pub fn solve(
         sweeps += 1;
         progress(sweeps, iteration.max_sweeps);
     }
-    // Beyond ten times the longest sensible time, a time is the trace of an unsolved corner.
-    let unreachable =
-        10.0 * (2.0 * (grid.hi()[0] - grid.lo()[0] + grid.hi()[1] - grid.lo()[1]) / top + TAU / dynamics.omega_max);
-    times.iter_mut().filter(|t| **t >= unreachable).for_each(|t| *t = f64::INFINITY);
+    times.iter_mut().for_each(|v| *v = if *v < limit { -scale * (-*v).ln_1p() } else { f64::INFINITY });
     Ok(Solved { times, sweeps, step: tau, residual })
 }
