@@ -23,6 +23,7 @@ FIGURES = {
     "compare.png": (["compare"], "compare.png"),
     "sweep.png": (["sweep", "examples/08_trackers.sweep.toml", "--quiet"], "sweep.png"),
     "tune.png": (["tune", "examples/10_tune_flatness.tune.toml", "--quiet"], "tune.png"),
+    "value.png": (["value", "--quiet"], "value.png"),
 }
 """Each figure: the command that writes it (run from the repository's root, whose relative paths
 the figures' titles show), and the file it writes in its --out folder."""

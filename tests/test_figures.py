@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from nonholo.nav import navigate
-from nonholo.plot import plot_closed_loop, plot_comparison, plot_navigation, plot_sweep, plot_time_scaling, plot_tuning
+from nonholo.plot import (
+    plot_closed_loop,
+    plot_comparison,
+    plot_navigation,
+    plot_sweep,
+    plot_time_scaling,
+    plot_tuning,
+    plot_value,
+)
 from nonholo.runner import run_sweep
 from nonholo.scenario import default_scenario
 from nonholo.suite import ROBOT
@@ -70,6 +78,17 @@ def test_the_sweep_and_tuning_figures(tmp_path):
     result = tune(parse_tuning(text.replace("trials = 60", "trials = 2").replace("test_seeds = 24", "test_seeds = 2"),
                                source="10"), progress=False)
     check("tune.png", plot_tuning(result), 4, ["training cost", "held-out cost", "held-out RMS", "held-out final"])
+
+
+def test_the_value_figure():
+    grid = nh.StateGrid([-5, -5, -np.pi], [5, 5, np.pi], [31, 31, 16])
+    car = nh.Robot(v_max=1, omega_max=1)
+    tube = nh.reach_avoid(grid, car, target=(0, 0, 0.5), obstacles=[(2, 0, 0.75)], horizon=1.0, speed=(1, 1))
+    time = nh.minimum_time(grid, car, goal=(0, 0, 0.5), obstacles=[(2, 0, 0.75)], speed=(1, 1))
+    run = nh.simulate(nh.ValueController(time, robot=car), initial=(-3, 1, 0, 1), duration=3.0)
+    figure = plot_value(tube, time, runs=[run], target=[(0, 0, 0.5)], obstacles=[(2, 0, 0.75)])
+    # Four θ-slices, the stacked level sets, the minimum time, and the two colour bars.
+    check("value.png", figure, 8, ["y \\[m\\]", "reach value", "minimum time"])
 
 
 def test_the_viewer_screenshot_is_there_and_not_blank():

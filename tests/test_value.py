@@ -388,3 +388,21 @@ def test_bad_value_problems_are_named():
     with pytest.raises(nh.InvalidInputError, match="an avoid value"):
         nh.SafetyFilter(nh.KanayamaTracker(nh.line((0, 0, 0), length=1, speed=0.5)),
                         nh.reach_avoid(grid, target=(0, 0, 1), horizon=0.5))
+
+
+def test_the_value_command_writes_the_values_it_solved_and_their_figure(tmp_path, capsys):
+    from nonholo.cli import main
+
+    assert main(["value", "--shape", "41", "41", "24", "--horizon", "1.5", "--out", str(tmp_path), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("the value controller reaches the target") == 4, printed
+    grid = nh.StateGrid(*BOX, [41, 41, 24])
+    tube = nh.ValueFunction.load(tmp_path / "tube.npz")
+    again = nh.reach_avoid(grid, nh.Robot(v_max=1, omega_max=1), target=(0, 0, 0.5), obstacles=[(2, 0, 0.75)],
+                           horizon=1.5, speed=(1, 1))
+    assert tube.grid == grid and np.array_equal(tube.values, again.values)
+    assert f"{100 * again.fraction():.2f} % of the grid in the set" in printed
+    assert nh.ValueFunction.load(tmp_path / "time.npz").meaning == "minimum_time"
+    assert (tmp_path / "value.png").stat().st_size > 50_000
+    assert main(["value", "--shape", "41", "41", "3", "--out", str(tmp_path)]) == 2
+    assert "shape[2]=3 must be >= 5 points" in capsys.readouterr().err

@@ -28,6 +28,7 @@ from nonholo.plot import (
     plot_sweep,
     plot_time_scaling,
     plot_tuning,
+    plot_value,
 )
 from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
@@ -37,6 +38,7 @@ from nonholo.suite import ROBOT, references
 from nonholo.sweep import load_sweep
 from nonholo.trajectory import LECTURE_GOAL, LECTURE_START, LECTURE_TF, State, Trajectory, plan_flat
 from nonholo.tune import load_tuning, tune
+from nonholo.value import StateGrid, ValueController, minimum_time, reach_avoid
 from nonholo.viewer import write_viewer
 
 
@@ -244,6 +246,46 @@ def tune_gains(args: argparse.Namespace) -> int:
     return 0
 
 
+VALUE_BOX = ((-5.0, -5.0, -math.pi), (5.0, 5.0, math.pi))
+VALUE_TARGET, VALUE_OBSTACLE = (0.0, 0.0, 0.5), (2.0, 0.0, 0.75)
+VALUE_STARTS = ((-3.0, 1.0, 0.0), (3.5, 1.5, math.pi), (3.5, -2.5, math.pi / 2), (-1.0, -3.5, math.pi))
+
+
+def value(args: argparse.Namespace) -> int:
+    """The Dubins car's value functions on the issue's problem: the reach-avoid tube, the
+    minimum time, and the value controller from a few starts; writes value.png, tube.npz and
+    time.npz."""
+    out = _output_folder(args.out, ("value.png", "tube.npz", "time.npz"))
+    grid = StateGrid(list(VALUE_BOX[0]), list(VALUE_BOX[1]), list(args.shape))
+    # The value's car turns at once: its robot's actuators are as quick.
+    car = Robot(v_max=1.0, omega_max=1.0, omega_dot_max=50.0)
+    started = time.monotonic()
+    tube = reach_avoid(grid, car, target=VALUE_TARGET, obstacles=[VALUE_OBSTACLE], horizon=args.horizon, speed=(1, 1),
+                       progress=not args.quiet)
+    solved_tube = time.monotonic()
+    times = minimum_time(grid, car, goal=VALUE_TARGET, obstacles=[VALUE_OBSTACLE], speed=(1, 1), progress=not args.quiet)
+    solved_time = time.monotonic()
+    # Each run until half a second past its start's minimum time: the car cannot stop.
+    runs = [simulate(ValueController(times, robot=car), initial=(*start, 1.0), duration=float(times.at(start)) + 0.5)
+            for start in VALUE_STARTS]
+    print(f"Dubins car (V = 1 m/s, |ω| ≤ 1 rad/s) on {' × '.join(map(str, args.shape))} points over "
+          f"[-5, 5]² × [-π, π), target {VALUE_TARGET}, obstacle {VALUE_OBSTACLE}")
+    print(f"  reach-avoid tube over {args.horizon:g} s: {tube.report.steps} steps of {tube.report.time_step:.4f} s, "
+          f"{100 * tube.fraction():.2f} % of the grid in the set, {solved_tube - started:.2f} s")
+    print(f"  minimum time by value iteration: {times.report.steps} sweeps, residual {times.report.residual:.1e} s, "
+          f"{100 * times.fraction():.1f} % of the grid reaches the goal, {solved_time - solved_tube:.2f} s")
+    for start, run in zip(VALUE_STARTS, runs, strict=True):
+        reached = np.hypot(run.states[:, 0] - VALUE_TARGET[0], run.states[:, 1] - VALUE_TARGET[1]) <= VALUE_TARGET[2]
+        arrival = f"reaches the target at t = {run.t[np.argmax(reached)]:.2f} s" if reached.any() else "misses the target"
+        print(f"  from ({start[0]:g}, {start[1]:g}, {math.degrees(start[2]):.0f}°): T = {times.at(start):.2f} s, "
+              f"the value controller {arrival}")
+    plot_value(tube, times, runs=runs, target=[VALUE_TARGET], obstacles=[VALUE_OBSTACLE]).savefig(out / "value.png",
+                                                                                                 dpi=110)
+    written = [out / "value.png", tube.save(out / "tube.npz"), times.save(out / "time.npz")]
+    print("wrote " + ", ".join(map(str, written)))
+    return 0
+
+
 def _output_folder(text: str, files: Sequence[str]) -> Path:
     """The output folder, made if need be; says so when it replaces an earlier run's files."""
     out = output_folder(text, what="--out")
@@ -319,6 +361,14 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", default="out/tune", help="output folder (default out/tune)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(run=tune_gains)
+    v = commands.add_parser("value", help="value functions of a Dubins car: the reach-avoid tube, the minimum time "
+                            "and the value controller, with their figure")
+    v.add_argument("--shape", nargs=3, type=int, default=[101, 101, 51], metavar=("NX", "NY", "NTHETA"),
+                   help="grid points along x, y and θ (default 101 101 51)")
+    v.add_argument("--horizon", type=float, default=2.0, help="horizon of the reach-avoid tube [s] (default 2)")
+    v.add_argument("--out", default="out/value", help="output folder (default out/value)")
+    v.add_argument("--quiet", action="store_true", help="no progress bar")
+    v.set_defaults(run=value)
     return parser
 
 

@@ -19,6 +19,7 @@ from nonholo.maps import Map
 from nonholo.nav import NavResult
 from nonholo.sim import Metrics, SimResult
 from nonholo.trajectory import Trajectory
+from nonholo.value import ValueFunction
 
 if TYPE_CHECKING:
     from matplotlib.collections import EllipseCollection
@@ -219,13 +220,14 @@ ANNOTATED = 12
 """The most obstacles whose time of appearance a figure writes beside them."""
 
 
-def _discs(ax: Axes, obstacles: Sequence[Obstacle], **style: object) -> EllipseCollection:
-    """The obstacles as one collection of discs in data units (thousands draw in one call)."""
+def _discs(ax: Axes, obstacles: Sequence[Obstacle] | Sequence[Sequence[float]], **style: object) -> EllipseCollection:
+    """The obstacles (with x, y and radius, or (x, y, radius) [m]) as one collection of discs in
+    data units (thousands draw in one call)."""
     from matplotlib.collections import EllipseCollection
 
-    diameters = [2 * o.radius for o in obstacles]
-    centres = np.array([(o.x, o.y) for o in obstacles]).reshape(-1, 2)
-    return EllipseCollection(diameters, diameters, np.zeros(len(obstacles)), units="xy", offsets=centres,
+    rows = np.array([tuple(o) if isinstance(o, Sequence) else (o.x, o.y, o.radius) for o in obstacles]).reshape(-1, 3)
+    diameters = 2 * rows[:, 2]
+    return EllipseCollection(diameters, diameters, np.zeros(len(rows)), units="xy", offsets=rows[:, :2],
                              offset_transform=ax.transData, **style)
 
 
@@ -440,3 +442,89 @@ def plot_tuning(result: TuneResult) -> Figure:
                     f"{t.train_seeds} seeds × {len(t.offsets)} offsets; held out: {t.test_seeds} seeds × "
                     f"{len(t.offsets)} offsets, mean cost {result.default_cost:.3g} → {result.tuned_cost:.3g}", fontsize=10)
     return figure
+
+
+def plot_value(tube: ValueFunction, time: ValueFunction | None = None, *, runs: Sequence[SimResult] = (),
+               target: Sequence[Sequence[float]] = (), obstacles: Sequence[Sequence[float]] = (),
+               area: Map | None = None, headings: int = 4) -> Figure:
+    """A value over (x, y, θ): ``headings`` θ-slices of ``tube`` with its zero level set (the
+    set's edge); the zero level sets of every other slice stacked in 3-D over θ (the
+    isosurface, as contours); and, with ``time``, the minimum time at the heading of the first
+    run with ``runs`` (the value controller's paths) over it. ``target`` and ``obstacles`` are
+    discs (x, y, radius) [m], ``area`` a map drawn under the slices."""
+    grid = tube.grid
+    x, y, thetas = (np.asarray(grid.coordinates(axis)) for axis in range(3))
+    extent = (x[0], x[-1], y[0], y[-1])
+    figure = Figure(figsize=(4 * headings, 8.6), layout="constrained")
+    rows = figure.add_gridspec(2, headings)
+    scale = float(np.abs(tube.values).max()) or 1.0
+    image, top = None, []
+    for column, k in enumerate(np.linspace(0, len(thetas), headings, endpoint=False).astype(int)):
+        ax = figure.add_subplot(rows[0, column])
+        top.append(ax)
+        if area is not None:
+            _draw_map(ax, area)
+        image = ax.imshow(tube.values[:, :, k].T, origin="lower", extent=extent, cmap="RdBu", vmin=-scale, vmax=scale,
+                          alpha=0.85)
+        ax.contour(x, y, tube.values[:, :, k].T, levels=[0.0], colors="k", linewidths=1.5)
+        _regions(ax, target, obstacles)
+        # The slice's heading, drawn in its upper left corner.
+        corner = (x[0] + 0.12 * (x[-1] - x[0]), y[-1] - 0.12 * (y[-1] - y[0]))
+        ax.annotate("", xy=(corner[0] + 0.08 * (x[-1] - x[0]) * np.cos(thetas[k]),
+                            corner[1] + 0.08 * (x[-1] - x[0]) * np.sin(thetas[k])),
+                    xytext=corner, arrowprops={"arrowstyle": "->", "lw": 2})
+        ax.set_title(f"θ = {np.degrees(thetas[k]):.0f}°")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal")
+    inside = {"reach": "≤ 0: reaches the target", "avoid": "> 0: keeps off", "minimum_time": "[s]"}[tube.meaning]
+    assert image is not None
+    figure.colorbar(image, ax=top, label=f"{tube.meaning} value ({inside})", shrink=0.8)
+    stacked = figure.add_subplot(rows[1, : headings // 2], projection="3d")
+    for k in range(0, len(thetas), 2):
+        if tube.values[:, :, k].min() < 0 < tube.values[:, :, k].max():
+            stacked.contour(x, y, tube.values[:, :, k].T, levels=[0.0], offset=thetas[k], zdir="z",
+                            colors=[_heading_colour(k / len(thetas))], linewidths=1)
+    stacked.set_zlim(thetas[0], thetas[-1])
+    stacked.set_xlim(x[0], x[-1])
+    stacked.set_ylim(y[0], y[-1])
+    stacked.set_xlabel("x [m]")
+    stacked.set_ylabel("y [m]")
+    stacked.set_zlabel("θ [rad]")
+    stacked.set_title(f"the set's edge over θ (horizon {tube.report.horizon:g} s, {100 * tube.fraction():.1f} % of the grid)")
+    if time is not None:
+        ax = figure.add_subplot(rows[1, headings // 2:])
+        heading = runs[0].states[0, 2] if runs else 0.0
+        k = int(np.argmin(np.abs(np.angle(np.exp(1j * (thetas - heading))))))
+        finite = np.where(np.isfinite(time.values[:, :, k]), time.values[:, :, k], np.nan)
+        # Up to the 90th percentile: the long times along the box's edge would wash out the rest.
+        levels = np.linspace(0.0, float(np.ceil(np.nanpercentile(finite, 90))), 21)
+        shown = ax.contourf(x, y, finite.T, levels=levels, cmap="viridis", extend="max")
+        ax.contour(x, y, finite.T, levels=levels[::2], colors="w", linewidths=0.5)
+        figure.colorbar(shown, ax=ax, label="minimum time [s]")
+        _regions(ax, target, obstacles)
+        for run in runs:
+            ax.plot(run.states[:, 0], run.states[:, 1], "-", color="tab:orange", lw=1.5)
+            _pose_arrow(ax, list(run.states[0, :3]), "tab:orange", "")
+        ax.set_title(f"minimum time at θ = {np.degrees(thetas[k]):.0f}° and the value controller's runs")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal")
+        ax.set_xlim(x[0], x[-1])
+        ax.set_ylim(y[0], y[-1])
+    return figure
+
+
+def _heading_colour(fraction: float) -> tuple[float, float, float, float]:
+    """A colour along the heading's circle (twilight), for ``fraction`` of the turn."""
+    from matplotlib import colormaps
+
+    return colormaps["twilight"](fraction)
+
+
+def _regions(ax: Axes, target: Sequence[Sequence[float]], obstacles: Sequence[Sequence[float]]) -> None:
+    """The target discs (green outline) and the obstacle discs (grey)."""
+    if len(target):
+        ax.add_collection(_discs(ax, target, facecolors="none", edgecolors="tab:green", linewidths=2))
+    if len(obstacles):
+        ax.add_collection(_discs(ax, obstacles, facecolors="0.4", edgecolors="k", linewidths=1))
