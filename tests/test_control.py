@@ -221,6 +221,74 @@ def test_pure_pursuit_matches_the_arc_formula():
         assert omega == pytest.approx(2 * ty / (tx**2 + ty**2) * expected_v, abs=1e-12)
 
 
+def test_regulated_pure_pursuit_matches_its_laws():
+    """Macenski et al. (2023) on a straight reference, from an independent reading: the target
+    is the first reference point from t on (in steps of 0.02 s) at least ℓ = clamp(|V|·0.4,
+    0.1, 0.5) away; beyond 0.785 rad off the heading α it turns in place at omega_max, or
+    √(2 omega_dot_max |α|) if less (here omega_dot_max = 3 rad/s²); otherwise
+    κ = 2y/ℓ², V = V_d + kv·e_x scaled by R/min_radius on an arc tighter than min_radius (not
+    below min_speed), ω = κV."""
+    reference = nh.line((0.0, 0.0, 0.0), length=20.0, speed=0.5)
+    settings = dict(lookahead_time=0.4, min_lookahead=0.1, max_lookahead=0.5, min_radius=0.6, min_speed=0.2,
+                    rotate_angle=0.785, kv=1.5)
+    robot = nh.Robot(v_max=math.inf, omega_max=2.0, a_max=math.inf, omega_dot_max=3.0)
+    tracker = nh.RegulatedPurePursuitTracker(reference, robot=robot, **settings)
+    rng = np.random.default_rng(8)
+    turned = regulated = 0
+    for _ in range(400):
+        t = rng.uniform(0, 8)
+        x, y, theta, speed = rng.uniform(0, 4), rng.uniform(-0.6, 0.6), rng.uniform(-1.5, 1.5), rng.uniform(-0.2, 1.5)
+        v, omega = tracker.command(t, (x, y, theta, speed))
+        c, s = math.cos(theta), math.sin(theta)
+        lookahead = min(max(abs(speed) * 0.4, 0.1), 0.5)
+        k = 0
+        while math.hypot(0.5 * (t + 0.02 * k) - x, y) < lookahead:
+            k += 1
+        px = 0.5 * (t + 0.02 * k)
+        tx, ty = c * (px - x) - s * y, -s * (px - x) - c * y
+        bearing = math.atan2(ty, tx)
+        if abs(bearing) > 0.785:
+            turned += 1
+            assert v == 0.0 and omega == pytest.approx(math.copysign(min(2.0, math.sqrt(6.0 * abs(bearing))), ty))
+            continue
+        kappa = 2 * ty / (tx**2 + ty**2)
+        expected = 0.5 + 1.5 * (c * (0.5 * t - x) - s * y)
+        if 1 / abs(kappa) < 0.6:
+            regulated += 1
+            expected = max(expected / abs(kappa) / 0.6, min(expected, 0.2))
+        # Within the robot: |ω| ≤ 2 (its V is unbounded).
+        assert v == pytest.approx(expected * min(1.0, 2.0 / abs(kappa * expected)), abs=1e-12)
+        assert omega == pytest.approx(math.copysign(min(abs(kappa * expected), 2.0), kappa * expected), abs=1e-12)
+    assert turned > 40 and regulated > 10, (turned, regulated)
+
+
+def test_regulated_pure_pursuit_catches_up_where_pure_pursuit_trails(optimal):
+    """The issue's case: the lecture's time-optimal reference, from 25 cm to the left and
+    0.4 rad off, on the suite's robot. Pure pursuit never catches up (it trails by 44 cm); the
+    regulated one's longitudinal term and regulation bring it within 2 cm."""
+    from nonholo.suite import ROBOT
+
+    s = optimal.sample([0.0])
+    theta = float(s.theta[0])
+    start = (float(s.x[0]) - 0.25 * math.sin(theta), float(s.y[0]) + 0.25 * math.cos(theta), theta + 0.4, 0.0)
+    plain = nh.simulate(nh.PurePursuitTracker(optimal, robot=ROBOT), reference=optimal, initial=start)
+    regulated = nh.simulate(nh.RegulatedPurePursuitTracker(optimal, robot=ROBOT), reference=optimal, initial=start)
+    late = regulated.t > 5.0
+    assert plain.metrics.rms_position_error > 0.4 and plain.position_error[plain.t > 5.0].mean() > 0.4
+    assert regulated.metrics.rms_position_error < 0.12 and regulated.position_error[late].max() < 0.02
+
+
+def test_regulated_pure_pursuit_turns_toward_a_reference_behind_it_first():
+    reference = nh.line((0.0, 0.0, 0.0), length=6.0, speed=0.5)
+    from nonholo.suite import ROBOT
+
+    run = nh.simulate(nh.RegulatedPurePursuitTracker(reference, robot=ROBOT), reference=reference,
+                      initial=(0.0, 0.0, math.pi, 0.0))
+    # At first it stands and turns (V commanded 0, ω at the bound), then it drives the line.
+    assert np.all(run.commands[:5, 0] == 0.0) and np.all(np.abs(run.commands[:5, 1]) == ROBOT.omega_max)
+    assert run.metrics.final_position_error < 0.05
+
+
 def test_every_tracker_follows_the_whole_suite_within_a_centimetre():
     from nonholo.suite import references
 

@@ -134,6 +134,8 @@ def test_trackers_give_finite_commands_within_the_robot(kind, gains, state, t):
     settings_of = {
         "flatness": dict(kpx=gains[0], kdx=gains[1], kpy=gains[2], kdy=gains[0]),
         "pure_pursuit": dict(lookahead=gains[0], lookahead_time=gains[1], kv=gains[2]),
+        "regulated_pure_pursuit": dict(lookahead_time=gains[0], min_lookahead=gains[1], max_lookahead=gains[2],
+                                       min_radius=gains[0], kv=gains[1]),
         "lqr": dict(q=gains, r=gains[:2]),
         "kanayama": dict(kx=gains[0], ky=gains[1], ktheta=gains[2]),
         "mpc": dict(q=gains, r=gains[:2], horizon=3),

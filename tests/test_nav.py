@@ -313,7 +313,8 @@ BASE = 'map = "office"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n'
          "s.toml: robot.wheel_speed_max needs robot.wheel_radius and robot.track_width (a differential drive)"),
         (BASE + "[robot]\nwheel_radius = 0.05\ntrack_width = -0.3\n", "s.toml: robot.track_width=-0.3 must be > 0 [m]"),
         (BASE + '[controller]\nkind = "pid"\n',
-         "s.toml: controller.kind='pid' must be one of 'flatness', 'pure_pursuit', 'lqr', 'kanayama', 'mpc'"),
+         "s.toml: controller.kind='pid' must be one of 'flatness', 'pure_pursuit', 'regulated_pure_pursuit', 'lqr', "
+         "'kanayama', 'mpc'"),
         ('map = "mall.yaml"\nstart = [1.0, 1.0, 0.0]\ngoal = [14.0, 8.0, 0.0]\n',
          "s.toml: map='mall.yaml' is neither a built-in map ('office', 'maze', 'parking') nor an existing file"),
         (BASE.replace("[1.0, 1.0, 0.0]", "[1.0, 1.0]"), "s.toml: start=[1.0, 1.0] must be [x, y, theta]"),

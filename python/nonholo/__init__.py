@@ -14,6 +14,7 @@ from nonholo.control import (
     PostureRegulator,
     PurePursuit,
     PurePursuitTracker,
+    RegulatedPurePursuitTracker,
     TrackThenPark,
 )
 from nonholo.errors import InfeasibleError, InvalidInputError
@@ -90,6 +91,7 @@ __all__ = [
     "PostureRegulator",
     "PurePursuit",
     "PurePursuitTracker",
+    "RegulatedPurePursuitTracker",
     "SimResult",
     "TrackThenPark",
     "simulate",

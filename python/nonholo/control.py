@@ -163,6 +163,16 @@ PurePursuit = PurePursuitTracker
 """The former name of :class:`PurePursuitTracker`."""
 
 
+class RegulatedPurePursuitTracker(Tracker):
+    """Regulated pure pursuit (Macenski et al. 2023, Nav2's RPP): the lookahead scales with the
+    measured speed within [min_lookahead, max_lookahead]; V = V_d + kv·e_x catches up with the
+    reference, scaled by R/min_radius on an arc tighter than min_radius (not below
+    min_speed); it turns in place at omega_max while the target lies more than rotate_angle
+    off the heading."""
+
+    kind = "regulated_pure_pursuit"
+
+
 class LqrTracker(Tracker):
     """Time-varying LQR on the error dynamics linearized along the reference, gains scheduled
     at ``period`` [s] by a backward Riccati recursion; Q = diag(q) on (e_x, e_y, e_θ),

@@ -10,7 +10,7 @@
     margin = 0.05                   # clearance kept beyond the robot's radius [m]
     [robot]    v_max [m/s], omega_max [rad/s], a_max [m/s²], omega_dot_max [rad/s²], radius [m],
                and for a differential drive wheel_radius [m], track_width [m], wheel_speed_max [rad/s]
-    [controller] kind = "flatness" | "pure_pursuit" | "lqr" | "kanayama" | "mpc", and its gains
+    [controller] kind = one of nonholo.TRACKERS ("flatness", "pure_pursuit", ...), and its gains
     [park]     k1, k2, k3           # Aicardi gains
     [noise]    input = [σ_V, σ_ω], measurement = [σ_x, σ_y, σ_θ, σ_V]
     [replan]   deviation = 0.3      # [m]

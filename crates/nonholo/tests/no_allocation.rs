@@ -52,6 +52,10 @@ fn controllers_allocate_nothing_per_tick() {
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
         ("flatness", Box::new(flatness())),
         ("pure pursuit", Box::new(PurePursuit::new(reference.clone(), PursuitSettings::default(), robot).unwrap())),
+        (
+            "regulated pure pursuit",
+            Box::new(RegulatedPurePursuit::new(reference.clone(), RegulatedPursuitSettings::default(), robot).unwrap()),
+        ),
         ("lqr", Box::new(LqrTracker::new(reference.clone(), LqrWeights::default(), robot).unwrap())),
         ("kanayama", Box::new(KanayamaTracker::new(reference.clone(), KanayamaGains::default(), robot).unwrap())),
         ("posture", Box::new(park())),

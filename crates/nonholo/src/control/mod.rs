@@ -23,6 +23,7 @@ pub mod lqr;
 pub mod mpc;
 pub mod posture;
 pub mod pursuit;
+pub mod regulated_pursuit;
 mod stage_qp;
 pub mod switch;
 
@@ -32,6 +33,7 @@ pub use lqr::{LqrTracker, LqrWeights};
 pub use mpc::{MpcSettings, MpcTracker};
 pub use posture::{AicardiGains, PostureRegulator};
 pub use pursuit::{PurePursuit, PursuitSettings};
+pub use regulated_pursuit::{RegulatedPurePursuit, RegulatedPursuitSettings};
 pub use stage_qp::{SolverStatus, SolverTick};
 pub use switch::{turn_in_place, Mode, TrackThenPark, HOLD};
 
@@ -200,8 +202,8 @@ impl PartialEq for TrackerKind {
 }
 
 /// Every tracker, in the order the CLI and the tables list them.
-pub static TRACKERS: [TrackerKind; 5] =
-    [flatness::TRACKER, pursuit::TRACKER, lqr::TRACKER, kanayama::TRACKER, mpc::TRACKER];
+pub static TRACKERS: [TrackerKind; 6] =
+    [flatness::TRACKER, pursuit::TRACKER, regulated_pursuit::TRACKER, lqr::TRACKER, kanayama::TRACKER, mpc::TRACKER];
 
 /// The tracker named `name`, or an error that lists the names.
 pub fn tracker_kind(name: &str) -> Result<&'static TrackerKind> {

@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::model::ExtendedState;
 use crate::robot::Robot;
 use crate::settings::{Field, Kind, Search, Settings, Value, Values};
+use crate::trajectory::Trajectory;
 
 /// Settings of pure pursuit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,33 +85,92 @@ impl PurePursuit {
     /// The law, unbounded, at the measured state and time t.
     pub fn unbounded(&self, t: f64, state: &ExtendedState) -> [f64; 2] {
         let reference = self.reference.as_ref();
-        // A point of the reference in the robot's frame (the target needs only its position).
-        let (sin, cos) = libm::sincos(state[2]);
-        let in_robot_frame = |x: f64, y: f64| {
-            let (dx, dy) = (x - state[0], y - state[1]);
-            [cos * dx + sin * dy, -sin * dx + cos * dy]
-        };
         let end = reference.duration();
-        let target_at = |time: f64| {
-            let [x, y] = reference.position(time.clamp(0.0, end));
-            in_robot_frame(x, y)
-        };
-        let mut time = (t + self.settings.lookahead_time).min(end.max(t));
-        let mut target = target_at(time);
-        // Squared distances compared (an overflow to inf compares as far, as it is).
-        let lookahead2 = self.settings.lookahead * self.settings.lookahead;
-        while target[0] * target[0] + target[1] * target[1] < lookahead2 && time < end {
-            time = (time + SEARCH_STEP).min(end);
-            target = target_at(time);
-        }
+        let from = (t + self.settings.lookahead_time).min(end.max(t));
+        let frame = RobotFrame::of(state);
+        let target = target_in_robot_frame(reference, &frame, from, self.settings.lookahead);
         let (now, speed) = reference_position_and_speed_at(reference, t);
-        let v = speed + self.settings.kv * in_robot_frame(now[0], now[1])[0];
-        // ℓ² ≥ lookahead²: past the reference's end the target is the final pose, which may be
-        // closer than the lookahead; the arc's curvature stays ≤ 2|y|/lookahead².
-        let distance2 = (target[0] * target[0] + target[1] * target[1]).max(lookahead2);
-        let curvature = 2.0 * target[1] / distance2;
+        let v = speed + self.settings.kv * frame.point(now)[0];
+        let curvature = arc_curvature(target, self.settings.lookahead);
         [v, curvature * v]
     }
+}
+
+/// The frame of the robot at a measured state: x ahead, y to its left.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RobotFrame {
+    x: f64,
+    y: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl RobotFrame {
+    /// The frame of the robot at `state`.
+    pub(crate) fn of(state: &ExtendedState) -> Self {
+        let (sin, cos) = libm::sincos(state[2]);
+        RobotFrame { x: state[0], y: state[1], sin, cos }
+    }
+
+    /// The world point (x, y) \[m\] in this frame.
+    pub(crate) fn point(&self, [x, y]: [f64; 2]) -> [f64; 2] {
+        let (dx, dy) = (x - self.x, y - self.y);
+        [self.cos * dx + self.sin * dy, -self.sin * dx + self.cos * dy]
+    }
+}
+
+/// Pure pursuit's target in the robot's frame: the first point of `reference` at least
+/// `lookahead` \[m\] from the robot among its times `from` + k·[`SEARCH_STEP`] \[s\], k = 0, 1, …;
+/// past the reference's end, its final position (which may be nearer). The steps gallop
+/// (1, 2, 4, … of them) to a point far enough, then bisect back to the first one, as a walk
+/// step by step finds it where the distance grows along the reference (a few evaluations
+/// instead of one per step).
+pub(crate) fn target_in_robot_frame(
+    reference: &dyn Trajectory,
+    frame: &RobotFrame,
+    from: f64,
+    lookahead: f64,
+) -> [f64; 2] {
+    let end = reference.duration();
+    let target_at = |k: u64| frame.point(reference.position((from + k as f64 * SEARCH_STEP).clamp(0.0, end)));
+    // Squared distances compared (an overflow to inf compares as far, as it is).
+    let lookahead2 = lookahead * lookahead;
+    let far = |p: [f64; 2]| p[0] * p[0] + p[1] * p[1] >= lookahead2;
+    let first = target_at(0);
+    if far(first) || from >= end {
+        return first;
+    }
+    // The last step, at or past the end.
+    let last = ((end - from) / SEARCH_STEP).ceil().max(1.0) as u64;
+    let (mut near, mut ahead) = (0u64, 1u64.min(last));
+    let mut target = target_at(ahead);
+    while !far(target) && ahead < last {
+        near = ahead;
+        ahead = (2 * ahead).min(last);
+        target = target_at(ahead);
+    }
+    if !far(target) {
+        return target;
+    }
+    // The first far step in (near, ahead].
+    while ahead - near > 1 {
+        let middle = near + (ahead - near) / 2;
+        let point = target_at(middle);
+        if far(point) {
+            (ahead, target) = (middle, point);
+        } else {
+            near = middle;
+        }
+    }
+    target
+}
+
+/// The curvature \[1/m\] of the arc from the robot through `target` (in its frame), κ =
+/// 2y/ℓ², with ℓ² held at least `lookahead`²: past the reference's end the target may be
+/// nearer, and the curvature stays ≤ 2|y|/lookahead².
+pub(crate) fn arc_curvature(target: [f64; 2], lookahead: f64) -> f64 {
+    let distance2 = (target[0] * target[0] + target[1] * target[1]).max(lookahead * lookahead);
+    2.0 * target[1] / distance2
 }
 
 impl Controller for PurePursuit {
