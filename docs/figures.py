@@ -21,6 +21,7 @@ FIGURES = {
     "demo.png": (["demo"], "demo.png"),
     "tracking.png": (["demo"], "tracking.png"),
     "compare.png": (["compare"], "compare.png"),
+    "robust.png": (["compare", "--robust"], "robust.png"),
     "sweep.png": (["sweep", "examples/08_trackers.sweep.toml", "--quiet"], "sweep.png"),
     "tune.png": (["tune", "examples/10_tune_flatness.tune.toml", "--quiet"], "tune.png"),
     "value.png": (["value", "--quiet"], "value.png"),

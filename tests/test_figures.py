@@ -12,6 +12,7 @@ from nonholo.plot import (
     plot_closed_loop,
     plot_comparison,
     plot_navigation,
+    plot_robustness,
     plot_sweep,
     plot_time_scaling,
     plot_tuning,
@@ -78,6 +79,15 @@ def test_the_sweep_and_tuning_figures(tmp_path):
     result = tune(parse_tuning(text.replace("trials = 60", "trials = 2").replace("test_seeds = 24", "test_seeds = 2"),
                                source="10"), progress=False)
     check("tune.png", plot_tuning(result), 4, ["training cost", "held-out cost", "held-out RMS", "held-out final"])
+
+
+def test_the_robustness_figure():
+    from nonholo.robustness import robustness
+
+    result = robustness(references={"straight": nh.line((0, 0, 0), length=2.0, speed=0.5)}, lateral=(0.0, 0.5),
+                        headings=(0.0, 90.0), noise=((0.0, 0.0), (0.1, 0.3)), seeds=1, park_time=5.0)
+    # A basin per tracker, the curves against the noise, the colour bar.
+    check("robust.png", plot_robustness(result), len(nh.TRACKERS) + 2, ["lateral offset", "fraction converged"])
 
 
 def test_the_value_figure():

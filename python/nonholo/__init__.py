@@ -30,6 +30,7 @@ from nonholo.path import (
     plan_path,
     waypoint_path,
 )
+from nonholo.robustness import Robustness, robustness
 from nonholo.sim import BatchMetrics, BatchRuns, Metrics, SimResult, simulate, simulate_many
 from nonholo.trajectory import (
     FIELDS,
@@ -57,6 +58,8 @@ from nonholo.value import (
 )
 
 __all__ = [
+    "Robustness",
+    "robustness",
     "SafetyFilter",
     "SolveReport",
     "StateGrid",

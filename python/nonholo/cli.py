@@ -25,11 +25,13 @@ from nonholo.plot import (
     plot_closed_loop,
     plot_comparison,
     plot_navigation,
+    plot_robustness,
     plot_sweep,
     plot_time_scaling,
     plot_tuning,
     plot_value,
 )
+from nonholo.robustness import robustness
 from nonholo.runner import SweepInterrupted, run_sweep
 from nonholo.scenario import TIMINGS, default_scenario, load_scenario
 from nonholo.sim import UNITS as SIM_UNITS
@@ -126,6 +128,8 @@ def demo(args: argparse.Namespace) -> int:
 
 def compare(args: argparse.Namespace) -> int:
     """Every tracker on the suite of references, same noise seed; prints a table, writes the figure."""
+    if args.robust:
+        return compare_robust(args)
     out = _output_folder(args.out, ("compare.png",))
     rows = []
     for ref_name, reference in references().items():
@@ -286,6 +290,33 @@ def value(args: argparse.Namespace) -> int:
     return 0
 
 
+def compare_robust(args: argparse.Namespace) -> int:
+    """The robustness matrix on its default grid: prints each tracker's fraction converged per
+    noise level and its worst cells, writes robust.png (and the cells as JSON with --json)."""
+    out = _output_folder(args.out, ("robust.png",))
+    started = time.monotonic()
+    result = robustness(seeds=args.seeds, period=args.period)
+    noises = list(dict.fromkeys(c.noise for c in result.cells))
+    runs = sum(c.runs for c in result.cells)
+    print(f"{runs} runs in {time.monotonic() - started:.1f} s: each tracker, then parking, from "
+          f"{len({(c.lateral, c.heading) for c in result.cells})} start offsets on "
+          f"{len({c.reference for c in result.cells})} references, {args.seeds} seeds; converged = within "
+          f"{result.tube:g} m after {result.settle:g} s and parked within {result.tolerance}")
+    print(f"{'tracker':<24}" + "".join(f"{'noise ' + str(n):>22}" for n in noises) + f"{'RMS p95 [cm]':>14}  worst cell")
+    for tracker in dict.fromkeys(c.tracker for c in result.cells):
+        mine = [c for c in result.cells if c.tracker == tracker]
+        worst = min(mine, key=lambda c: (c.converged, -c.rms_p95))
+        rates = "".join(f"{100 * result.converged(tracker, noise=n):>21.0f}%" for n in noises)
+        print(f"{tracker:<24}{rates}{100 * np.median([c.rms_p95 for c in mine]):>14.1f}  {worst.reference}, "
+              f"{worst.lateral:g} m, {worst.heading:g}°, noise {worst.noise}: {100 * worst.converged:.0f} %")
+    plot_robustness(result).savefig(out / "robust.png", dpi=110)
+    print(f"wrote {out / 'robust.png'}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"cells": [dataclasses.asdict(c) for c in result.cells]}, indent=1))
+        print(f"wrote {args.json}")
+    return 0
+
+
 def _output_folder(text: str, files: Sequence[str]) -> Path:
     """The output folder, made if need be; says so when it replaces an earlier run's files."""
     out = output_folder(text, what="--out")
@@ -333,6 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--json", help="also write the table as JSON to this file")
     c.add_argument("--out", default="out/compare", help="output folder of the figure (default out/compare)")
+    c.add_argument("--robust", action="store_true", help="the robustness matrix instead: each tracker then parking "
+                   "from a grid of start offsets under noise, the fraction that converged, and its basin figure")
+    c.add_argument("--seeds", type=int, default=3, help="--robust: seeded runs per cell (default 3)")
     c.set_defaults(run=compare)
     r = commands.add_parser("run", help="navigate a map end to end (a scenario TOML, or the embedded default)")
     r.add_argument("scenario", nargs="?", help="scenario TOML file (default: the embedded office scenario)")

@@ -24,6 +24,7 @@ from nonholo.value import ValueFunction
 if TYPE_CHECKING:
     from matplotlib.collections import EllipseCollection
 
+    from nonholo.robustness import Robustness
     from nonholo.runner import SweepResult
     from nonholo.scenario import Obstacle
     from nonholo.tune import TuneResult
@@ -343,6 +344,49 @@ def plot_comparison(metrics: dict[tuple[str, str], Metrics], *, title: str) -> F
         ax.set_xticks(x, references, rotation=20, ha="right")
     axes[0, 0].legend(fontsize=8, ncols=len(trackers), loc="lower left", bbox_to_anchor=(0.0, 1.02))
     figure.suptitle(title)
+    return figure
+
+
+def plot_robustness(result: Robustness) -> Figure:
+    """The robustness matrix: per tracker, its basin of attraction (the fraction of runs that
+    converged, over the lateral offset and the heading turned, at the highest noise level, all
+    references together), and the fraction converged against the noise level."""
+    cells = result.cells
+    trackers = list(dict.fromkeys(c.tracker for c in cells))
+    laterals = sorted({c.lateral for c in cells})
+    headings = sorted({c.heading for c in cells})
+    noises = list(dict.fromkeys(c.noise for c in cells))
+    columns = (len(trackers) + 1 + 1) // 2
+    figure = Figure(figsize=(3.6 * columns + 1.0, 7.4), layout="constrained")
+    axes = figure.subplots(2, columns, squeeze=False).ravel()
+    image = None
+    for ax, tracker in zip(axes, trackers, strict=False):
+        rate = np.array([[result.converged(tracker, lateral=a, heading=h, noise=noises[-1]) for h in headings]
+                         for a in laterals])
+        image = ax.imshow(rate, origin="lower", aspect="auto", cmap="RdYlGn", vmin=0, vmax=1)
+        ax.set_xticks(range(len(headings)), [f"{h:g}" for h in headings], fontsize=8)
+        ax.set_yticks(range(len(laterals)), [f"{a:g}" for a in laterals], fontsize=8)
+        ax.set_xlabel("heading turned [°]")
+        ax.set_ylabel("lateral offset [m]")
+        ax.set_title(f"{tracker}: {100 * result.converged(tracker, noise=noises[-1]):.0f} % converged", fontsize=10)
+    assert image is not None
+    curves = axes[len(trackers)]
+    levels = np.arange(len(noises))
+    for k, tracker in enumerate(trackers):
+        curves.plot(levels, [result.converged(tracker, noise=n) for n in noises], "o-", color=f"C{k}", label=tracker)
+    curves.set_xticks(levels, [f"({n[0]:g}, {n[1]:g})" for n in noises], fontsize=8)
+    curves.set_xlabel("input noise (σ_V [m/s], σ_ω [rad/s])")
+    curves.set_ylabel("fraction converged")
+    curves.set_ylim(0, 1.05)
+    curves.grid(alpha=0.3)
+    curves.legend(fontsize=7)
+    for ax in axes[len(trackers) + 1:]:
+        ax.set_visible(False)
+    figure.colorbar(image, ax=list(axes[: len(trackers)]), label="fraction converged", shrink=0.6)
+    runs = sum(c.runs for c in cells)
+    figure.suptitle(f"robustness: {runs} runs; converged = within {result.tube:g} m after {result.settle:g} s, then "
+                    f"parked within ({result.tolerance[0]:g} m, {result.tolerance[1]:g} rad); basins at noise "
+                    f"{noises[-1]}", fontsize=10)
     return figure
 
 

@@ -46,7 +46,9 @@ impl Settings for RegulatedPursuitSettings {
     /// Nav2's defaults where they carry over (0.25 m/s, 45°); the lookahead (0.3 s within
     /// 0.1–0.3 m, where Nav2's is 1.5 s within 0.3–0.9 m) and the radius (0.3 m, Nav2's 0.9 m)
     /// shorter for a reference that is tracked in time: the arc's corner error grows as ℓ²κ/2,
-    /// and at 0.9 m the regulation slowed the robot behind the lecture's reference by 5 cm.
+    /// and at 0.9 m the regulation slows the robot behind the lecture's reference by 4.8 cm.
+    /// At 0.9 m it is more robust: 93 % of the robustness matrix's runs converge, 71 % at
+    /// 0.3 m (`nonholo compare --robust`).
     const FIELDS: &'static [Field] = &[
         Field::gain("lookahead_time", "s", 0.3, "the lookahead per unit of measured speed")
             .searched(&[Search::log(0.05, 2.0)]),

@@ -1,0 +1,166 @@
+"""Trackers judged by their worst run: a robustness matrix over start offsets, noise and delay.
+
+Each tracker, then the Aicardi regulator (:class:`TrackThenPark`), runs every reference from a
+grid of starts off its first pose (``lateral`` [m] to the left, ``longitudinal`` [m] ahead,
+``headings`` [°] turned), at rest, under each ``noise`` level (σ_V [m/s], σ_ω [rad/s]) and
+actuation ``delays`` [periods], over the seeds 0 … ``seeds`` − 1 (the same seeds in every
+cell: the trackers meet the same noise). A run **converged** when its position error stays
+within ``tube`` [m] of the reference from ``settle`` [s] until the reference's end, and it then
+parks within ``tolerance`` (m, rad) within ``park_time`` [s]; a run that did not is **lost**.
+The batches run on :func:`simulate_many`, on the cores.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from nonholo.control import TRACKERS, PostureRegulator, TrackThenPark
+from nonholo.errors import InvalidInputError
+from nonholo.model import Robot
+from nonholo.sim import BatchRuns, SimResult, simulate_many
+from nonholo.suite import ROBOT
+from nonholo.suite import references as suite_references
+from nonholo.trajectory import Trajectory
+
+Noise = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """The runs of one tracker on one reference from one start offset, at one noise level and
+    delay: how many converged, and how the rest went."""
+
+    tracker: str
+    reference: str
+    lateral: float
+    longitudinal: float
+    heading: float
+    noise: Noise
+    delay: int
+    runs: int
+    converged: float
+    """The fraction of the runs that converged and parked."""
+    rms_median: float
+    """The median over the runs of the RMS position error while tracking [m]."""
+    rms_p95: float
+    """Its 95th percentile [m]."""
+    converge_time: float
+    """The median time after which the error stays within the tube [s] (inf if none converged)."""
+    saturated: float
+    """The mean fraction of periods whose command the robot's bounds clipped."""
+    effort: float
+    """The mean control effort (the metrics' ∫ V² + ω² dt)."""
+
+    @property
+    def lost(self) -> float:
+        """The fraction of the runs that did not converge or did not park."""
+        return 1.0 - self.converged
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """The matrix: one :class:`Cell` per tracker × reference × offset × noise × delay, and the
+    settings it was run with."""
+
+    cells: tuple[Cell, ...]
+    robot: Robot
+    tube: float
+    settle: float
+    tolerance: tuple[float, float]
+
+    def converged(self, tracker: str, **where: object) -> float:
+        """The fraction converged over the cells of ``tracker`` that match ``where`` (e.g.
+        ``noise=(0.1, 0.3)``), each cell weighed by its runs."""
+        chosen = [c for c in self.cells if c.tracker == tracker and all(getattr(c, k) == v for k, v in where.items())]
+        if not chosen:
+            raise InvalidInputError(f"no cell of tracker={tracker!r} where {where}")
+        return sum(c.converged * c.runs for c in chosen) / sum(c.runs for c in chosen)
+
+
+def start_off(reference: Trajectory, lateral: float, longitudinal: float, heading: float) -> tuple[float, ...]:
+    """The state at rest ``lateral`` [m] to the left of and ``longitudinal`` [m] ahead of the
+    reference's first pose, turned by ``heading`` [°]."""
+    s = reference.sample([0.0])
+    x, y, theta = float(s.x[0]), float(s.y[0]), float(s.theta[0])
+    c, n = math.cos(theta), math.sin(theta)
+    return (x + longitudinal * c - lateral * n, y + longitudinal * n + lateral * c, theta + math.radians(heading), 0.0)
+
+
+def tracker_then_park(kind: str, reference: Trajectory, robot: Robot, tolerance: Sequence[float]) -> TrackThenPark:
+    """``kind`` with its defaults, then the Aicardi regulator to the reference's last pose."""
+    end = reference.sample([reference.duration])
+    goal = (float(end.x[0]), float(end.y[0]), float(end.theta[0]))
+    return TrackThenPark(TRACKERS[kind](reference, robot=robot), PostureRegulator(goal, robot=robot),
+                         tolerance=tuple(tolerance))
+
+
+def judged(run: SimResult, *, tube: float, settle: float, tolerance: Sequence[float]) -> tuple[bool, float, float]:
+    """(converged, RMS position error while tracking [m], time after which the error stays
+    within ``tube`` [s], inf if it does not) of one tracking-then-parking run; tracking is the
+    periods in mode 'track' (the regulator takes over half a second before the end)."""
+    modes = np.asarray(run.modes)
+    tracking = np.nonzero(modes == "track")[0]
+    t, error = run.t[tracking], run.position_error[tracking]
+    outside = np.nonzero(error > tube)[0]
+    if len(outside) == 0:
+        settled = 0.0
+    elif outside[-1] + 1 < len(error):
+        settled = float(t[outside[-1] + 1])
+    else:
+        settled = math.inf
+    parked = run.metrics.final_position_error <= tolerance[0] and run.metrics.final_heading_error <= tolerance[1]
+    return settled <= settle and parked, float(np.sqrt(np.mean(error**2))), settled
+
+
+def robustness(trackers: Sequence[str] | None = None, *, references: dict[str, Trajectory] | None = None,
+               lateral: Sequence[float] = (0.0, 0.25, 0.5, 1.0), longitudinal: Sequence[float] = (0.0,),
+               headings: Sequence[float] = (-150.0, -90.0, -45.0, 0.0, 45.0, 90.0, 150.0),
+               noise: Sequence[Noise] = ((0.0, 0.0), (0.1, 0.3)), delays: Sequence[int] = (0,), seeds: int = 3,
+               robot: Robot = ROBOT, tube: float = 0.1, settle: float = 5.0, park_time: float = 20.0,
+               tolerance: Sequence[float] = (0.05, 0.1), period: float = 0.02) -> Robustness:
+    """The robustness matrix (see the module): ``trackers`` by name (default all), on
+    ``references`` (default the suite's lecture and figure eight)."""
+    kinds = list(TRACKERS) if trackers is None else list(trackers)
+    for kind in kinds:
+        if kind not in TRACKERS:
+            raise InvalidInputError(f"trackers: {kind!r} is not a tracker; allowed: {', '.join(TRACKERS)}")
+    if references is None:
+        suite = suite_references()
+        references = {name: suite[name] for name in ("lecture", "figure eight")}
+    if not (isinstance(seeds, int) and seeds >= 1):
+        raise InvalidInputError(f"seeds={seeds!r} must be an integer >= 1")
+    for name, value in (("tube", tube), ("settle", settle), ("park_time", park_time)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InvalidInputError(f"{name}={value!r} must be a finite number >= 0")
+    tolerance = (float(tolerance[0]), float(tolerance[1]))
+    offsets = [(a, b, h) for a in lateral for b in longitudinal for h in headings]
+    cells = []
+    for ref_name, reference in references.items():
+        for sigma in noise:
+            for delay in delays:
+                plan = [(kind, offset) for kind in kinds for offset in offsets]
+                controllers = [tracker_then_park(kind, reference, robot, tolerance) for kind, _ in plan for _ in range(seeds)]
+                initial = np.array([start_off(reference, *offset) for _, offset in plan for _ in range(seeds)])
+                runs: BatchRuns = simulate_many(
+                    controllers, initial=initial, seeds=[k for _ in plan for k in range(seeds)], reference=reference,
+                    period=period, duration=reference.duration + park_time, input_noise=sigma, delay=delay,
+                    stop_at_goal=tolerance)
+                for i, (kind, (a, b, h)) in enumerate(plan):
+                    group = [runs[i * seeds + k] for k in range(seeds)]
+                    verdicts = [judged(run, tube=tube, settle=settle, tolerance=tolerance) for run in group]
+                    ok = [v[0] for v in verdicts]
+                    rms = np.array([v[1] for v in verdicts])
+                    times = [v[2] for v, good in zip(verdicts, ok, strict=True) if good]
+                    cells.append(Cell(
+                        tracker=kind, reference=ref_name, lateral=a, longitudinal=b, heading=h,
+                        noise=(float(sigma[0]), float(sigma[1])), delay=delay, runs=seeds,
+                        converged=float(np.mean(ok)), rms_median=float(np.median(rms)),
+                        rms_p95=float(np.percentile(rms, 95)),
+                        converge_time=float(np.median(times)) if times else math.inf,
+                        saturated=float(np.mean([r.metrics.saturated_fraction for r in group])),
+                        effort=float(np.mean([r.metrics.control_effort for r in group]))))
+    return Robustness(cells=tuple(cells), robot=robot, tube=tube, settle=settle, tolerance=tolerance)
