@@ -413,3 +413,16 @@ def test_nonholo_run_default_scenario(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "nonholo.cli", "run", str(tmp_path / "none.toml")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.strip() == f"nonholo run: scenario file '{tmp_path / 'none.toml'}' does not exist"
+
+
+def test_regulated_pure_pursuit_cuts_pure_pursuits_corner_error_on_the_maze():
+    """The maze's corners: plain pursuit's arc to a point ahead cuts them by about ℓ²κ/2; the
+    regulated one's lookahead shrinks with the speed the time-optimal reference slows to."""
+    from nonholo.scenario import load_scenario
+
+    maze = load_scenario(ROOT / "examples" / "03_maze.toml")
+    plain, regulated = (navigate(dataclasses.replace(maze, controller=kind, gains={})).metrics()
+                        for kind in ("pure_pursuit", "regulated_pure_pursuit"))
+    assert plain["status"] == regulated["status"] == "done"
+    assert regulated["max_tracking_error"] < 0.8 * plain["max_tracking_error"], (regulated, plain)
+    assert regulated["rms_tracking_error"] < plain["rms_tracking_error"]
