@@ -10,18 +10,20 @@ from nonholo.robustness import robustness, start_off
 from nonholo.suite import ROBOT, references
 
 
-def converged_by_hand(run, tube, settle, tolerance):
-    """Within the tube at every tracking period from `settle` on, and parked at the end."""
+def judged_by_hand(run, tube, settle, lost_distance, tolerance):
+    """Converged: within the tube at every tracking period from `settle` on, and parked at the
+    end; lost: not parked, or beyond `lost_distance` at a tracking period from `settle` on."""
     tracking = np.array(run.modes) == "track"
     t, error = run.t[: len(tracking)][tracking], run.position_error[: len(tracking)][tracking]
     inside = bool(np.all(error[t >= settle] <= tube))
     parked = run.metrics.final_position_error <= tolerance[0] and run.metrics.final_heading_error <= tolerance[1]
-    return inside and parked, math.sqrt(float(np.mean(error**2)))
+    strayed = bool(np.any(error[t >= settle] > lost_distance))
+    return inside and parked, strayed or not parked, math.sqrt(float(np.mean(error**2)))
 
 
 def test_the_matrix_is_a_loop_of_simulate_over_its_cells_with_the_same_seeds():
     lecture = references()["lecture"]
-    settings = dict(tube=0.1, settle=5.0, tolerance=(0.05, 0.1))
+    settings = dict(tube=0.1, settle=5.0, lost_distance=0.3, tolerance=(0.05, 0.1))
     result = robustness(["kanayama", "pure_pursuit"], references={"lecture": lecture}, lateral=(0.0, 0.5),
                         headings=(0.0, 150.0), noise=((0.0, 0.0), (0.1, 0.3)), seeds=3, **settings)
     assert len(result.cells) == 2 * 2 * 2 * 2 and {c.runs for c in result.cells} == {3}
@@ -35,13 +37,15 @@ def test_the_matrix_is_a_loop_of_simulate_over_its_cells_with_the_same_seeds():
             run = nh.simulate(switch, reference=lecture, initial=start_off(lecture, cell.lateral, 0.0, cell.heading),
                               duration=lecture.duration + 20.0, input_noise=cell.noise, seed=seed,
                               stop_at_goal=(0.05, 0.1))
-            verdicts.append(converged_by_hand(run, **settings))
+            verdicts.append(judged_by_hand(run, **settings))
         assert cell.converged == pytest.approx(np.mean([v[0] for v in verdicts])), cell
-        assert cell.rms_median == pytest.approx(np.median([v[1] for v in verdicts]), rel=1e-12), cell
-        assert cell.lost == pytest.approx(1 - cell.converged)
+        assert cell.lost == pytest.approx(np.mean([v[1] for v in verdicts])), cell
+        assert cell.rms_median == pytest.approx(np.median([v[2] for v in verdicts]), rel=1e-12), cell
     # What the issue measured: from 0.5 m to the side pure pursuit never catches up; Kanayama does.
     assert result.converged("pure_pursuit", lateral=0.5, heading=0.0) == 0.0
+    assert result.lost("pure_pursuit", lateral=0.5, heading=0.0) == 1.0
     assert result.converged("kanayama", lateral=0.5, heading=0.0) == 1.0
+    assert result.lost("kanayama", lateral=0.5, heading=0.0) == 0.0
 
 
 def test_a_start_off_the_reference_is_to_its_left_ahead_and_turned():

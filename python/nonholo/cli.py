@@ -302,11 +302,13 @@ def compare_robust(args: argparse.Namespace) -> int:
           f"{len({(c.lateral, c.heading) for c in result.cells})} start offsets on "
           f"{len({c.reference for c in result.cells})} references, {args.seeds} seeds; converged = within "
           f"{result.tube:g} m after {result.settle:g} s and parked within {result.tolerance}")
+    print(f"converged / lost (strayed past {result.lost_distance:g} m after {result.settle:g} s, or did not park)")
     print(f"{'tracker':<24}" + "".join(f"{'noise ' + str(n):>22}" for n in noises) + f"{'RMS p95 [cm]':>14}  worst cell")
     for tracker in dict.fromkeys(c.tracker for c in result.cells):
         mine = [c for c in result.cells if c.tracker == tracker]
         worst = min(mine, key=lambda c: (c.converged, -c.rms_p95))
-        rates = "".join(f"{100 * result.converged(tracker, noise=n):>21.0f}%" for n in noises)
+        rates = "".join(f"{100 * result.converged(tracker, noise=n):>14.0f}% / {100 * result.lost(tracker, noise=n):3.0f}%"
+                        for n in noises)
         print(f"{tracker:<24}{rates}{100 * np.median([c.rms_p95 for c in mine]):>14.1f}  {worst.reference}, "
               f"{worst.lateral:g} m, {worst.heading:g}°, noise {worst.noise}: {100 * worst.converged:.0f} %")
     plot_robustness(result).savefig(out / "robust.png", dpi=110)

@@ -5,9 +5,11 @@ grid of starts off its first pose (``lateral`` [m] to the left, ``longitudinal``
 ``headings`` [°] turned), at rest, under each ``noise`` level (σ_V [m/s], σ_ω [rad/s]) and
 actuation ``delays`` [periods], over the seeds 0 … ``seeds`` − 1 (the same seeds in every
 cell: the trackers meet the same noise). A run **converged** when its position error stays
-within ``tube`` [m] of the reference from ``settle`` [s] until the reference's end, and it then
-parks within ``tolerance`` (m, rad) within ``park_time`` [s]; a run that did not is **lost**.
-The batches run on :func:`simulate_many`, on the cores.
+within ``tube`` [m] of the reference from ``settle`` [s] until the hand-over to parking, and
+it then parks within ``tolerance`` (m, rad) within ``park_time`` [s]. It is **lost** when it
+does not park, or when its error exceeds ``lost_distance`` [m] after ``settle``: a run that
+is neither has converged to the reference but left the tube now and then (noise). The
+batches run on :func:`simulate_many`, on the cores.
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ class Cell:
     runs: int
     converged: float
     """The fraction of the runs that converged and parked."""
+    lost: float
+    """The fraction of the runs that were lost (did not park, or strayed past the lost distance)."""
     rms_median: float
     """The median over the runs of the RMS position error while tracking [m]."""
     rms_p95: float
@@ -55,11 +59,6 @@ class Cell:
     effort: float
     """The mean control effort (the metrics' ∫ V² + ω² dt)."""
 
-    @property
-    def lost(self) -> float:
-        """The fraction of the runs that did not converge or did not park."""
-        return 1.0 - self.converged
-
 
 @dataclass(frozen=True)
 class Robustness:
@@ -70,15 +69,23 @@ class Robustness:
     robot: Robot
     tube: float
     settle: float
+    lost_distance: float
     tolerance: tuple[float, float]
 
     def converged(self, tracker: str, **where: object) -> float:
         """The fraction converged over the cells of ``tracker`` that match ``where`` (e.g.
         ``noise=(0.1, 0.3)``), each cell weighed by its runs."""
+        return self._fraction("converged", tracker, where)
+
+    def lost(self, tracker: str, **where: object) -> float:
+        """The fraction lost, as :meth:`converged`."""
+        return self._fraction("lost", tracker, where)
+
+    def _fraction(self, what: str, tracker: str, where: dict[str, object]) -> float:
         chosen = [c for c in self.cells if c.tracker == tracker and all(getattr(c, k) == v for k, v in where.items())]
         if not chosen:
             raise InvalidInputError(f"no cell of tracker={tracker!r} where {where}")
-        return sum(c.converged * c.runs for c in chosen) / sum(c.runs for c in chosen)
+        return sum(getattr(c, what) * c.runs for c in chosen) / sum(c.runs for c in chosen)
 
 
 def start_off(reference: Trajectory, lateral: float, longitudinal: float, heading: float) -> tuple[float, ...]:
@@ -98,10 +105,21 @@ def tracker_then_park(kind: str, reference: Trajectory, robot: Robot, tolerance:
                          tolerance=tuple(tolerance))
 
 
-def judged(run: SimResult, *, tube: float, settle: float, tolerance: Sequence[float]) -> tuple[bool, float, float]:
-    """(converged, RMS position error while tracking [m], time after which the error stays
-    within ``tube`` [s], inf if it does not) of one tracking-then-parking run; tracking is the
-    periods in mode 'track' (the regulator takes over half a second before the end)."""
+@dataclass(frozen=True)
+class Verdict:
+    """How one tracking-then-parking run went."""
+
+    converged: bool
+    lost: bool
+    rms: float
+    """The RMS position error while tracking [m]."""
+    settled: float
+    """The time after which the error stays within the tube [s]; inf if it does not."""
+
+
+def judged(run: SimResult, *, tube: float, settle: float, lost_distance: float, tolerance: Sequence[float]) -> Verdict:
+    """The verdict on one tracking-then-parking run; tracking is the periods in mode 'track'
+    (the regulator takes over half a second before the reference's end)."""
     modes = np.asarray(run.modes)
     tracking = np.nonzero(modes == "track")[0]
     t, error = run.t[tracking], run.position_error[tracking]
@@ -113,15 +131,17 @@ def judged(run: SimResult, *, tube: float, settle: float, tolerance: Sequence[fl
     else:
         settled = math.inf
     parked = run.metrics.final_position_error <= tolerance[0] and run.metrics.final_heading_error <= tolerance[1]
-    return settled <= settle and parked, float(np.sqrt(np.mean(error**2))), settled
+    strayed = bool(np.any(error[t >= settle] > lost_distance))
+    return Verdict(converged=settled <= settle and parked, lost=strayed or not parked,
+                   rms=float(np.sqrt(np.mean(error**2))), settled=settled)
 
 
 def robustness(trackers: Sequence[str] | None = None, *, references: dict[str, Trajectory] | None = None,
                lateral: Sequence[float] = (0.0, 0.25, 0.5, 1.0), longitudinal: Sequence[float] = (0.0,),
                headings: Sequence[float] = (-150.0, -90.0, -45.0, 0.0, 45.0, 90.0, 150.0),
                noise: Sequence[Noise] = ((0.0, 0.0), (0.1, 0.3)), delays: Sequence[int] = (0,), seeds: int = 3,
-               robot: Robot = ROBOT, tube: float = 0.1, settle: float = 5.0, park_time: float = 20.0,
-               tolerance: Sequence[float] = (0.05, 0.1), period: float = 0.02) -> Robustness:
+               robot: Robot = ROBOT, tube: float = 0.1, settle: float = 5.0, lost_distance: float = 0.5,
+               park_time: float = 20.0, tolerance: Sequence[float] = (0.05, 0.1), period: float = 0.02) -> Robustness:
     """The robustness matrix (see the module): ``trackers`` by name (default all), on
     ``references`` (default the suite's lecture and figure eight)."""
     kinds = list(TRACKERS) if trackers is None else list(trackers)
@@ -133,7 +153,7 @@ def robustness(trackers: Sequence[str] | None = None, *, references: dict[str, T
         references = {name: suite[name] for name in ("lecture", "figure eight")}
     if not (isinstance(seeds, int) and seeds >= 1):
         raise InvalidInputError(f"seeds={seeds!r} must be an integer >= 1")
-    for name, value in (("tube", tube), ("settle", settle), ("park_time", park_time)):
+    for name, value in (("tube", tube), ("settle", settle), ("lost_distance", lost_distance), ("park_time", park_time)):
         if not (math.isfinite(value) and value >= 0):
             raise InvalidInputError(f"{name}={value!r} must be a finite number >= 0")
     tolerance = (float(tolerance[0]), float(tolerance[1]))
@@ -151,16 +171,18 @@ def robustness(trackers: Sequence[str] | None = None, *, references: dict[str, T
                     stop_at_goal=tolerance)
                 for i, (kind, (a, b, h)) in enumerate(plan):
                     group = [runs[i * seeds + k] for k in range(seeds)]
-                    verdicts = [judged(run, tube=tube, settle=settle, tolerance=tolerance) for run in group]
-                    ok = [v[0] for v in verdicts]
-                    rms = np.array([v[1] for v in verdicts])
-                    times = [v[2] for v, good in zip(verdicts, ok, strict=True) if good]
+                    verdicts = [judged(run, tube=tube, settle=settle, lost_distance=lost_distance, tolerance=tolerance)
+                                for run in group]
+                    rms = np.array([v.rms for v in verdicts])
+                    times = [v.settled for v in verdicts if v.converged]
                     cells.append(Cell(
                         tracker=kind, reference=ref_name, lateral=a, longitudinal=b, heading=h,
                         noise=(float(sigma[0]), float(sigma[1])), delay=delay, runs=seeds,
-                        converged=float(np.mean(ok)), rms_median=float(np.median(rms)),
+                        converged=float(np.mean([v.converged for v in verdicts])),
+                        lost=float(np.mean([v.lost for v in verdicts])), rms_median=float(np.median(rms)),
                         rms_p95=float(np.percentile(rms, 95)),
                         converge_time=float(np.median(times)) if times else math.inf,
                         saturated=float(np.mean([r.metrics.saturated_fraction for r in group])),
                         effort=float(np.mean([r.metrics.control_effort for r in group]))))
-    return Robustness(cells=tuple(cells), robot=robot, tube=tube, settle=settle, tolerance=tolerance)
+    return Robustness(cells=tuple(cells), robot=robot, tube=tube, settle=settle, lost_distance=lost_distance,
+                      tolerance=tolerance)
