@@ -72,3 +72,18 @@ def test_compare_robust_prints_each_tracker_and_writes_the_figure_and_the_cells(
     assert all(f"\n{kind} " in printed for kind in nh.TRACKERS), printed
     cells = json.loads((tmp_path / "c.json").read_text())["cells"]
     assert len(cells) == len(nh.TRACKERS) * 2 * 28 * 2 and (tmp_path / "robust.png").stat().st_size > 50_000
+
+
+@pytest.mark.parametrize("kind", sorted(nh.TRACKERS))
+def test_no_run_is_lost_at_the_edge_of_a_trackers_stated_envelope(kind):
+    from nonholo.robustness import ENVELOPES
+
+    lateral, heading = ENVELOPES[kind]
+    result = robustness([kind], lateral=(lateral,), headings=sorted({-heading, 0.0, heading}), noise=((0.1, 0.3),),
+                        seeds=200)
+    assert sum(c.runs for c in result.cells) >= 400
+    assert all(c.lost == 0.0 for c in result.cells), [(c.reference, c.heading, c.lost) for c in result.cells]
+    # Beyond the envelope the matrix reports the lost runs for what they are.
+    if kind == "pure_pursuit":
+        beyond = robustness([kind], lateral=(0.5,), headings=(0.0,), noise=((0.1, 0.3),), seeds=20)
+        assert beyond.lost(kind) > 0.4

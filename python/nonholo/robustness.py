@@ -30,6 +30,23 @@ from nonholo.trajectory import Trajectory
 
 Noise = tuple[float, float]
 
+ENVELOPES: dict[str, tuple[float, float]] = {
+    "flatness": (0.25, 90.0),
+    "pure_pursuit": (0.25, 0.0),
+    "regulated_pure_pursuit": (0.0, 0.0),
+    "lqr": (0.5, 90.0),
+    "kanayama": (1.0, 90.0),
+    "mpc": (0.5, 90.0),
+}
+"""Each tracker's envelope (lateral [m], heading [°]): from a start at rest up to that far to
+the side of the first pose of the suite's lecture or figure-eight reference and turned by up to
+that much, with its default gains on the suite's robot and input noise up to (0.1 m/s,
+0.3 rad/s), no run is lost (:func:`robustness`'s rule). Measured over the whole rectangle
+(its lateral offsets 0, 0.25, 0.5, 1 m and headings in steps of 45°) at 200 seeds, with and
+without noise: Kanayama 16,000 runs, LQR 12,000, flatness 8,000, pure pursuit 1,600, regulated
+pure pursuit 800 (its default min_radius is noise-sensitive from an offset); the MPC at its
+edge, 1,200 runs. A test holds each at its edge."""
+
 
 @dataclass(frozen=True)
 class Cell:
@@ -163,26 +180,30 @@ def robustness(trackers: Sequence[str] | None = None, *, references: dict[str, T
         for sigma in noise:
             for delay in delays:
                 plan = [(kind, offset) for kind in kinds for offset in offsets]
-                controllers = [tracker_then_park(kind, reference, robot, tolerance) for kind, _ in plan for _ in range(seeds)]
-                initial = np.array([start_off(reference, *offset) for _, offset in plan for _ in range(seeds)])
-                runs: BatchRuns = simulate_many(
-                    controllers, initial=initial, seeds=[k for _ in plan for k in range(seeds)], reference=reference,
-                    period=period, duration=reference.duration + park_time, input_noise=sigma, delay=delay,
-                    stop_at_goal=tolerance)
-                for i, (kind, (a, b, h)) in enumerate(plan):
-                    group = [runs[i * seeds + k] for k in range(seeds)]
-                    verdicts = [judged(run, tube=tube, settle=settle, lost_distance=lost_distance, tolerance=tolerance)
-                                for run in group]
-                    rms = np.array([v.rms for v in verdicts])
-                    times = [v.settled for v in verdicts if v.converged]
-                    cells.append(Cell(
-                        tracker=kind, reference=ref_name, lateral=a, longitudinal=b, heading=h,
-                        noise=(float(sigma[0]), float(sigma[1])), delay=delay, runs=seeds,
-                        converged=float(np.mean([v.converged for v in verdicts])),
-                        lost=float(np.mean([v.lost for v in verdicts])), rms_median=float(np.median(rms)),
-                        rms_p95=float(np.percentile(rms, 95)),
-                        converge_time=float(np.median(times)) if times else math.inf,
-                        saturated=float(np.mean([r.metrics.saturated_fraction for r in group])),
-                        effort=float(np.mean([r.metrics.control_effort for r in group]))))
+                duration = reference.duration + park_time
+                # Batches of whole cells and at most 5e6 recorded periods (a run's record judges it).
+                per_batch = max(1, 5_000_000 // (seeds * (int(duration / period) + 2)))
+                for first in range(0, len(plan), per_batch):
+                    part = plan[first:first + per_batch]
+                    batch: BatchRuns = simulate_many(
+                        [tracker_then_park(kind, reference, robot, tolerance) for kind, _ in part for _ in range(seeds)],
+                        initial=np.array([start_off(reference, *offset) for _, offset in part for _ in range(seeds)]),
+                        seeds=[k for _ in part for k in range(seeds)], reference=reference, period=period,
+                        duration=duration, input_noise=sigma, delay=delay, stop_at_goal=tolerance)
+                    for i, (kind, (a, b, h)) in enumerate(part):
+                        group = batch[i * seeds:(i + 1) * seeds]
+                        verdicts = [judged(run, tube=tube, settle=settle, lost_distance=lost_distance,
+                                           tolerance=tolerance) for run in group]
+                        rms = np.array([v.rms for v in verdicts])
+                        times = [v.settled for v in verdicts if v.converged]
+                        cells.append(Cell(
+                            tracker=kind, reference=ref_name, lateral=a, longitudinal=b, heading=h,
+                            noise=(float(sigma[0]), float(sigma[1])), delay=delay, runs=seeds,
+                            converged=float(np.mean([v.converged for v in verdicts])),
+                            lost=float(np.mean([v.lost for v in verdicts])), rms_median=float(np.median(rms)),
+                            rms_p95=float(np.percentile(rms, 95)),
+                            converge_time=float(np.median(times)) if times else math.inf,
+                            saturated=float(np.mean([r.metrics.saturated_fraction for r in group])),
+                            effort=float(np.mean([r.metrics.control_effort for r in group]))))
     return Robustness(cells=tuple(cells), robot=robot, tube=tube, settle=settle, lost_distance=lost_distance,
                       tolerance=tolerance)
