@@ -442,3 +442,30 @@ def test_pure_pursuit_goes_by_the_family_name_and_keeps_the_old_one():
     reference = nh.line((0.0, 0.0, 0.0), length=3.0, speed=0.5)
     assert nh.PurePursuit is nh.PurePursuitTracker and nh.TRACKERS["pure_pursuit"] is nh.PurePursuitTracker
     assert isinstance(nh.PurePursuit(reference), nh.Controller)
+
+
+def test_a_tracker_registered_in_the_core_alone_runs_in_simulate_a_scenario_a_sweep_and_the_tuner(tmp_path):
+    """Regulated pure pursuit is its law's file and one entry in the core's TRACKERS: the
+    Python class, the scenario reader, the sweep and the tuner take it from there."""
+    import dataclasses
+
+    from nonholo.nav import navigate
+    from nonholo.runner import run_sweep
+    from nonholo.scenario import default_scenario
+    from nonholo.sweep import parse_sweep
+    from nonholo.tune import parse_tuning, tune
+
+    kind = "regulated_pure_pursuit"
+    assert kind in nh._core.TRACKERS and nh.TRACKERS[kind] is nh.RegulatedPurePursuitTracker
+    reference = nh.line((0.0, 0.0, 0.0), length=2.0, speed=0.5)
+    assert nh.simulate(nh.TRACKERS[kind](reference), reference=reference).metrics.max_position_error < 1e-9
+    assert navigate(dataclasses.replace(default_scenario(), controller=kind, gains={})).status == "done"
+    case = ('[case]\nreference = "lecture"\npark_time = 10.0\ntolerance = [0.05, 0.1]\n'
+            f'[case.controller]\nkind = "{kind}"\n')
+    sweep = run_sweep(parse_sweep("runs = 2\n" + case + '[vary]\n"controller.kv" = [1.0, 3.0]\n', source="s"),
+                      tmp_path, progress=False)
+    assert len(sweep.summary) == 2 and all(row["success_rate"] == 1.0 for row in sweep.summary)
+    tuning = case + ('[tune]\ngains = ["controller"]\noffsets = [[0.0, 0.0, 0.0]]\ntrain_seeds = 1\ntest_seeds = 1\n'
+                     'trials = 2\n')
+    result = tune(parse_tuning(tuning, source="t"), progress=False)
+    assert set(result.toml().split("[controller]")[1].split("\n[")[0].split()) >= {"kind", "=", f'"{kind}"'}

@@ -52,8 +52,9 @@ impl Settings for RegulatedPursuitSettings {
     const FIELDS: &'static [Field] = &[
         Field::gain("lookahead_time", "s", 0.3, "the lookahead per unit of measured speed")
             .searched(&[Search::log(0.05, 2.0)]),
-        Field::gain("min_lookahead", "m", 0.1, "the shortest lookahead").searched(&[Search::log(0.02, 0.5)]),
-        Field::gain("max_lookahead", "m", 0.3, "the longest lookahead").searched(&[Search::log(0.1, 1.5)]),
+        // Searched apart, so that a tuner's draw always has min_lookahead <= max_lookahead.
+        Field::gain("min_lookahead", "m", 0.1, "the shortest lookahead").searched(&[Search::log(0.02, 0.2)]),
+        Field::gain("max_lookahead", "m", 0.3, "the longest lookahead").searched(&[Search::log(0.2, 1.5)]),
         Field::gain("min_radius", "m", 0.3, "below this radius of the arc the speed is scaled down")
             .searched(&[Search::log(0.1, 3.0)]),
         Field::gain("min_speed", "m/s", 0.25, "the curvature's regulation does not slow the robot below this")
