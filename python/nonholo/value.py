@@ -13,7 +13,7 @@ obstacles are grown by ``inflation`` [m]. Each solve returns a :class:`ValueFunc
   disturbance bounded by ``disturbance`` (δV, δω) does to the inputs;
 - :func:`minimum_time`: the time to the goal [s] (+inf where it cannot be reached).
 
-:class:`ValueController` drives along −∇V (no reference, no planner), and
+:class:`ValueController` drives down the value (no reference, no planner), and
 :class:`SafetyFilter` lets any controller's command through until the avoid value falls to
 ``margin``. The tubes use hj_reachability's scheme (WENO5, Lax–Friedrichs, TVD-RK3 at CFL
 0.75) in the core, on all cores.
@@ -223,13 +223,15 @@ def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Region, o
     """The minimum time [s] to ``goal`` around ``obstacles`` (grown by ``inflation`` [m]), +inf
     where the goal cannot be reached, by ``method``:
 
-    - ``"value_iteration"``: semi-Lagrangian dynamic programming (``step`` τ [s], default the
-      time to cross the larger x, y spacing at top speed); ``report.converged`` says whether a
-      sweep changed no time by more than ``tolerance`` [s] within ``max_sweeps``. Its
-      interpolation smears the time where it jumps (a goal inside the turning circle), biasing
-      it up by up to a second there.
+    - ``"value_iteration"``: semi-Lagrangian dynamic programming on Kružkov's transform
+      (``step`` τ [s], default the time to cross the larger x, y spacing at top speed); a path
+      may not leave the grid's box. ``report.converged`` says whether a sweep changed no time
+      by more than ``tolerance`` [s] within ``max_sweeps``. Its interpolation smears the time
+      where it jumps (a goal inside the turning circle), biasing it up by up to 0.2 s there.
     - ``"level_set"``: the first time the reach-avoid tube's zero level set (WENO5, TVD-RK3 at
-      ``cfl``) reaches each point, up to ``horizon`` [s] (+inf beyond it)."""
+      ``cfl``) reaches each point, up to ``horizon`` [s] (+inf beyond it); exact to the grid's
+      cell, but the box's edge is extrapolated: times within a turn of it are not to be
+      trusted."""
     g, r = _grid(grid), _robot(robot)
     goals, o = _region("goal", goal), _region("obstacles", obstacles)
     return _solve("minimum time", progress, lambda p: _core.minimum_time(
@@ -247,10 +249,13 @@ def _pair(name: str, values: Sequence[float] | None) -> list[float] | None:
 
 
 class ValueController(Controller):
-    """The optimal control of ``value`` on ``robot``: u* = argmin_u ∇V·f(x, u) (argmax for an
-    avoid value), bang-bang over the value's speed interval and ±omega_max. It drives to the
-    target around the obstacles from any start inside the value's set; a run from a start
-    outside it raises InfeasibleError instead of driving."""
+    """The optimal control of ``value`` on ``robot``, u* = argmin_u ∇V·f(x, u) (argmax for an
+    avoid value), as dynamic programming takes it: among the corner controls (the ends of the
+    value's speed interval, ±omega_max and 0), the one whose motion over a cell's time ends at
+    the least interpolated value (the gradient's where none ends on the grid). It drives to
+    the target around the obstacles from any start inside the value's set; a run from a start
+    outside it raises InfeasibleError instead of driving. The value's car turns at once: on a
+    robot whose omega_dot_max lags it, a path that grazes an obstacle may leave the set."""
 
     def __init__(self, value: ValueFunction, *, robot: Robot | None = None) -> None:
         if not isinstance(value, ValueFunction):
