@@ -287,6 +287,24 @@ def test_the_minimum_time_of_a_car_with_reverse_is_the_reeds_shepp_length(method
     assert np.all(np.abs(value.at(starts) - lengths) <= 0.1)
 
 
+def test_a_disturbance_on_the_speed_slows_the_minimum_time_by_the_speed_it_leaves():
+    """Against δV on V = 1 m/s the worst case drives at 1 − δV: from a start heading straight
+    at the goal disc the time is its distance over 1 − δV; nowhere is it shorter than without."""
+    grid = nh.StateGrid([-3.0, -3.0, -np.pi], [3.0, 3.0, np.pi], [61, 61, 36])
+    car = nh.Robot(v_max=1, omega_max=1)
+    solve = lambda d: nh.minimum_time(grid, car, goal=(0, 0, 0.3), speed=(1, 1), disturbance=d,  # noqa: E731
+                                      method="level_set", horizon=8.0)
+    nominal, robust = solve((0.0, 0.0)), solve((0.25, 0.0))
+    finite = np.isfinite(nominal.values) & np.isfinite(robust.values)
+    assert np.all(robust.values[finite] >= nominal.values[finite] - 1e-3)
+    starts = np.array([[-r, 0.0, 0.0] for r in (1.0, 1.5, 2.0)] + [[0.0, r, -np.pi / 2] for r in (1.0, 1.5, 2.0)])
+    distance = np.hypot(starts[:, 0], starts[:, 1]) - 0.3
+    assert np.abs(robust.at(starts) - distance / 0.75).max() < 0.1
+    assert np.abs(nominal.at(starts) - distance).max() < 0.1
+    with pytest.raises(nh.InvalidInputError, match=r"disturbance=\[0.25, 0.0\] must be \(0, 0\) for method='value_iteration'"):
+        nh.minimum_time(grid, car, goal=(0, 0, 0.3), speed=(1, 1), disturbance=(0.25, 0.0))
+
+
 def test_the_value_controller_reaches_the_goal_around_the_obstacle_from_starts_inside_its_set():
     grid = nh.StateGrid([-4.0, -4.0, -np.pi], [4.0, 4.0, np.pi], [81, 81, 72])
     # The value's car turns at once: a robot whose omega_dot_max lags it may leave the set (at

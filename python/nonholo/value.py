@@ -217,11 +217,13 @@ def avoid(grid: StateGrid, robot: Robot | None = None, *, obstacles: Region, inf
 
 
 def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Region, obstacles: Region = (),
-                 inflation: float = 0.0, speed: Sequence[float] | None = None, method: str = "value_iteration",
+                 inflation: float = 0.0, speed: Sequence[float] | None = None,
+                 disturbance: Sequence[float] = (0.0, 0.0), method: str = "value_iteration",
                  step: float | None = None, tolerance: float = 1e-6, max_sweeps: int = 10_000,
                  horizon: float | None = None, cfl: float = 0.75, progress: bool = False) -> ValueFunction:
-    """The minimum time [s] to ``goal`` around ``obstacles`` (grown by ``inflation`` [m]), +inf
-    where the goal cannot be reached, by ``method``:
+    """The minimum time [s] to ``goal`` around ``obstacles`` (grown by ``inflation`` [m]),
+    whatever the input ``disturbance`` (δV, δω) does (``method="level_set"`` only), +inf where
+    the goal cannot be reached, by ``method``:
 
     - ``"value_iteration"``: semi-Lagrangian dynamic programming on Kružkov's transform
       (``step`` τ [s], default the time to cross the larger x, y spacing at top speed); a path
@@ -235,7 +237,8 @@ def minimum_time(grid: StateGrid, robot: Robot | None = None, *, goal: Region, o
     g, r = _grid(grid), _robot(robot)
     goals, o = _region("goal", goal), _region("obstacles", obstacles)
     return _solve("minimum time", progress, lambda p: _core.minimum_time(
-        g, r, goal=goals, obstacles=o, inflation=inflation, speed=_pair("speed", speed), method=method, step=step,
+        g, r, goal=goals, obstacles=o, inflation=inflation, speed=_pair("speed", speed),
+        disturbance=_pair("disturbance", disturbance), method=method, step=step,
         tolerance=tolerance, max_sweeps=max_sweeps, horizon=horizon, cfl=cfl, progress=p))
 
 

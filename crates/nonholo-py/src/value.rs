@@ -337,7 +337,7 @@ pub fn avoid(
 /// The minimum time to `goal` by `method`: "value_iteration" (step, tolerance, max_sweeps) or
 /// "level_set" (horizon, cfl).
 #[pyfunction]
-#[pyo3(signature = (grid, robot, *, goal, obstacles, inflation, speed, method, step, tolerance, max_sweeps, horizon, cfl, progress))]
+#[pyo3(signature = (grid, robot, *, goal, obstacles, inflation, speed, disturbance, method, step, tolerance, max_sweeps, horizon, cfl, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn minimum_time(
     py: Python<'_>,
@@ -347,6 +347,7 @@ pub fn minimum_time(
     obstacles: RegionArg<'_>,
     inflation: f64,
     speed: Option<[f64; 2]>,
+    disturbance: [f64; 2],
     method: &str,
     step: Option<f64>,
     tolerance: f64,
@@ -355,7 +356,7 @@ pub fn minimum_time(
     cfl: f64,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<ValueFunction> {
-    let dynamics = dynamics(robot, speed, [0.0, 0.0])?;
+    let dynamics = dynamics(robot, speed, disturbance)?;
     let (goal, obstacles) = (goal.region(), obstacles.obstacles(inflation));
     let method = value::Method::of(method, value::min_time::Iteration { step, tolerance, max_sweeps }, horizon, cfl)
         .map_err(to_py)?;

@@ -379,8 +379,9 @@ impl Method {
     }
 }
 
-/// The minimum time \[s\] to `goal` around `obstacles` by `method`; +∞ where the goal cannot
-/// be reached.
+/// The minimum time \[s\] to `goal` around `obstacles` by `method`, whatever the dynamics'
+/// input disturbance does (by the level set; value iteration takes none); +∞ where the goal
+/// cannot be reached.
 pub fn minimum_time(
     grid: &StateGrid,
     dynamics: Unicycle,
@@ -393,6 +394,13 @@ pub fn minimum_time(
     let obstacle = obstacles.on_grid(grid)?;
     let (times, report) = match *method {
         Method::ValueIteration(iteration) => {
+            if dynamics.disturbance != [0.0, 0.0] {
+                return Err(Error::InvalidInput {
+                    name: "disturbance".into(),
+                    value: format!("{:?}", dynamics.disturbance),
+                    allowed: "(0, 0) for method='value_iteration' (a disturbance needs method='level_set')".into(),
+                });
+            }
             let solved = min_time::solve(grid, &dynamics, &goal, obstacle.as_deref(), &iteration, progress)?;
             let report = Report {
                 steps: solved.sweeps,
