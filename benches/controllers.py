@@ -193,6 +193,7 @@ def main() -> None:
     python_side = {
         "flatness": nh.FlatnessTracker(plan, robot=ROBOT),
         "pure_pursuit": nh.PurePursuitTracker(plan, robot=ROBOT),
+        "regulated_pure_pursuit": nh.RegulatedPurePursuitTracker(plan, robot=ROBOT),
         "lqr": nh.LqrTracker(plan, robot=ROBOT),
         "kanayama": nh.KanayamaTracker(plan, robot=ROBOT),
         "mpc": nh.MpcTracker(plan, robot=ROBOT),

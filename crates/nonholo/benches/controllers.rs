@@ -42,6 +42,10 @@ fn trackers(reference: &Arc<dyn Trajectory>, robot: Robot) -> Vec<(&'static str,
     vec![
         ("flatness", Box::new(FlatnessTracker::new(r(), FlatnessGains::default(), robot).unwrap())),
         ("pure_pursuit", Box::new(PurePursuit::new(r(), PursuitSettings::default(), robot).unwrap())),
+        (
+            "regulated_pure_pursuit",
+            Box::new(RegulatedPurePursuit::new(r(), RegulatedPursuitSettings::default(), robot).unwrap()),
+        ),
         ("lqr", Box::new(LqrTracker::new(r(), LqrWeights::default(), robot).unwrap())),
         ("kanayama", Box::new(KanayamaTracker::new(r(), KanayamaGains::default(), robot).unwrap())),
     ]
