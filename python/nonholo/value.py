@@ -102,7 +102,7 @@ def _solve(what: str, progress: bool, solve: Callable[[Callable[[int, int], None
 
 SolveReport = _core.SolveReport
 """How a value was solved: ``steps`` (Runge–Kutta steps of a tube, or sweeps of the value
-iteration), ``time_step`` [s], ``horizon`` [s] (0 for a minimum time), ``residual`` [s] (the
+iteration), ``time_step`` [s], ``horizon`` [s] (0 for value iteration), ``residual`` [s] (the
 value iteration's last change; 0 for a tube), ``converged``."""
 
 

@@ -100,7 +100,7 @@ impl SolveReport {
         self.inner.time_step
     }
 
-    /// The horizon of a tube \[s\]; 0 for a minimum-time value.
+    /// The horizon of a tube, or of a minimum time by its level set \[s\]; 0 for value iteration.
     #[getter]
     fn horizon(&self) -> f64 {
         self.inner.horizon

@@ -85,7 +85,8 @@ pub struct Report {
     /// The time step \[s\]: the CFL step of a tube (its last may be shorter), τ of the value
     /// iteration.
     pub time_step: f64,
-    /// The horizon of a tube \[s\]; 0 for a minimum-time value.
+    /// The horizon of a tube, or of a minimum time by its level set \[s\]; 0 for value
+    /// iteration.
     pub horizon: f64,
     /// The largest change in the value iteration's last sweep \[s\]; 0 for a tube.
     pub residual: f64,
