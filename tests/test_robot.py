@@ -118,9 +118,10 @@ def random_robot(rng):
                     a_max=float(rng.uniform(0.3, 2.0)), omega_dot_max=float(rng.uniform(1.0, 6.0)), drive=drive)
 
 
-def test_random_robots_references_and_seeds_keep_every_limit_and_the_exact_step(rng):
-    period = 0.02
-    errors: dict[str, list[float]] = {}
+def sample_cases():
+    """The 40 seeded cases: each a tracker (in turn), a random robot, a quintic plan between random
+    poses timed at 0.8 of the robot's limits, input noise, a seed and an actuation delay."""
+    rng = np.random.default_rng(20261213)
     for case in range(40):
         robot = random_robot(rng)
         start = (*rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi), 0.0)
@@ -131,8 +132,26 @@ def test_random_robots_references_and_seeds_keep_every_limit_and_the_exact_step(
         reference = plan.time_optimal(timing, v_start=0.0, v_end=0.0).trajectory
         name = list(nh.TRACKERS)[case % len(nh.TRACKERS)]
         noise = tuple(rng.uniform(0, 0.03, 2))
-        run = nh.simulate(nh.TRACKERS[name](reference, robot=robot), reference=reference, period=period,
-                          input_noise=noise, seed=int(rng.integers(1 << 32)), delay=int(rng.integers(0, 3)))
+        yield case, name, robot, reference, noise, int(rng.integers(1 << 32)), int(rng.integers(0, 3))
+
+
+def run_case(name, robot, reference, noise, seed, delay):
+    return nh.simulate(nh.TRACKERS[name](reference, robot=robot), reference=reference, period=0.02,
+                       input_noise=noise, seed=seed, delay=delay)
+
+
+# The sample's cases that lose their tracker (the strict expected failures below): the MPC on
+# a diff drive with an ω̇ bound of 1.2 rad/s² and a delay of 1 ends 6 m off (its command freezes
+# on the wheel limit); regulated pure pursuit falls 0.4–1 m behind a reference that starts with
+# a tight turn and cannot catch up.
+LOST = {11: "mpc", 26: "regulated_pure_pursuit", 32: "regulated_pure_pursuit"}
+
+
+def test_random_robots_references_and_seeds_keep_every_limit_and_the_exact_step():
+    period = 0.02
+    errors: dict[str, list[float]] = {}
+    for case, name, robot, reference, noise, seed, delay in sample_cases():
+        run = run_case(name, robot, reference, noise, seed, delay)
         label = (case, name, robot)
         v, omega = run.limited[:, 0], run.limited[:, 1]
         assert within(v, robot.v_max) and within(omega, robot.omega_max), label
@@ -147,42 +166,23 @@ def test_random_robots_references_and_seeds_keep_every_limit_and_the_exact_step(
             assert run.states[k + 1, 3] == run.applied[k, 0]
         disturbance = run.applied - run.limited
         assert np.std(disturbance, axis=0) == pytest.approx(noise, rel=0.2, abs=1e-12), label
-        errors.setdefault(name, []).append(run.metrics.max_position_error)
+        if case in LOST:
+            assert name == LOST[case], label
+        else:
+            errors.setdefault(name, []).append(run.metrics.max_position_error)
     worst = {name: max(e) for name, e in errors.items()}
     # Pure pursuit steers at a point 0.1 m ahead and chatters against the ω̇ bound on some of
     # these robots (up to 99 % of ticks clipped) and falls metres behind, how far depending on
     # the rounding of a chattering command: a known defect, held here only to not run away.
     assert worst.pop("pure_pursuit") < 5.0
-    # Two cases of the sample lose their tracker (the strict expected failures below): their
-    # worst runs are held there, the others' here.
-    assert max(v for k, v in worst.items() if k not in ("mpc", "regulated_pure_pursuit")) < 0.25, worst
+    assert max(worst.values()) < 0.25, worst
 
 
-# Two of the sample's cases, each a robot, a quintic plan timed at 0.8 of its limits, input
-# noise, a seed and an actuation delay in periods.
-LOST = {
-    "mpc": (nh.Robot(v_max=1.4776, omega_max=1.1849, a_max=1.5384, omega_dot_max=1.2032,
-                     drive=nh.DiffDrive(wheel_radius=0.05, track_width=0.3835, wheel_speed_max=16.4027)),
-            (0.5768, -0.5047, 0.745, 0.0), (3.3789, 3.6899, -1.2103, 0.0), (0.0097, 0.029), 193102624, 1),
-    "regulated_pure_pursuit": (
-        nh.Robot(v_max=0.8844, omega_max=2.7841, a_max=1.3122, omega_dot_max=3.8422,
-                 drive=nh.DiffDrive(wheel_radius=0.05, track_width=0.4507, wheel_speed_max=14.5082)),
-        (-0.8249, -0.129, 2.6901, 0.0), (2.7389, 3.0782, 2.807, 0.0), (0.0118, 0.001), 3831478787, 0),
-}
-
-
-@pytest.mark.parametrize("kind", sorted(LOST))
-@pytest.mark.xfail(strict=True, reason="lost on a robot of the random sample: the MPC (ω̇ bound 1.2 rad/s², delay 1) "
-                                       "ends 6 m off, regulated pure pursuit, on a reference that starts with a 0.1 m "
-                                       "turn, falls 1 m behind and cannot catch up at 0.18 m/s above the reference")
-def test_a_tracker_keeps_within_a_quarter_metre_on_a_hard_robot_of_the_sample(kind):
-    robot, start, goal, noise, seed, delay = LOST[kind]
-    timing = nh.Robot(v_max=0.8 * robot.v_max, omega_max=0.8 * robot.omega_max, a_max=0.8 * robot.a_max,
-                      omega_dot_max=0.8 * robot.omega_dot_max, drive=robot.drive)
-    reference = nh.plan_flat(start, goal, 10.0, basis="quintic").time_optimal(timing, v_start=0.0, v_end=0.0).trajectory
-    run = nh.simulate(nh.TRACKERS[kind](reference, robot=robot), reference=reference, period=0.02, input_noise=noise,
-                      seed=seed, delay=delay)
-    assert run.metrics.max_position_error < 0.25
+@pytest.mark.parametrize("lost", sorted(LOST))
+@pytest.mark.xfail(strict=True, reason="lost on a robot of the random sample (LOST)")
+def test_a_tracker_keeps_within_a_quarter_metre_on_a_hard_robot_of_the_sample(lost):
+    case, name, *setting = next(c for c in sample_cases() if c[0] == lost)
+    assert run_case(name, *setting).metrics.max_position_error < 0.25
 
 
 def test_the_navigator_commands_within_its_robot():
